@@ -1,0 +1,19 @@
+//! Builds the OpenVDB shim (cpp/) with cxx-build and links Debian's OpenVDB 10.
+//! Packages: libopenvdb-dev and libboost-dev (see README and ../shared/design/openvdb-notes.md).
+
+fn main() {
+    cxx_build::bridge("src/vdb/bridge.rs")
+        .file("cpp/reader.cc")
+        .file("cpp/writer.cc")
+        .std("c++17")
+        .flag_if_supported("-Wno-deprecated-declarations")
+        .flag_if_supported("-Wno-unused-parameter")
+        .opt_level(2)
+        .compile("pyrolight_vdb");
+    for lib in ["openvdb", "tbb", "Imath-3_1"] {
+        println!("cargo:rustc-link-lib={lib}");
+    }
+    for f in ["cpp/reader.cc", "cpp/writer.cc", "cpp/vdb_shim.h", "src/vdb/bridge.rs"] {
+        println!("cargo:rerun-if-changed={f}");
+    }
+}

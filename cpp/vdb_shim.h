@@ -1,0 +1,22 @@
+// The narrow C++ side of the OpenVDB bridge. This header must not include OpenVDB:
+// cxx's generated code includes it, and keeping OpenVDB out keeps those builds fast.
+// Every function here may fail and is declared `-> Result<..>` in src/vdb/bridge.rs,
+// so any exception becomes a Rust error. Messages start with "<kind>: " (see
+// src/vdb/mod.rs, `VdbError::from_shim`).
+#pragma once
+#include "rust/cxx.h"
+
+namespace pyrolight {
+namespace vdb {
+
+struct GridMeta;
+struct FloatGridData;
+struct FloatGridSpec;
+
+rust::Vec<GridMeta> list_grids(rust::Str path);
+rust::Vec<FloatGridData> read_float_grids(rust::Str path, rust::Slice<const rust::String> names);
+void write_float_grids(rust::Str path, rust::Slice<const FloatGridSpec> grids);
+void write_vector_grid(rust::Str path, rust::Str name);
+
+}  // namespace vdb
+}  // namespace pyrolight

@@ -1,0 +1,76 @@
+// Writing float grids (and one vector grid) for test fixtures. Its own translation unit: it
+// instantiates OpenVDB's writers, which are slow to compile.
+#include "pyrolight/cpp/vdb_shim.h"
+#include "pyrolight/src/vdb/bridge.rs.h"
+
+#include <openvdb/openvdb.h>
+
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace pyrolight {
+namespace vdb {
+namespace {
+void init_once() {
+    static std::once_flag flag;
+    std::call_once(flag, [] { openvdb::initialize(); });
+}
+
+openvdb::math::Transform::Ptr make_transform(const FloatGridSpec& spec) {
+    if (spec.frustum) {
+        const openvdb::BBoxd box(openvdb::Vec3d(0.0), openvdb::Vec3d(63.0));
+        return openvdb::math::Transform::createFrustumTransform(box, 0.5, 1.0, spec.voxel_size);
+    }
+    return openvdb::math::Transform::createLinearTransform(spec.voxel_size);
+}
+}  // namespace
+
+void write_float_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> specs) {
+    init_once();
+    openvdb::GridPtrVec grids;
+    for (const auto& spec : specs) {
+        if (spec.voxel_coords.size() != spec.voxel_values.size() * 3 ||
+            spec.tile_origins.size() != spec.tile_values.size() * 3) {
+            throw std::runtime_error("invalid: coordinate and value counts differ");
+        }
+        auto grid = openvdb::FloatGrid::create(spec.background);
+        grid->setName(std::string(spec.name));
+        grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+        grid->setTransform(make_transform(spec));
+        auto acc = grid->getAccessor();
+        for (size_t i = 0; i < spec.voxel_values.size(); ++i) {
+            const openvdb::Coord c(spec.voxel_coords[3 * i], spec.voxel_coords[3 * i + 1],
+                                   spec.voxel_coords[3 * i + 2]);
+            acc.setValueOn(c, spec.voxel_values[i]);
+        }
+        // Level 1 (8^3-voxel leaf-sized) tiles live in internal nodes of depth 2; 128^3 in depth 1.
+        const openvdb::Index level = spec.tile_size == 8 ? 1 : 2;
+        for (size_t i = 0; i < spec.tile_values.size(); ++i) {
+            const openvdb::Coord c(spec.tile_origins[3 * i], spec.tile_origins[3 * i + 1],
+                                   spec.tile_origins[3 * i + 2]);
+            grid->tree().addTile(level, c, spec.tile_values[i], true);
+        }
+        grids.push_back(grid);
+    }
+    try {
+        openvdb::io::File(std::string(path_str)).write(grids);
+    } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("write: ") + e.what());
+    }
+}
+
+void write_vector_grid(rust::Str path_str, rust::Str name) {
+    init_once();
+    auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    grid->setName(std::string(name));
+    grid->tree().setValueOn(openvdb::Coord(1, 2, 3), openvdb::Vec3s(1.0f, 0.0f, 0.0f));
+    try {
+        openvdb::io::File(std::string(path_str)).write(openvdb::GridPtrVec{grid});
+    } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("write: ") + e.what());
+    }
+}
+
+}  // namespace vdb
+}  // namespace pyrolight

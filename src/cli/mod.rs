@@ -1,0 +1,43 @@
+//! The command line: argument parsing and dispatch to one file per command. Owns what is
+//! printed and the exit code; the work itself lives in the library modules.
+
+mod info;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{exit_code, Error};
+
+#[derive(Parser, Debug)]
+#[command(name = "pyrolight", version, about = "Renders self-illuminating explosions from OpenVDB caches")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Show the grids of one or more VDB files (one row per grid).
+    Info(info::InfoArgs),
+}
+
+/// Runs the CLI and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { exit_code::USAGE } else { exit_code::OK };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result: Result<(), Error> = match cli.command {
+        Command::Info(args) => info::run(&args),
+    };
+    match result {
+        Ok(()) => exit_code::OK,
+        Err(e) => {
+            eprintln!("pyrolight: error: {e}");
+            e.exit_code()
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! The crate-wide error and the process exit codes (documented in the README).
+
+use crate::vdb::VdbError;
+
+/// Process exit codes. Stable: pipelines test them.
+pub mod exit_code {
+    /// Success.
+    pub const OK: i32 = 0;
+    /// An internal error (a bug): please report it.
+    pub const INTERNAL: i32 = 1;
+    /// Bad command line (clap's own code).
+    pub const USAGE: i32 = 2;
+    /// An input cache could not be used: missing, not a VDB, truncated or corrupt, a grid
+    /// missing or of the wrong type, a non-linear transform, NaN or negative values.
+    pub const INPUT: i32 = 3;
+    /// The scene file (or a `--set` override) is invalid.
+    pub const SCENE: i32 = 4;
+    /// An output could not be written.
+    pub const OUTPUT: i32 = 5;
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Vdb(#[from] VdbError),
+    #[error("scene {path}: {detail}")]
+    Scene { path: String, detail: String },
+    #[error("cannot write {path}: {detail}")]
+    Output { path: String, detail: String },
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl Error {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Vdb(VdbError::Write { .. }) => exit_code::OUTPUT,
+            Error::Vdb(_) => exit_code::INPUT,
+            Error::Scene { .. } => exit_code::SCENE,
+            Error::Output { .. } => exit_code::OUTPUT,
+            Error::Internal(_) => exit_code::INTERNAL,
+        }
+    }
+}

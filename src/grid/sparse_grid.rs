@@ -1,0 +1,387 @@
+//! [`SparseGrid`]: a block-sparse float grid. Storage is 8³ blocks (OpenVDB leaves) plus
+//! constant blocks (expanded from active tiles) found through a dense table over the active
+//! block bounds: memory is 2 KiB per stored block plus 4 bytes per 8³ region of the block
+//! bounding box, never per voxel of the bounding box. Built once, immutable, `Sync`.
+
+use glam::{IVec3, Vec3};
+
+use super::transform::{GridTransform, IndexPoint};
+use crate::vdb::RawFloatGrid;
+
+/// Edge length of a block in voxels.
+pub const BLOCK_DIM: i32 = 8;
+/// Voxels per block.
+pub const BLOCK_VOXELS: usize = 512;
+
+const EMPTY: u32 = u32::MAX;
+const CONSTANT: u32 = 1 << 31;
+
+/// One stored block.
+#[derive(Debug, Clone, Copy)]
+pub enum Block<'a> {
+    /// 512 values, index `x*64 + y*8 + z` of the local coordinate.
+    Dense(&'a [f32]),
+    /// Every voxel of the block has this value (an active tile).
+    Constant(f32),
+}
+
+impl Block<'_> {
+    pub fn value(&self, local: usize) -> f32 {
+        match self {
+            Block::Dense(v) => v[local],
+            Block::Constant(c) => *c,
+        }
+    }
+}
+
+/// The local index of voxel `ijk` inside its block.
+#[inline]
+pub fn local_index(ijk: IVec3) -> usize {
+    let l = ijk & IVec3::splat(BLOCK_DIM - 1);
+    (l.x * 64 + l.y * 8 + l.z) as usize
+}
+
+/// The local coordinate of a local index.
+#[inline]
+pub fn local_coord(i: usize) -> IVec3 {
+    let i = i as i32;
+    IVec3::new(i >> 6, (i >> 3) & 7, i & 7)
+}
+
+/// A block-sparse float grid in index space with its world transform.
+#[derive(Debug, Clone)]
+pub struct SparseGrid {
+    name: String,
+    background: f32,
+    transform: GridTransform,
+    /// Block bounds (block coordinates, `min` inclusive) and the table over them.
+    block_min: IVec3,
+    block_dims: IVec3,
+    table: Vec<u32>,
+    /// Dense block data, 512 values each, and each dense block's origin and maximum.
+    values: Vec<f32>,
+    dense_origins: Vec<IVec3>,
+    dense_max: Vec<f32>,
+    /// Constant block values.
+    constants: Vec<f32>,
+    /// Inclusive index bounds of the stored blocks' non-background voxels.
+    voxel_min: IVec3,
+    voxel_max: IVec3,
+    active_voxels: u64,
+}
+
+impl SparseGrid {
+    /// Builds the grid from a raw VDB copy. Tiles become constant blocks.
+    pub fn from_raw(raw: &RawFloatGrid) -> Self {
+        let transform = GridTransform::from_cols_array(&raw.world_from_index);
+        let mut blocks: Vec<(IVec3, BlockSource)> = Vec::new();
+        for (n, o) in raw.leaf_origins.iter().enumerate() {
+            blocks.push((IVec3::from_array(*o) >> 3, BlockSource::Leaf(n)));
+        }
+        for &(o, edge, v) in &raw.tiles {
+            let per_axis = (edge / BLOCK_DIM).max(1);
+            let base = IVec3::from_array(o) >> 3;
+            for x in 0..per_axis {
+                for y in 0..per_axis {
+                    for z in 0..per_axis {
+                        blocks.push((base + IVec3::new(x, y, z), BlockSource::Constant(v)));
+                    }
+                }
+            }
+        }
+        Self::assemble(raw.name.clone(), raw.background, transform, blocks, &raw.leaf_values, raw.active_voxel_count)
+    }
+
+    /// Builds a grid from dense blocks given by origin (any voxel of the block) and 512 values
+    /// each. Used by code that derives grids (filtered densities, caches) and by tests.
+    pub fn from_blocks(
+        name: impl Into<String>,
+        background: f32,
+        transform: GridTransform,
+        blocks: Vec<(IVec3, Vec<f32>)>,
+    ) -> Self {
+        let mut values = Vec::with_capacity(blocks.len() * BLOCK_VOXELS);
+        let mut sources = Vec::with_capacity(blocks.len());
+        let mut active = 0u64;
+        for (n, (o, v)) in blocks.into_iter().enumerate() {
+            assert_eq!(v.len(), BLOCK_VOXELS, "a block has 512 values");
+            active += v.iter().filter(|&&x| x != background).count() as u64;
+            values.extend_from_slice(&v);
+            sources.push((o >> 3, BlockSource::Leaf(n)));
+        }
+        Self::assemble(name.into(), background, transform, sources, &values, active)
+    }
+
+    fn assemble(
+        name: String,
+        background: f32,
+        transform: GridTransform,
+        blocks: Vec<(IVec3, BlockSource)>,
+        leaf_values: &[f32],
+        active_voxels: u64,
+    ) -> Self {
+        let (block_min, block_max) = if blocks.is_empty() {
+            (IVec3::ZERO, IVec3::splat(-1))
+        } else {
+            blocks.iter().fold((IVec3::MAX, IVec3::MIN), |(lo, hi), (b, _)| (lo.min(*b), hi.max(*b)))
+        };
+        let block_dims = (block_max - block_min + IVec3::ONE).max(IVec3::ZERO);
+        let cells = block_dims.x as usize * block_dims.y as usize * block_dims.z as usize;
+        let mut grid = SparseGrid {
+            name,
+            background,
+            transform,
+            block_min,
+            block_dims,
+            table: vec![EMPTY; cells],
+            values: Vec::with_capacity(leaf_values.len()),
+            dense_origins: Vec::new(),
+            dense_max: Vec::new(),
+            constants: Vec::new(),
+            voxel_min: IVec3::MAX,
+            voxel_max: IVec3::MIN,
+            active_voxels,
+        };
+        for (b, src) in blocks {
+            let slot = grid.table_slot(b).expect("block inside its own bounds");
+            let origin = b * BLOCK_DIM;
+            match src {
+                BlockSource::Leaf(n) => {
+                    let v = &leaf_values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS];
+                    let mut max = f32::NEG_INFINITY;
+                    for (i, &x) in v.iter().enumerate() {
+                        max = max.max(x);
+                        if x != background {
+                            let c = origin + local_coord(i);
+                            grid.voxel_min = grid.voxel_min.min(c);
+                            grid.voxel_max = grid.voxel_max.max(c);
+                        }
+                    }
+                    grid.table[slot] = grid.dense_origins.len() as u32;
+                    grid.dense_origins.push(origin);
+                    grid.dense_max.push(max);
+                    grid.values.extend_from_slice(v);
+                }
+                BlockSource::Constant(c) => {
+                    grid.table[slot] = CONSTANT | grid.constants.len() as u32;
+                    grid.constants.push(c);
+                    if c != background {
+                        grid.voxel_min = grid.voxel_min.min(origin);
+                        grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(BLOCK_DIM - 1));
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    #[inline]
+    fn table_slot(&self, block: IVec3) -> Option<usize> {
+        let r = block - self.block_min;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.block_dims).any() {
+            return None;
+        }
+        Some(((r.x * self.block_dims.y + r.y) * self.block_dims.z + r.z) as usize)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn background(&self) -> f32 {
+        self.background
+    }
+    pub fn transform(&self) -> &GridTransform {
+        &self.transform
+    }
+    /// Active voxels as counted by the source (tiles counted per voxel).
+    pub fn active_voxels(&self) -> u64 {
+        self.active_voxels
+    }
+
+    /// The block with block coordinate `block` (= voxel >> 3), if stored.
+    #[inline]
+    pub fn block(&self, block: IVec3) -> Option<Block<'_>> {
+        let entry = self.table[self.table_slot(block)?];
+        if entry == EMPTY {
+            None
+        } else if entry & CONSTANT != 0 {
+            Some(Block::Constant(self.constants[(entry & !CONSTANT) as usize]))
+        } else {
+            let s = entry as usize * BLOCK_VOXELS;
+            Some(Block::Dense(&self.values[s..s + BLOCK_VOXELS]))
+        }
+    }
+
+    /// Largest value of a block (the background where none is stored), for empty-space skipping.
+    #[inline]
+    pub fn block_max(&self, block: IVec3) -> f32 {
+        match self.table_slot(block).map(|s| self.table[s]) {
+            None | Some(EMPTY) => self.background,
+            Some(e) if e & CONSTANT != 0 => self.constants[(e & !CONSTANT) as usize],
+            Some(e) => self.dense_max[e as usize],
+        }
+    }
+
+    /// The value of voxel `ijk` (the background outside stored blocks).
+    #[inline]
+    pub fn value(&self, ijk: IVec3) -> f32 {
+        match self.block(ijk >> 3) {
+            Some(b) => b.value(local_index(ijk)),
+            None => self.background,
+        }
+    }
+
+    /// Trilinear interpolation in index space (voxel centres at integers).
+    #[inline]
+    pub fn sample_index(&self, p: IndexPoint) -> f32 {
+        let base = p.0.floor();
+        let f = p.0 - base;
+        let i = base.as_ivec3();
+        let mut c = [0.0f32; 8];
+        if (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
+            // All eight corners share one block: one table lookup.
+            match self.block(i >> 3) {
+                None => return self.background,
+                Some(Block::Constant(v)) => return v,
+                Some(Block::Dense(v)) => {
+                    let l = local_index(i);
+                    for (n, cn) in c.iter_mut().enumerate() {
+                        let (dx, dy, dz) = (n >> 2, (n >> 1) & 1, n & 1);
+                        *cn = v[l + dx * 64 + dy * 8 + dz];
+                    }
+                }
+            }
+        } else {
+            for (n, cn) in c.iter_mut().enumerate() {
+                let d = IVec3::new((n >> 2) as i32, ((n >> 1) & 1) as i32, (n & 1) as i32);
+                *cn = self.value(i + d);
+            }
+        }
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let x00 = lerp(c[0], c[4], f.x);
+        let x01 = lerp(c[1], c[5], f.x);
+        let x10 = lerp(c[2], c[6], f.x);
+        let x11 = lerp(c[3], c[7], f.x);
+        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+    }
+
+    /// Trilinear interpolation at a world-space point.
+    #[inline]
+    pub fn sample_world(&self, p: Vec3) -> f32 {
+        self.sample_index(self.transform.index_from_world(p))
+    }
+
+    /// Inclusive index bounds of voxels that differ from the background, or `None` if none do.
+    pub fn voxel_bounds(&self) -> Option<(IVec3, IVec3)> {
+        (self.voxel_min.cmple(self.voxel_max).all()).then_some((self.voxel_min, self.voxel_max))
+    }
+
+    /// World bounds of the extents of the non-background voxels (axis-aligned box).
+    pub fn world_bounds(&self) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.voxel_bounds()?;
+        let (lo, hi) = (lo.as_vec3() - 0.5, hi.as_vec3() + 0.5);
+        let mut wmin = Vec3::INFINITY;
+        let mut wmax = Vec3::NEG_INFINITY;
+        for c in 0..8 {
+            let p = Vec3::new(
+                if c & 1 != 0 { hi.x } else { lo.x },
+                if c & 2 != 0 { hi.y } else { lo.y },
+                if c & 4 != 0 { hi.z } else { lo.z },
+            );
+            let w = self.transform.world_from_index(IndexPoint(p));
+            wmin = wmin.min(w);
+            wmax = wmax.max(w);
+        }
+        Some((wmin, wmax))
+    }
+
+    /// Visits every stored block: its origin voxel and contents.
+    pub fn for_each_block(&self, mut f: impl FnMut(IVec3, Block<'_>)) {
+        for (n, &origin) in self.dense_origins.iter().enumerate() {
+            f(origin, Block::Dense(&self.values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS]));
+        }
+        if self.constants.is_empty() {
+            return;
+        }
+        for (slot, &e) in self.table.iter().enumerate() {
+            if e != EMPTY && e & CONSTANT != 0 {
+                let s = slot as i32;
+                let d = self.block_dims;
+                let r = IVec3::new(s / (d.y * d.z), (s / d.z) % d.y, s % d.z);
+                f((self.block_min + r) * BLOCK_DIM, Block::Constant(self.constants[(e & !CONSTANT) as usize]));
+            }
+        }
+    }
+
+    /// Visits every voxel whose value differs from the background (tiles expanded).
+    pub fn for_each_voxel(&self, mut f: impl FnMut(IVec3, f32)) {
+        let bg = self.background;
+        self.for_each_block(|origin, block| {
+            for i in 0..BLOCK_VOXELS {
+                let v = block.value(i);
+                if v != bg {
+                    f(origin + local_coord(i), v);
+                }
+            }
+        });
+    }
+
+    /// Bytes held by this grid.
+    pub fn memory_bytes(&self) -> usize {
+        self.table.len() * 4
+            + self.values.len() * 4
+            + self.dense_origins.len() * 12
+            + self.dense_max.len() * 4
+            + self.constants.len() * 4
+    }
+
+    /// Number of stored blocks (dense and constant).
+    pub fn block_count(&self) -> usize {
+        self.dense_origins.len() + self.constants.len()
+    }
+}
+
+enum BlockSource {
+    Leaf(usize),
+    Constant(f32),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid_with(voxels: &[(IVec3, f32)]) -> SparseGrid {
+        let mut blocks: std::collections::BTreeMap<[i32; 3], Vec<f32>> = Default::default();
+        for &(c, v) in voxels {
+            let b = blocks.entry((c >> 3).to_array()).or_insert_with(|| vec![0.0; BLOCK_VOXELS]);
+            b[local_index(c)] = v;
+        }
+        let blocks = blocks.into_iter().map(|(b, v)| (IVec3::from_array(b) * 8, v)).collect();
+        SparseGrid::from_blocks("g", 0.0, GridTransform::uniform(0.5), blocks)
+    }
+
+    #[test]
+    fn point_and_trilinear_lookups() {
+        let g = grid_with(&[(IVec3::new(7, 0, 0), 2.0), (IVec3::new(8, 0, 0), 4.0), (IVec3::new(-1, 3, 2), 1.0)]);
+        assert_eq!(g.value(IVec3::new(7, 0, 0)), 2.0);
+        assert_eq!(g.value(IVec3::new(-1, 3, 2)), 1.0);
+        assert_eq!(g.value(IVec3::new(100, 0, 0)), 0.0);
+        // Across a block boundary: halfway between voxels 7 and 8 is their mean.
+        assert!((g.sample_index(IndexPoint(Vec3::new(7.5, 0.0, 0.0))) - 3.0).abs() < 1e-6);
+        // World space: voxel size 0.5, voxel 8's centre is at x = 4.
+        assert!((g.sample_world(Vec3::new(4.0, 0.0, 0.0)) - 4.0).abs() < 1e-6);
+        assert_eq!(g.voxel_bounds(), Some((IVec3::new(-1, 0, 0), IVec3::new(8, 3, 2))));
+        assert_eq!(g.block_max(IVec3::new(1, 0, 0)), 4.0);
+        assert_eq!(g.block_max(IVec3::new(5, 5, 5)), 0.0);
+        let mut n = 0;
+        g.for_each_voxel(|_, _| n += 1);
+        assert_eq!(n, 3);
+    }
+
+    #[test]
+    fn local_index_round_trip() {
+        for i in 0..BLOCK_VOXELS {
+            assert_eq!(local_index(local_coord(i) + IVec3::new(-16, 8, 24)), i);
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! pyrolight: renders self-illuminating explosions from OpenVDB caches with the Lighting Grid
+//! Hierarchy (Yuksel & Yuksel 2017). The modules follow the data flow:
+//!
+//! `vdb` (the OpenVDB shim) → `grid` (sparse grids) → `volume` (bound, validated grids of a
+//! frame) → … → `cli` (commands).
+
+pub mod cli;
+pub mod error;
+pub mod grid;
+pub mod vdb;
+pub mod volume;
+
+pub use error::Error;

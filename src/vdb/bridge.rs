@@ -1,0 +1,76 @@
+//! The cxx bridge: plain shared structs and the four shim entry points. Nothing else in the
+//! crate may name `ffi`; `src/vdb/mod.rs` wraps it in a typed, safe API.
+//! Kept in its own file so that editing other Rust code does not rebuild the C++.
+
+#[cxx::bridge(namespace = "pyrolight::vdb")]
+pub(crate) mod ffi {
+    /// One grid as described by the file's metadata (no voxels read).
+    #[derive(Debug, Clone)]
+    struct GridMeta {
+        name: String,
+        value_type: String,
+        grid_class: String,
+        /// `file_voxel_count` metadata, or -1 when the writer did not store it.
+        file_voxel_count: i64,
+        voxel_size: [f64; 3],
+        /// Inclusive index bounds of the active voxels (`file_bbox_min/max`); min > max if empty.
+        index_min: [i32; 3],
+        index_max: [i32; 3],
+        /// World bounds of the active voxels' extents (voxel i covers [i-1/2, i+1/2]).
+        world_min: [f64; 3],
+        world_max: [f64; 3],
+        is_linear: bool,
+        saved_as_half: bool,
+    }
+
+    /// A float grid copied out of OpenVDB: 8^3 leaf blocks plus active tiles.
+    struct FloatGridData {
+        name: String,
+        background: f32,
+        /// Row-vector OpenVDB matrix flattened row-major (= column-major of the column-vector
+        /// matrix that maps index-space points to world space).
+        world_from_index: [f64; 16],
+        /// Origin (x, y, z) of each leaf, 3 ints per leaf.
+        leaf_origins: Vec<i32>,
+        /// 512 values per leaf, x-major (index = x*64 + y*8 + z, OpenVDB's order); inactive
+        /// voxels are set to the background.
+        leaf_values: Vec<f32>,
+        /// Active tiles above leaf level: origin (3 ints), edge length, value.
+        tile_origins: Vec<i32>,
+        tile_sizes: Vec<i32>,
+        tile_values: Vec<f32>,
+        active_voxel_count: u64,
+        file_voxel_count: i64,
+        /// Statistics over active voxels (tiles counted per voxel).
+        value_min: f32,
+        value_max: f32,
+        value_sum: f64,
+        non_finite_count: u64,
+    }
+
+    /// A float grid to write (test fixtures): active voxels, active tiles, a transform.
+    struct FloatGridSpec {
+        name: String,
+        background: f32,
+        voxel_size: f64,
+        /// Use a frustum (non-linear) transform instead of the linear `voxel_size` scale.
+        frustum: bool,
+        /// Active voxels: coordinates (3 ints each) and values.
+        voxel_coords: Vec<i32>,
+        voxel_values: Vec<f32>,
+        /// Active tiles: origin (3 ints, multiple of `tile_size`), value; `tile_size` is 8^k
+        /// (8 for internal level-1 tiles, 128 for level-2 tiles).
+        tile_origins: Vec<i32>,
+        tile_values: Vec<f32>,
+        tile_size: i32,
+    }
+
+    unsafe extern "C++" {
+        include!("pyrolight/cpp/vdb_shim.h");
+
+        fn list_grids(path: &str) -> Result<Vec<GridMeta>>;
+        fn read_float_grids(path: &str, names: &[String]) -> Result<Vec<FloatGridData>>;
+        fn write_float_grids(path: &str, grids: &[FloatGridSpec]) -> Result<()>;
+        fn write_vector_grid(path: &str, name: &str) -> Result<()>;
+    }
+}

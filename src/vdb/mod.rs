@@ -1,0 +1,245 @@
+//! The OpenVDB boundary: the only module that sees cxx (`bridge`). It owns turning shim
+//! results and exceptions into typed errors that name the file, frame and grid, and hands the
+//! rest of the crate plain Rust data ([`GridMeta`], [`RawFloatGrid`]). It must not build render
+//! data structures: that is `crate::grid`'s job.
+
+mod bridge;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use bridge::ffi;
+pub use bridge::ffi::GridMeta;
+
+/// A cache file as users see it in messages: its path and, where the name carries one
+/// (`explosion.0016.vdb`), its frame number.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CacheFile {
+    pub path: PathBuf,
+    pub frame: Option<i64>,
+}
+
+impl CacheFile {
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        let path = path.into();
+        let frame = frame_number_of(&path);
+        CacheFile { path, frame }
+    }
+}
+
+impl fmt::Display for CacheFile {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(n) = self.frame {
+            write!(f, " (frame {n})")?;
+        }
+        Ok(())
+    }
+}
+
+/// The frame number in a cache file name: the last run of digits in the stem
+/// (`explosion.0016.vdb` → 16, `fire_12.vdb` → 12).
+pub fn frame_number_of(path: &Path) -> Option<i64> {
+    let stem = path.file_stem()?.to_str()?;
+    let end = stem.rfind(|c: char| c.is_ascii_digit())? + 1;
+    let start = stem[..end].rfind(|c: char| !c.is_ascii_digit()).map_or(0, |i| i + 1);
+    stem[start..end].parse().ok()
+}
+
+/// Why a cache could not be read. Every variant names the file (and frame); grid-level
+/// variants name the grid.
+#[derive(Debug, thiserror::Error)]
+pub enum VdbError {
+    #[error("{file}: file not found")]
+    Missing { file: CacheFile },
+    #[error("{file}: not an OpenVDB file: {detail}")]
+    NotVdb { file: CacheFile, detail: String },
+    #[error("{file}: truncated: {detail}")]
+    Truncated { file: CacheFile, detail: String },
+    #[error("{file}: corrupt: {detail}")]
+    Corrupt { file: CacheFile, detail: String },
+    #[error("{file}: no grid named '{grid}' (the file has: {available})")]
+    GridMissing { file: CacheFile, grid: String, available: String },
+    #[error("{file}: grid '{grid}' is not a float grid: {detail}")]
+    NotFloat { file: CacheFile, grid: String, detail: String },
+    #[error("{file}: grid '{grid}' has a non-linear transform, which pyrolight does not support: {detail}")]
+    NonLinear { file: CacheFile, grid: String, detail: String },
+    #[error("{file}: grid '{grid}': {detail}")]
+    BadValues { file: CacheFile, grid: String, detail: String },
+    #[error("{file}: cannot write: {detail}")]
+    Write { file: CacheFile, detail: String },
+}
+
+impl VdbError {
+    /// Maps a shim exception ("<kind>: <message>") to a variant.
+    fn from_shim(file: &CacheFile, grid: Option<&str>, e: cxx::Exception) -> Self {
+        let what = e.what();
+        let (kind, detail) = what.split_once(": ").unwrap_or(("corrupt", what));
+        let file = file.clone();
+        let detail = detail.to_string();
+        let grid_name = grid.unwrap_or("").to_string();
+        match kind {
+            "missing" => VdbError::Missing { file },
+            "not_vdb" => VdbError::NotVdb { file, detail },
+            "truncated" => VdbError::Truncated { file, detail },
+            "grid_missing" => VdbError::GridMissing { file, grid: grid_name, available: String::new() },
+            "not_float" => VdbError::NotFloat { file, grid: grid_name, detail },
+            "non_linear" => VdbError::NonLinear { file, grid: grid_name, detail },
+            "write" | "invalid" => VdbError::Write { file, detail },
+            _ => VdbError::Corrupt { file, detail: what.to_string() },
+        }
+    }
+
+    /// The grid the error is about, if any.
+    pub fn grid(&self) -> Option<&str> {
+        match self {
+            VdbError::GridMissing { grid, .. }
+            | VdbError::NotFloat { grid, .. }
+            | VdbError::NonLinear { grid, .. }
+            | VdbError::BadValues { grid, .. } => Some(grid),
+            _ => None,
+        }
+    }
+}
+
+fn path_str(file: &CacheFile) -> Result<&str, VdbError> {
+    file.path.to_str().ok_or_else(|| VdbError::NotVdb {
+        file: file.clone(),
+        detail: "path is not valid UTF-8".into(),
+    })
+}
+
+/// Lists the grids of a file from metadata only (no voxels are read). The file's grid
+/// descriptors are checked against its size first, so a truncated file is an error.
+pub fn list_grids(file: &CacheFile) -> Result<Vec<GridMeta>, VdbError> {
+    let path = path_str(file)?;
+    if !file.path.exists() {
+        return Err(VdbError::Missing { file: file.clone() });
+    }
+    ffi::list_grids(path).map_err(|e| VdbError::from_shim(file, None, e))
+}
+
+/// A float grid exactly as the file holds it, in Rust memory: 8³ leaf blocks and active tiles.
+#[derive(Debug, Clone)]
+pub struct RawFloatGrid {
+    pub name: String,
+    pub background: f32,
+    /// Column-major 4×4 matrix mapping index-space points (voxel centres at integers) to world.
+    pub world_from_index: [f64; 16],
+    /// Leaf origins and 512 values per leaf in OpenVDB order (x*64 + y*8 + z); inactive voxels
+    /// hold the background.
+    pub leaf_origins: Vec<[i32; 3]>,
+    pub leaf_values: Vec<f32>,
+    /// Active tiles: origin, edge length (8 or 128 for the standard tree), value.
+    pub tiles: Vec<([i32; 3], i32, f32)>,
+    pub active_voxel_count: u64,
+    /// Statistics over active voxels (tiles counted per voxel); non-finite values excluded.
+    pub value_min: f32,
+    pub value_max: f32,
+    pub value_mean: f64,
+    pub non_finite_count: u64,
+}
+
+/// Reads the named float grids of one file (opened once, fully loaded: no delayed loading).
+/// Fails on a missing grid (listing the grids the file has), a non-float grid, a non-linear
+/// transform, or an active voxel count that disagrees with the file's metadata (truncation).
+pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
+    let path = path_str(file)?;
+    if !file.path.exists() {
+        return Err(VdbError::Missing { file: file.clone() });
+    }
+    // Check names against the metadata first, so that a missing grid lists what exists.
+    let metas = list_grids(file)?;
+    for name in names {
+        if !metas.iter().any(|m| &m.name == name) {
+            let available = metas.iter().map(|m| format!("{} ({})", m.name, m.value_type)).collect::<Vec<_>>();
+            return Err(VdbError::GridMissing {
+                file: file.clone(),
+                grid: name.clone(),
+                available: available.join(", "),
+            });
+        }
+    }
+    let data = ffi::read_float_grids(path, names).map_err(|e| {
+        let what = e.what().to_string();
+        let grid = names.iter().find(|n| what.contains(&format!("'{n}'"))).map(String::as_str);
+        VdbError::from_shim(file, grid, e)
+    })?;
+    Ok(data.into_iter().map(raw_from_ffi).collect())
+}
+
+fn raw_from_ffi(d: ffi::FloatGridData) -> RawFloatGrid {
+    let leaf_origins = d.leaf_origins.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let tiles = d
+        .tile_origins
+        .chunks_exact(3)
+        .zip(d.tile_sizes.iter().zip(d.tile_values.iter()))
+        .map(|(o, (&s, &v))| ([o[0], o[1], o[2]], s, v))
+        .collect();
+    let finite = d.active_voxel_count.saturating_sub(d.non_finite_count);
+    RawFloatGrid {
+        name: d.name,
+        background: d.background,
+        world_from_index: d.world_from_index,
+        leaf_origins,
+        leaf_values: d.leaf_values,
+        tiles,
+        active_voxel_count: d.active_voxel_count,
+        value_min: d.value_min,
+        value_max: d.value_max,
+        value_mean: if finite > 0 { d.value_sum / finite as f64 } else { 0.0 },
+        non_finite_count: d.non_finite_count,
+    }
+}
+
+/// A float grid to write as a test fixture.
+#[derive(Debug, Clone, Default)]
+pub struct FixtureGrid {
+    pub name: String,
+    pub background: f32,
+    pub voxel_size: f64,
+    /// Give the grid a frustum (non-linear) transform.
+    pub frustum: bool,
+    pub voxels: Vec<([i32; 3], f32)>,
+    /// Active tiles (origin a multiple of `tile_size`), all of edge `tile_size` (8 or 128).
+    pub tiles: Vec<([i32; 3], f32)>,
+    pub tile_size: i32,
+}
+
+/// Writes float grids to a VDB file (used by tests to make their own fixtures).
+pub fn write_fixture(file: &CacheFile, grids: &[FixtureGrid]) -> Result<(), VdbError> {
+    let path = path_str(file)?;
+    let specs: Vec<ffi::FloatGridSpec> = grids
+        .iter()
+        .map(|g| ffi::FloatGridSpec {
+            name: g.name.clone(),
+            background: g.background,
+            voxel_size: g.voxel_size,
+            frustum: g.frustum,
+            voxel_coords: g.voxels.iter().flat_map(|(c, _)| *c).collect(),
+            voxel_values: g.voxels.iter().map(|(_, v)| *v).collect(),
+            tile_origins: g.tiles.iter().flat_map(|(c, _)| *c).collect(),
+            tile_values: g.tiles.iter().map(|(_, v)| *v).collect(),
+            tile_size: if g.tile_size == 0 { 8 } else { g.tile_size },
+        })
+        .collect();
+    ffi::write_float_grids(path, &specs).map_err(|e| VdbError::from_shim(file, None, e))
+}
+
+/// Writes a file holding one vec3s grid (fixture for the wrong-type test).
+pub fn write_vector_fixture(file: &CacheFile, name: &str) -> Result<(), VdbError> {
+    let path = path_str(file)?;
+    ffi::write_vector_grid(path, name).map_err(|e| VdbError::from_shim(file, None, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_numbers_from_names() {
+        assert_eq!(frame_number_of(Path::new("a/explosion.0016.vdb")), Some(16));
+        assert_eq!(frame_number_of(Path::new("fire_12.vdb")), Some(12));
+        assert_eq!(frame_number_of(Path::new("v2/smoke.vdb")), None);
+    }
+}

@@ -1,0 +1,67 @@
+//! [`FrameGrids`]: the bound grids of one frame, loaded (only those bound) and validated.
+
+use std::collections::BTreeMap;
+
+use crate::grid::SparseGrid;
+use crate::vdb::{self, CacheFile, VdbError};
+
+use super::grid_binding::{GridBinding, GridRole};
+
+/// The loaded grids of one frame, by role.
+#[derive(Debug, Clone)]
+pub struct FrameGrids {
+    pub file: CacheFile,
+    grids: BTreeMap<GridRole, SparseGrid>,
+}
+
+impl FrameGrids {
+    /// Loads the grids bound to `roles` (unbound roles are skipped; nothing else is read).
+    /// Rejects non-finite values in any grid and negative values in density and flame grids.
+    pub fn load(file: &CacheFile, binding: &GridBinding, roles: &[GridRole]) -> Result<Self, VdbError> {
+        let metas = vdb::list_grids(file)?;
+        let mut bound: Vec<(GridRole, String)> = Vec::new();
+        for &role in roles {
+            if let Some(name) = binding.resolve(file, &metas, role)? {
+                bound.push((role, name));
+            }
+        }
+        let names: Vec<String> = bound.iter().map(|(_, n)| n.clone()).collect();
+        let raws = vdb::read_float_grids(file, &names)?;
+        let mut grids = BTreeMap::new();
+        for ((role, name), raw) in bound.into_iter().zip(raws) {
+            if raw.non_finite_count > 0 {
+                return Err(VdbError::BadValues {
+                    file: file.clone(),
+                    grid: name,
+                    detail: format!("{} active voxels are NaN or infinite", raw.non_finite_count),
+                });
+            }
+            if matches!(role, GridRole::Density | GridRole::Flame) && raw.value_min < 0.0 {
+                return Err(VdbError::BadValues {
+                    file: file.clone(),
+                    grid: name,
+                    detail: format!("{} values must not be negative (minimum {})", role.as_str(), raw.value_min),
+                });
+            }
+            grids.insert(role, SparseGrid::from_raw(&raw));
+        }
+        Ok(FrameGrids { file: file.clone(), grids })
+    }
+
+    /// Wraps already built grids (tests, synthetic volumes).
+    pub fn from_grids(file: CacheFile, grids: impl IntoIterator<Item = (GridRole, SparseGrid)>) -> Self {
+        FrameGrids { file, grids: grids.into_iter().collect() }
+    }
+
+    pub fn get(&self, role: GridRole) -> Option<&SparseGrid> {
+        self.grids.get(&role)
+    }
+
+    pub fn density(&self) -> Option<&SparseGrid> {
+        self.get(GridRole::Density)
+    }
+
+    pub fn roles(&self) -> impl Iterator<Item = (GridRole, &SparseGrid)> {
+        self.grids.iter().map(|(r, g)| (*r, g))
+    }
+}

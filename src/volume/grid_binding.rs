@@ -1,0 +1,119 @@
+//! [`GridBinding`]: maps roles (density, temperature, flame) to grid names, by an alias table
+//! with explicit overrides.
+
+use serde::{Deserialize, Serialize};
+
+use crate::vdb::{CacheFile, GridMeta, VdbError};
+
+/// What a grid is used for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum GridRole {
+    /// Smoke density (extinction = density × scale).
+    Density,
+    /// A temperature-like grid mapped to Kelvin.
+    Temperature,
+    /// Burning-fuel / flame / emission-intensity grid.
+    Flame,
+}
+
+impl GridRole {
+    pub const ALL: [GridRole; 3] = [GridRole::Density, GridRole::Temperature, GridRole::Flame];
+
+    /// Grid names recognised for this role, in order of preference (matched case-insensitively).
+    pub fn aliases(self) -> &'static [&'static str] {
+        match self {
+            GridRole::Density => &["density", "smoke"],
+            GridRole::Temperature => &["temperature", "heat"],
+            GridRole::Flame => &["flame", "flames", "fire"],
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GridRole::Density => "density",
+            GridRole::Temperature => "temperature",
+            GridRole::Flame => "flame",
+        }
+    }
+}
+
+/// Which grid plays each role. `None` (the default) picks by the alias table; `Some(name)`
+/// names the grid explicitly (an error if the file lacks it); `Some("")` leaves the role unbound.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridBinding {
+    pub density: Option<String>,
+    pub temperature: Option<String>,
+    pub flame: Option<String>,
+}
+
+impl GridBinding {
+    fn explicit(&self, role: GridRole) -> Option<&str> {
+        match role {
+            GridRole::Density => self.density.as_deref(),
+            GridRole::Temperature => self.temperature.as_deref(),
+            GridRole::Flame => self.flame.as_deref(),
+        }
+    }
+
+    /// The grid name bound to `role` in a file with these grids, or `None` if unbound.
+    pub fn resolve(&self, file: &CacheFile, grids: &[GridMeta], role: GridRole) -> Result<Option<String>, VdbError> {
+        match self.explicit(role) {
+            Some("") => Ok(None),
+            Some(name) => {
+                if grids.iter().any(|g| g.name == name) {
+                    Ok(Some(name.to_string()))
+                } else {
+                    Err(VdbError::GridMissing {
+                        file: file.clone(),
+                        grid: name.to_string(),
+                        available: grids.iter().map(|g| g.name.as_str()).collect::<Vec<_>>().join(", "),
+                    })
+                }
+            }
+            None => Ok(role.aliases().iter().find_map(|alias| {
+                grids
+                    .iter()
+                    .find(|g| g.value_type == "float" && g.name.eq_ignore_ascii_case(alias))
+                    .map(|g| g.name.clone())
+            })),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn meta(name: &str, ty: &str) -> GridMeta {
+        GridMeta {
+            name: name.into(),
+            value_type: ty.into(),
+            grid_class: "fog volume".into(),
+            file_voxel_count: 0,
+            voxel_size: [1.0; 3],
+            index_min: [0; 3],
+            index_max: [0; 3],
+            world_min: [0.0; 3],
+            world_max: [0.0; 3],
+            is_linear: true,
+            saved_as_half: false,
+        }
+    }
+
+    #[test]
+    fn aliases_and_overrides() {
+        let f = CacheFile::new("x.vdb");
+        let grids = vec![meta("Smoke", "float"), meta("heat", "float"), meta("fire", "vec3s"), meta("flames", "float")];
+        let auto = GridBinding::default();
+        assert_eq!(auto.resolve(&f, &grids, GridRole::Density).unwrap().as_deref(), Some("Smoke"));
+        assert_eq!(auto.resolve(&f, &grids, GridRole::Temperature).unwrap().as_deref(), Some("heat"));
+        // `fire` is not float, so the next alias wins.
+        assert_eq!(auto.resolve(&f, &grids, GridRole::Flame).unwrap().as_deref(), Some("flames"));
+        let b = GridBinding { density: Some("heat".into()), temperature: Some(String::new()), flame: Some("nope".into()) };
+        assert_eq!(b.resolve(&f, &grids, GridRole::Density).unwrap().as_deref(), Some("heat"));
+        assert_eq!(b.resolve(&f, &grids, GridRole::Temperature).unwrap(), None);
+        let err = b.resolve(&f, &grids, GridRole::Flame).unwrap_err().to_string();
+        assert!(err.contains("'nope'") && err.contains("x.vdb"), "{err}");
+    }
+}
