@@ -353,10 +353,11 @@ mod tests {
     fn grid_with(voxels: &[(IVec3, f32)]) -> SparseGrid {
         let mut blocks: std::collections::BTreeMap<[i32; 3], Vec<f32>> = Default::default();
         for &(c, v) in voxels {
-            let b = blocks.entry((c >> 3).to_array()).or_insert_with(|| vec![0.0; BLOCK_VOXELS]);
+            let c: IVec3 = c;
+            let b = blocks.entry((c >> 3i32).to_array()).or_insert_with(|| vec![0.0; BLOCK_VOXELS]);
             b[local_index(c)] = v;
         }
-        let blocks = blocks.into_iter().map(|(b, v)| (IVec3::from_array(b) * 8, v)).collect();
+        let blocks: Vec<(IVec3, Vec<f32>)> = blocks.into_iter().map(|(b, v)| (IVec3::from_array(b) * 8, v)).collect();
         SparseGrid::from_blocks("g", 0.0, GridTransform::uniform(0.5), blocks)
     }
 

@@ -1,0 +1,38 @@
+//! `pyrolight info`: table and JSON output, exit codes.
+
+mod common;
+
+use std::process::Command;
+
+fn pyrolight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+}
+
+#[test]
+fn info_json_lists_every_grid_with_stats() {
+    let out = pyrolight().args(["info", "--json"]).arg(common::bundled_frame()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["density", "flame", "shadow", "temperature", "velocity"]);
+    let flame = &rows[1];
+    assert_eq!(flame["active_voxels"], 39961);
+    assert_eq!(flame["frame"], 16);
+    assert!(flame["max"].as_f64().unwrap() > 0.5 && flame["min"].as_f64().unwrap() > 0.0);
+    assert!(rows[4]["mean"].is_null(), "no statistics for vector grids");
+}
+
+#[test]
+fn info_exit_codes() {
+    let out = pyrolight().args(["info", "/no/such/file.0001.vdb"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/no/such/file.0001.vdb (frame 1)") && err.contains("not found"), "{err}");
+    let out = pyrolight().args(["info", "--bogus"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = pyrolight().args(["info"]).arg(common::bundled_frame()).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("temperature") && text.contains("60443"), "{text}");
+}
