@@ -27,6 +27,8 @@ pub enum Error {
     Scene { path: String, detail: String },
     #[error("cannot write {path}: {detail}")]
     Output { path: String, detail: String },
+    #[error("{0}")]
+    Usage(String),
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -38,6 +40,7 @@ impl Error {
             Error::Vdb(_) => exit_code::INPUT,
             Error::Scene { .. } => exit_code::SCENE,
             Error::Output { .. } => exit_code::OUTPUT,
+            Error::Usage(_) => exit_code::USAGE,
             Error::Internal(_) => exit_code::INTERNAL,
         }
     }

@@ -5,6 +5,9 @@
 //! frame) → … → `cli` (commands).
 
 pub mod cli;
+pub mod emission;
+pub mod lgh;
+pub mod lights;
 pub mod error;
 pub mod grid;
 pub mod vdb;

@@ -2,6 +2,7 @@
 //! printed and the exit code; the work itself lives in the library modules.
 
 mod info;
+mod lights;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +19,8 @@ pub struct Cli {
 pub enum Command {
     /// Show the grids of one or more VDB files (one row per grid).
     Info(info::InfoArgs),
+    /// Show what a cache turns into: the lights of each hierarchy level.
+    Lights(lights::LightsArgs),
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -32,6 +35,7 @@ pub fn main() -> i32 {
     };
     let result: Result<(), Error> = match cli.command {
         Command::Info(args) => info::run(&args),
+        Command::Lights(args) => lights::run(&args),
     };
     match result {
         Ok(()) => exit_code::OK,

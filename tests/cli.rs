@@ -36,3 +36,22 @@ fn info_exit_codes() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("temperature") && text.contains("60443"), "{text}");
 }
+
+#[test]
+fn lights_json_reports_every_level() {
+    let out = pyrolight().args(["lights", "--json", "--alpha", "1.5"]).arg(common::bundled_frame()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let levels = r["levels"].as_array().unwrap();
+    assert!(levels.len() >= 4);
+    let t0 = levels[0]["total_intensity"][0].as_f64().unwrap();
+    for (l, lv) in levels.iter().enumerate() {
+        assert_eq!(lv["level"], l);
+        let h = lv["spacing"].as_f64().unwrap();
+        assert!((lv["radius"].as_f64().unwrap() - 1.5 * h).abs() < 1e-6);
+        assert!((lv["total_intensity"][0].as_f64().unwrap() / t0 - 1.0).abs() < 1e-5);
+        assert!(lv["memory_bytes"].as_u64().unwrap() > 0);
+    }
+    let out = pyrolight().args(["lights", "--blackbody", "nope"]).arg(common::bundled_frame()).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

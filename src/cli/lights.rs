@@ -1,0 +1,105 @@
+//! `pyrolight lights FILE.vdb [--alpha A] [--json]`: what a cache turns into — per hierarchy
+//! level its spacing, query radius, light count, total RGB intensity, memory and build time.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use glam::Vec3;
+use serde::Serialize;
+
+use crate::emission::{BlackbodyMode, EmissionModel, EmissionSettings};
+use crate::error::Error;
+use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
+use crate::lights::emissive_lights;
+use crate::vdb::CacheFile;
+use crate::volume::{FrameGrids, GridBinding};
+
+#[derive(Args, Debug)]
+pub struct LightsArgs {
+    /// The VDB cache.
+    pub file: PathBuf,
+    /// Accuracy knob α (r_ℓ = α·h_ℓ), reported as each level's query radius.
+    #[arg(long, default_value_t = 2.0)]
+    pub alpha: f32,
+    /// Fix the top level ℓmax (default: from the emissive extent).
+    #[arg(long)]
+    pub top_level: Option<usize>,
+    /// Blackbody mode: planck, cycles or normalized.
+    #[arg(long, default_value = "cycles")]
+    pub blackbody: String,
+    /// Emission intensity multiplier.
+    #[arg(long, default_value_t = 1.0)]
+    pub intensity: f32,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Report {
+    file: String,
+    frame: Option<i64>,
+    alpha: f32,
+    load_seconds: f64,
+    lights_seconds: f64,
+    hierarchy_seconds: f64,
+    levels: Vec<LevelRow>,
+}
+
+#[derive(Serialize)]
+struct LevelRow {
+    #[serde(flatten)]
+    stats: LevelStats,
+    radius: f32,
+}
+
+pub fn run(args: &LightsArgs) -> Result<(), Error> {
+    let blackbody: BlackbodyMode = serde_json::from_value(serde_json::Value::String(args.blackbody.clone()))
+        .map_err(|_| Error::Usage(format!("--blackbody: expected planck, cycles or normalized, got '{}'", args.blackbody)))?;
+    let settings = EmissionSettings { blackbody, intensity: args.intensity, ..Default::default() };
+    let file = CacheFile::new(&args.file);
+    let t = Instant::now();
+    let grids = FrameGrids::load(&file, &GridBinding::default(), &settings.roles())?;
+    let load_seconds = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
+    let lights = emissive_lights(&model);
+    let h0 = model.source().map_or(1.0, |s| s.transform().voxel_size().max_element());
+    let lights_seconds = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let hs = HierarchySettings { top_level: args.top_level, luminance: settings.color_space.luminance_weights(), ..Default::default() };
+    let lgh = LightHierarchy::build(lights, h0, &hs);
+    let hierarchy_seconds = t.elapsed().as_secs_f64();
+    let params = QueryParams { alpha: args.alpha, l_min: 0 };
+    let report = Report {
+        file: file.path.display().to_string(),
+        frame: file.frame,
+        alpha: params.alpha,
+        load_seconds,
+        lights_seconds,
+        hierarchy_seconds,
+        levels: lgh.stats().iter().map(|s| LevelRow { radius: params.alpha * s.spacing, stats: s.clone() }).collect(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
+        return Ok(());
+    }
+    println!("{file}: α = {}, load {:.1} ms, lights {:.1} ms, hierarchy {:.1} ms", params.alpha, load_seconds * 1e3, lights_seconds * 1e3, hierarchy_seconds * 1e3);
+    println!("  {:>5} {:>9} {:>9} {:>9}  {:<36} {:>10} {:>9}", "level", "spacing", "radius", "lights", "total intensity (RGB, W/sr)", "memory KB", "build ms");
+    for r in &report.levels {
+        let s = &r.stats;
+        let ti = s.total_intensity;
+        println!(
+            "  {:>5} {:>9.5} {:>9.5} {:>9}  {:<36} {:>10.1} {:>9.2}",
+            s.level,
+            s.spacing,
+            r.radius,
+            s.lights,
+            format!("({:.4e}, {:.4e}, {:.4e})", ti[0], ti[1], ti[2]),
+            s.memory_bytes as f64 / 1024.0,
+            s.build_seconds * 1e3
+        );
+    }
+    Ok(())
+}

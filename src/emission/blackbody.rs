@@ -1,0 +1,278 @@
+//! Blackbody colour and radiance (`../shared/design/lgh.md` §6). Pure functions plus a table
+//! over Kelvin built once. Units: Planck radiance in W·m⁻²·sr⁻¹·m⁻¹; integrated "XYZ" with the
+//! unscaled CIE 1931 2° functions (Y in W·m⁻²·sr⁻¹ weighted by ȳ).
+
+use glam::{Mat3, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Stefan–Boltzmann constant (W·m⁻²·K⁻⁴), as Cycles uses it.
+pub const STEFAN_BOLTZMANN: f64 = 5.670373e-8;
+/// Cycles' Principled Volume blackbody scale: σ · 1e-6 / π (radiance per K⁴ per unit length).
+pub const CYCLES_SCALE: f64 = STEFAN_BOLTZMANN * 1e-6 / std::f64::consts::PI;
+/// Below this temperature nothing is emitted (the visible output of a 500 K body is < 1e-9 of
+/// a 1500 K one's).
+pub const T_MIN_KELVIN: f32 = 500.0;
+const T_MAX_KELVIN: f32 = 40_000.0;
+const TABLE_STEP: f32 = 10.0;
+
+const PLANCK_H: f64 = 6.626_070_15e-34;
+const LIGHT_C: f64 = 2.997_924_58e8;
+const BOLTZMANN_K: f64 = 1.380_649e-23;
+
+/// Planck's law: spectral radiance of a blackbody, W·m⁻²·sr⁻¹ per metre of wavelength.
+pub fn planck_radiance(lambda_m: f64, kelvin: f64) -> f64 {
+    let a = 2.0 * PLANCK_H * LIGHT_C * LIGHT_C / lambda_m.powi(5);
+    let x = PLANCK_H * LIGHT_C / (lambda_m * BOLTZMANN_K * kelvin);
+    a / x.exp_m1()
+}
+
+/// CIE 1931 2° colour-matching functions at `lambda_nm`, by the multi-lobe Gaussian fit of
+/// Wyman, Sloan & Shirley (JCGT 2(2), 2013).
+pub fn cie_xyz_bar(lambda_nm: f64) -> [f64; 3] {
+    let g = |mu: f64, s1: f64, s2: f64| {
+        let t = (lambda_nm - mu) / if lambda_nm < mu { s1 } else { s2 };
+        (-0.5 * t * t).exp()
+    };
+    [
+        1.056 * g(599.8, 37.9, 31.0) + 0.362 * g(442.0, 16.0, 26.7) - 0.065 * g(501.1, 20.4, 26.2),
+        0.821 * g(568.8, 46.9, 40.5) + 0.286 * g(530.9, 16.3, 31.1),
+        1.217 * g(437.0, 11.8, 36.0) + 0.681 * g(459.0, 26.0, 13.8),
+    ]
+}
+
+/// XYZ of a blackbody: Planck's law integrated against the CIE functions, 360–830 nm, 1 nm.
+pub fn planck_xyz(kelvin: f64) -> [f64; 3] {
+    planck_xyz_with(&cie_table(), kelvin)
+}
+
+fn cie_table() -> Vec<(f64, [f64; 3])> {
+    (360..=830).map(|nm| (nm as f64, cie_xyz_bar(nm as f64))).collect()
+}
+
+fn planck_xyz_with(cie: &[(f64, [f64; 3])], kelvin: f64) -> [f64; 3] {
+    let mut xyz = [0.0; 3];
+    for &(l, c) in cie {
+        let b = planck_radiance(l * 1e-9, kelvin) * 1e-9; // per nm
+        for k in 0..3 {
+            xyz[k] += b * c[k];
+        }
+    }
+    xyz
+}
+
+/// The Planckian locus chromaticity by the cubic fit of Kim et al. (2002), 1667–25000 K: an
+/// independent check of [`planck_xyz`].
+pub fn planckian_locus_xy(t: f64) -> (f64, f64) {
+    let x = if t <= 4000.0 {
+        -0.2661239e9 / t.powi(3) - 0.2343589e6 / t.powi(2) + 0.8776956e3 / t + 0.179910
+    } else {
+        -3.0258469e9 / t.powi(3) + 2.1070379e6 / t.powi(2) + 0.2226347e3 / t + 0.240390
+    };
+    let y = if t <= 2222.0 {
+        -1.1063814 * x.powi(3) - 1.34811020 * x.powi(2) + 2.18555832 * x - 0.20219683
+    } else if t <= 4000.0 {
+        -0.9549476 * x.powi(3) - 1.37418593 * x.powi(2) + 2.09137015 * x - 0.16748867
+    } else {
+        3.0817580 * x.powi(3) - 5.87338670 * x.powi(2) + 3.75112997 * x - 0.37001483
+    };
+    (x, y)
+}
+
+/// The linear RGB working space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorSpace {
+    /// Rec.709 / sRGB primaries, D65 white.
+    #[default]
+    Rec709,
+    /// ACEScg (AP1 primaries, D60 white; Bradford adaptation from D65).
+    Acescg,
+}
+
+impl ColorSpace {
+    /// XYZ (D65) → linear RGB matrix.
+    pub fn from_xyz(self) -> Mat3 {
+        let rows = match self {
+            ColorSpace::Rec709 => [
+                [3.240_454_2, -1.537_138_5, -0.498_531_4],
+                [-0.969_266_0, 1.876_010_8, 0.041_556_0],
+                [0.055_643_4, -0.204_025_9, 1.057_225_2],
+            ],
+            ColorSpace::Acescg => [
+                [1.641_023_4, -0.324_803_3, -0.236_424_7],
+                [-0.663_662_9, 1.615_331_6, 0.016_756_3],
+                [0.011_721_9, -0.008_284_4, 0.988_394_9],
+            ],
+        };
+        Mat3::from_cols_array_2d(&rows).transpose()
+    }
+
+    /// Luminance weights (the Y row of RGB → XYZ).
+    pub fn luminance_weights(self) -> Vec3 {
+        match self {
+            ColorSpace::Rec709 => Vec3::new(0.2126, 0.7152, 0.0722),
+            ColorSpace::Acescg => Vec3::new(0.272_228_7, 0.674_081_8, 0.053_689_5),
+        }
+    }
+
+    /// The (x, y) chromaticities of the primaries and white (EXR `chromaticities`).
+    pub fn chromaticities(self) -> [[f32; 2]; 4] {
+        match self {
+            ColorSpace::Rec709 => [[0.64, 0.33], [0.30, 0.60], [0.15, 0.06], [0.3127, 0.3290]],
+            ColorSpace::Acescg => [[0.713, 0.293], [0.165, 0.830], [0.128, 0.044], [0.32168, 0.33767]],
+        }
+    }
+}
+
+/// XYZ → linear RGB with the documented gamut handling: negative components (saturated reds
+/// below ~1900 K fall just outside Rec.709) are clamped to zero and the colour is rescaled to
+/// keep its luminance. The result is finite and non-negative.
+pub fn xyz_to_linear(xyz: [f64; 3], space: ColorSpace) -> Vec3 {
+    let v = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
+    let rgb = space.from_xyz() * v;
+    let clamped = rgb.max(Vec3::ZERO);
+    let w = space.luminance_weights();
+    let (y, yc) = (w.dot(rgb), w.dot(clamped));
+    if yc > 0.0 && y > 0.0 {
+        clamped * (y / yc)
+    } else {
+        Vec3::ZERO
+    }
+}
+
+/// How Kelvin becomes radiance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BlackbodyMode {
+    /// Physical Planck radiance (W·m⁻²·sr⁻¹, ȳ-weighted) in linear RGB.
+    Planck,
+    /// Blender Cycles' Principled Volume: 5.670373e-8 · 1e-6/π · T⁴ × unit-luminance colour.
+    #[default]
+    Cycles,
+    /// Unit-luminance blackbody colour (Arnold/USD style); scale with the intensity setting.
+    Normalized,
+}
+
+/// Blackbody radiance by table: unit-luminance colour and ln(luminance) every 10 K.
+#[derive(Debug, Clone)]
+pub struct Blackbody {
+    mode: BlackbodyMode,
+    colour: Vec<Vec3>,
+    ln_luminance: Vec<f32>,
+}
+
+impl Blackbody {
+    pub fn new(mode: BlackbodyMode, space: ColorSpace) -> Self {
+        let n = ((T_MAX_KELVIN - T_MIN_KELVIN) / TABLE_STEP) as usize + 1;
+        let w = space.luminance_weights();
+        let cie = cie_table();
+        let entries: Vec<(Vec3, f32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let t = (T_MIN_KELVIN + i as f32 * TABLE_STEP) as f64;
+                let xyz = planck_xyz_with(&cie, t);
+                let rgb = xyz_to_linear(xyz, space);
+                (rgb / w.dot(rgb), xyz[1].ln() as f32)
+            })
+            .collect();
+        let (colour, ln_luminance) = entries.into_iter().unzip();
+        Blackbody { mode, colour, ln_luminance }
+    }
+
+    pub fn mode(&self) -> BlackbodyMode {
+        self.mode
+    }
+
+    /// Linear RGB radiance (per unit length for the emission coefficient) at `kelvin`; zero
+    /// below [`T_MIN_KELVIN`], the colour held at 40 000 K above it.
+    #[inline]
+    pub fn radiance(&self, kelvin: f32) -> Vec3 {
+        if !(kelvin >= T_MIN_KELVIN) {
+            return Vec3::ZERO;
+        }
+        let u = ((kelvin.min(T_MAX_KELVIN) - T_MIN_KELVIN) / TABLE_STEP).min((self.colour.len() - 1) as f32);
+        let i = (u as usize).min(self.colour.len() - 2);
+        let f = u - i as f32;
+        let c = self.colour[i].lerp(self.colour[i + 1], f);
+        match self.mode {
+            BlackbodyMode::Normalized => c,
+            BlackbodyMode::Cycles => c * (CYCLES_SCALE * (kelvin as f64).powi(4)) as f32,
+            BlackbodyMode::Planck => {
+                let ln_y = self.ln_luminance[i] + (self.ln_luminance[i + 1] - self.ln_luminance[i]) * f;
+                c * ln_y.exp()
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn xy(xyz: [f64; 3]) -> (f64, f64) {
+        let s = xyz[0] + xyz[1] + xyz[2];
+        (xyz[0] / s, xyz[1] / s)
+    }
+
+    #[test]
+    fn planck_6500k_lies_on_the_planckian_locus() {
+        // lgh.md §6 "physically based Planck radiance (CIE 1931 integrated)": 6500 K within 0.002.
+        let (x, y) = xy(planck_xyz(6500.0));
+        let (lx, ly) = planckian_locus_xy(6500.0);
+        assert!((x - lx).abs() < 0.002 && (y - ly).abs() < 0.002, "({x}, {y}) vs ({lx}, {ly})");
+        assert!((lx - 0.3135).abs() < 5e-4 && (ly - 0.3237).abs() < 5e-4);
+        for t in [2000.0, 3000.0, 10000.0] {
+            let (x, y) = xy(planck_xyz(t));
+            let (lx, ly) = planckian_locus_xy(t);
+            assert!((x - lx).abs() < 0.003 && (y - ly).abs() < 0.003, "{t} K: ({x}, {y}) vs ({lx}, {ly})");
+        }
+    }
+
+    #[test]
+    fn planck_integral_matches_stefan_boltzmann_scale() {
+        // Total radiance σT⁴/π; the visible ȳ-weighted part is a fixed fraction at a given T.
+        let t = 5800.0;
+        let total: f64 = (10..100_000).map(|nm| planck_radiance(nm as f64 * 1e-9, t) * 1e-9).sum();
+        let expect = STEFAN_BOLTZMANN * t.powi(4) / std::f64::consts::PI;
+        assert!((total / expect - 1.0).abs() < 1e-3, "{total} vs {expect}");
+    }
+
+    #[test]
+    fn cycles_3000k_luminance_is_1_462() {
+        // Cycles Principled Volume: σ · 1e-6/π · T⁴ with a unit-luminance colour.
+        let bb = Blackbody::new(BlackbodyMode::Cycles, ColorSpace::Rec709);
+        let y = ColorSpace::Rec709.luminance_weights().dot(bb.radiance(3000.0));
+        assert!((y / 1.462 - 1.0).abs() < 0.005, "{y}");
+        let n = Blackbody::new(BlackbodyMode::Normalized, ColorSpace::Acescg);
+        let yn = ColorSpace::Acescg.luminance_weights().dot(n.radiance(1800.0));
+        assert!((yn - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn colours_are_finite_non_negative_and_warm_to_cool() {
+        for mode in [BlackbodyMode::Planck, BlackbodyMode::Cycles, BlackbodyMode::Normalized] {
+            for space in [ColorSpace::Rec709, ColorSpace::Acescg] {
+                let bb = Blackbody::new(mode, space);
+                for t in [f32::NAN, -5.0, 0.0, 499.0, 500.0, 800.0, 1234.5, 1500.0, 3000.0, 6500.0, 39999.0, 1e6] {
+                    let c = bb.radiance(t);
+                    assert!(c.is_finite() && c.min_element() >= 0.0, "{mode:?} {space:?} {t}: {c}");
+                }
+                assert_eq!(bb.radiance(400.0), Vec3::ZERO);
+                let warm = bb.radiance(1500.0);
+                let cool = bb.radiance(12000.0);
+                assert!(warm.x / warm.z > cool.x / cool.z);
+            }
+        }
+    }
+
+    #[test]
+    fn planck_table_interpolates_the_integral() {
+        let bb = Blackbody::new(BlackbodyMode::Planck, ColorSpace::Rec709);
+        for t in [1234.5f32, 1777.0, 2999.9] {
+            let exact = xyz_to_linear(planck_xyz(t as f64), ColorSpace::Rec709);
+            let got = bb.radiance(t);
+            assert!(((got - exact).length() / exact.length()) < 2e-3, "{t}: {got} vs {exact}");
+        }
+    }
+}

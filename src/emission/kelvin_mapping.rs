@@ -1,0 +1,103 @@
+//! [`KelvinMapping`]: which grid gives the temperature and how its values become Kelvin.
+
+use serde::{Deserialize, Serialize};
+
+use crate::volume::GridRole;
+
+/// Grid value → Kelvin. Values that map to no emission give `None`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "mode", rename_all = "snake_case", deny_unknown_fields)]
+pub enum KelvinMapping {
+    /// `kelvin = value · scale + offset` on the chosen grid (`temperature` or `flame`).
+    Linear {
+        /// Grid role read: `temperature` (default) or `flame`.
+        #[serde(default = "default_linear_grid")]
+        grid: GridRoleName,
+        /// Kelvin per grid unit (default 1).
+        #[serde(default = "one")]
+        scale: f32,
+        /// Kelvin added (default 0).
+        #[serde(default)]
+        offset: f32,
+    },
+    /// Blender's fluid preset: T = 1000 K · (ignition + (max − ignition) · flame) where
+    /// flame > `threshold`, else no emission (defaults 1.5, 3.0, 0.01: Blender's).
+    BlenderFlame {
+        #[serde(default = "ignition")]
+        ignition: f32,
+        #[serde(default = "max_temp")]
+        max: f32,
+        #[serde(default = "threshold")]
+        threshold: f32,
+    },
+}
+
+/// The grid a linear mapping reads, as it is written in scene files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GridRoleName {
+    Temperature,
+    Flame,
+}
+
+fn default_linear_grid() -> GridRoleName {
+    GridRoleName::Temperature
+}
+fn one() -> f32 {
+    1.0
+}
+fn ignition() -> f32 {
+    1.5
+}
+fn max_temp() -> f32 {
+    3.0
+}
+fn threshold() -> f32 {
+    0.01
+}
+
+impl Default for KelvinMapping {
+    fn default() -> Self {
+        KelvinMapping::BlenderFlame { ignition: ignition(), max: max_temp(), threshold: threshold() }
+    }
+}
+
+impl KelvinMapping {
+    /// The grid whose values are mapped.
+    pub fn source(&self) -> GridRole {
+        match self {
+            KelvinMapping::Linear { grid: GridRoleName::Temperature, .. } => GridRole::Temperature,
+            KelvinMapping::Linear { grid: GridRoleName::Flame, .. } | KelvinMapping::BlenderFlame { .. } => GridRole::Flame,
+        }
+    }
+
+    /// Kelvin for a grid value, or `None` where nothing is emitted.
+    #[inline]
+    pub fn kelvin(&self, value: f32) -> Option<f32> {
+        match *self {
+            KelvinMapping::Linear { scale, offset, .. } => Some(value * scale + offset),
+            KelvinMapping::BlenderFlame { ignition, max, threshold } => {
+                (value > threshold).then(|| 1000.0 * (ignition + (max - ignition) * value))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blender_preset_and_linear() {
+        // ../shared/data/README.md: T = 1000 K · (1.5 + 1.5 · flame) where flame > 0.01.
+        let b = KelvinMapping::default();
+        assert_eq!(b.kelvin(0.005), None);
+        assert_eq!(b.kelvin(0.0), None);
+        assert!((b.kelvin(1.0).unwrap() - 3000.0).abs() < 1e-3);
+        assert!((b.kelvin(0.5).unwrap() - 2250.0).abs() < 1e-3);
+        assert_eq!(b.source(), GridRole::Flame);
+        let l = KelvinMapping::Linear { grid: GridRoleName::Temperature, scale: 500.0, offset: 300.0 };
+        assert_eq!(l.kelvin(2.0), Some(1300.0));
+        assert_eq!(l.source(), GridRole::Temperature);
+    }
+}

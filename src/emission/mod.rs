@@ -1,0 +1,14 @@
+//! Emission: temperature → Kelvin ([`KelvinMapping`]), Kelvin → linear RGB ([`Blackbody`],
+//! tabulated so the hot path never integrates), and the emission coefficient ε at a point or
+//! voxel ([`EmissionModel`]). Pure optics of the fire: knows nothing of lights or hierarchy.
+
+mod blackbody;
+mod emission_model;
+mod kelvin_mapping;
+
+pub use blackbody::{
+    cie_xyz_bar, planck_radiance, planck_xyz, planckian_locus_xy, xyz_to_linear, Blackbody, BlackbodyMode,
+    ColorSpace, CYCLES_SCALE, STEFAN_BOLTZMANN, T_MIN_KELVIN,
+};
+pub use emission_model::{EmissionModel, EmissionSettings};
+pub use kelvin_mapping::KelvinMapping;

@@ -1,0 +1,344 @@
+//! [`LightHierarchy`]: levels ℓ = 0…ℓmax of lights (lgh.md §2, Eq. 1) and the blended query
+//! (§3, Eq. 2–4).
+//!
+//! Level ℓ ≥ 1 is a grid of vertices with spacing h_ℓ = 2^ℓ·h0 on a fixed world frame (vertex
+//! k at `origin + k·h_ℓ`). Eq. 1 splats every level-0 light to the 8 vertices of its cell with
+//! trilinear weights; a vertex carries Σ w·I (its intensity), Σ w·Y·p and Σ w·Y (its
+//! luminance-weighted position). Because the trilinear hat of width 2h is exactly
+//! ½·hat_h(x+h) + hat_h(x) + ½·hat_h(x−h), the sums of level ℓ+1 are the [½, 1, ½]-filtered
+//! sums of level ℓ: each level is built from the one below at the cost of its vertices rather
+//! than of all lights, with the same result as splatting level 0 directly (tested against
+//! the direct splat).
+
+use std::time::Instant;
+
+use glam::{DVec3, IVec3, Vec3};
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
+
+use super::blend;
+use super::light_level::LightLevel;
+use crate::lights::{ball_falloff, ball_radius, PointLight};
+
+/// How the hierarchy is laid out (fixed for a shot for temporal stability).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HierarchySettings {
+    /// The top level ℓmax; `None` derives it from the lights' extent (the first level whose
+    /// grid spans at most 2 cells over it). Fix it for a whole shot.
+    pub top_level: Option<usize>,
+    /// Origin of the vertex grids (world units, default 0): a fixed frame, not fitted per frame.
+    pub origin: Vec3,
+    /// Luminance weights of the working colour space (for vertex positions).
+    pub luminance: Vec3,
+}
+
+impl Default for HierarchySettings {
+    fn default() -> Self {
+        HierarchySettings { top_level: None, origin: Vec3::ZERO, luminance: Vec3::new(0.2126, 0.7152, 0.0722) }
+    }
+}
+
+/// Query parameters: r_ℓ = α·h_ℓ; levels below `l_min` are not used and level `l_min` takes
+/// the Eq. 3 blend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QueryParams {
+    pub alpha: f32,
+    pub l_min: usize,
+}
+
+impl Default for QueryParams {
+    fn default() -> Self {
+        QueryParams { alpha: 2.0, l_min: 0 }
+    }
+}
+
+/// One light handed to a query callback.
+#[derive(Debug, Clone, Copy)]
+pub struct LightVisit<'a> {
+    pub level: usize,
+    /// Index of the light within its level.
+    pub index: usize,
+    pub light: &'a PointLight,
+    /// Blend weight B_ℓ(d).
+    pub weight: f32,
+    /// Fluence per unit intensity (1/d², or the ball rule for the first used level).
+    pub falloff: f32,
+    pub distance: f32,
+}
+
+/// What a level turned into (for `pyrolight lights`).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LevelStats {
+    pub level: usize,
+    pub spacing: f32,
+    pub lights: usize,
+    pub total_intensity: [f64; 3],
+    pub memory_bytes: usize,
+    pub build_seconds: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct LightHierarchy {
+    h0: f32,
+    levels: Vec<LightLevel>,
+    stats: Vec<LevelStats>,
+}
+
+/// Σ w·I, Σ w·Y·p, Σ w·Y of one vertex.
+#[derive(Debug, Clone, Copy, Default)]
+struct Acc {
+    i: DVec3,
+    yp: DVec3,
+    y: f64,
+}
+
+impl Acc {
+    fn add_scaled(&mut self, o: &Acc, w: f64) {
+        self.i += o.i * w;
+        self.yp += o.yp * w;
+        self.y += o.y * w;
+    }
+}
+
+type VertexSums = Vec<(IVec3, Acc)>;
+
+/// Lights per parallel chunk of the first splat (fixed, so sums do not depend on threads).
+const CHUNK: usize = 1 << 14;
+
+/// Trilinear weights of Eq. 1 for the cell of level spacing `h` containing `p`: the cell's
+/// lowest vertex and the 8 weights in (dx, dy, dz) = bits of the index order.
+#[inline]
+pub fn eq1_weights(p: Vec3, origin: Vec3, h: f32) -> (IVec3, [f32; 8]) {
+    let t = (p - origin) / h;
+    let k = t.floor();
+    let f = t - k;
+    let mut w = [0.0; 8];
+    for (n, wn) in w.iter_mut().enumerate() {
+        let wx = if n & 4 != 0 { f.x } else { 1.0 - f.x };
+        let wy = if n & 2 != 0 { f.y } else { 1.0 - f.y };
+        let wz = if n & 1 != 0 { f.z } else { 1.0 - f.z };
+        *wn = wx * wy * wz;
+    }
+    (k.as_ivec3(), w)
+}
+
+#[inline]
+fn corner(n: usize) -> IVec3 {
+    IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1)
+}
+
+fn sorted(map: FxHashMap<IVec3, Acc>) -> VertexSums {
+    let mut v: VertexSums = map.into_iter().collect();
+    v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
+    v
+}
+
+/// Eq. 1 splat of lights onto the vertices of spacing `h` (deterministic for any thread count).
+/// Lights are first gathered per cell (one hash look-up per light, the cell keeping the sums of
+/// its 8 corners), then cells are scattered to their vertices.
+fn splat_lights(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> VertexSums {
+    let parts: Vec<Vec<(IVec3, [Acc; 8])>> = lights
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut cells: FxHashMap<IVec3, [Acc; 8]> = FxHashMap::default();
+            for l in chunk {
+                let (k, w) = eq1_weights(l.position, origin, h);
+                let i = l.intensity.as_dvec3();
+                let y = lum.dot(l.intensity) as f64;
+                let one = Acc { i, yp: l.position.as_dvec3() * y, y };
+                let cell = cells.entry(k).or_default();
+                for (acc, &wn) in cell.iter_mut().zip(w.iter()) {
+                    acc.add_scaled(&one, wn as f64);
+                }
+            }
+            let mut v: Vec<_> = cells.into_iter().collect();
+            v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
+            v
+        })
+        .collect();
+    let mut total: FxHashMap<IVec3, Acc> = FxHashMap::default();
+    // Merge in chunk order, each chunk's cells in key order: a fixed summation order.
+    for part in parts {
+        for (k, corners) in part {
+            for (n, a) in corners.iter().enumerate() {
+                if a.y != 0.0 || a.i != DVec3::ZERO {
+                    total.entry(k + corner(n)).or_default().add_scaled(a, 1.0);
+                }
+            }
+        }
+    }
+    sorted(total)
+}
+
+/// Level ℓ+1 sums from level ℓ sums: the [½, 1, ½] refinement of the trilinear hat.
+fn coarsen(fine: &VertexSums) -> VertexSums {
+    let mut m: FxHashMap<IVec3, Acc> = FxHashMap::default();
+    m.reserve(fine.len() / 4 + 8);
+    for (k, a) in fine {
+        let split = |c: i32| -> [(i32, f64); 2] {
+            if c.rem_euclid(2) == 0 {
+                [(c.div_euclid(2), 1.0), (0, 0.0)]
+            } else {
+                [(c.div_euclid(2), 0.5), (c.div_euclid(2) + 1, 0.5)]
+            }
+        };
+        for (x, wx) in split(k.x) {
+            for (y, wy) in split(k.y) {
+                for (z, wz) in split(k.z) {
+                    let w = wx * wy * wz;
+                    if w > 0.0 {
+                        m.entry(IVec3::new(x, y, z)).or_default().add_scaled(a, w);
+                    }
+                }
+            }
+        }
+    }
+    sorted(m)
+}
+
+/// Vertex sums → lights: intensity Σ w·I at the luminance-weighted centre (the vertex itself
+/// where the luminance is zero). Empty vertices make no light.
+fn lights_of(sums: &VertexSums, origin: Vec3, h: f32) -> Vec<PointLight> {
+    sums.iter()
+        .filter(|(_, a)| a.i.max_element() > 0.0)
+        .map(|(k, a)| {
+            let position = if a.y > 0.0 { (a.yp / a.y).as_vec3() } else { origin + k.as_vec3() * h };
+            PointLight { position, intensity: a.i.as_vec3() }
+        })
+        .collect()
+}
+
+impl LightHierarchy {
+    /// Builds levels 0…ℓmax from the level-0 lights (voxel size `h0`).
+    pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
+        let top = settings.top_level.unwrap_or_else(|| Self::natural_top_level(&level0, h0));
+        let sum = |ls: &[PointLight]| ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array();
+        let t0 = Instant::now();
+        let mut levels = Vec::with_capacity(top + 1);
+        let mut stats = Vec::with_capacity(top + 1);
+        let total0 = sum(&level0);
+        let l0 = LightLevel::new(0, h0, level0);
+        stats.push(LevelStats {
+            level: 0,
+            spacing: h0,
+            lights: l0.lights().len(),
+            total_intensity: total0,
+            memory_bytes: l0.memory_bytes(),
+            build_seconds: t0.elapsed().as_secs_f64(),
+        });
+        let mut sums: VertexSums = Vec::new();
+        for level in 1..=top {
+            let t = Instant::now();
+            let h = h0 * (1u64 << level) as f32;
+            sums = if level == 1 {
+                splat_lights(l0.lights(), settings.origin, h, settings.luminance)
+            } else {
+                coarsen(&sums)
+            };
+            let lights = lights_of(&sums, settings.origin, h);
+            let total = sum(&lights);
+            let lv = LightLevel::new(level, h, lights);
+            stats.push(LevelStats {
+                level,
+                spacing: h,
+                lights: lv.lights().len(),
+                total_intensity: total,
+                memory_bytes: lv.memory_bytes(),
+                build_seconds: t.elapsed().as_secs_f64(),
+            });
+            levels.push(lv);
+        }
+        levels.insert(0, l0);
+        LightHierarchy { h0, levels, stats }
+    }
+
+    /// The first level whose grid spans at most 2 cells over the lights' extent.
+    pub fn natural_top_level(lights: &[PointLight], h0: f32) -> usize {
+        if lights.len() < 2 {
+            return 0;
+        }
+        let (lo, hi) = lights
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), l| (lo.min(l.position), hi.max(l.position)));
+        let extent = (hi - lo).max_element() + h0;
+        let mut level = 0;
+        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < 30 {
+            level += 1;
+        }
+        level
+    }
+
+    /// Level-ℓ lights by the direct Eq. 1 splat of level 0 (the definition; used to check the
+    /// cascaded build).
+    pub fn direct_level(level0: &[PointLight], level: usize, h0: f32, settings: &HierarchySettings) -> Vec<PointLight> {
+        let h = h0 * (1u64 << level) as f32;
+        lights_of(&splat_lights(level0, settings.origin, h, settings.luminance), settings.origin, h)
+    }
+
+    pub fn h0(&self) -> f32 {
+        self.h0
+    }
+    pub fn top_level(&self) -> usize {
+        self.levels.len() - 1
+    }
+    pub fn levels(&self) -> &[LightLevel] {
+        &self.levels
+    }
+    pub fn stats(&self) -> &[LevelStats] {
+        &self.stats
+    }
+    pub fn memory_bytes(&self) -> usize {
+        self.levels.iter().map(LightLevel::memory_bytes).sum()
+    }
+
+    /// Hands every light that contributes at `x` with its blend weight to `f` (Eq. 2–4), in a
+    /// fixed order. Visits only lights within 2·r_ℓ below the top level.
+    #[inline]
+    pub fn query(&self, params: &QueryParams, x: Vec3, mut f: impl FnMut(LightVisit<'_>)) {
+        let top = self.top_level();
+        let first = params.l_min.min(top);
+        for level in first..=top {
+            let lv = &self.levels[level];
+            let h = lv.spacing();
+            let r = params.alpha * h;
+            let (lo, hi) = blend::support(level, first, top, r);
+            let radius = ball_radius(h);
+            lv.for_each_in_shell(x, lo, hi, |index, light, d2| {
+                let d = d2.sqrt();
+                let weight = blend::weight(level, first, top, d, r);
+                if weight > 0.0 {
+                    let falloff = if level == first { ball_falloff(d, radius) } else { 1.0 / d2 };
+                    f(LightVisit { level, index, light, weight, falloff, distance: d });
+                }
+            });
+        }
+    }
+
+    /// Unshadowed illumination Σ B·I·falloff at `x` (fluence, per RGB channel).
+    pub fn illumination(&self, params: &QueryParams, x: Vec3) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        self.query(params, x, |v| sum += v.light.intensity * (v.weight * v.falloff));
+        sum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eq1_weights_sum_to_one_and_reproduce_the_point() {
+        // lgh.md §2 Eq. 1: Σ_i w_ij = 1 and Σ_i w_ij q_i = p_j (trilinear).
+        let origin = Vec3::new(0.3, -0.2, 0.0);
+        for n in 0..1000 {
+            let p = Vec3::new((n as f32 * 0.7371).sin() * 3.0, (n as f32 * 1.313).cos() * 2.0, n as f32 * 0.013 - 5.0);
+            let h = 0.125 * (1 << (n % 5)) as f32;
+            let (k, w) = eq1_weights(p, origin, h);
+            let s: f32 = w.iter().sum();
+            assert!((s - 1.0).abs() < 1e-5, "{s}");
+            let q: Vec3 = (0..8).map(|c| (origin + (k + corner(c)).as_vec3() * h) * w[c]).sum();
+            assert!((q - p).length() < 1e-4 * (1.0 + p.length()), "{q} vs {p}");
+            assert!(w.iter().all(|&x| (0.0..=1.0).contains(&x)));
+        }
+    }
+}

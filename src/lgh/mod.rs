@@ -1,0 +1,14 @@
+//! The Lighting Grid Hierarchy (`../shared/design/lgh.md` §2–3): levels of lights built from
+//! the level-0 lights by the trilinear splat of Eq. 1 ([`LightHierarchy`]), the distance blend
+//! of Eq. 2–4 ([`blend`]), the per-point query that hands each light and its weight to a
+//! callback, and its brute-force twin ([`BruteForce`]). Knows nothing of shadows or phase
+//! functions: they plug into the query's callback.
+
+pub mod blend;
+mod brute_force;
+mod hierarchy;
+mod light_level;
+
+pub use brute_force::BruteForce;
+pub use hierarchy::{HierarchySettings, LevelStats, LightHierarchy, LightVisit, QueryParams};
+pub use light_level::LightLevel;
