@@ -8,6 +8,8 @@ pub mod cli;
 pub mod emission;
 pub mod lgh;
 pub mod lights;
+pub mod medium;
+pub mod shadow;
 pub mod error;
 pub mod grid;
 pub mod vdb;

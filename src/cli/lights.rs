@@ -1,5 +1,6 @@
 //! `pyrolight lights FILE.vdb [--alpha A] [--json]`: what a cache turns into — per hierarchy
-//! level its spacing, query radius, light count, total RGB intensity, memory and build time.
+//! level its spacing, query radius, light count, total RGB intensity, memory and build time;
+//! with `--shadows`, each level's filtered density and shadow-map memory and precompute time.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -12,6 +13,9 @@ use crate::emission::{BlackbodyMode, EmissionModel, EmissionSettings};
 use crate::error::Error;
 use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
 use crate::lights::emissive_lights;
+use crate::medium::{Medium, MediumSettings};
+use crate::shadow::{ShadowLevelStats, ShadowSettings, ShadowedLighting};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::vdb::CacheFile;
 use crate::volume::{FrameGrids, GridBinding};
 
@@ -31,6 +35,15 @@ pub struct LightsArgs {
     /// Emission intensity multiplier.
     #[arg(long, default_value_t = 1.0)]
     pub intensity: f32,
+    /// Also build the shadows (filtered densities and shadow maps) and report them per level.
+    #[arg(long)]
+    pub shadows: bool,
+    /// Density multiplier (σt = density × scale), for --shadows.
+    #[arg(long, default_value_t = 1.0)]
+    pub density_scale: f32,
+    /// First level with precomputed shadow maps (finer levels march on the fly).
+    #[arg(long)]
+    pub map_from_level: Option<usize>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -45,6 +58,16 @@ struct Report {
     lights_seconds: f64,
     hierarchy_seconds: f64,
     levels: Vec<LevelRow>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shadows: Option<ShadowReport>,
+}
+
+#[derive(Serialize)]
+struct ShadowReport {
+    density_scale: f32,
+    seconds: f64,
+    memory_bytes: usize,
+    levels: Vec<ShadowLevelStats>,
 }
 
 #[derive(Serialize)]
@@ -60,7 +83,11 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let settings = EmissionSettings { blackbody, intensity: args.intensity, ..Default::default() };
     let file = CacheFile::new(&args.file);
     let t = Instant::now();
-    let grids = FrameGrids::load(&file, &GridBinding::default(), &settings.roles())?;
+    let mut roles = settings.roles();
+    if args.shadows {
+        roles.push(crate::volume::GridRole::Density);
+    }
+    let grids = FrameGrids::load(&file, &GridBinding::default(), &roles)?;
     let load_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
@@ -72,6 +99,30 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let lgh = LightHierarchy::build(lights, h0, &hs);
     let hierarchy_seconds = t.elapsed().as_secs_f64();
     let params = QueryParams { alpha: args.alpha, l_min: 0 };
+    let shadows = if args.shadows {
+        let mut ss = ShadowSettings::default();
+        if let Some(l) = args.map_from_level {
+            ss.map_from_level = l;
+        }
+        let medium = Medium::new(grids.density(), MediumSettings { density_scale: args.density_scale, ..Default::default() });
+        let t = Instant::now();
+        let step = AtomicUsize::new(0);
+        let progress = |done: usize, total: usize| {
+            let tenth = done * 10 / total.max(1);
+            if step.fetch_max(tenth, Ordering::Relaxed) < tenth && !args.json {
+                eprintln!("shadow maps: {done}/{total}");
+            }
+        };
+        let sl = ShadowedLighting::build(&lgh, &medium, params, ss, &progress);
+        Some(ShadowReport {
+            density_scale: args.density_scale,
+            seconds: t.elapsed().as_secs_f64(),
+            memory_bytes: sl.memory_bytes(),
+            levels: sl.stats().to_vec(),
+        })
+    } else {
+        None
+    };
     let report = Report {
         file: file.path.display().to_string(),
         frame: file.frame,
@@ -80,6 +131,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         lights_seconds,
         hierarchy_seconds,
         levels: lgh.stats().iter().map(|s| LevelRow { radius: params.alpha * s.spacing, stats: s.clone() }).collect(),
+        shadows,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
@@ -100,6 +152,25 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
             s.memory_bytes as f64 / 1024.0,
             s.build_seconds * 1e3
         );
+    }
+    if let Some(sh) = &report.shadows {
+        println!(
+            "shadows (density ×{}): {:.1} ms, {:.1} MiB",
+            sh.density_scale,
+            sh.seconds * 1e3,
+            sh.memory_bytes as f64 / (1024.0 * 1024.0)
+        );
+        println!("  {:>5} {:>7} {:>18} {:>15} {:>15}", "level", "method", "filtered ρ_ℓ KB", "shadow maps KB", "precompute ms");
+        for s in &sh.levels {
+            println!(
+                "  {:>5} {:>7} {:>18.1} {:>15.1} {:>15.2}",
+                s.level,
+                s.method,
+                s.filtered_density_bytes as f64 / 1024.0,
+                s.shadow_map_bytes as f64 / 1024.0,
+                s.precompute_seconds * 1e3
+            );
+        }
     }
     Ok(())
 }

@@ -68,6 +68,10 @@ pub struct SparseGrid {
     voxel_min: IVec3,
     voxel_max: IVec3,
     active_voxels: u64,
+    /// Over the block bounds grown by one block: does any block within one block (27-
+    /// neighbourhood) hold a non-background value? If not, every trilinear sample inside the
+    /// block is the background (empty-space skipping).
+    near_occupied: Vec<bool>,
 }
 
 impl SparseGrid {
@@ -141,7 +145,9 @@ impl SparseGrid {
             voxel_min: IVec3::MAX,
             voxel_max: IVec3::MIN,
             active_voxels,
+            near_occupied: Vec::new(),
         };
+        let mut occupied_blocks: Vec<IVec3> = Vec::new();
         for (b, src) in blocks {
             let slot = grid.table_slot(b).expect("block inside its own bounds");
             let origin = b * BLOCK_DIM;
@@ -149,13 +155,18 @@ impl SparseGrid {
                 BlockSource::Leaf(n) => {
                     let v = &leaf_values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS];
                     let mut max = f32::NEG_INFINITY;
+                    let mut any = false;
                     for (i, &x) in v.iter().enumerate() {
                         max = max.max(x);
                         if x != background {
+                            any = true;
                             let c = origin + local_coord(i);
                             grid.voxel_min = grid.voxel_min.min(c);
                             grid.voxel_max = grid.voxel_max.max(c);
                         }
+                    }
+                    if any {
+                        occupied_blocks.push(b);
                     }
                     grid.table[slot] = grid.dense_origins.len() as u32;
                     grid.dense_origins.push(origin);
@@ -166,13 +177,34 @@ impl SparseGrid {
                     grid.table[slot] = CONSTANT | grid.constants.len() as u32;
                     grid.constants.push(c);
                     if c != background {
+                        occupied_blocks.push(b);
                         grid.voxel_min = grid.voxel_min.min(origin);
                         grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(BLOCK_DIM - 1));
                     }
                 }
             }
         }
+        let nd = grid.block_dims + IVec3::splat(2);
+        grid.near_occupied = vec![false; (nd.x.max(0) * nd.y.max(0) * nd.z.max(0)) as usize];
+        for b in occupied_blocks {
+            for n in 0..27 {
+                let r = b - grid.block_min + IVec3::new(n / 9, (n / 3) % 3, n % 3);
+                grid.near_occupied[((r.x * nd.y + r.y) * nd.z + r.z) as usize] = true;
+            }
+        }
         grid
+    }
+
+    /// True when every trilinear sample inside block `block` is the background (no block
+    /// within one block holds anything else).
+    #[inline]
+    pub fn empty_near(&self, block: IVec3) -> bool {
+        let nd = self.block_dims + IVec3::splat(2);
+        let r = block - self.block_min + IVec3::ONE;
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(nd).any() {
+            return true;
+        }
+        !self.near_occupied[((r.x * nd.y + r.y) * nd.z + r.z) as usize]
     }
 
     #[inline]
@@ -333,6 +365,7 @@ impl SparseGrid {
             + self.dense_origins.len() * 12
             + self.dense_max.len() * 4
             + self.constants.len() * 4
+            + self.near_occupied.len()
     }
 
     /// Number of stored blocks (dense and constant).
@@ -374,6 +407,8 @@ mod tests {
         assert_eq!(g.voxel_bounds(), Some((IVec3::new(-1, 0, 0), IVec3::new(8, 3, 2))));
         assert_eq!(g.block_max(IVec3::new(1, 0, 0)), 4.0);
         assert_eq!(g.block_max(IVec3::new(5, 5, 5)), 0.0);
+        assert!(!g.empty_near(IVec3::new(2, 0, 0)) && !g.empty_near(IVec3::new(-2, 1, 1)));
+        assert!(g.empty_near(IVec3::new(3, 0, 0)) && g.empty_near(IVec3::new(0, -2, 0)) && g.empty_near(IVec3::splat(50)));
         let mut n = 0;
         g.for_each_voxel(|_, _| n += 1);
         assert_eq!(n, 3);

@@ -51,6 +51,16 @@ impl GridTransform {
         }
     }
 
+    /// The transform of a grid whose voxel j sits at this grid's index `factor · j`.
+    pub fn coarsened(&self, factor: f32) -> Self {
+        let m = self.world_from_index;
+        let world_from_index = DAffine3::from_mat3_translation(
+            (m.matrix3 * glam::Mat3A::from_diagonal(Vec3::splat(factor))).as_dmat3(),
+            Vec3::from(m.translation).as_dvec3(),
+        );
+        Self::from_daffine(world_from_index)
+    }
+
     pub fn world_from_index(&self, p: IndexPoint) -> Vec3 {
         self.world_from_index.transform_point3(p.0)
     }

@@ -1,0 +1,123 @@
+//! [`Medium`]: σt, σs, σa and the phase function of a frame, and exact transmittance.
+
+use glam::{IVec3, Vec3};
+use serde::{Deserialize, Serialize};
+
+use crate::grid::{SparseGrid, BLOCK_DIM};
+
+/// Optical settings of the volume (scene file `[volume]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MediumSettings {
+    /// σt = density × `density_scale` (per world unit; default 1, Blender's "Density").
+    pub density_scale: f32,
+    /// Single-scattering albedo σs/σt per RGB channel (default 0.5 grey, Blender's default).
+    pub albedo: [f32; 3],
+    /// Henyey–Greenstein asymmetry g in (−1, 1) (default 0: isotropic).
+    pub g: f32,
+}
+
+impl Default for MediumSettings {
+    fn default() -> Self {
+        MediumSettings { density_scale: 1.0, albedo: [0.5; 3], g: 0.0 }
+    }
+}
+
+impl MediumSettings {
+    /// σa per unit density: scale × (1 − albedo).
+    pub fn sigma_a_per_density(&self) -> Vec3 {
+        self.density_scale * (Vec3::ONE - Vec3::from_array(self.albedo))
+    }
+}
+
+/// The medium of one frame. Borrows the density grid; `Sync`.
+#[derive(Debug, Clone, Copy)]
+pub struct Medium<'a> {
+    density: Option<&'a SparseGrid>,
+    pub settings: MediumSettings,
+    /// Exact-march step in voxels (default 0.5).
+    pub step_voxels: f32,
+}
+
+impl<'a> Medium<'a> {
+    pub fn new(density: Option<&'a SparseGrid>, settings: MediumSettings) -> Self {
+        Medium { density, settings, step_voxels: 0.5 }
+    }
+
+    pub fn density(&self) -> Option<&'a SparseGrid> {
+        self.density
+    }
+
+    /// Voxel size of the density grid (its largest edge), or 1 without density.
+    pub fn voxel_size(&self) -> f32 {
+        self.density.map_or(1.0, |d| d.transform().voxel_size().max_element())
+    }
+
+    /// σt at a world point.
+    #[inline]
+    pub fn sigma_t(&self, x: Vec3) -> f32 {
+        self.density.map_or(0.0, |d| d.sample_world(x) * self.settings.density_scale)
+    }
+
+    pub fn albedo(&self) -> Vec3 {
+        Vec3::from_array(self.settings.albedo)
+    }
+
+    /// Exact optical depth ∫σt from `a` to `b`: midpoint rule with a step of at most
+    /// `step_voxels` voxels, skipping blocks whose trilinear samples are all zero (the skipped
+    /// samples are exactly zero, so the sum equals the plain march).
+    pub fn optical_depth(&self, a: Vec3, b: Vec3) -> f32 {
+        let Some(grid) = self.density else { return 0.0 };
+        let len = (b - a).length();
+        if len <= 0.0 {
+            return 0.0;
+        }
+        let t = grid.transform();
+        let step = self.step_voxels * t.voxel_size().min_element();
+        let n = (len / step).ceil().max(1.0) as usize;
+        let dt = len / n as f32;
+        let ia = t.index_from_world(a).0;
+        let ib = t.index_from_world(b).0;
+        let dir = (ib - ia) / len; // index units per world unit
+        let mut sum = 0.0f32;
+        let mut k = 0usize;
+        while k < n {
+            let s = (k as f32 + 0.5) * dt;
+            let p = ia + dir * s;
+            let block = (p + Vec3::splat(0.5)).floor().as_ivec3() >> 3;
+            if grid.empty_near(block) {
+                // Jump to the first sample past this block.
+                let exit = block_exit(p, dir, block);
+                let next = ((s + exit) / dt - 0.5).ceil().max(k as f32 + 1.0);
+                k = next as usize;
+                continue;
+            }
+            sum += grid.sample_index(crate::grid::IndexPoint(p));
+            k += 1;
+        }
+        sum * dt * self.settings.density_scale
+    }
+
+    /// Exact transmittance exp(−∫σt) from `a` to `b`.
+    #[inline]
+    pub fn transmittance(&self, a: Vec3, b: Vec3) -> f32 {
+        (-self.optical_depth(a, b)).exp()
+    }
+}
+
+/// Distance (in the ray's parameter) from index-space point `p` along `dir` to the exit of
+/// `block`'s voxel-index box (voxel i covers [i − ½, i + ½]).
+#[inline]
+fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
+    let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
+    let hi = lo + Vec3::splat(BLOCK_DIM as f32);
+    let mut t = f32::INFINITY;
+    for k in 0..3 {
+        if dir[k] > 0.0 {
+            t = t.min((hi[k] - p[k]) / dir[k]);
+        } else if dir[k] < 0.0 {
+            t = t.min((lo[k] - p[k]) / dir[k]);
+        }
+    }
+    t.max(0.0)
+}

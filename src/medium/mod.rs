@@ -1,0 +1,10 @@
+//! The participating medium of a frame (`../shared/design/lgh.md` §0): extinction, scattering
+//! and phase from the density grid and the optics settings ([`Medium`]), and the exact
+//! ray-marched transmittance every shadow approximation is measured against. Knows nothing of
+//! lights.
+
+mod medium;
+mod phase;
+
+pub use medium::{Medium, MediumSettings};
+pub use phase::henyey_greenstein;

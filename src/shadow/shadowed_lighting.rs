@@ -1,0 +1,200 @@
+//! [`ShadowedLighting`]: the hierarchy query with every light's transmittance V_ℓ (lgh.md §3–4):
+//! cube shadow maps for the levels from `map_from_level` up (few lights, long ranges), the cone
+//! march through ρ(x, δ) below it (ranges of a few voxels, filter widths of a few voxels).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::cone_march::cone_optical_depth;
+use super::cube_shadow_map::CubeShadowMap;
+use super::filtered_density::{FilterResolution, FilteredDensity};
+use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams};
+use crate::medium::Medium;
+
+/// Shadow settings (scene file `[lighting.shadows]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ShadowSettings {
+    /// Levels ≥ this one use precomputed cube shadow maps; finer levels march on the fly
+    /// (default 3).
+    pub map_from_level: usize,
+    /// Texels per cube face edge (default 16).
+    pub map_resolution: usize,
+    /// Optical-depth samples along each map direction (default 48).
+    pub depth_samples: usize,
+    /// Shadow march step as a fraction of the filter width δ (default 0.5; shadow maps march
+    /// with δ = h0).
+    pub step_factor: f32,
+    /// Shadow maps: distance from the light, in units of h_ℓ, over which the filter width
+    /// shrinks from h_ℓ to h0 (default 1; 0 marches unfiltered density). Measured on the
+    /// thin-wall test and the res-128 frame: 0 leaks least but misses the cluster averaging
+    /// that dense smoke needs (×16 density: 12.6% mean error at α = 2); 2 leaks 3.6× through
+    /// a thin wall; 1 keeps leaks under 1.4× and ×16 errors at 4%.
+    pub map_narrowing: f32,
+    /// Storage of the filtered densities: `reduced` (default) or `full`.
+    pub filter_resolution: FilterResolution,
+    /// Disable shadows (transmittance 1) — for comparisons only.
+    pub enabled: bool,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            map_from_level: 3,
+            map_resolution: 16,
+            depth_samples: 48,
+            step_factor: 0.5,
+            map_narrowing: 1.0,
+            filter_resolution: FilterResolution::Reduced,
+            enabled: true,
+        }
+    }
+}
+
+/// Shadow data of one level (for `pyrolight lights --shadows`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ShadowLevelStats {
+    pub level: usize,
+    /// "map" (precomputed cube maps) or "march" (on the fly).
+    pub method: &'static str,
+    pub filtered_density_bytes: usize,
+    pub shadow_map_bytes: usize,
+    pub precompute_seconds: f64,
+}
+
+pub struct ShadowedLighting<'a> {
+    hierarchy: &'a LightHierarchy,
+    filtered: Option<FilteredDensity<'a>>,
+    density_scale: f32,
+    params: QueryParams,
+    settings: ShadowSettings,
+    maps: Vec<Vec<CubeShadowMap>>,
+    stats: Vec<ShadowLevelStats>,
+}
+
+impl<'a> ShadowedLighting<'a> {
+    /// Filters the density and precomputes the shadow maps (in parallel over lights;
+    /// `progress(done, total)` is called as maps complete).
+    pub fn build(
+        hierarchy: &'a LightHierarchy,
+        medium: &Medium<'a>,
+        params: QueryParams,
+        settings: ShadowSettings,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Self {
+        let top = hierarchy.top_level();
+        let density_scale = medium.settings.density_scale;
+        let filtered = medium
+            .density()
+            .filter(|_| settings.enabled)
+            .map(|d| FilteredDensity::build(d, top, settings.filter_resolution));
+        let mut maps: Vec<Vec<CubeShadowMap>> = vec![Vec::new(); top + 1];
+        let mut stats: Vec<ShadowLevelStats> = (0..=top)
+            .map(|level| ShadowLevelStats {
+                level,
+                method: if level >= settings.map_from_level { "map" } else { "march" },
+                filtered_density_bytes: filtered.as_ref().map_or(0, |f| if level == 0 { 0 } else { f.level_grid(level).memory_bytes() }),
+                shadow_map_bytes: 0,
+                precompute_seconds: filtered.as_ref().map_or(0.0, |f| if level == 0 { 0.0 } else { f.stats()[level - 1].build_seconds }),
+            })
+            .collect();
+        if let (Some(fd), Some(density)) = (&filtered, medium.density()) {
+            let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+            let total: usize = (settings.map_from_level..=top).map(|l| hierarchy.levels()[l].lights().len()).sum();
+            let done = AtomicUsize::new(0);
+            for level in settings.map_from_level..=top {
+                let t = Instant::now();
+                let lv = &hierarchy.levels()[level];
+                let h = lv.spacing();
+                let r = params.alpha * h;
+                let (_, support_hi) = blend::support(level, params.l_min.min(top), top, r);
+                let level_maps: Vec<CubeShadowMap> = lv
+                    .lights()
+                    .par_iter()
+                    .map(|light| {
+                        let far = farthest_corner(light.position, lo, hi);
+                        let range = support_hi.min(far).max(h);
+                        let m = CubeShadowMap::build(
+                            fd,
+                            density_scale,
+                            light.position,
+                            h,
+                            settings.map_narrowing,
+                            range,
+                            settings.map_resolution,
+                            settings.depth_samples,
+                            settings.step_factor,
+                        );
+                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress(n, total);
+                        m
+                    })
+                    .collect();
+                stats[level].shadow_map_bytes = level_maps.iter().map(CubeShadowMap::memory_bytes).sum();
+                stats[level].precompute_seconds += t.elapsed().as_secs_f64();
+                maps[level] = level_maps;
+            }
+        }
+        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats }
+    }
+
+    pub fn params(&self) -> &QueryParams {
+        &self.params
+    }
+    pub fn hierarchy(&self) -> &LightHierarchy {
+        self.hierarchy
+    }
+    pub fn stats(&self) -> &[ShadowLevelStats] {
+        &self.stats
+    }
+    pub fn filtered(&self) -> Option<&FilteredDensity<'a>> {
+        self.filtered.as_ref()
+    }
+    /// Bytes of filtered densities and shadow maps.
+    pub fn memory_bytes(&self) -> usize {
+        self.stats.iter().map(|s| s.filtered_density_bytes + s.shadow_map_bytes).sum()
+    }
+
+    /// Transmittance V_ℓ from a visited light to `x`.
+    #[inline]
+    pub fn transmittance(&self, visit: &LightVisit<'_>, x: Vec3) -> f32 {
+        let Some(fd) = &self.filtered else { return 1.0 };
+        let tau = match self.maps[visit.level].get(visit.index) {
+            Some(map) => map.optical_depth(x),
+            None => {
+                let h = self.hierarchy.levels()[visit.level].spacing();
+                cone_optical_depth(fd, self.density_scale, visit.light.position, x, h, self.settings.step_factor)
+            }
+        };
+        (-tau).exp()
+    }
+
+    /// Hands every contributing light, its blend weight and its transmittance to `f`.
+    #[inline]
+    pub fn query(&self, x: Vec3, mut f: impl FnMut(&LightVisit<'_>, f32)) {
+        self.hierarchy.query(&self.params, x, |v| {
+            let t = self.transmittance(&v, x);
+            f(&v, t)
+        });
+    }
+
+    /// Shadowed illumination Σ B·I·falloff·V at `x` (fluence per RGB channel).
+    pub fn illumination(&self, x: Vec3) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        self.query(x, |v, t| sum += v.light.intensity * (v.weight * v.falloff * t));
+        sum
+    }
+}
+
+fn farthest_corner(p: Vec3, lo: Vec3, hi: Vec3) -> f32 {
+    let far = Vec3::new(
+        if (p.x - lo.x).abs() > (hi.x - p.x).abs() { lo.x } else { hi.x },
+        if (p.y - lo.y).abs() > (hi.y - p.y).abs() { lo.y } else { hi.y },
+        if (p.z - lo.z).abs() > (hi.z - p.z).abs() { lo.z } else { hi.z },
+    );
+    (far - p).length()
+}
