@@ -3,6 +3,7 @@
 
 mod info;
 mod lights;
+mod render;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +22,8 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Show what a cache turns into: the lights of each hierarchy level.
     Lights(lights::LightsArgs),
+    /// Render one frame of a scene file to EXR and a PNG preview.
+    Render(render::RenderArgs),
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -36,6 +39,7 @@ pub fn main() -> i32 {
     let result: Result<(), Error> = match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Lights(args) => lights::run(&args),
+        Command::Render(args) => render::run(&args),
     };
     match result {
         Ok(()) => exit_code::OK,

@@ -207,6 +207,29 @@ impl SparseGrid {
         !self.near_occupied[((r.x * nd.y + r.y) * nd.z + r.z) as usize]
     }
 
+    /// If the block containing world point `p` is [`empty_near`](Self::empty_near), the
+    /// distance along the unit world direction `dir` to that block's exit; otherwise 0.
+    #[inline]
+    pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
+        let ip = self.transform.index_from_world(p).0;
+        let block = (ip + Vec3::splat(0.5)).floor().as_ivec3() >> 3;
+        if !self.empty_near(block) {
+            return 0.0;
+        }
+        let d = self.transform.index_direction(dir);
+        let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
+        let hi = lo + Vec3::splat(BLOCK_DIM as f32);
+        let mut t = f32::INFINITY;
+        for k in 0..3 {
+            if d[k] > 0.0 {
+                t = t.min((hi[k] - ip[k]) / d[k]);
+            } else if d[k] < 0.0 {
+                t = t.min((lo[k] - ip[k]) / d[k]);
+            }
+        }
+        t.max(0.0)
+    }
+
     #[inline]
     fn table_slot(&self, block: IVec3) -> Option<usize> {
         let r = block - self.block_min;

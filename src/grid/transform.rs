@@ -69,6 +69,12 @@ impl GridTransform {
         IndexPoint(self.index_from_world.transform_point3(p))
     }
 
+    /// A world direction (or displacement) in index units.
+    #[inline]
+    pub fn index_direction(&self, d: Vec3) -> Vec3 {
+        self.index_from_world.transform_vector3(d)
+    }
+
     /// World-space centre of voxel `ijk`.
     pub fn voxel_centre(&self, ijk: IVec3) -> Vec3 {
         self.world_from_index(IndexPoint(ijk.as_vec3()))

@@ -1,0 +1,94 @@
+//! The production EXR: one part with channels R, G, B, A (beauty, half by default), the AOVs
+//! `emission.{R,G,B}`, `scattering.{R,G,B}` (same precision) and `Z` (float, camera distance at
+//! which the transmittance falls below ½; +∞ where it never does), plus metadata attributes
+//! and `chromaticities`.
+
+use std::path::Path;
+
+use exr::meta::attribute::Chromaticities;
+use exr::prelude::{
+    f16, AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image, ImageAttributes, IntegerBounds, Layer,
+    LayerAttributes, LineOrder, SmallVec, Text, Vec2, WritableImage,
+};
+
+use super::write_atomically;
+use crate::error::Error;
+
+/// Compression by scene-file name.
+pub fn compression_by_name(name: &str) -> Option<Compression> {
+    Some(match name {
+        "none" => Compression::Uncompressed,
+        "rle" => Compression::RLE,
+        "zips" => Compression::ZIP1,
+        "zip" => Compression::ZIP16,
+        "piz" => Compression::PIZ,
+        "pxr24" => Compression::PXR24,
+        _ => return None,
+    })
+}
+
+/// What goes into the header besides the pixels.
+#[derive(Debug, Clone)]
+pub struct ExrMetadata {
+    /// (x, y) chromaticities of red, green, blue and white.
+    pub chromaticities: [[f32; 2]; 4],
+    pub pixel_aspect: f32,
+    /// Text attributes, written as `pyrolight/<key>`.
+    pub text: Vec<(String, String)>,
+}
+
+/// The planes of an image to write (row-major, top row first).
+pub struct ExrPlanes<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub beauty: &'a [[f32; 4]],
+    pub aovs: Option<(&'a [[f32; 3]], &'a [[f32; 3]], &'a [f32])>,
+}
+
+pub fn write_exr(
+    path: &Path,
+    planes: ExrPlanes<'_>,
+    half: bool,
+    compression: Compression,
+    meta: &ExrMetadata,
+) -> Result<(), Error> {
+    let n = planes.width * planes.height;
+    let plane = |name: &str, f: &dyn Fn(usize) -> f32| -> AnyChannel<FlatSamples> {
+        let samples = if half {
+            FlatSamples::F16((0..n).map(|i| f16::from_f32(f(i))).collect())
+        } else {
+            FlatSamples::F32((0..n).map(f).collect())
+        };
+        AnyChannel::new(name, samples)
+    };
+    let b = planes.beauty;
+    let mut channels: Vec<AnyChannel<FlatSamples>> = vec![
+        plane("R", &|i| b[i][0]),
+        plane("G", &|i| b[i][1]),
+        plane("B", &|i| b[i][2]),
+        plane("A", &|i| b[i][3]),
+    ];
+    if let Some((emission, scattering, depth)) = planes.aovs {
+        for (k, c) in ["R", "G", "B"].iter().enumerate() {
+            channels.push(plane(&format!("emission.{c}"), &|i| emission[i][k]));
+            channels.push(plane(&format!("scattering.{c}"), &|i| scattering[i][k]));
+        }
+        channels.push(AnyChannel::new("Z", FlatSamples::F32(depth.to_vec())));
+    }
+    let encoding = Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let layer = Layer::new((planes.width, planes.height), LayerAttributes::default(), encoding, AnyChannels::sort(SmallVec::from_vec(channels)));
+    let mut attributes = ImageAttributes::new(IntegerBounds::from_dimensions((planes.width, planes.height)));
+    attributes.pixel_aspect = meta.pixel_aspect;
+    let [r, g, bl, w] = meta.chromaticities;
+    attributes.chromaticities = Some(Chromaticities {
+        red: Vec2(r[0], r[1]),
+        green: Vec2(g[0], g[1]),
+        blue: Vec2(bl[0], bl[1]),
+        white: Vec2(w[0], w[1]),
+    });
+    for (k, v) in &meta.text {
+        attributes.other.insert(Text::from(format!("pyrolight/{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
+    }
+    let image = Image::new(attributes, layer);
+    write_atomically(path, |tmp| image.write().to_file(tmp).map_err(|e| e.to_string()))
+}

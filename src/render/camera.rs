@@ -1,0 +1,56 @@
+//! [`Camera`]: a pinhole camera from the scene's camera settings.
+
+use glam::Vec3;
+
+use crate::scene::CameraSettings;
+
+#[derive(Debug, Clone, Copy)]
+pub struct Camera {
+    pub origin: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// Half extents of the image plane at distance 1.
+    half_w: f32,
+    half_h: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    pub fn new(s: &CameraSettings) -> Self {
+        let origin = Vec3::from(s.position);
+        let forward = (Vec3::from(s.look_at) - origin).normalize();
+        let right = forward.cross(Vec3::from(s.up)).normalize();
+        let up = right.cross(forward);
+        let [width, height] = s.resolution;
+        let half_w = (s.horizontal_fov().to_radians() * 0.5).tan();
+        // A pixel is pixel_aspect times as wide as it is tall.
+        let half_h = half_w * height as f32 / (width as f32 * s.pixel_aspect);
+        Camera { origin, forward, right, up, half_w, half_h, width, height }
+    }
+
+    /// The unit direction through image position (px, py) in pixels (0,0 = top-left corner).
+    pub fn direction(&self, px: f32, py: f32) -> Vec3 {
+        let u = (px / self.width as f32) * 2.0 - 1.0;
+        let v = 1.0 - (py / self.height as f32) * 2.0;
+        (self.forward + self.right * (u * self.half_w) + self.up * (v * self.half_h)).normalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_ray_looks_at_the_target_and_fov_spans_the_width() {
+        let s = CameraSettings { resolution: [200, 100], fov: Some(90.0), ..Default::default() };
+        let c = Camera::new(&s);
+        let d = c.direction(100.0, 50.0);
+        let expect = (Vec3::from(s.look_at) - Vec3::from(s.position)).normalize();
+        assert!((d - expect).length() < 1e-6);
+        let left = c.direction(0.0, 50.0);
+        assert!((left.angle_between(d).to_degrees() - 45.0).abs() < 1e-3);
+        assert!(c.direction(100.0, 0.0).z > d.z, "top of the image is up (+Z)");
+    }
+}

@@ -1,0 +1,46 @@
+//! [`FrameImage`]: the rendered planes of a frame (row-major, top row first).
+
+use glam::Vec3;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameImage {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB (over the background) and alpha = 1 − transmittance.
+    pub beauty: Vec<[f32; 4]>,
+    /// Emission reaching the camera (AOV).
+    pub emission: Vec<[f32; 3]>,
+    /// Single scattering reaching the camera (AOV).
+    pub scattering: Vec<[f32; 3]>,
+    /// Distance at which the transmittance falls below ½ (+∞ where it never does).
+    pub depth: Vec<f32>,
+}
+
+impl FrameImage {
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = (width * height) as usize;
+        FrameImage {
+            width,
+            height,
+            beauty: vec![[0.0; 4]; n],
+            emission: vec![[0.0; 3]; n],
+            scattering: vec![[0.0; 3]; n],
+            depth: vec![f32::INFINITY; n],
+        }
+    }
+
+    pub fn rgb(&self) -> Vec<[f32; 3]> {
+        self.beauty.iter().map(|p| [p[0], p[1], p[2]]).collect()
+    }
+
+    /// Relative RMSE of the beauty RGB against a reference: sqrt(Σ|a − b|²) / sqrt(Σ|b|²).
+    pub fn relative_rmse(&self, reference: &FrameImage) -> f32 {
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for (a, b) in self.beauty.iter().zip(&reference.beauty) {
+            let (va, vb) = (Vec3::new(a[0], a[1], a[2]), Vec3::new(b[0], b[1], b[2]));
+            num += (va - vb).length_squared() as f64;
+            den += vb.length_squared() as f64;
+        }
+        (num / den.max(1e-30)).sqrt() as f32
+    }
+}

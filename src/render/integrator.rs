@@ -1,0 +1,147 @@
+//! [`Integrator`]: marches a camera ray through the medium, accumulating emission and single
+//! scattering σs·Ls with transmittance to the camera (lgh.md §0), skipping empty blocks.
+//! Within a step of length dt with constant coefficients the contribution is exact:
+//! T · (ε + σs·Ls) · (1 − e^(−σt·dt)) / σt.
+
+use glam::Vec3;
+
+use super::illumination_cache::IlluminationCache;
+use super::light_source::LightSource;
+use crate::emission::EmissionModel;
+use crate::medium::Medium;
+
+/// Where in-scattered light comes from during the march.
+#[derive(Clone, Copy)]
+pub enum Lighting<'a> {
+    /// Emission only.
+    None,
+    /// Queried at every march sample (placement a).
+    PerSample(LightSource<'a>),
+    /// Interpolated from the per-voxel cache (placement b).
+    Cache(&'a IlluminationCache),
+}
+
+/// What one camera ray returns.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RaySample {
+    pub radiance: Vec3,
+    pub alpha: f32,
+    pub emission: Vec3,
+    pub scattering: Vec3,
+    pub depth: f32,
+}
+
+pub struct Integrator<'a> {
+    pub medium: Medium<'a>,
+    pub emission: &'a EmissionModel<'a>,
+    pub lighting: Lighting<'a>,
+    /// March step (world units).
+    pub step: f32,
+    pub background: Vec3,
+    bounds: (Vec3, Vec3),
+}
+
+/// Rays stop once the transmittance falls below this (the rest is invisible in half floats).
+const T_CUTOFF: f32 = 1e-4;
+
+impl<'a> Integrator<'a> {
+    pub fn new(medium: Medium<'a>, emission: &'a EmissionModel<'a>, lighting: Lighting<'a>, step: f32, background: Vec3) -> Self {
+        let mut lo = Vec3::INFINITY;
+        let mut hi = Vec3::NEG_INFINITY;
+        for g in [medium.density(), emission.source()].into_iter().flatten() {
+            if let Some((a, b)) = g.world_bounds() {
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        Integrator { medium, emission, lighting, step, background, bounds: (lo, hi) }
+    }
+
+    /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.
+    fn clip(&self, o: Vec3, d: Vec3) -> Option<(f32, f32)> {
+        let (lo, hi) = self.bounds;
+        if lo.x > hi.x {
+            return None;
+        }
+        let inv = d.recip();
+        let a = (lo - o) * inv;
+        let b = (hi - o) * inv;
+        let t0 = a.min(b).max_element().max(0.0);
+        let t1 = a.max(b).min_element();
+        (t0 < t1).then_some((t0, t1))
+    }
+
+    /// Distance over which both the density and the emission are zero from `x` along `d`.
+    #[inline]
+    fn empty_run(&self, x: Vec3, d: Vec3) -> f32 {
+        let mut run = f32::INFINITY;
+        for g in [self.medium.density(), self.emission.source()].into_iter().flatten() {
+            run = run.min(g.empty_run(x, d));
+            if run == 0.0 {
+                return 0.0;
+            }
+        }
+        if run.is_finite() {
+            run
+        } else {
+            0.0
+        }
+    }
+
+    /// Marches the ray `o + t·d` (unit `d`); samples sit at t0 + (k + jitter)·step.
+    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32) -> RaySample {
+        let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
+        let Some((t0, t1)) = self.clip(o, d) else {
+            out.radiance = self.background;
+            return out;
+        };
+        let dt = self.step;
+        let g = self.medium.settings.g;
+        let albedo = self.medium.albedo();
+        let wo = -d;
+        let density = self.medium.density();
+        let mut transmittance = 1.0f32;
+        let mut k = 0.0f32;
+        loop {
+            let t = t0 + (k + jitter) * dt;
+            if t >= t1 || transmittance < T_CUTOFF {
+                break;
+            }
+            let x = o + d * t;
+            let run = self.empty_run(x, d);
+            if run > 0.0 {
+                // Skip to the first sample past the empty block(s).
+                k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
+                continue;
+            }
+            k += 1.0;
+            let idx = density.map(|g| g.transform().index_from_world(x));
+            let sigma_t = match (density, idx) {
+                (Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
+                _ => 0.0,
+            };
+            let e = self.emission.emission(x);
+            let sigma_s = albedo * sigma_t;
+            let ls = if sigma_s.max_element() > 0.0 {
+                match self.lighting {
+                    Lighting::None => Vec3::ZERO,
+                    Lighting::PerSample(src) => src.in_scattered(x, wo, g),
+                    Lighting::Cache(cache) => cache.in_scattered(idx.unwrap(), wo, g),
+                }
+            } else {
+                Vec3::ZERO
+            };
+            let w = if sigma_t > 1e-8 { (1.0 - (-sigma_t * dt).exp()) / sigma_t } else { dt };
+            let scatter = sigma_s * ls;
+            out.emission += transmittance * w * e;
+            out.scattering += transmittance * w * scatter;
+            transmittance *= (-sigma_t * dt).exp();
+            if transmittance < 0.5 && out.depth.is_infinite() {
+                out.depth = t;
+            }
+        }
+        out.radiance = out.emission + out.scattering + transmittance * self.background;
+        out.alpha = 1.0 - transmittance;
+        out
+    }
+}

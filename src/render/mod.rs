@@ -1,0 +1,20 @@
+//! Rendering a frame: the camera, the ray marcher with emission and single scattering, the two
+//! placements of lighting (per march sample, or the per-voxel illumination cache of lgh.md §9),
+//! the image buffers and the pipeline that turns a scene file into an image with per-stage
+//! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
+
+mod camera;
+mod frame_image;
+mod illumination_cache;
+mod integrator;
+mod light_source;
+mod pipeline;
+mod pixel_rng;
+
+pub use camera::Camera;
+pub use frame_image::FrameImage;
+pub use illumination_cache::IlluminationCache;
+pub use integrator::{Integrator, Lighting, RaySample};
+pub use light_source::LightSource;
+pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, StageTimings};
+pub use pixel_rng::PixelRng;

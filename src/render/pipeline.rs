@@ -1,0 +1,212 @@
+//! The frame pipeline: scene file → loaded grids → lights → hierarchy → filtered density and
+//! shadows → illumination → image, with the time of every stage.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::camera::Camera;
+use super::frame_image::FrameImage;
+use super::illumination_cache::IlluminationCache;
+use super::integrator::{Integrator, Lighting, RaySample};
+use super::light_source::LightSource;
+use super::pixel_rng::PixelRng;
+use crate::emission::EmissionModel;
+use crate::error::Error;
+use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
+use crate::lights::emissive_lights;
+use crate::medium::Medium;
+use crate::scene::{Method, Placement, SceneFile};
+use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
+use crate::vdb::CacheFile;
+use crate::volume::{FrameGrids, GridRole};
+
+/// Seconds per stage.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct StageTimings {
+    pub load: f64,
+    pub lights: f64,
+    pub hierarchy: f64,
+    pub filtered_density: f64,
+    pub shadows: f64,
+    pub illumination: f64,
+    pub render: f64,
+    pub write: f64,
+}
+
+impl StageTimings {
+    pub fn rows(&self) -> [(&'static str, f64); 8] {
+        [
+            ("load", self.load),
+            ("lights", self.lights),
+            ("hierarchy", self.hierarchy),
+            ("filtered density", self.filtered_density),
+            ("shadows", self.shadows),
+            ("illumination", self.illumination),
+            ("render", self.render),
+            ("write", self.write),
+        ]
+    }
+}
+
+/// A rendered frame and what it took.
+pub struct FrameRender {
+    pub image: FrameImage,
+    pub timings: StageTimings,
+    pub file: CacheFile,
+    pub lights: usize,
+    pub cache_voxels: usize,
+}
+
+/// Progress: `(stage, done, total)`.
+pub type Progress<'p> = &'p (dyn Fn(&str, usize, usize) + Sync);
+
+const TILE: u32 = 16;
+
+/// The grid roles a scene reads.
+fn roles(scene: &SceneFile) -> Vec<GridRole> {
+    let mut r = scene.volume.emission.roles();
+    r.push(GridRole::Density);
+    r.sort();
+    r.dedup();
+    r
+}
+
+/// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×
+/// samples per exact shadow ray, for the scene's placement.
+pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: usize) -> f64 {
+    let Some(density) = grids.density() else { return 0.0 };
+    let h = density.transform().voxel_size().max_element();
+    let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+    let diag = (hi - lo).length();
+    let steps_per_shadow_ray = (diag / 3.0) / (0.5 * h) * 0.5; // half of it skipped as empty
+    let points = match scene.lighting.placement {
+        Placement::Cache => density.active_voxels() as f64 * 1.5,
+        Placement::Sample => {
+            let [w, hgt] = scene.camera.resolution;
+            w as f64 * hgt as f64 * scene.render.spp as f64 * (diag / (scene.render.step * h)) as f64 * 0.3
+        }
+    };
+    points * lights as f64 * steps_per_shadow_ray as f64
+}
+
+/// Renders the frame a scene describes.
+pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
+    let mut timings = StageTimings::default();
+    let file = CacheFile::new(scene.volume_path());
+    let t = Instant::now();
+    let grids = FrameGrids::load(&file, &scene.volume.grids, &roles(scene))?;
+    timings.load = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let ms = scene.volume.medium();
+    let mut medium = Medium::new(grids.density(), ms);
+    medium.step_voxels = 0.5;
+    let model = EmissionModel::new(&scene.volume.emission, &grids, ms.sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let h0 = model.source().map_or(medium.voxel_size(), |s| s.transform().voxel_size().max_element());
+    timings.lights = t.elapsed().as_secs_f64();
+
+    let scattering = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0) && !lights.is_empty();
+    let params = QueryParams { alpha: scene.lighting.alpha, l_min: scene.lighting.l_min };
+    let hs = HierarchySettings {
+        top_level: scene.lighting.top_level,
+        luminance: scene.volume.emission.color_space.luminance_weights(),
+        ..Default::default()
+    };
+    let lgh_needed = scattering && scene.render.method == Method::Lgh;
+    let t = Instant::now();
+    let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));
+    timings.hierarchy = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let shadowed = hierarchy.as_ref().map(|h| {
+        ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress("shadows", d, n))
+    });
+    let shadow_seconds = t.elapsed().as_secs_f64();
+    if let Some(sl) = &shadowed {
+        timings.filtered_density = sl.filtered().map_or(0.0, |f| f.stats().iter().map(|s| s.build_seconds).sum());
+    }
+    timings.shadows = shadow_seconds - timings.filtered_density;
+
+    let twin = (scattering && scene.render.method == Method::Reference).then(|| ExactShadowedTwin::new(&lights, &medium, h0));
+    let source = match (&shadowed, &twin) {
+        (Some(sl), _) => Some(LightSource::Lgh(sl)),
+        (None, Some(tw)) => Some(LightSource::Reference(tw)),
+        _ => None,
+    };
+
+    let t = Instant::now();
+    let cache = match (source, scene.lighting.placement, grids.density()) {
+        (Some(src), Placement::Cache, Some(density)) => {
+            Some(IlluminationCache::build(density, &src, ms.g != 0.0, &|d, n| progress("illumination", d, n)))
+        }
+        _ => None,
+    };
+    timings.illumination = t.elapsed().as_secs_f64();
+    let lighting = match (&cache, source) {
+        (Some(c), _) => Lighting::Cache(c),
+        (None, Some(src)) => Lighting::PerSample(src),
+        _ => Lighting::None,
+    };
+
+    let t = Instant::now();
+    let step = scene.render.step * medium.voxel_size();
+    let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
+    let image = render_image(scene, &integrator, progress);
+    timings.render = t.elapsed().as_secs_f64();
+    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: cache.as_ref().map_or(0, |c| c.voxels()) })
+}
+
+/// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
+/// seeded generator, so the image does not depend on the number of threads.
+fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progress<'_>) -> FrameImage {
+    let camera = Camera::new(&scene.camera);
+    let (w, h) = (camera.width, camera.height);
+    let tiles_x = w.div_ceil(TILE);
+    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
+    let done = AtomicUsize::new(0);
+    let spp = scene.render.spp;
+    let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
+        .par_iter()
+        .map(|&(tx, ty)| {
+            let mut out = Vec::with_capacity((TILE * TILE) as usize);
+            for y in ty * TILE..((ty + 1) * TILE).min(h) {
+                for x in tx * TILE..((tx + 1) * TILE).min(w) {
+                    let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
+                    for s in 0..spp {
+                        let mut rng = PixelRng::new(scene.render.seed, x, y, s);
+                        let (jx, jy, jm) = (rng.next_f32(), rng.next_f32(), rng.next_f32());
+                        let d = camera.direction(x as f32 + jx, y as f32 + jy);
+                        let r = integrator.trace(camera.origin, d, jm);
+                        acc.radiance += r.radiance;
+                        acc.alpha += r.alpha;
+                        acc.emission += r.emission;
+                        acc.scattering += r.scattering;
+                        acc.depth = acc.depth.min(r.depth);
+                    }
+                    let inv = 1.0 / spp as f32;
+                    acc.radiance *= inv;
+                    acc.alpha *= inv;
+                    acc.emission *= inv;
+                    acc.scattering *= inv;
+                    out.push((x, y, acc));
+                }
+            }
+            progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
+            out
+        })
+        .collect();
+    let mut image = FrameImage::new(w, h);
+    for (x, y, s) in results.into_iter().flatten() {
+        let i = (y * w + x) as usize;
+        image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
+        image.emission[i] = s.emission.to_array();
+        image.scattering[i] = s.scattering.to_array();
+        image.depth[i] = s.depth;
+    }
+    image
+}

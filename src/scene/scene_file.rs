@@ -1,0 +1,407 @@
+//! [`SceneFile`]: every setting of a render, with units and defaults (documented in the README).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::emission::EmissionSettings;
+use crate::error::Error;
+use crate::medium::MediumSettings;
+use crate::shadow::ShadowSettings;
+use crate::volume::GridBinding;
+
+/// `[camera]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraSettings {
+    /// Eye position (world units). Default (2, −3.5, 1.5).
+    pub position: [f32; 3],
+    /// Point looked at (world units). Default (2, 2, 1.5).
+    pub look_at: [f32; 3],
+    /// Up direction. Default +Z.
+    pub up: [f32; 3],
+    /// Horizontal field of view (degrees). Default 40 unless `focal_length` is given.
+    pub fov: Option<f32>,
+    /// Focal length (mm); with `aperture` it sets the field of view.
+    pub focal_length: Option<f32>,
+    /// Horizontal film aperture (mm). Default 36.
+    pub aperture: f32,
+    /// Image size in pixels (width, height). Default 960 × 540.
+    pub resolution: [u32; 2],
+    /// Pixel width / pixel height. Default 1.
+    pub pixel_aspect: f32,
+}
+
+impl Default for CameraSettings {
+    fn default() -> Self {
+        CameraSettings {
+            position: [2.0, -3.5, 1.5],
+            look_at: [2.0, 2.0, 1.5],
+            up: [0.0, 0.0, 1.0],
+            fov: None,
+            focal_length: None,
+            aperture: 36.0,
+            resolution: [960, 540],
+            pixel_aspect: 1.0,
+        }
+    }
+}
+
+impl CameraSettings {
+    /// Horizontal field of view in degrees.
+    pub fn horizontal_fov(&self) -> f32 {
+        match (self.fov, self.focal_length) {
+            (Some(f), _) => f,
+            (None, Some(fl)) => (2.0 * (self.aperture / (2.0 * fl)).atan()).to_degrees(),
+            (None, None) => 40.0,
+        }
+    }
+}
+
+/// `[volume]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VolumeSettings {
+    /// The VDB cache (relative to the scene file). Required.
+    pub path: String,
+    /// Which grid plays which role (`[volume.grids]`: density, temperature, flame).
+    pub grids: GridBinding,
+    /// σt = density × `density_scale` (per world unit). Default 1.
+    pub density_scale: f32,
+    /// Single-scattering albedo per RGB channel. Default 0.5 grey.
+    pub albedo: [f32; 3],
+    /// Henyey–Greenstein g. Default 0.
+    pub g: f32,
+    /// `[volume.emission]`.
+    pub emission: EmissionSettings,
+}
+
+impl Default for VolumeSettings {
+    fn default() -> Self {
+        let m = MediumSettings::default();
+        VolumeSettings {
+            path: String::new(),
+            grids: GridBinding::default(),
+            density_scale: m.density_scale,
+            albedo: m.albedo,
+            g: m.g,
+            emission: EmissionSettings::default(),
+        }
+    }
+}
+
+impl VolumeSettings {
+    pub fn medium(&self) -> MediumSettings {
+        MediumSettings { density_scale: self.density_scale, albedo: self.albedo, g: self.g }
+    }
+}
+
+/// Where in-scattered light is evaluated (lgh.md §9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Placement {
+    /// (b) Once per voxel of the medium, interpolated by the march (default).
+    #[default]
+    Cache,
+    /// (a) At every camera march sample.
+    Sample,
+}
+
+/// `[lighting]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LightingSettings {
+    /// Accuracy knob α ≥ 1 (r_ℓ = α·h_ℓ). Default 2.
+    pub alpha: f32,
+    /// First hierarchy level used. Default 0.
+    pub l_min: usize,
+    /// Top level ℓmax; default from the emissive extent. Fix it for a whole shot.
+    pub top_level: Option<usize>,
+    /// `cache` (default) or `sample`.
+    pub placement: Placement,
+    /// Single scattering on (default) or off (emission only).
+    pub scattering: bool,
+    /// `[lighting.shadows]`.
+    pub shadows: ShadowSettings,
+}
+
+impl Default for LightingSettings {
+    fn default() -> Self {
+        LightingSettings {
+            alpha: 2.0,
+            l_min: 0,
+            top_level: None,
+            placement: Placement::Cache,
+            scattering: true,
+            shadows: ShadowSettings::default(),
+        }
+    }
+}
+
+/// How lighting is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The Lighting Grid Hierarchy with shadows (default).
+    #[default]
+    Lgh,
+    /// Every level-0 light with exact transmittance (slow; the reference).
+    Reference,
+}
+
+/// `[render]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RenderSettings {
+    /// `lgh` (default) or `reference`.
+    pub method: Method,
+    /// Camera ray-march step (voxels of the density grid). Default 0.5.
+    pub step: f32,
+    /// Samples per pixel (jittered). Default 4.
+    pub spp: u32,
+    /// Seed of the per-pixel generators. Default 0.
+    pub seed: u64,
+    /// Background radiance (linear RGB) seen through the volume. Default black.
+    pub background: [f32; 3],
+    /// Worker threads; 0 = all cores. Default 0.
+    pub threads: usize,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings { method: Method::Lgh, step: 0.5, spp: 4, seed: 0, background: [0.0; 3], threads: 0 }
+    }
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSettings {
+    /// The EXR (relative to the scene file). Default `render.exr`.
+    pub path: String,
+    /// Write the AOV layers (emission, scattering, depth). Default true.
+    pub aovs: bool,
+    /// Half-float colour channels (default true); false writes 32-bit float. Depth is float.
+    pub half: bool,
+    /// `none`, `rle`, `zips`, `zip` (default), `piz` or `pxr24`.
+    pub compression: String,
+    /// PNG preview path; default the EXR's path with `.png`; "" writes none.
+    pub png: Option<String>,
+    /// Preview exposure in stops. Default 0.
+    pub exposure: f32,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            path: "render.exr".into(),
+            aovs: true,
+            half: true,
+            compression: "zip".into(),
+            png: None,
+            exposure: 0.0,
+        }
+    }
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneFile {
+    pub camera: CameraSettings,
+    pub volume: VolumeSettings,
+    pub lighting: LightingSettings,
+    pub render: RenderSettings,
+    pub output: OutputSettings,
+    /// Directory relative paths resolve against (the scene file's).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
+    Error::Scene { path: path.display().to_string(), detail: detail.to_string().trim_end().to_string() }
+}
+
+impl SceneFile {
+    /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
+    /// strings), then validates. Errors name the key, and the line for errors in the file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| scene_error(path, format!("cannot read: {e}")))?;
+        Self::parse(&text, path, overrides)
+    }
+
+    /// Parses scene text (`path` is used for messages and relative paths).
+    pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        // Deserialize the text itself first: its errors carry line and column.
+        toml::from_str::<SceneFile>(text).map_err(|e| scene_error(path, e))?;
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| scene_error(path, e))?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|e| scene_error(path, format!("--set {o}: {e}")))?;
+        }
+        let mut scene: SceneFile = SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
+        scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        scene.validate().map_err(|e| scene_error(path, e))?;
+        Ok(scene)
+    }
+
+    /// Resolves a path of the scene file against its directory.
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
+    }
+
+    pub fn volume_path(&self) -> PathBuf {
+        self.resolve(&self.volume.path)
+    }
+    pub fn output_path(&self) -> PathBuf {
+        self.resolve(&self.output.path)
+    }
+    /// The PNG preview path, if one is wanted.
+    pub fn png_path(&self) -> Option<PathBuf> {
+        match self.output.png.as_deref() {
+            Some("") => None,
+            Some(p) => Some(self.resolve(p)),
+            None => Some(self.output_path().with_extension("png")),
+        }
+    }
+
+    /// Checks values serde cannot: ranges and required keys. Names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let c = &self.camera;
+        let finite3 = |v: [f32; 3]| v.iter().all(|x| x.is_finite());
+        if self.volume.path.is_empty() {
+            return Err("volume.path: required (the VDB cache to render)".into());
+        }
+        if c.resolution[0] == 0 || c.resolution[1] == 0 || c.resolution[0] > 16384 || c.resolution[1] > 16384 {
+            return Err(format!("camera.resolution: {:?} must be 1…16384 on each axis", c.resolution));
+        }
+        let fov = c.horizontal_fov();
+        if !(fov > 0.0 && fov < 179.0) {
+            return Err(format!("camera.fov: {fov}° must be in (0, 179)"));
+        }
+        if !(c.pixel_aspect > 0.0) || !(c.aperture > 0.0) {
+            return Err("camera.pixel_aspect and camera.aperture must be positive".into());
+        }
+        if !finite3(c.position) || !finite3(c.look_at) || !finite3(c.up) {
+            return Err("camera.position, look_at and up must be finite".into());
+        }
+        let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
+        if fwd.length() == 0.0 || fwd.cross(glam::Vec3::from(c.up)).length() < 1e-6 * fwd.length() {
+            return Err("camera: look_at must differ from position and not lie along up".into());
+        }
+        let v = &self.volume;
+        if !(v.density_scale >= 0.0 && v.density_scale.is_finite()) {
+            return Err(format!("volume.density_scale: {} must be ≥ 0", v.density_scale));
+        }
+        if v.albedo.iter().any(|a| !(0.0..=1.0).contains(a)) {
+            return Err(format!("volume.albedo: {:?} must be within [0, 1]", v.albedo));
+        }
+        if !(v.g > -1.0 && v.g < 1.0) {
+            return Err(format!("volume.g: {} must be in (−1, 1)", v.g));
+        }
+        if !(v.emission.intensity >= 0.0 && v.emission.intensity.is_finite()) {
+            return Err("volume.emission.intensity must be ≥ 0".into());
+        }
+        let l = &self.lighting;
+        if !(l.alpha >= 1.0 && l.alpha.is_finite()) {
+            return Err(format!("lighting.alpha: {} must be ≥ 1", l.alpha));
+        }
+        let s = &l.shadows;
+        if s.map_resolution < 1 || s.depth_samples < 2 || !(s.step_factor > 0.0) || !(s.map_narrowing >= 0.0) {
+            return Err("lighting.shadows: map_resolution ≥ 1, depth_samples ≥ 2, step_factor > 0, map_narrowing ≥ 0".into());
+        }
+        let r = &self.render;
+        if !(r.step > 0.0 && r.step.is_finite()) {
+            return Err(format!("render.step: {} must be > 0 (voxels)", r.step));
+        }
+        if r.spp == 0 {
+            return Err("render.spp must be ≥ 1".into());
+        }
+        if !finite3(r.background) {
+            return Err("render.background must be finite".into());
+        }
+        if crate::output::compression_by_name(&self.output.compression).is_none() {
+            return Err(format!(
+                "output.compression: '{}' is not one of none, rle, zips, zip, piz, pxr24",
+                self.output.compression
+            ));
+        }
+        if self.output.path.is_empty() {
+            return Err("output.path: required".into());
+        }
+        Ok(())
+    }
+}
+
+/// Sets `a.b.c = value` in a TOML table; `value` is parsed as TOML, or taken as a string.
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
+    let (key, value) = assignment.split_once('=').ok_or("expected key=value")?;
+    let key = key.trim();
+    let value = value.trim();
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+        Ok(mut t) => t.remove("v").unwrap(),
+        Err(_) => toml::Value::String(value.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("bad key '{key}'"));
+    }
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry.as_table_mut().ok_or_else(|| format!("'{p}' is not a table"))?;
+    }
+    t.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[volume]\npath = \"x.vdb\"\n";
+
+    #[test]
+    fn defaults_overrides_and_paths() {
+        let s = SceneFile::parse(MINIMAL, Path::new("/shots/a/scene.toml"), &[]).unwrap();
+        assert_eq!(s.camera.resolution, [960, 540]);
+        assert_eq!(s.camera.horizontal_fov(), 40.0);
+        assert_eq!(s.volume_path(), PathBuf::from("/shots/a/x.vdb"));
+        assert_eq!(s.png_path(), Some(PathBuf::from("/shots/a/render.png")));
+        let o = vec![
+            "render.spp=16".to_string(),
+            "camera.resolution=[64, 48]".to_string(),
+            "output.path=/tmp/o.exr".to_string(),
+            "volume.emission.blackbody=planck".to_string(),
+            "lighting.shadows.map_from_level = 2".to_string(),
+        ];
+        let s = SceneFile::parse(MINIMAL, Path::new("scene.toml"), &o).unwrap();
+        assert_eq!(s.render.spp, 16);
+        assert_eq!(s.camera.resolution, [64, 48]);
+        assert_eq!(s.output_path(), PathBuf::from("/tmp/o.exr"));
+        assert_eq!(s.volume.emission.blackbody, crate::emission::BlackbodyMode::Planck);
+        assert_eq!(s.lighting.shadows.map_from_level, 2);
+        let fl = SceneFile::parse(&format!("{MINIMAL}[camera]\nfocal_length = 50\naperture = 36\n"), Path::new("s.toml"), &[]).unwrap();
+        assert!((fl.camera.horizontal_fov() - 39.6).abs() < 0.1);
+    }
+
+    #[test]
+    fn errors_name_the_key_and_line() {
+        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = 4\nsamples = 3\n"), Path::new("s.toml"), &[]).unwrap_err().to_string();
+        assert!(e.contains("samples") && e.contains("line 5"), "{e}");
+        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = \"many\"\n"), Path::new("s.toml"), &[]).unwrap_err().to_string();
+        assert!(e.contains("spp") || e.contains("line 4"), "{e}");
+        let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["render.spp=0".into()]).unwrap_err().to_string();
+        assert!(e.contains("render.spp"), "{e}");
+        let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["render.sp=2".into()]).unwrap_err().to_string();
+        assert!(e.contains("sp"), "{e}");
+        let e = SceneFile::parse("[volume]\n", Path::new("s.toml"), &[]).unwrap_err().to_string();
+        assert!(e.contains("volume.path"), "{e}");
+        let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["lighting.alpha=0.5".into()]).unwrap_err().to_string();
+        assert!(e.contains("lighting.alpha"), "{e}");
+    }
+}
