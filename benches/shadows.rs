@@ -38,7 +38,7 @@ fn main() {
     let mut report = String::from("# shadows benchmark (res-128 frame 16, 38 390 lights, 150 points in the density bounds)\n");
     let base = ShadowSettings::default();
     let configs: Vec<(&str, ShadowSettings)> = vec![
-        ("default (maps ≥3, 16², 48 depth, narrowing 1)", base),
+        ("default (maps ≥3, 16², 48 depth, narrowing 1, step 1 δ)", base),
         ("maps ≥1", ShadowSettings { map_from_level: 1, ..base }),
         ("maps ≥2", ShadowSettings { map_from_level: 2, ..base }),
         ("maps ≥4", ShadowSettings { map_from_level: 4, ..base }),
@@ -50,6 +50,7 @@ fn main() {
         ("narrowing 0 (unfiltered maps)", ShadowSettings { map_narrowing: 0.0, ..base }),
         ("narrowing 2", ShadowSettings { map_narrowing: 2.0, ..base }),
         ("step 0.25 δ", ShadowSettings { step_factor: 0.25, ..base }),
+        ("step 0.5 δ", ShadowSettings { step_factor: 0.5, ..base }),
         ("full-resolution ρ_ℓ", ShadowSettings { filter_resolution: FilterResolution::Full, ..base }),
         ("unshadowed", ShadowSettings { enabled: false, ..base }),
     ];

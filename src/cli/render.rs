@@ -41,7 +41,7 @@ pub struct RenderArgs {
     /// `cache` or `sample`.
     #[arg(long)]
     pub placement: Option<String>,
-    /// Print no progress.
+    /// Print no progress (timings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -182,7 +182,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         output::write_png(p, img.width, img.height, &img.rgb(), scene.output.exposure)?;
     }
     timings.write = t.elapsed().as_secs_f64();
-    if !quiet {
+    {
         eprintln!("wrote {}{}", exr_path.display(), png_path.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default());
         let total: f64 = timings.rows().iter().map(|r| r.1).sum();
         let line: Vec<String> = timings.rows().iter().map(|(n, s)| format!("{n} {:.2} s", s)).collect();

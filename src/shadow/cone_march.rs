@@ -4,6 +4,7 @@
 use glam::Vec3;
 
 use super::filtered_density::FilteredDensity;
+use crate::grid::IndexPoint;
 
 /// Filter width at distance `t` from the light on a shadow ray of length `d`:
 /// δ(t) = h0 + (h_ℓ − h0)·(1 − t/d).
@@ -20,7 +21,9 @@ pub fn cone_width(t: f32, d: f32, h_level: f32, h0: f32) -> f32 {
 
 /// Optical depth from `light` to `x` through the filtered density (times `density_scale`),
 /// midpoint rule with step `step_factor · δ`. The number of steps grows with the logarithm of
-/// h_ℓ/h0, so coarse lights far away cost a few tens of samples.
+/// h_ℓ/h0, so coarse lights far away cost a few tens of samples. Marches each level's grid in
+/// its own index space, and the filter width only shrinks along the ray, so the Eq. 7 level
+/// pair is found by stepping down, not by a logarithm per sample.
 pub fn cone_optical_depth(
     fd: &FilteredDensity,
     density_scale: f32,
@@ -36,13 +39,49 @@ pub fn cone_optical_depth(
     }
     let dir = v / d;
     let h0 = fd.h0();
+    let top = fd.top_level();
+    // Index-space ray of level l's grid: origin and direction per unit of t.
+    let ray = |l: usize| {
+        let t = fd.level_grid(l).transform();
+        (t.index_from_world(light).0, t.index_direction(dir))
+    };
+    if h_level <= h0 * 1.0001 {
+        // Level 0: δ = h0 all along.
+        let grid = fd.level_grid(0);
+        let (o, dv) = ray(0);
+        let n = (d / (step_factor * h0)).ceil().max(1.0) as usize;
+        let dt = d / n as f32;
+        let mut sum = 0.0;
+        for k in 0..n {
+            sum += grid.sample_index(IndexPoint(o + dv * ((k as f32 + 0.5) * dt)));
+        }
+        return sum * dt * density_scale;
+    }
+    // Current level pair (l, l+1) with h_l ≤ δ < h_l+1, starting from δ(0) = h_level.
+    let mut l = ((h_level / h0).log2().floor() as usize).min(top);
+    let mut lo = ray(l);
+    let mut hi = if l < top { Some(ray(l + 1)) } else { None };
     let mut t = 0.0f32;
     let mut sum = 0.0f32;
     while t < d {
         let delta = cone_width(t, d, h_level, h0);
         let dt = (step_factor * delta).min(d - t);
         let tm = t + 0.5 * dt;
-        sum += fd.density(light + dir * tm, cone_width(tm, d, h_level, h0)) * dt;
+        let dm = cone_width(tm, d, h_level, h0);
+        let mut hl = h0 * (1u64 << l) as f32;
+        while l > 0 && dm < hl {
+            l -= 1;
+            hl *= 0.5;
+            hi = Some(lo);
+            lo = ray(l);
+        }
+        let a = fd.level_grid(l).sample_index(IndexPoint(lo.0 + lo.1 * tm));
+        let f = ((dm - hl) / hl).min(1.0);
+        let rho = match hi {
+            Some(h) if f > 0.0 && l < top => a + (fd.level_grid(l + 1).sample_index(IndexPoint(h.0 + h.1 * tm)) - a) * f,
+            _ => a,
+        };
+        sum += rho * dt;
         t += dt;
     }
     sum * density_scale

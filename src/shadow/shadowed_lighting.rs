@@ -26,8 +26,9 @@ pub struct ShadowSettings {
     pub map_resolution: usize,
     /// Optical-depth samples along each map direction (default 48).
     pub depth_samples: usize,
-    /// Shadow march step as a fraction of the filter width δ (default 0.5; shadow maps march
-    /// with δ = h0).
+    /// Shadow march step as a fraction of the filter width δ (default 1: measured on the
+    /// res-128 frame, 0.25, 0.5 and 1 give the same error within 0.01%, and 1 is 1.5–2× faster
+    /// than 0.5).
     pub step_factor: f32,
     /// Shadow maps: distance from the light, in units of h_ℓ, over which the filter width
     /// shrinks from h_ℓ to h0 (default 1; 0 marches unfiltered density). Measured on the
@@ -47,7 +48,7 @@ impl Default for ShadowSettings {
             map_from_level: 3,
             map_resolution: 16,
             depth_samples: 48,
-            step_factor: 0.5,
+            step_factor: 1.0,
             map_narrowing: 1.0,
             filter_resolution: FilterResolution::Reduced,
             enabled: true,

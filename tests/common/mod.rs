@@ -30,3 +30,48 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Writes a small synthetic explosion (a density ball of radius 10 voxels with a flame core,
+/// voxel 0.05) to `path`: cheap enough for full renders in tests.
+pub fn write_small_explosion(path: &Path) {
+    use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
+    let mut density = Vec::new();
+    let mut flame = Vec::new();
+    for i in -12..=12 {
+        for j in -12..=12 {
+            for k in -12..=12 {
+                let r = ((i * i + j * j + k * k) as f32).sqrt();
+                let c = [i + 40, j + 40, k + 30];
+                if r <= 10.0 {
+                    let wobble = 1.0 + 0.3 * ((i as f32 * 0.7).sin() * (j as f32 * 0.5).cos());
+                    density.push((c, (0.8 * wobble * (1.0 - r / 11.0)).max(0.0)));
+                }
+                if r <= 6.0 {
+                    flame.push((c, 0.9 * (1.0 - r / 7.0)));
+                }
+            }
+        }
+    }
+    let grids = [
+        FixtureGrid { name: "density".into(), voxel_size: 0.05, voxels: density, ..Default::default() },
+        FixtureGrid { name: "flame".into(), voxel_size: 0.05, voxels: flame, ..Default::default() },
+    ];
+    write_fixture(&CacheFile::new(path), &grids).unwrap();
+}
+
+/// A scene around the small explosion (centre (2, 2, 1.5)), written beside the cache.
+pub fn small_scene(dir: &Path, extra: &str) -> PathBuf {
+    write_small_explosion(&dir.join("small.0007.vdb"));
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [48, 32]\n\n\
+             [volume]\npath = \"small.0007.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+             [render]\nspp = 2\n\n[output]\npath = \"out/small.exr\"\n{extra}"
+        ),
+    )
+    .unwrap();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    scene
+}

@@ -1,0 +1,200 @@
+//! Rendering a frame (issue: render): determinism, the emission closed form, LGH against the
+//! reference on a real frame, scene-file and output errors, and the EXR as OpenEXR sees it.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use pyrolight::render::{render_frame, FrameImage};
+use pyrolight::scene::SceneFile;
+use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
+
+fn pyrolight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+}
+
+fn render(scene: &SceneFile, threads: usize) -> FrameImage {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| render_frame(scene, &|_, _, _| {}).unwrap().image)
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_pixels() {
+    let dir = common::scratch("determinism");
+    for placement in ["cache", "sample"] {
+        let path = common::small_scene(&dir, "");
+        let scene = SceneFile::load(&path, &[format!("lighting.placement={placement}"), "volume.g=0.3".into()]).unwrap();
+        let (a, b) = (render(&scene, 1), render(&scene, 2));
+        let bits = |im: &FrameImage| {
+            im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).chain(im.depth.iter().map(|d| d.to_bits())).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a), bits(&b), "{placement}");
+        assert!(a.beauty.iter().any(|p| p[0] > 0.0) && a.scattering.iter().any(|p| p[0] > 0.0));
+    }
+    // Through the CLI as well: identical EXR files with --threads 1 and 2.
+    let scene = common::small_scene(&dir, "");
+    let mut files = Vec::new();
+    for t in ["1", "2"] {
+        let out = dir.join(format!("t{t}.exr"));
+        let st = pyrolight().args(["render", "-q", "--threads", t, "-o"]).arg(&out).arg(&scene).status().unwrap();
+        assert!(st.success());
+        files.push(std::fs::read(&out).unwrap());
+    }
+    // The files differ only in the timing attributes, which precede the pixels: equal sizes
+    // and equal pixel data (the last kilobytes).
+    assert_eq!(files[0].len(), files[1].len());
+    let tail = |f: &Vec<u8>| f[f.len() - 2048..].to_vec();
+    assert_eq!(tail(&files[0]), tail(&files[1]));
+}
+
+#[test]
+fn emission_only_cube_matches_the_closed_form() {
+    // lgh.md §0: through a homogeneous emitting cube of side L, L = E (1 − e^(−σt L)) / σt.
+    // pbrt-style emission (ε = σa·Le) at a constant 3000 K keeps ε/σt constant up to the cube's
+    // faces, where trilinear interpolation ramps both together.
+    let dir = common::scratch("cube");
+    let n = 32;
+    let h = 0.05f64;
+    let rho = 0.6f32;
+    let mut voxels = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                voxels.push(([i, j, k], rho));
+            }
+        }
+    }
+    let cube = dir.join("cube.vdb");
+    write_fixture(
+        &CacheFile::new(&cube),
+        &[
+            FixtureGrid { name: "density".into(), voxel_size: h, voxels: voxels.clone(), ..Default::default() },
+            FixtureGrid { name: "temperature".into(), voxel_size: h, voxels: voxels.iter().map(|(c, _)| (*c, 1.0)).collect(), ..Default::default() },
+        ],
+    )
+    .unwrap();
+    let centre = (n as f64 - 1.0) * h / 2.0;
+    let scene_text = format!(
+        "[camera]\nposition = [{c}, -3.0, {c}]\nlook_at = [{c}, {c}, {c}]\nfov = 2.0\nresolution = [5, 5]\n\n\
+         [volume]\npath = \"cube.vdb\"\ndensity_scale = 2.5\nalbedo = [0.0, 0.0, 0.0]\n\n\
+         [volume.emission]\nkelvin = {{ mode = \"linear\", grid = \"temperature\", scale = 0.0, offset = 3000.0 }}\n\
+         blackbody = \"normalized\"\nintensity = 1.0\nscale_by_sigma_a = true\n\n[render]\nspp = 1\nstep = 0.25\n",
+        c = centre
+    );
+    let path = dir.join("cube.toml");
+    std::fs::write(&path, scene_text).unwrap();
+    let scene = SceneFile::load(&path, &[]).unwrap();
+    let image = render(&scene, 2);
+    let sigma_t = rho * 2.5;
+    let length = n as f32 * h as f32;
+    let le = pyrolight::emission::Blackbody::new(pyrolight::emission::BlackbodyMode::Normalized, pyrolight::emission::ColorSpace::Rec709).radiance(3000.0);
+    let e = le * sigma_t; // ε = σa · Le with σa = σt (albedo 0)
+    let expect = e * (1.0 - (-sigma_t * length).exp()) / sigma_t;
+    let got = image.beauty[12];
+    for c in 0..3 {
+        let rel = (got[c] / expect[c] - 1.0).abs();
+        assert!(rel < 0.005, "channel {c}: {} vs {} ({rel})", got[c], expect[c]);
+    }
+    assert_eq!(image.scattering[12], [0.0; 3]);
+    let alpha = 1.0 - (-sigma_t * length).exp();
+    assert!((image.beauty[12][3] - alpha).abs() < 0.005 * alpha);
+}
+
+/// LGH against the reference, each with the per-voxel illumination cache, on the res-64 frame
+/// 12 (4 256 lights) at 64×48.
+#[test]
+fn lgh_matches_the_reference_on_a_real_frame() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("lgh_vs_reference");
+    let scene_text = format!(
+        "[camera]\nresolution = [64, 48]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 2\n",
+        data.join("mantaflow64/explosion.0012.vdb").display()
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, scene_text).unwrap();
+    // (look, overrides, max relative RMSE). Measured: default 0.05%, dense 0.30%, with
+    // scattering 7% and 28% of the image.
+    let looks: [(&str, Vec<String>, f32); 2] = [
+        ("default", vec![], 0.002),
+        ("dense", vec!["volume.density_scale=8".into(), "volume.albedo=[0.8, 0.8, 0.8]".into()], 0.01),
+    ];
+    for (name, o, max_rmse) in looks {
+        let lgh = render(&SceneFile::load(&path, &o).unwrap(), 2);
+        let mut ro = o.clone();
+        ro.push("render.method=reference".into());
+        let reference = render(&SceneFile::load(&path, &ro).unwrap(), 2);
+        let rmse = lgh.relative_rmse(&reference);
+        let scattering: f32 = reference.scattering.iter().map(|p| p[0] + p[1] + p[2]).sum();
+        let total: f32 = reference.beauty.iter().map(|p| p[0] + p[1] + p[2]).sum();
+        eprintln!("{name}: relative RMSE {rmse:.4}, scattering share {:.3}", scattering / total);
+        assert!(rmse < max_rmse, "{name}: relative RMSE {rmse}");
+        assert!(scattering > 0.05 * total, "{name}: scattering must matter in this comparison");
+    }
+}
+
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir).map(|d| d.map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect()).unwrap_or_default()
+}
+
+#[test]
+fn scene_and_output_errors_exit_cleanly_without_output() {
+    let dir = common::scratch("errors");
+    let scene = common::small_scene(&dir, "");
+    let out = dir.join("out");
+    let cases: [(&str, Vec<String>, i32, &str); 4] = [
+        ("unknown key", vec!["--set".into(), "render.samples=3".into()], 4, "samples"),
+        ("wrong type", vec!["--set".into(), "render.spp=\"many\"".into()], 4, "spp"),
+        ("missing cache", vec!["--set".into(), "volume.path=nowhere.0009.vdb".into()], 3, "nowhere.0009.vdb (frame 9)"),
+        ("unwritable output", vec!["-o".into(), "/nonexistent-dir/x.exr".into()], 5, "/nonexistent-dir"),
+    ];
+    for (name, args, code, needle) in cases {
+        let o = pyrolight().args(["render", "-q"]).args(&args).arg(&scene).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(leftovers(&out).is_empty(), "{name}: left {:?}", leftovers(&out));
+    }
+    // An unknown key in the file itself names the key and its line.
+    std::fs::write(&scene, std::fs::read_to_string(&scene).unwrap() + "\n[camera.lens]\nkind = 1\n").unwrap();
+    let o = pyrolight().args(["render", "-q"]).arg(&scene).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(4), "{err}");
+    assert!(err.contains("lens") && err.contains("line"), "{err}");
+    assert!(leftovers(&out).is_empty());
+    // A corrupt cache: exit 3, nothing written.
+    let scene = common::small_scene(&dir, "");
+    let cache = dir.join("small.0007.vdb");
+    let bytes = std::fs::read(&cache).unwrap();
+    std::fs::write(&cache, &bytes[..bytes.len() / 2]).unwrap();
+    let o = pyrolight().args(["render", "-q"]).arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("truncated"));
+    assert!(leftovers(&out).is_empty());
+}
+
+#[test]
+fn the_exr_opens_in_openexr_with_layers_and_metadata() {
+    let dir = common::scratch("exrheader");
+    let scene = common::small_scene(&dir, "");
+    let o = pyrolight().args(["render", "-q"]).arg(&scene).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let exr = dir.join("out/small.exr");
+    assert!(dir.join("out/small.png").is_file());
+    let header = match Command::new("exrheader").arg(&exr).output() {
+        Ok(h) => h,
+        Err(_) if std::env::var_os("CI").is_none() => {
+            eprintln!("skipping: exrheader (Debian package openexr) is not installed");
+            return;
+        }
+        Err(e) => panic!("exrheader is required under CI: {e}"),
+    };
+    assert!(header.status.success(), "{}", String::from_utf8_lossy(&header.stderr));
+    let text = String::from_utf8_lossy(&header.stdout);
+    for needle in ["R, 16-bit floating-point", "A, 16-bit floating-point", "emission.R", "scattering.B", "Z, 32-bit floating-point", "chromaticities", "pyrolight/version", "pyrolight/frame", "pyrolight/method", "pyrolight/alpha", "pyrolight/time/render", "zip"] {
+        assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
+    }
+}
