@@ -13,7 +13,7 @@ fn main() {
     for lib in ["openvdb", "tbb", "Imath-3_1"] {
         println!("cargo:rustc-link-lib={lib}");
     }
-    for f in ["cpp/reader.cc", "cpp/writer.cc", "cpp/vdb_shim.h", "src/vdb/bridge.rs"] {
+    for f in ["cpp/reader.cc", "cpp/writer.cc", "cpp/vdb_shim.h", "cpp/vdb_init.h", "src/vdb/bridge.rs"] {
         println!("cargo:rerun-if-changed={f}");
     }
 }

@@ -9,23 +9,21 @@ use glam::Vec3;
 use pyrolight::emission::{EmissionModel, EmissionSettings};
 use pyrolight::lgh::{BruteForce, HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
+use pyrolight::render::PixelRng;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 
-struct Rng(u32);
+struct Rng(PixelRng);
 impl Rng {
     fn f(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 17;
-        self.0 ^= self.0 << 5;
-        self.0 as f32 / u32::MAX as f32
+        self.0.next_f32()
     }
 }
 
 /// 1 M lights in a turbulent ball of radius 1 m on a 1/128 m lattice (a dense fireball).
 fn synthetic_cloud(n: usize) -> (Vec<PointLight>, f32) {
     let h0 = 1.0 / 128.0;
-    let mut rng = Rng(7);
+    let mut rng = Rng(PixelRng::new(7, 0, 0, 0));
     let mut lights = Vec::with_capacity(n);
     let side = 260i32;
     'outer: for i in 0..side {
@@ -76,7 +74,7 @@ fn main() {
     let lgh = LightHierarchy::build(frame_lights.clone(), h_frame, &settings);
     let twin = BruteForce::new(&frame_lights, h_frame);
     let (lo, hi) = grids.density().unwrap().world_bounds().unwrap();
-    let mut rng = Rng(99);
+    let mut rng = Rng(PixelRng::new(99, 0, 0, 0));
     let pad = (hi - lo) * 0.5;
     let points: Vec<Vec3> = (0..1000)
         .map(|i| {

@@ -13,6 +13,7 @@ use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::{Medium, MediumSettings};
 use pyrolight::shadow::{ExactShadowedTwin, FilterResolution, ShadowSettings, ShadowedLighting};
+use pyrolight::render::PixelRng;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 use rayon::prelude::*;
@@ -27,13 +28,8 @@ fn main() {
     let h0 = density.transform().voxel_size().x;
     let hierarchy = LightHierarchy::build(lights.clone(), h0, &HierarchySettings::default());
     let (lo, hi) = density.world_bounds().unwrap();
-    let mut s = 0x1234567u32;
-    let mut rnd = move || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        s as f32 / u32::MAX as f32
-    };
+    let mut rng = PixelRng::new(0x1234567, 0, 0, 0);
+    let mut rnd = move || rng.next_f32();
     let points: Vec<Vec3> = (0..150).map(|_| lo + (hi - lo) * Vec3::new(rnd(), rnd(), rnd())).collect();
     let mut report = String::from("# shadows benchmark (res-128 frame 16, 38 390 lights, 150 points in the density bounds)\n");
     let base = ShadowSettings::default();

@@ -3,6 +3,8 @@
 #include "pyrolight/cpp/vdb_shim.h"
 #include "pyrolight/src/vdb/bridge.rs.h"
 
+#include "pyrolight/cpp/vdb_init.h"
+
 #include <openvdb/openvdb.h>
 #include <openvdb/io/GridDescriptor.h>
 
@@ -19,11 +21,6 @@
 namespace pyrolight {
 namespace vdb {
 namespace {
-
-void init_once() {
-    static std::once_flag flag;
-    std::call_once(flag, [] { openvdb::initialize(); });
-}
 
 [[noreturn]] void fail(const char* kind, const std::string& msg) {
     throw std::runtime_error(std::string(kind) + ": " + msg);

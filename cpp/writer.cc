@@ -3,6 +3,8 @@
 #include "pyrolight/cpp/vdb_shim.h"
 #include "pyrolight/src/vdb/bridge.rs.h"
 
+#include "pyrolight/cpp/vdb_init.h"
+
 #include <openvdb/openvdb.h>
 
 #include <mutex>
@@ -12,11 +14,6 @@
 namespace pyrolight {
 namespace vdb {
 namespace {
-void init_once() {
-    static std::once_flag flag;
-    std::call_once(flag, [] { openvdb::initialize(); });
-}
-
 openvdb::math::Transform::Ptr make_transform(const FloatGridSpec& spec) {
     if (spec.frustum) {
         const openvdb::BBoxd box(openvdb::Vec3d(0.0), openvdb::Vec3d(63.0));

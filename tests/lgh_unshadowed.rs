@@ -7,6 +7,7 @@ use glam::{DVec3, Vec3};
 use pyrolight::emission::{EmissionModel, EmissionSettings};
 use pyrolight::lgh::{BruteForce, HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
+use pyrolight::render::PixelRng;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 
@@ -22,13 +23,8 @@ fn frame_lights() -> (Vec<PointLight>, f32, (Vec3, Vec3)) {
 
 /// Deterministic points: inside the density bounds and in a shell around them.
 fn sample_points(n: usize, (lo, hi): (Vec3, Vec3)) -> Vec<Vec3> {
-    let mut s = 0x9E3779B9u32;
-    let mut rnd = move || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        s as f32 / u32::MAX as f32
-    };
+    let mut rng = PixelRng::new(0x9E3779B9, 0, 0, 0);
+    let mut rnd = move || rng.next_f32();
     let pad = (hi - lo) * 0.5;
     (0..n)
         .map(|i| {
@@ -105,7 +101,7 @@ fn lgh_matches_the_twin_on_a_real_frame() {
     let points = sample_points(1000, bounds);
     let exact: Vec<Vec3> = points.iter().map(|&x| twin.illumination(x)).collect();
     // Measured (max-channel relative error, 500 points inside the density bounds and 500 in
-    // a shell around them): α=1 mean 3.2% p99 8.4%; α=2 mean 1.2% p99 3.0%; α=4 mean 0.29%
+    // a shell around them): α=1 mean 3.2% p99 9.2%; α=2 mean 1.2% p99 3.0%; α=4 mean 0.30%
     // p99 1.1%. Asserted with headroom.
     for (alpha, max_mean, max_p99) in [(1.0, 0.04, 0.10), (2.0, 0.015, 0.04), (4.0, 0.004, 0.015)] {
         let params = QueryParams { alpha, l_min: 0 };

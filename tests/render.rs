@@ -116,7 +116,7 @@ fn lgh_matches_the_reference_on_a_real_frame() {
     );
     let path = dir.join("scene.toml");
     std::fs::write(&path, scene_text).unwrap();
-    // (look, overrides, max relative RMSE). Measured: default 0.05%, dense 0.30%, with
+    // (look, overrides, max relative RMSE). Measured: default 0.04%, dense 0.24%, with
     // scattering 7% and 28% of the image.
     let looks: [(&str, Vec<String>, f32); 2] = [
         ("default", vec![], 0.002),

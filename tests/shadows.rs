@@ -9,6 +9,7 @@ use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
 use pyrolight::medium::{Medium, MediumSettings};
 use pyrolight::shadow::{cone_optical_depth, ExactShadowedTwin, FilterResolution, FilteredDensity, ShadowSettings, ShadowedLighting};
+use pyrolight::render::PixelRng;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 use rayon::prelude::*;
@@ -190,17 +191,12 @@ fn shadowed_lgh_matches_the_exact_twin_on_a_real_frame() {
     let h0 = density.transform().voxel_size().x;
     let hierarchy = LightHierarchy::build(lights.clone(), h0, &HierarchySettings::default());
     let (lo, hi) = density.world_bounds().unwrap();
-    let mut s = 0x1234567u32;
-    let mut rnd = move || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        s as f32 / u32::MAX as f32
-    };
+    let mut rng = PixelRng::new(0x1234567, 0, 0, 0);
+    let mut rnd = move || rng.next_f32();
     let points: Vec<Vec3> = (0..200).map(|_| lo + (hi - lo) * Vec3::new(rnd(), rnd(), rnd())).collect();
     // (density scale, α, max mean, max p99) of the max-channel relative error at 200 points in
-    // the density bounds, default shadow settings. Measured: ×1 α=1 7.0% / 12.6%, α=2 1.9% /
-    // 3.7%; ×4 α=1 12.7% / 19.3%, α=2 2.7% / 7.1%; ×16 α=1 6.3% / 18.2%, α=2 4.2% / 12.2%.
+    // the density bounds, default shadow settings. Measured: ×1 α=1 6.7% / 12.0%, α=2 2.0% /
+    // 3.8%; ×4 α=1 12.3% / 19.5%, α=2 2.8% / 6.9%; ×16 α=1 6.5% / 16.9%, α=2 3.7% / 13.2%.
     let cases = [
         (1.0f32, 1.0f32, 0.085f32, 0.15f32),
         (1.0, 2.0, 0.025, 0.05),

@@ -41,6 +41,23 @@ pub fn local_index(ijk: IVec3) -> usize {
     (l.x * 64 + l.y * 8 + l.z) as usize
 }
 
+/// Ray parameter from index-space point `p` along `dir` (index units per unit of the
+/// parameter) to the exit of `block`'s voxel box (voxel i covers [i − ½, i + ½]).
+#[inline]
+pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
+    let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
+    let hi = lo + Vec3::splat(BLOCK_DIM as f32);
+    let mut t = f32::INFINITY;
+    for k in 0..3 {
+        if dir[k] > 0.0 {
+            t = t.min((hi[k] - p[k]) / dir[k]);
+        } else if dir[k] < 0.0 {
+            t = t.min((lo[k] - p[k]) / dir[k]);
+        }
+    }
+    t.max(0.0)
+}
+
 /// The local coordinate of a local index.
 #[inline]
 pub fn local_coord(i: usize) -> IVec3 {
@@ -216,18 +233,7 @@ impl SparseGrid {
         if !self.empty_near(block) {
             return 0.0;
         }
-        let d = self.transform.index_direction(dir);
-        let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
-        let hi = lo + Vec3::splat(BLOCK_DIM as f32);
-        let mut t = f32::INFINITY;
-        for k in 0..3 {
-            if d[k] > 0.0 {
-                t = t.min((hi[k] - ip[k]) / d[k]);
-            } else if d[k] < 0.0 {
-                t = t.min((lo[k] - ip[k]) / d[k]);
-            }
-        }
-        t.max(0.0)
+        block_exit(ip, self.transform.index_direction(dir), block)
     }
 
     #[inline]

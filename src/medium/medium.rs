@@ -1,9 +1,9 @@
 //! [`Medium`]: σt, σs, σa and the phase function of a frame, and exact transmittance.
 
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{SparseGrid, BLOCK_DIM};
+use crate::grid::{block_exit, SparseGrid};
 
 /// Optical settings of the volume (scene file `[volume]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -103,21 +103,4 @@ impl<'a> Medium<'a> {
     pub fn transmittance(&self, a: Vec3, b: Vec3) -> f32 {
         (-self.optical_depth(a, b)).exp()
     }
-}
-
-/// Distance (in the ray's parameter) from index-space point `p` along `dir` to the exit of
-/// `block`'s voxel-index box (voxel i covers [i − ½, i + ½]).
-#[inline]
-fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
-    let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
-    let hi = lo + Vec3::splat(BLOCK_DIM as f32);
-    let mut t = f32::INFINITY;
-    for k in 0..3 {
-        if dir[k] > 0.0 {
-            t = t.min((hi[k] - p[k]) / dir[k]);
-        } else if dir[k] < 0.0 {
-            t = t.min((lo[k] - p[k]) / dir[k]);
-        }
-    }
-    t.max(0.0)
 }
