@@ -106,6 +106,11 @@ fn main() {
         );
     }
     let (t, _) = support::time_runs(3, || points.iter().map(|&x| twin.illumination(x)).sum::<Vec3>());
-    report += &format!("| twin ({} lights) | {:.2} | {} | 0 | 0 |\n", frame_lights.len(), t / points.len() as f64 * 1e6, frame_lights.len());
+    report += &format!(
+        "| twin ({} lights) | {:.2} | {} | 0 | 0 |\n",
+        frame_lights.len(),
+        t / points.len() as f64 * 1e6,
+        frame_lights.len()
+    );
     support::write_report("hierarchy", &report);
 }

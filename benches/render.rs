@@ -51,7 +51,11 @@ fn main() {
     let mut r = String::from("# render benchmark (2 threads)\n\n## mantaflow128 frame 16, 960×540, 1 spp, dense look (density ×8, albedo 0.8)\n\n");
     r += "| run | precompute s | render s | total s | notes |\n|---|---|---|---|---|\n";
     let (emission, te) = run(&scene(&f128, [960, 540], &["lighting.scattering=false"]));
-    r += &format!("| emission only (floor) | {:.2} | {:.2} | {te:.2} | |\n", precompute(&emission), emission.timings.render);
+    r += &format!(
+        "| emission only (floor) | {:.2} | {:.2} | {te:.2} | |\n",
+        precompute(&emission),
+        emission.timings.render
+    );
     let (cache, tc) = run(&scene(&f128, [960, 540], &[]));
     let t = &cache.timings;
     r += &format!(
@@ -123,7 +127,11 @@ fn main() {
         let p = format!("lighting.placement={placement}");
         let (l, tl) = run(&scene(&f64_, [160, 90], &[&p]));
         let (rf, tr) = run(&scene(&f64_, [160, 90], &[&p, "render.method=reference"]));
-        r += &format!("| {placement} | {tl:.2} | {tr:.1} | {:.0}× | {:.4} |\n", tr / tl, l.image.relative_rmse(&rf.image));
+        r += &format!(
+            "| {placement} | {tl:.2} | {tr:.1} | {:.0}× | {:.4} |\n",
+            tr / tl,
+            l.image.relative_rmse(&rf.image)
+        );
     }
     support::write_report("render", &r);
 }

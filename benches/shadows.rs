@@ -12,8 +12,8 @@ use pyrolight::emission::{EmissionModel, EmissionSettings};
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::{Medium, MediumSettings};
-use pyrolight::shadow::{ExactShadowedTwin, FilterResolution, ShadowSettings, ShadowedLighting};
 use pyrolight::render::PixelRng;
+use pyrolight::shadow::{ExactShadowedTwin, FilterResolution, ShadowSettings, ShadowedLighting};
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 use rayon::prelude::*;
@@ -31,7 +31,8 @@ fn main() {
     let mut rng = PixelRng::new(0x1234567, 0, 0, 0);
     let mut rnd = move || rng.next_f32();
     let points: Vec<Vec3> = (0..150).map(|_| lo + (hi - lo) * Vec3::new(rnd(), rnd(), rnd())).collect();
-    let mut report = String::from("# shadows benchmark (res-128 frame 16, 38 390 lights, 150 points in the density bounds)\n");
+    let mut report =
+        String::from("# shadows benchmark (res-128 frame 16, 38 390 lights, 150 points in the density bounds)\n");
     let base = ShadowSettings::default();
     let configs: Vec<(&str, ShadowSettings)> = vec![
         ("default (maps ≥3, 16², 48 depth, narrowing 1, step 1 δ)", base),
@@ -85,7 +86,8 @@ fn main() {
                 let t = Instant::now();
                 let approx: Vec<Vec3> = points.iter().map(|&x| sl.illumination(x)).collect();
                 let us = t.elapsed().as_secs_f64() / points.len() as f64 * 1e6;
-                let mut errs: Vec<f32> = approx.iter().zip(&exact).map(|(a, e)| (*a - *e).abs().max_element() / e.max_element()).collect();
+                let mut errs: Vec<f32> =
+                    approx.iter().zip(&exact).map(|(a, e)| (*a - *e).abs().max_element() / e.max_element()).collect();
                 errs.sort_by(f32::total_cmp);
                 let mean = errs.iter().sum::<f32>() / errs.len() as f32;
                 report += &format!(

@@ -4,8 +4,15 @@
 //! `vdb` (the OpenVDB shim) → `grid` (sparse grids) → `volume` (bound, validated grids of a
 //! frame) → … → `cli` (commands).
 
+// Negated comparisons (`!(x >= 0.0)`) are deliberate: they also reject NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over voxels and colour channels that fill several arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod emission;
+pub mod error;
+pub mod grid;
 pub mod lgh;
 pub mod lights;
 pub mod medium;
@@ -13,8 +20,6 @@ pub mod output;
 pub mod render;
 pub mod scene;
 pub mod shadow;
-pub mod error;
-pub mod grid;
 pub mod vdb;
 pub mod volume;
 

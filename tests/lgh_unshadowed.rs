@@ -105,7 +105,8 @@ fn lgh_matches_the_twin_on_a_real_frame() {
     // p99 1.1%. Asserted with headroom.
     for (alpha, max_mean, max_p99) in [(1.0, 0.04, 0.10), (2.0, 0.015, 0.04), (4.0, 0.004, 0.015)] {
         let params = QueryParams { alpha, l_min: 0 };
-        let errs: Vec<f32> = points.iter().zip(&exact).map(|(&x, &e)| rel_err(lgh.illumination(&params, x), e)).collect();
+        let errs: Vec<f32> =
+            points.iter().zip(&exact).map(|(&x, &e)| rel_err(lgh.illumination(&params, x), e)).collect();
         let (mean, p99) = mean_p99(errs);
         eprintln!("alpha {alpha}: mean {mean:.5} p99 {p99:.5}");
         assert!(mean < max_mean && p99 < max_p99, "α={alpha}: mean {mean} p99 {p99}");
@@ -132,7 +133,8 @@ fn a_moving_light_changes_illumination_smoothly() {
             }
         }
     }
-    let receivers = [Vec3::new(1.15, 1.4, 1.1), Vec3::new(0.8, 1.2, 1.3), Vec3::new(1.6, 1.0, 1.0), Vec3::new(1.2, 1.2, 1.7)];
+    let receivers =
+        [Vec3::new(1.15, 1.4, 1.1), Vec3::new(0.8, 1.2, 1.3), Vec3::new(1.6, 1.0, 1.0), Vec3::new(1.2, 1.2, 1.7)];
     let params = QueryParams { alpha: 2.0, l_min: 0 };
     let settings = HierarchySettings { top_level: Some(5), ..Default::default() };
     let steps = 100;

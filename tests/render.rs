@@ -27,10 +27,15 @@ fn one_and_two_threads_give_bit_identical_pixels() {
     let dir = common::scratch("determinism");
     for placement in ["cache", "sample"] {
         let path = common::small_scene(&dir, "");
-        let scene = SceneFile::load(&path, &[format!("lighting.placement={placement}"), "volume.g=0.3".into()]).unwrap();
+        let scene =
+            SceneFile::load(&path, &[format!("lighting.placement={placement}"), "volume.g=0.3".into()]).unwrap();
         let (a, b) = (render(&scene, 1), render(&scene, 2));
         let bits = |im: &FrameImage| {
-            im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).chain(im.depth.iter().map(|d| d.to_bits())).collect::<Vec<_>>()
+            im.beauty
+                .iter()
+                .flat_map(|p| p.map(f32::to_bits))
+                .chain(im.depth.iter().map(|d| d.to_bits()))
+                .collect::<Vec<_>>()
         };
         assert_eq!(bits(&a), bits(&b), "{placement}");
         assert!(a.beauty.iter().any(|p| p[0] > 0.0) && a.scattering.iter().any(|p| p[0] > 0.0));
@@ -73,7 +78,12 @@ fn emission_only_cube_matches_the_closed_form() {
         &CacheFile::new(&cube),
         &[
             FixtureGrid { name: "density".into(), voxel_size: h, voxels: voxels.clone(), ..Default::default() },
-            FixtureGrid { name: "temperature".into(), voxel_size: h, voxels: voxels.iter().map(|(c, _)| (*c, 1.0)).collect(), ..Default::default() },
+            FixtureGrid {
+                name: "temperature".into(),
+                voxel_size: h,
+                voxels: voxels.iter().map(|(c, _)| (*c, 1.0)).collect(),
+                ..Default::default()
+            },
         ],
     )
     .unwrap();
@@ -91,7 +101,11 @@ fn emission_only_cube_matches_the_closed_form() {
     let image = render(&scene, 2);
     let sigma_t = rho * 2.5;
     let length = n as f32 * h as f32;
-    let le = pyrolight::emission::Blackbody::new(pyrolight::emission::BlackbodyMode::Normalized, pyrolight::emission::ColorSpace::Rec709).radiance(3000.0);
+    let le = pyrolight::emission::Blackbody::new(
+        pyrolight::emission::BlackbodyMode::Normalized,
+        pyrolight::emission::ColorSpace::Rec709,
+    )
+    .radiance(3000.0);
     let e = le * sigma_t; // ε = σa · Le with σa = σt (albedo 0)
     let expect = e * (1.0 - (-sigma_t * length).exp()) / sigma_t;
     let got = image.beauty[12];
@@ -137,7 +151,9 @@ fn lgh_matches_the_reference_on_a_real_frame() {
 }
 
 fn leftovers(dir: &Path) -> Vec<String> {
-    std::fs::read_dir(dir).map(|d| d.map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect()).unwrap_or_default()
+    std::fs::read_dir(dir)
+        .map(|d| d.map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect())
+        .unwrap_or_default()
 }
 
 #[test]
@@ -194,7 +210,20 @@ fn the_exr_opens_in_openexr_with_layers_and_metadata() {
     };
     assert!(header.status.success(), "{}", String::from_utf8_lossy(&header.stderr));
     let text = String::from_utf8_lossy(&header.stdout);
-    for needle in ["R, 16-bit floating-point", "A, 16-bit floating-point", "emission.R", "scattering.B", "Z, 32-bit floating-point", "chromaticities", "pyrolight/version", "pyrolight/frame", "pyrolight/method", "pyrolight/alpha", "pyrolight/time/render", "zip"] {
+    for needle in [
+        "R, 16-bit floating-point",
+        "A, 16-bit floating-point",
+        "emission.R",
+        "scattering.B",
+        "Z, 32-bit floating-point",
+        "chromaticities",
+        "pyrolight/version",
+        "pyrolight/frame",
+        "pyrolight/method",
+        "pyrolight/alpha",
+        "pyrolight/time/render",
+        "zip",
+    ] {
         assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
     }
 }

@@ -1,4 +1,5 @@
 //! Shadows through pre-filtered density (lgh.md §4, Eq. 5–7) against exact transmittance.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -8,8 +9,10 @@ use pyrolight::grid::{GridTransform, SparseGrid, BLOCK_VOXELS};
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
 use pyrolight::medium::{Medium, MediumSettings};
-use pyrolight::shadow::{cone_optical_depth, ExactShadowedTwin, FilterResolution, FilteredDensity, ShadowSettings, ShadowedLighting};
 use pyrolight::render::PixelRng;
+use pyrolight::shadow::{
+    cone_optical_depth, ExactShadowedTwin, FilterResolution, FilteredDensity, ShadowSettings, ShadowedLighting,
+};
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 use rayon::prelude::*;
@@ -36,7 +39,8 @@ fn filtering_preserves_the_integral_of_density() {
             let g = fd.level_grid(level);
             let rel = (integral(g) / total - 1.0).abs();
             assert!(rel < 1e-4, "{res:?} level {level}: {rel}");
-            let expect_h = density.transform().voxel_size().x * if res == FilterResolution::Full { 1.0 } else { (1 << (level - 1)) as f32 };
+            let expect_h = density.transform().voxel_size().x
+                * if res == FilterResolution::Full { 1.0 } else { (1 << (level - 1)) as f32 };
             assert!((g.transform().voxel_size().x - expect_h).abs() < 1e-6);
         }
     }
@@ -50,7 +54,8 @@ fn slab(h: f32, rho: f32, x0: i32, x1: i32) -> SparseGrid {
             for bz in -6..6 {
                 let mut v = vec![0.0f32; BLOCK_VOXELS];
                 for i in 0..BLOCK_VOXELS {
-                    let c = IVec3::new(bx * 8 + (i as i32 >> 6), by * 8 + ((i as i32 >> 3) & 7), bz * 8 + (i as i32 & 7));
+                    let c =
+                        IVec3::new(bx * 8 + (i as i32 >> 6), by * 8 + ((i as i32 >> 3) & 7), bz * 8 + (i as i32 & 7));
                     if c.x >= x0 && c.x <= x1 && c.y.abs() <= 40 && c.z.abs() <= 40 {
                         v[i] = rho;
                     }
@@ -72,10 +77,9 @@ fn homogeneous_slab_transmittance() {
     let sigma_t = rho * 1.5;
     let thickness = 40.0 * h;
     // Exact march straight through and obliquely: exp(−σt·d) to 1e-3.
-    for (a, b) in [
-        (Vec3::new(-1.0, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)),
-        (Vec3::new(-1.0, -0.5, 0.2), Vec3::new(3.0, 0.7, -0.3)),
-    ] {
+    for (a, b) in
+        [(Vec3::new(-1.0, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)), (Vec3::new(-1.0, -0.5, 0.2), Vec3::new(3.0, 0.7, -0.3))]
+    {
         let along = thickness * (b - a).length() / (b.x - a.x);
         let t = medium.transmittance(a, b);
         let expect = (-sigma_t * along).exp();
@@ -102,7 +106,15 @@ fn homogeneous_slab_transmittance() {
             eprintln!("level {level}: rel {rel:.5}");
             // The slab is 40 h thick = 40/2^ℓ h_ℓ: the error shrinks with thickness/h_ℓ. See the
             // issue note for the measured values.
-            let bound = if level <= 1 { 1e-3 } else if level == 2 { 3e-3 } else if level == 3 { 6e-3 } else { 0.02 };
+            let bound = if level <= 1 {
+                1e-3
+            } else if level == 2 {
+                3e-3
+            } else if level == 3 {
+                6e-3
+            } else {
+                0.02
+            };
             assert!(rel < bound, "level {level}: {approx} vs {exact} ({rel})");
         }
     }
@@ -131,12 +143,14 @@ fn thin_dense_walls_do_not_leak_light() {
         }
     }
     lights.push(PointLight { position: Vec3::new(11.0, 0.0, 0.0) * h, intensity: Vec3::splat(10.0) });
-    let hierarchy = LightHierarchy::build(lights.clone(), h, &HierarchySettings { top_level: Some(4), ..Default::default() });
+    let hierarchy =
+        LightHierarchy::build(lights.clone(), h, &HierarchySettings { top_level: Some(4), ..Default::default() });
     let twin = ExactShadowedTwin::new(&lights, &medium, h);
     for alpha in [1.0f32, 2.0] {
         for map_from_level in [0usize, 1, 3] {
             let settings = ShadowSettings { map_from_level, ..Default::default() };
-            let sl = ShadowedLighting::build(&hierarchy, &medium, QueryParams { alpha, l_min: 0 }, settings, &|_, _| {});
+            let sl =
+                ShadowedLighting::build(&hierarchy, &medium, QueryParams { alpha, l_min: 0 }, settings, &|_, _| {});
             for d in [3.0f32, 5.0, 10.0, 20.0, 40.0] {
                 for off in [0.0f32, 4.0] {
                     let x = Vec3::new(21.5 + d, off, -off) * h;
@@ -163,12 +177,14 @@ fn shadow_data_is_identical_with_one_and_two_threads() {
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
             let lgh = LightHierarchy::build(emissive_lights(&model), h0, &HierarchySettings::default());
-            let sl = ShadowedLighting::build(&lgh, &medium, QueryParams::default(), ShadowSettings::default(), &|_, _| {});
+            let sl =
+                ShadowedLighting::build(&lgh, &medium, QueryParams::default(), ShadowSettings::default(), &|_, _| {});
             let mut bits: Vec<u32> = Vec::new();
             for l in 1..=sl.filtered().unwrap().top_level() {
                 sl.filtered().unwrap().level_grid(l).for_each_voxel(|_, v| bits.push(v.to_bits()));
             }
-            let values: Vec<[u32; 3]> = points.par_iter().map(|&x| sl.illumination(x).to_array().map(f32::to_bits)).collect();
+            let values: Vec<[u32; 3]> =
+                points.par_iter().map(|&x| sl.illumination(x).to_array().map(f32::to_bits)).collect();
             (bits, values, lgh.levels().iter().map(|l| l.lights().to_vec()).collect::<Vec<_>>())
         })
     };
@@ -212,7 +228,13 @@ fn shadowed_lgh_matches_the_exact_twin_on_a_real_frame() {
             let twin = ExactShadowedTwin::new(&lights, &medium, h0);
             points.par_iter().map(|&x| twin.illumination(x)).collect()
         });
-        let sl = ShadowedLighting::build(&hierarchy, &medium, QueryParams { alpha, l_min: 0 }, ShadowSettings::default(), &|_, _| {});
+        let sl = ShadowedLighting::build(
+            &hierarchy,
+            &medium,
+            QueryParams { alpha, l_min: 0 },
+            ShadowSettings::default(),
+            &|_, _| {},
+        );
         let mut errs: Vec<f32> = points.par_iter().zip(exact).map(|(&x, &e)| rel_err(sl.illumination(x), e)).collect();
         errs.sort_by(f32::total_cmp);
         let mean = errs.iter().sum::<f32>() / errs.len() as f32;
@@ -221,4 +243,3 @@ fn shadowed_lgh_matches_the_exact_twin_on_a_real_frame() {
         assert!(mean < max_mean && p99 < max_p99, "×{scale} α={alpha}: mean {mean} p99 {p99}");
     }
 }
-

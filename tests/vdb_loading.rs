@@ -174,10 +174,7 @@ fn every_cut_of_a_real_cache_is_an_error() {
         let err = is_error_free_of_partial_grids(vdb::read_float_grids(&file, &want));
         let msg = err.to_string();
         assert!(msg.contains(&format!("cut_{at}.vdb")), "{msg}");
-        assert!(
-            matches!(err, VdbError::Truncated { .. } | VdbError::NotVdb { .. }),
-            "cut at {at}: {msg}"
-        );
+        assert!(matches!(err, VdbError::Truncated { .. } | VdbError::NotVdb { .. }), "cut at {at}: {msg}");
         assert!(vdb::list_grids(&file).is_err(), "list_grids accepted a cut at {at}");
         let _ = std::fs::remove_file(&path);
     }
@@ -207,7 +204,13 @@ fn bad_files_and_bad_requests_are_clear_errors() {
     assert!(e.to_string().contains("vec3s"), "{e}");
 
     let frustum = CacheFile::new(dir.join("frustum.vdb"));
-    let g = FixtureGrid { name: "density".into(), voxel_size: 0.1, frustum: true, voxels: vec![([1, 1, 1], 1.0)], ..Default::default() };
+    let g = FixtureGrid {
+        name: "density".into(),
+        voxel_size: 0.1,
+        frustum: true,
+        voxels: vec![([1, 1, 1], 1.0)],
+        ..Default::default()
+    };
     vdb::write_fixture(&frustum, &[g]).unwrap();
     let e = vdb::read_float_grids(&frustum, &want).unwrap_err();
     assert!(matches!(&e, VdbError::NonLinear { grid, .. } if grid == "density"), "{e}");
@@ -225,14 +228,20 @@ fn bad_files_and_bad_requests_are_clear_errors() {
 fn nan_and_negative_values_are_rejected_by_name() {
     let dir = common::scratch("values");
     let nan = CacheFile::new(dir.join("nan.0007.vdb"));
-    let g = FixtureGrid { name: "density".into(), voxel_size: 0.1, voxels: vec![([0, 0, 0], f32::NAN), ([1, 0, 0], 1.0)], ..Default::default() };
+    let g = FixtureGrid {
+        name: "density".into(),
+        voxel_size: 0.1,
+        voxels: vec![([0, 0, 0], f32::NAN), ([1, 0, 0], 1.0)],
+        ..Default::default()
+    };
     vdb::write_fixture(&nan, &[g]).unwrap();
     let e = FrameGrids::load(&nan, &GridBinding::default(), &[GridRole::Density]).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, VdbError::BadValues { .. }) && msg.contains("'density'") && msg.contains("frame 7"), "{msg}");
 
     let neg = CacheFile::new(dir.join("neg.vdb"));
-    let g = FixtureGrid { name: "flame".into(), voxel_size: 0.1, voxels: vec![([0, 0, 0], -0.5)], ..Default::default() };
+    let g =
+        FixtureGrid { name: "flame".into(), voxel_size: 0.1, voxels: vec![([0, 0, 0], -0.5)], ..Default::default() };
     vdb::write_fixture(&neg, &[g]).unwrap();
     let e = FrameGrids::load(&neg, &GridBinding::default(), &[GridRole::Flame]).unwrap_err();
     assert!(e.to_string().contains("negative"), "{e}");

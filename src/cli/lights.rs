@@ -15,9 +15,9 @@ use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
 use crate::lights::emissive_lights;
 use crate::medium::{Medium, MediumSettings};
 use crate::shadow::{ShadowLevelStats, ShadowSettings, ShadowedLighting};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::vdb::CacheFile;
 use crate::volume::{FrameGrids, GridBinding};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[derive(Args, Debug)]
 pub struct LightsArgs {
@@ -78,8 +78,10 @@ struct LevelRow {
 }
 
 pub fn run(args: &LightsArgs) -> Result<(), Error> {
-    let blackbody: BlackbodyMode = serde_json::from_value(serde_json::Value::String(args.blackbody.clone()))
-        .map_err(|_| Error::Usage(format!("--blackbody: expected planck, cycles or normalized, got '{}'", args.blackbody)))?;
+    let blackbody: BlackbodyMode =
+        serde_json::from_value(serde_json::Value::String(args.blackbody.clone())).map_err(|_| {
+            Error::Usage(format!("--blackbody: expected planck, cycles or normalized, got '{}'", args.blackbody))
+        })?;
     let settings = EmissionSettings { blackbody, intensity: args.intensity, ..Default::default() };
     let file = CacheFile::new(&args.file);
     let t = Instant::now();
@@ -95,7 +97,11 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let h0 = model.source().map_or(1.0, |s| s.transform().voxel_size().max_element());
     let lights_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let hs = HierarchySettings { top_level: args.top_level, luminance: settings.color_space.luminance_weights(), ..Default::default() };
+    let hs = HierarchySettings {
+        top_level: args.top_level,
+        luminance: settings.color_space.luminance_weights(),
+        ..Default::default()
+    };
     let lgh = LightHierarchy::build(lights, h0, &hs);
     let hierarchy_seconds = t.elapsed().as_secs_f64();
     let params = QueryParams { alpha: args.alpha, l_min: 0 };
@@ -104,7 +110,8 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         if let Some(l) = args.map_from_level {
             ss.map_from_level = l;
         }
-        let medium = Medium::new(grids.density(), MediumSettings { density_scale: args.density_scale, ..Default::default() });
+        let medium =
+            Medium::new(grids.density(), MediumSettings { density_scale: args.density_scale, ..Default::default() });
         let t = Instant::now();
         let step = AtomicUsize::new(0);
         let progress = |done: usize, total: usize| {
@@ -137,8 +144,17 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
-    println!("{file}: α = {}, load {:.1} ms, lights {:.1} ms, hierarchy {:.1} ms", params.alpha, load_seconds * 1e3, lights_seconds * 1e3, hierarchy_seconds * 1e3);
-    println!("  {:>5} {:>9} {:>9} {:>9}  {:<36} {:>10} {:>9}", "level", "spacing", "radius", "lights", "total intensity (RGB, W/sr)", "memory KB", "build ms");
+    println!(
+        "{file}: α = {}, load {:.1} ms, lights {:.1} ms, hierarchy {:.1} ms",
+        params.alpha,
+        load_seconds * 1e3,
+        lights_seconds * 1e3,
+        hierarchy_seconds * 1e3
+    );
+    println!(
+        "  {:>5} {:>9} {:>9} {:>9}  {:<36} {:>10} {:>9}",
+        "level", "spacing", "radius", "lights", "total intensity (RGB, W/sr)", "memory KB", "build ms"
+    );
     for r in &report.levels {
         let s = &r.stats;
         let ti = s.total_intensity;
@@ -160,7 +176,10 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
             sh.seconds * 1e3,
             sh.memory_bytes as f64 / (1024.0 * 1024.0)
         );
-        println!("  {:>5} {:>7} {:>18} {:>15} {:>15}", "level", "method", "filtered ρ_ℓ KB", "shadow maps KB", "precompute ms");
+        println!(
+            "  {:>5} {:>7} {:>18} {:>15} {:>15}",
+            "level", "method", "filtered ρ_ℓ KB", "shadow maps KB", "precompute ms"
+        );
         for s in &sh.levels {
             println!(
                 "  {:>5} {:>7} {:>18.1} {:>15.1} {:>15.2}",

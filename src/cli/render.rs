@@ -75,7 +75,10 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
 fn check_writable(path: &Path) -> Result<(), Error> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let probe = dir.join(format!(".pyrolight-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| Error::Output { path: path.display().to_string(), detail: format!("directory {} is not writable: {e}", dir.display()) })?;
+    std::fs::write(&probe, b"").map_err(|e| Error::Output {
+        path: path.display().to_string(),
+        detail: format!("directory {} is not writable: {e}", dir.display()),
+    })?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }
@@ -100,7 +103,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         let mut roles = scene.volume.emission.roles();
         roles.push(GridRole::Density);
         let grids = FrameGrids::load(&file, &scene.volume.grids, &roles)?;
-        let model = crate::emission::EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
+        let model = crate::emission::EmissionModel::new(
+            &scene.volume.emission,
+            &grids,
+            scene.volume.medium().sigma_a_per_density(),
+        );
         let n = crate::lights::emissive_lights(&model).len();
         let cost = estimate_reference_cost(&scene, &grids, n);
         eprintln!(
@@ -126,7 +133,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                     old.finish_and_clear();
                 }
                 let pb = indicatif::ProgressBar::new(total as u64);
-                pb.set_style(indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {eta}").unwrap().progress_chars("=> "));
+                pb.set_style(
+                    indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {eta}")
+                        .unwrap()
+                        .progress_chars("=> "),
+                );
                 pb.set_message(stage.to_string());
                 *b = Some(pb);
                 l.0 = stage.to_string();
@@ -183,7 +194,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     }
     timings.write = t.elapsed().as_secs_f64();
     {
-        eprintln!("wrote {}{}", exr_path.display(), png_path.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default());
+        eprintln!(
+            "wrote {}{}",
+            exr_path.display(),
+            png_path.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
+        );
         let total: f64 = timings.rows().iter().map(|r| r.1).sum();
         let line: Vec<String> = timings.rows().iter().map(|(n, s)| format!("{n} {:.2} s", s)).collect();
         eprintln!("timings: {} (total {:.2} s)", line.join(", "), total);

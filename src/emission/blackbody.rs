@@ -92,11 +92,11 @@ pub enum ColorSpace {
 
 impl ColorSpace {
     /// XYZ (D65) → linear RGB matrix.
-    pub fn from_xyz(self) -> Mat3 {
+    pub fn rgb_from_xyz(self) -> Mat3 {
         let rows = match self {
             ColorSpace::Rec709 => [
                 [3.240_454_2, -1.537_138_5, -0.498_531_4],
-                [-0.969_266_0, 1.876_010_8, 0.041_556_0],
+                [-0.969_266, 1.876_010_8, 0.041_556_0],
                 [0.055_643_4, -0.204_025_9, 1.057_225_2],
             ],
             ColorSpace::Acescg => [
@@ -130,7 +130,7 @@ impl ColorSpace {
 /// keep its luminance. The result is finite and non-negative.
 pub fn xyz_to_linear(xyz: [f64; 3], space: ColorSpace) -> Vec3 {
     let v = Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32);
-    let rgb = space.from_xyz() * v;
+    let rgb = space.rgb_from_xyz() * v;
     let clamped = rgb.max(Vec3::ZERO);
     let w = space.luminance_weights();
     let (y, yc) = (w.dot(rgb), w.dot(clamped));
@@ -178,10 +178,6 @@ impl Blackbody {
             .collect();
         let (colour, ln_luminance) = entries.into_iter().unzip();
         Blackbody { mode, colour, ln_luminance }
-    }
-
-    pub fn mode(&self) -> BlackbodyMode {
-        self.mode
     }
 
     /// Linear RGB radiance (per unit length for the emission coefficient) at `kelvin`; zero

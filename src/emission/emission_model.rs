@@ -96,7 +96,7 @@ impl<'a> EmissionModel<'a> {
 
     /// ε for a source value at world point `x` (other grids sampled at `x`).
     #[inline]
-    fn from_value(&self, value: f32, x: Vec3) -> Vec3 {
+    fn emission_of_value(&self, value: f32, x: Vec3) -> Vec3 {
         let Some(k) = self.kelvin.kelvin(value) else { return Vec3::ZERO };
         let mut e = self.blackbody.radiance(k) * self.intensity;
         if e == Vec3::ZERO {
@@ -115,7 +115,7 @@ impl<'a> EmissionModel<'a> {
     #[inline]
     pub fn emission(&self, x: Vec3) -> Vec3 {
         match self.source {
-            Some(s) => self.from_value(s.sample_world(x), x),
+            Some(s) => self.emission_of_value(s.sample_world(x), x),
             None => Vec3::ZERO,
         }
     }
@@ -124,13 +124,8 @@ impl<'a> EmissionModel<'a> {
     #[inline]
     pub fn voxel_emission(&self, ijk: IVec3, value: f32) -> Vec3 {
         match self.source {
-            Some(s) => self.from_value(value, s.transform().voxel_centre(ijk)),
+            Some(s) => self.emission_of_value(value, s.transform().voxel_centre(ijk)),
             None => Vec3::ZERO,
         }
-    }
-
-    /// An upper bound of the source value in a source block (for empty-space skipping).
-    pub fn source_block_max(&self, block: IVec3) -> f32 {
-        self.source.map_or(0.0, |s| s.block_max(block))
     }
 }

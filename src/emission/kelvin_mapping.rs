@@ -67,7 +67,9 @@ impl KelvinMapping {
     pub fn source(&self) -> GridRole {
         match self {
             KelvinMapping::Linear { grid: GridRoleName::Temperature, .. } => GridRole::Temperature,
-            KelvinMapping::Linear { grid: GridRoleName::Flame, .. } | KelvinMapping::BlenderFlame { .. } => GridRole::Flame,
+            KelvinMapping::Linear { grid: GridRoleName::Flame, .. } | KelvinMapping::BlenderFlame { .. } => {
+                GridRole::Flame
+            }
         }
     }
 
@@ -77,7 +79,7 @@ impl KelvinMapping {
         match *self {
             KelvinMapping::Linear { scale, offset, .. } => Some(value * scale + offset),
             KelvinMapping::BlenderFlame { ignition, max, threshold } => {
-                (value > threshold).then(|| 1000.0 * (ignition + (max - ignition) * value))
+                (value > threshold).then_some(1000.0 * (ignition + (max - ignition) * value))
             }
         }
     }

@@ -437,7 +437,9 @@ mod tests {
         assert_eq!(g.block_max(IVec3::new(1, 0, 0)), 4.0);
         assert_eq!(g.block_max(IVec3::new(5, 5, 5)), 0.0);
         assert!(!g.empty_near(IVec3::new(2, 0, 0)) && !g.empty_near(IVec3::new(-2, 1, 1)));
-        assert!(g.empty_near(IVec3::new(3, 0, 0)) && g.empty_near(IVec3::new(0, -2, 0)) && g.empty_near(IVec3::splat(50)));
+        assert!(
+            g.empty_near(IVec3::new(3, 0, 0)) && g.empty_near(IVec3::new(0, -2, 0)) && g.empty_near(IVec3::splat(50))
+        );
         let mut n = 0;
         g.for_each_voxel(|_, _| n += 1);
         assert_eq!(n, 3);

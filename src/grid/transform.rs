@@ -39,10 +39,7 @@ impl GridTransform {
         let m = world_from_index.matrix3;
         let voxel_size = glam::DVec3::new(m.x_axis.length(), m.y_axis.length(), m.z_axis.length());
         GridTransform {
-            world_from_index: Affine3A::from_mat3_translation(
-                m.as_mat3(),
-                world_from_index.translation.as_vec3(),
-            ),
+            world_from_index: Affine3A::from_mat3_translation(m.as_mat3(), world_from_index.translation.as_vec3()),
             index_from_world: Affine3A::from_mat3_translation(
                 index_from_world.matrix3.as_mat3(),
                 index_from_world.translation.as_vec3(),
@@ -88,14 +85,6 @@ impl GridTransform {
     /// Volume of one voxel (world units³).
     pub fn voxel_volume(&self) -> f32 {
         self.world_from_index.matrix3.determinant().abs()
-    }
-
-    /// True when both transforms are equal to within `tol` of a voxel (grids share voxels).
-    pub fn matches(&self, other: &GridTransform, tol: f32) -> bool {
-        let a = self.world_from_index;
-        let b = other.world_from_index;
-        let h = self.voxel_size.min_element();
-        a.matrix3.abs_diff_eq(b.matrix3, tol * h) && a.translation.abs_diff_eq(b.translation, tol * h)
     }
 }
 

@@ -17,10 +17,6 @@ impl<'a> BruteForce<'a> {
         BruteForce { lights, radius: ball_radius(h0) }
     }
 
-    pub fn lights(&self) -> &'a [PointLight] {
-        self.lights
-    }
-
     /// Hands every light with its fall-off and distance to `f`.
     #[inline]
     pub fn query(&self, x: Vec3, mut f: impl FnMut(&PointLight, f32, f32)) {

@@ -90,7 +90,10 @@ impl LightLevel {
             return;
         }
         let b0 = ((x - Vec3::splat(hi)) / self.brick_size).floor().as_ivec3().max(self.brick_min);
-        let b1 = ((x + Vec3::splat(hi)) / self.brick_size).floor().as_ivec3().min(self.brick_min + self.brick_dims - IVec3::ONE);
+        let b1 = ((x + Vec3::splat(hi)) / self.brick_size)
+            .floor()
+            .as_ivec3()
+            .min(self.brick_min + self.brick_dims - IVec3::ONE);
         for bx in b0.x..=b1.x {
             for by in b0.y..=b1.y {
                 let row = ((bx - self.brick_min.x) * self.brick_dims.y + (by - self.brick_min.y)) * self.brick_dims.z;

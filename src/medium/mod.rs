@@ -3,6 +3,7 @@
 //! ray-marched transmittance every shadow approximation is measured against. Knows nothing of
 //! lights.
 
+#[allow(clippy::module_inception)] // one concept per file, named after its type
 mod medium;
 mod phase;
 

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use exr::meta::attribute::Chromaticities;
 use exr::prelude::{
-    f16, AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image, ImageAttributes, IntegerBounds, Layer,
-    LayerAttributes, LineOrder, SmallVec, Text, Vec2, WritableImage,
+    f16, AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image, ImageAttributes,
+    IntegerBounds, Layer, LayerAttributes, LineOrder, SmallVec, Text, Vec2, WritableImage,
 };
 
 use super::write_atomically;
@@ -37,12 +37,15 @@ pub struct ExrMetadata {
     pub text: Vec<(String, String)>,
 }
 
+/// AOV planes: emission RGB, scattering RGB, depth.
+pub type AovPlanes<'a> = (&'a [[f32; 3]], &'a [[f32; 3]], &'a [f32]);
+
 /// The planes of an image to write (row-major, top row first).
 pub struct ExrPlanes<'a> {
     pub width: usize,
     pub height: usize,
     pub beauty: &'a [[f32; 4]],
-    pub aovs: Option<(&'a [[f32; 3]], &'a [[f32; 3]], &'a [f32])>,
+    pub aovs: Option<AovPlanes<'a>>,
 }
 
 pub fn write_exr(
@@ -62,12 +65,8 @@ pub fn write_exr(
         AnyChannel::new(name, samples)
     };
     let b = planes.beauty;
-    let mut channels: Vec<AnyChannel<FlatSamples>> = vec![
-        plane("R", &|i| b[i][0]),
-        plane("G", &|i| b[i][1]),
-        plane("B", &|i| b[i][2]),
-        plane("A", &|i| b[i][3]),
-    ];
+    let mut channels: Vec<AnyChannel<FlatSamples>> =
+        vec![plane("R", &|i| b[i][0]), plane("G", &|i| b[i][1]), plane("B", &|i| b[i][2]), plane("A", &|i| b[i][3])];
     if let Some((emission, scattering, depth)) = planes.aovs {
         for (k, c) in ["R", "G", "B"].iter().enumerate() {
             channels.push(plane(&format!("emission.{c}"), &|i| emission[i][k]));
@@ -76,7 +75,12 @@ pub fn write_exr(
         channels.push(AnyChannel::new("Z", FlatSamples::F32(depth.to_vec())));
     }
     let encoding = Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
-    let layer = Layer::new((planes.width, planes.height), LayerAttributes::default(), encoding, AnyChannels::sort(SmallVec::from_vec(channels)));
+    let layer = Layer::new(
+        (planes.width, planes.height),
+        LayerAttributes::default(),
+        encoding,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
     let mut attributes = ImageAttributes::new(IntegerBounds::from_dimensions((planes.width, planes.height)));
     attributes.pixel_aspect = meta.pixel_aspect;
     let [r, g, bl, w] = meta.chromaticities;
@@ -87,7 +91,9 @@ pub fn write_exr(
         white: Vec2(w[0], w[1]),
     });
     for (k, v) in &meta.text {
-        attributes.other.insert(Text::from(format!("pyrolight/{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
+        attributes
+            .other
+            .insert(Text::from(format!("pyrolight/{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
     }
     let image = Image::new(attributes, layer);
     write_atomically(path, |tmp| image.write().to_file(tmp).map_err(|e| e.to_string()))

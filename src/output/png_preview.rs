@@ -18,10 +18,7 @@ pub fn srgb_encode(linear: f32) -> f32 {
 /// Writes linear RGB pixels (row-major, top row first) as an 8-bit sRGB PNG.
 pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]], exposure: f32) -> Result<(), Error> {
     let gain = 2f32.powf(exposure);
-    let bytes: Vec<u8> = rgb
-        .iter()
-        .flat_map(|p| p.map(|c| (srgb_encode(c * gain) * 255.0 + 0.5) as u8))
-        .collect();
+    let bytes: Vec<u8> = rgb.iter().flat_map(|p| p.map(|c| (srgb_encode(c * gain) * 255.0 + 0.5) as u8)).collect();
     write_atomically(path, |tmp| {
         let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);

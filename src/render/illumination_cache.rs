@@ -22,7 +22,12 @@ impl IlluminationCache {
     /// Evaluates `light` at the centre of every voxel of the density grid whose 27-neighbourhood
     /// holds density (the voxels the march's trilinear lookups can reach), in parallel over
     /// blocks. `progress(done, total)` is called per block.
-    pub fn build(density: &SparseGrid, light: &LightSource<'_>, anisotropic: bool, progress: &(dyn Fn(usize, usize) + Sync)) -> Self {
+    pub fn build(
+        density: &SparseGrid,
+        light: &LightSource<'_>,
+        anisotropic: bool,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Self {
         let mut origins = Vec::new();
         density.for_each_block(|o, _| origins.push(o));
         let t = *density.transform();
@@ -35,7 +40,8 @@ impl IlluminationCache {
                 let mut n = 0;
                 for i in 0..BLOCK_VOXELS {
                     let ijk = origin + local_coord(i);
-                    let needed = (0..27).any(|k| density.value(ijk + IVec3::new(k / 9 - 1, (k / 3) % 3 - 1, k % 3 - 1)) > 0.0);
+                    let needed =
+                        (0..27).any(|k| density.value(ijk + IVec3::new(k / 9 - 1, (k / 3) % 3 - 1, k % 3 - 1)) > 0.0);
                     if !needed {
                         continue;
                     }
@@ -85,7 +91,11 @@ impl IlluminationCache {
         if let Some(f1) = &self.f1 {
             let mut dot = Vec3::ZERO;
             for axis in 0..3 {
-                let m = Vec3::new(f1[axis * 3].sample_index(p), f1[axis * 3 + 1].sample_index(p), f1[axis * 3 + 2].sample_index(p));
+                let m = Vec3::new(
+                    f1[axis * 3].sample_index(p),
+                    f1[axis * 3 + 1].sample_index(p),
+                    f1[axis * 3 + 2].sample_index(p),
+                );
                 dot += m * wo[axis];
             }
             l += 3.0 * g * dot;

@@ -45,7 +45,13 @@ pub struct Integrator<'a> {
 const T_CUTOFF: f32 = 1e-4;
 
 impl<'a> Integrator<'a> {
-    pub fn new(medium: Medium<'a>, emission: &'a EmissionModel<'a>, lighting: Lighting<'a>, step: f32, background: Vec3) -> Self {
+    pub fn new(
+        medium: Medium<'a>,
+        emission: &'a EmissionModel<'a>,
+        lighting: Lighting<'a>,
+        step: f32,
+        background: Vec3,
+    ) -> Self {
         let mut lo = Vec3::INFINITY;
         let mut hi = Vec3::NEG_INFINITY;
         for g in [medium.density(), emission.source()].into_iter().flatten() {

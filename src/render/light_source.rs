@@ -18,7 +18,9 @@ impl LightSource<'_> {
     #[inline]
     fn for_each(&self, x: Vec3, mut f: impl FnMut(Vec3, Vec3)) {
         match self {
-            LightSource::Lgh(sl) => sl.query(x, |v, t| f(v.light.position, v.light.intensity * (v.weight * v.falloff * t))),
+            LightSource::Lgh(sl) => {
+                sl.query(x, |v, t| f(v.light.position, v.light.intensity * (v.weight * v.falloff * t)))
+            }
             LightSource::Reference(twin) => twin.query(x, |l, falloff, t| f(l.position, l.intensity * (falloff * t))),
         }
     }

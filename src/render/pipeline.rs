@@ -103,14 +103,16 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 
     let t = Instant::now();
     let ms = scene.volume.medium();
-    let mut medium = Medium::new(grids.density(), ms);
-    medium.step_voxels = 0.5;
+    let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&scene.volume.emission, &grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
     let h0 = model.source().map_or(medium.voxel_size(), |s| s.transform().voxel_size().max_element());
     timings.lights = t.elapsed().as_secs_f64();
 
-    let scattering = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0) && !lights.is_empty();
+    let scattering = scene.lighting.scattering
+        && grids.density().is_some()
+        && ms.albedo.iter().any(|&a| a > 0.0)
+        && !lights.is_empty();
     let params = QueryParams { alpha: scene.lighting.alpha, l_min: scene.lighting.l_min };
     let hs = HierarchySettings {
         top_level: scene.lighting.top_level,
@@ -132,7 +134,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     }
     timings.shadows = shadow_seconds - timings.filtered_density;
 
-    let twin = (scattering && scene.render.method == Method::Reference).then(|| ExactShadowedTwin::new(&lights, &medium, h0));
+    let twin =
+        (scattering && scene.render.method == Method::Reference).then(|| ExactShadowedTwin::new(&lights, &medium, h0));
     let source = match (&shadowed, &twin) {
         (Some(sl), _) => Some(LightSource::Lgh(sl)),
         (None, Some(tw)) => Some(LightSource::Reference(tw)),
@@ -158,7 +161,13 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
     let image = render_image(scene, &integrator, progress);
     timings.render = t.elapsed().as_secs_f64();
-    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: cache.as_ref().map_or(0, |c| c.voxels()) })
+    Ok(FrameRender {
+        image,
+        timings,
+        file,
+        lights: lights.len(),
+        cache_voxels: cache.as_ref().map_or(0, |c| c.voxels()),
+    })
 }
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own

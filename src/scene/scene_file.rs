@@ -238,7 +238,8 @@ impl SceneFile {
         for o in overrides {
             apply_override(&mut table, o).map_err(|e| scene_error(path, format!("--set {o}: {e}")))?;
         }
-        let mut scene: SceneFile = SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
+        let mut scene: SceneFile =
+            SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.validate().map_err(|e| scene_error(path, e))?;
         Ok(scene)
@@ -312,7 +313,9 @@ impl SceneFile {
         }
         let s = &l.shadows;
         if s.map_resolution < 1 || s.depth_samples < 2 || !(s.step_factor > 0.0) || !(s.map_narrowing >= 0.0) {
-            return Err("lighting.shadows: map_resolution ≥ 1, depth_samples ≥ 2, step_factor > 0, map_narrowing ≥ 0".into());
+            return Err(
+                "lighting.shadows: map_resolution ≥ 1, depth_samples ≥ 2, step_factor > 0, map_narrowing ≥ 0".into()
+            );
         }
         let r = &self.render;
         if !(r.step > 0.0 && r.step.is_finite()) {
@@ -385,15 +388,24 @@ mod tests {
         assert_eq!(s.output_path(), PathBuf::from("/tmp/o.exr"));
         assert_eq!(s.volume.emission.blackbody, crate::emission::BlackbodyMode::Planck);
         assert_eq!(s.lighting.shadows.map_from_level, 2);
-        let fl = SceneFile::parse(&format!("{MINIMAL}[camera]\nfocal_length = 50\naperture = 36\n"), Path::new("s.toml"), &[]).unwrap();
+        let fl = SceneFile::parse(
+            &format!("{MINIMAL}[camera]\nfocal_length = 50\naperture = 36\n"),
+            Path::new("s.toml"),
+            &[],
+        )
+        .unwrap();
         assert!((fl.camera.horizontal_fov() - 39.6).abs() < 0.1);
     }
 
     #[test]
     fn errors_name_the_key_and_line() {
-        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = 4\nsamples = 3\n"), Path::new("s.toml"), &[]).unwrap_err().to_string();
+        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = 4\nsamples = 3\n"), Path::new("s.toml"), &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("samples") && e.contains("line 5"), "{e}");
-        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = \"many\"\n"), Path::new("s.toml"), &[]).unwrap_err().to_string();
+        let e = SceneFile::parse(&format!("{MINIMAL}[render]\nspp = \"many\"\n"), Path::new("s.toml"), &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("spp") || e.contains("line 4"), "{e}");
         let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["render.spp=0".into()]).unwrap_err().to_string();
         assert!(e.contains("render.spp"), "{e}");

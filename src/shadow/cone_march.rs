@@ -78,7 +78,9 @@ pub fn cone_optical_depth(
         let a = fd.level_grid(l).sample_index(IndexPoint(lo.0 + lo.1 * tm));
         let f = ((dm - hl) / hl).min(1.0);
         let rho = match hi {
-            Some(h) if f > 0.0 && l < top => a + (fd.level_grid(l + 1).sample_index(IndexPoint(h.0 + h.1 * tm)) - a) * f,
+            Some(h) if f > 0.0 && l < top => {
+                a + (fd.level_grid(l + 1).sample_index(IndexPoint(h.0 + h.1 * tm)) - a) * f
+            }
             _ => a,
         };
         sum += rho * dt;

@@ -26,7 +26,13 @@ pub struct CubeShadowMap {
 #[inline]
 fn face_uv(d: Vec3) -> (usize, f32, f32) {
     let a = d.abs();
-    let axis = if a.x >= a.y && a.x >= a.z { 0 } else if a.y >= a.z { 1 } else { 2 };
+    let axis = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
     let major = d[axis];
     let face = 2 * axis + (major < 0.0) as usize;
     let m = major.abs().max(1e-30);
@@ -37,7 +43,7 @@ fn face_uv(d: Vec3) -> (usize, f32, f32) {
 fn face_dir(face: usize, u: f32, v: f32) -> Vec3 {
     let axis = face / 2;
     let mut d = Vec3::ZERO;
-    d[axis] = if face % 2 == 0 { 1.0 } else { -1.0 };
+    d[axis] = if face.is_multiple_of(2) { 1.0 } else { -1.0 };
     d[(axis + 1) % 3] = u;
     d[(axis + 2) % 3] = v;
     d.normalize()

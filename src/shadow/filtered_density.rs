@@ -111,7 +111,8 @@ fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: Str
             for i in 0..8 {
                 for j in 0..8 {
                     for z in 0..w {
-                        bb[(i * 8 + j) * w + z] = kernel.iter().map(|&(o, wt)| wt * a[(i * w + tap(j, o) as usize) * w + z]).sum();
+                        bb[(i * 8 + j) * w + z] =
+                            kernel.iter().map(|&(o, wt)| wt * a[(i * w + tap(j, o) as usize) * w + z]).sum();
                     }
                 }
             }
@@ -148,7 +149,9 @@ impl<'a> FilteredDensity<'a> {
                     let s = 1i32 << (level - 1);
                     filter_grid(input, 1, &[(-s, 0.25), (0, 0.5), (s, 0.25)], name)
                 }
-                FilterResolution::Reduced if level == 1 => filter_grid(input, 1, &[(-1, 0.25), (0, 0.5), (1, 0.25)], name),
+                FilterResolution::Reduced if level == 1 => {
+                    filter_grid(input, 1, &[(-1, 0.25), (0, 0.5), (1, 0.25)], name)
+                }
                 FilterResolution::Reduced => {
                     // Eq. 6 taps at ±2 input samples (= ±h_ℓ−1) convolved with the ¼, ½, ¼ decimation
                     // filter: [1, 2, 3, 4, 3, 2, 1] / 16.

@@ -98,9 +98,21 @@ impl<'a> ShadowedLighting<'a> {
             .map(|level| ShadowLevelStats {
                 level,
                 method: if level >= settings.map_from_level { "map" } else { "march" },
-                filtered_density_bytes: filtered.as_ref().map_or(0, |f| if level == 0 { 0 } else { f.level_grid(level).memory_bytes() }),
+                filtered_density_bytes: filtered.as_ref().map_or(0, |f| {
+                    if level == 0 {
+                        0
+                    } else {
+                        f.level_grid(level).memory_bytes()
+                    }
+                }),
                 shadow_map_bytes: 0,
-                precompute_seconds: filtered.as_ref().map_or(0.0, |f| if level == 0 { 0.0 } else { f.stats()[level - 1].build_seconds }),
+                precompute_seconds: filtered.as_ref().map_or(0.0, |f| {
+                    if level == 0 {
+                        0.0
+                    } else {
+                        f.stats()[level - 1].build_seconds
+                    }
+                }),
             })
             .collect();
         if let (Some(fd), Some(density)) = (&filtered, medium.density()) {
@@ -143,12 +155,6 @@ impl<'a> ShadowedLighting<'a> {
         ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats }
     }
 
-    pub fn params(&self) -> &QueryParams {
-        &self.params
-    }
-    pub fn hierarchy(&self) -> &LightHierarchy {
-        self.hierarchy
-    }
     pub fn stats(&self) -> &[ShadowLevelStats] {
         &self.stats
     }

@@ -103,10 +103,7 @@ impl VdbError {
 }
 
 fn path_str(file: &CacheFile) -> Result<&str, VdbError> {
-    file.path.to_str().ok_or_else(|| VdbError::NotVdb {
-        file: file.clone(),
-        detail: "path is not valid UTF-8".into(),
-    })
+    file.path.to_str().ok_or_else(|| VdbError::NotVdb { file: file.clone(), detail: "path is not valid UTF-8".into() })
 }
 
 /// Lists the grids of a file from metadata only (no voxels are read). The file's grid

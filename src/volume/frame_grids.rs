@@ -48,11 +48,6 @@ impl FrameGrids {
         Ok(FrameGrids { file: file.clone(), grids })
     }
 
-    /// Wraps already built grids (tests, synthetic volumes).
-    pub fn from_grids(file: CacheFile, grids: impl IntoIterator<Item = (GridRole, SparseGrid)>) -> Self {
-        FrameGrids { file, grids: grids.into_iter().collect() }
-    }
-
     pub fn get(&self, role: GridRole) -> Option<&SparseGrid> {
         self.grids.get(&role)
     }

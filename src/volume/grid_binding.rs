@@ -110,7 +110,8 @@ mod tests {
         assert_eq!(auto.resolve(&f, &grids, GridRole::Temperature).unwrap().as_deref(), Some("heat"));
         // `fire` is not float, so the next alias wins.
         assert_eq!(auto.resolve(&f, &grids, GridRole::Flame).unwrap().as_deref(), Some("flames"));
-        let b = GridBinding { density: Some("heat".into()), temperature: Some(String::new()), flame: Some("nope".into()) };
+        let b =
+            GridBinding { density: Some("heat".into()), temperature: Some(String::new()), flame: Some("nope".into()) };
         assert_eq!(b.resolve(&f, &grids, GridRole::Density).unwrap().as_deref(), Some("heat"));
         assert_eq!(b.resolve(&f, &grids, GridRole::Temperature).unwrap(), None);
         let err = b.resolve(&f, &grids, GridRole::Flame).unwrap_err().to_string();
