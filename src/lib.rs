@@ -9,6 +9,7 @@
 // Index loops over voxels and colour channels that fill several arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+pub mod batch;
 pub mod cli;
 pub mod emission;
 pub mod error;

@@ -227,3 +227,33 @@ fn the_exr_opens_in_openexr_with_layers_and_metadata() {
         assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
     }
 }
+
+#[test]
+fn frame_ranges_render_every_frame_with_patterns() {
+    let dir = common::scratch("frames");
+    let scene = common::small_scene(&dir, "");
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(
+        &scene,
+        text.replace("small.0007.vdb", "small.{frame:04}.vdb").replace("out/small.exr", "out/small.####.exr"),
+    )
+    .unwrap();
+    std::fs::copy(dir.join("small.0007.vdb"), dir.join("small.0008.vdb")).unwrap();
+    let o = pyrolight().args(["render", "-q", "--frames", "7-8"]).arg(&scene).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for f in ["small.0007.exr", "small.0007.png", "small.0008.exr", "small.0008.png"] {
+        assert!(dir.join("out").join(f).is_file(), "{f} missing: {err}");
+    }
+    assert!(err.contains("frame 8: wrote"), "{err}");
+    // A missing frame fails the range before anything renders (the shot's top level reads
+    // every frame first): exit 3, naming it.
+    let o = pyrolight().args(["render", "-q", "--frames", "7-9"]).arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("small.0009.vdb (frame 9)"));
+    // Without a pattern a range is a scene error.
+    let plain = common::small_scene(&common::scratch("frames_plain"), "");
+    let o = pyrolight().args(["render", "-q", "--frames", "7-8"]).arg(&plain).output().unwrap();
+    assert_eq!(o.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("volume.path"));
+}

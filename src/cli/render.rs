@@ -1,17 +1,19 @@
 //! `pyrolight render SCENE.toml [--set key=value]… [--output F] [--res WxH] [--spp N]
-//! [--threads N] [--method lgh|reference] [--placement cache|sample]`: renders one frame to an
-//! EXR (half RGBA beauty, AOVs, metadata) and a PNG preview; prints per-stage timings.
+//! [--threads N] [--method lgh|reference] [--placement cache|sample] [--frames A-B]`: renders a
+//! frame (or a range) to EXR (half RGBA beauty, AOVs, metadata) and a PNG preview; prints
+//! per-stage timings.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::time::Instant;
 
 use clap::Args;
 
+use crate::batch::{parse_frames, render_and_write, shot_top_level};
+use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::output::{self, ExrMetadata};
-use crate::render::{estimate_reference_cost, render_frame};
+use crate::lights::emissive_lights;
+use crate::render::estimate_reference_cost;
 use crate::scene::{Method, SceneFile};
 use crate::vdb::CacheFile;
 use crate::volume::{FrameGrids, GridRole};
@@ -41,6 +43,10 @@ pub struct RenderArgs {
     /// `cache` or `sample`.
     #[arg(long)]
     pub placement: Option<String>,
+    /// Render a frame range, N, A-B or A-B:STEP; `volume.path` and `output.path` need a frame
+    /// pattern (`{frame:04}` or `####`). The hierarchy's top level is fixed for the whole range.
+    #[arg(long)]
+    pub frames: Option<String>,
     /// Print no progress (timings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
@@ -84,38 +90,36 @@ fn check_writable(path: &Path) -> Result<(), Error> {
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
-    let mut scene = SceneFile::load(&args.scene, &overrides(args)?)?;
+    let mut base = SceneFile::load(&args.scene, &overrides(args)?)?;
     if let Some(o) = &args.output {
-        scene.output.path = std::path::absolute(o).unwrap_or_else(|_| o.clone()).display().to_string();
-    }
-    let exr_path = scene.output_path();
-    let png_path = scene.png_path();
-    check_writable(&exr_path)?;
-    if let Some(p) = &png_path {
-        check_writable(p)?;
+        base.output.path = std::path::absolute(o).unwrap_or_else(|_| o.clone()).display().to_string();
     }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(scene.render.threads)
+        .num_threads(base.render.threads)
         .build()
         .map_err(|e| Error::Internal(e.to_string()))?;
-    if scene.render.method == Method::Reference && !args.quiet {
-        let file = CacheFile::new(scene.volume_path());
-        let mut roles = scene.volume.emission.roles();
-        roles.push(GridRole::Density);
-        let grids = FrameGrids::load(&file, &scene.volume.grids, &roles)?;
-        let model = crate::emission::EmissionModel::new(
-            &scene.volume.emission,
-            &grids,
-            scene.volume.medium().sigma_a_per_density(),
-        );
-        let n = crate::lights::emissive_lights(&model).len();
-        let cost = estimate_reference_cost(&scene, &grids, n);
-        eprintln!(
-            "reference: {n} lights with exact shadows, about {:.2e} shadow-march samples (~{:.0} s on {} threads at 10 ns per sample)",
-            cost,
-            cost * 1e-8 / pool.current_num_threads() as f64,
-            pool.current_num_threads()
-        );
+    let scenes: Vec<SceneFile> = match &args.frames {
+        None => vec![base],
+        Some(spec) => {
+            let frames = parse_frames(spec).map_err(Error::Usage)?;
+            if base.lighting.top_level.is_none() && frames.len() > 1 {
+                let top = shot_top_level(&base, &frames)?;
+                if !args.quiet {
+                    eprintln!("shot: {} frames, hierarchy top level {top} for all of them", frames.len());
+                }
+                base.lighting.top_level = Some(top);
+            }
+            frames.iter().map(|&f| base.for_frame(f)).collect::<Result<_, _>>()?
+        }
+    };
+    for s in &scenes {
+        check_writable(&s.output_path())?;
+        if let Some(p) = s.png_path() {
+            check_writable(&p)?;
+        }
+    }
+    if scenes[0].render.method == Method::Reference && !args.quiet {
+        print_reference_estimate(&scenes[0], pool.current_num_threads())?;
     }
     let quiet = args.quiet;
     let terminal = std::io::stderr().is_terminal();
@@ -154,54 +158,37 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
             }
         }
     };
-    let frame = pool.install(|| render_frame(&scene, &progress))?;
-    if let Some(b) = bar.lock().unwrap().take() {
-        b.finish_and_clear();
-    }
-    let mut timings = frame.timings.clone();
-    let t = Instant::now();
-    let img = &frame.image;
-    let mut text = vec![
-        ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        ("source".to_string(), frame.file.path.display().to_string()),
-        ("frame".to_string(), frame.file.frame.map_or("-".to_string(), |f| f.to_string())),
-        ("method".to_string(), format!("{:?}", scene.render.method).to_lowercase()),
-        ("placement".to_string(), format!("{:?}", scene.lighting.placement).to_lowercase()),
-        ("alpha".to_string(), scene.lighting.alpha.to_string()),
-        ("spp".to_string(), scene.render.spp.to_string()),
-        ("lights".to_string(), frame.lights.to_string()),
-    ];
-    for (name, secs) in timings.rows() {
-        if name != "write" {
-            text.push((format!("time/{}", name.replace(' ', "_")), format!("{secs:.4}")));
+    for scene in &scenes {
+        let outcome = pool.install(|| render_and_write(scene, &progress))?;
+        if let Some(b) = bar.lock().unwrap().take() {
+            b.finish_and_clear();
         }
-    }
-    let meta = ExrMetadata {
-        chromaticities: scene.volume.emission.color_space.chromaticities(),
-        pixel_aspect: scene.camera.pixel_aspect,
-        text,
-    };
-    let compression = output::compression_by_name(&scene.output.compression).expect("validated");
-    let planes = output::ExrPlanes {
-        width: img.width as usize,
-        height: img.height as usize,
-        beauty: &img.beauty,
-        aovs: scene.output.aovs.then_some((&img.emission[..], &img.scattering[..], &img.depth[..])),
-    };
-    output::write_exr(&exr_path, planes, scene.output.half, compression, &meta)?;
-    if let Some(p) = &png_path {
-        output::write_png(p, img.width, img.height, &img.rgb(), scene.output.exposure)?;
-    }
-    timings.write = t.elapsed().as_secs_f64();
-    {
+        *last.lock().unwrap() = (String::new(), 0);
+        let t = &outcome.timings;
+        let total: f64 = t.rows().iter().map(|r| r.1).sum();
+        let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
+        let frame = outcome.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
         eprintln!(
-            "wrote {}{}",
-            exr_path.display(),
-            png_path.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
+            "{frame}wrote {}{}",
+            outcome.exr.display(),
+            outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
         );
-        let total: f64 = timings.rows().iter().map(|r| r.1).sum();
-        let line: Vec<String> = timings.rows().iter().map(|(n, s)| format!("{n} {:.2} s", s)).collect();
-        eprintln!("timings: {} (total {:.2} s)", line.join(", "), total);
+        eprintln!("{frame}timings: {} (total {total:.2} s)", line.join(", "));
     }
+    Ok(())
+}
+
+fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
+    let file = CacheFile::new(scene.volume_path());
+    let mut roles = scene.volume.emission.roles();
+    roles.push(GridRole::Density);
+    let grids = FrameGrids::load(&file, &scene.volume.grids, &roles)?;
+    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
+    let n = emissive_lights(&model).len();
+    let cost = estimate_reference_cost(scene, &grids, n);
+    eprintln!(
+        "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
+        cost * 1e-8 / threads as f64,
+    );
     Ok(())
 }

@@ -216,6 +216,9 @@ pub struct SceneFile {
     /// Directory relative paths resolve against (the scene file's).
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// The scene file itself (for messages).
+    #[serde(skip)]
+    pub source: PathBuf,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -241,8 +244,26 @@ impl SceneFile {
         let mut scene: SceneFile =
             SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        scene.source = path.to_path_buf();
         scene.validate().map_err(|e| scene_error(path, e))?;
         Ok(scene)
+    }
+
+    /// The scene of one frame of a sequence: frame patterns (`{frame:04}`, `####`) in the cache,
+    /// EXR and PNG paths replaced. The cache path must have one; output paths without one would
+    /// be overwritten by every frame, which is an error too.
+    pub fn for_frame(&self, frame: i64) -> Result<SceneFile, Error> {
+        let fail = |key: &str| Error::Scene {
+            path: self.source.display().to_string(),
+            detail: format!("{key}: no frame pattern ({{frame:04}} or ####) to render a frame range with"),
+        };
+        let mut s = self.clone();
+        s.volume.path = super::expand_frame_pattern(&self.volume.path, frame).ok_or_else(|| fail("volume.path"))?;
+        s.output.path = super::expand_frame_pattern(&self.output.path, frame).ok_or_else(|| fail("output.path"))?;
+        if let Some(png) = self.output.png.as_deref().filter(|p| !p.is_empty()) {
+            s.output.png = Some(super::expand_frame_pattern(png, frame).ok_or_else(|| fail("output.png"))?);
+        }
+        Ok(s)
     }
 
     /// Resolves a path of the scene file against its directory.

@@ -1,0 +1,119 @@
+//! Rendering and writing frames.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::emission::EmissionModel;
+use crate::error::Error;
+use crate::lgh::LightHierarchy;
+use crate::lights::emissive_lights;
+use crate::output::{self, ExrMetadata, ExrPlanes};
+use crate::render::{render_frame, FrameRender, StageTimings};
+use crate::scene::SceneFile;
+use crate::vdb::CacheFile;
+use crate::volume::FrameGrids;
+
+/// What rendering one frame produced.
+pub struct FrameOutcome {
+    pub exr: PathBuf,
+    pub png: Option<PathBuf>,
+    pub timings: StageTimings,
+    pub frame: Option<i64>,
+}
+
+/// Parses `N`, `A-B` or `A-B:STEP` (inclusive) into frame numbers.
+pub fn parse_frames(spec: &str) -> Result<Vec<i64>, String> {
+    let bad = || format!("--frames: expected N, A-B or A-B:STEP, got '{spec}'");
+    let (range, step) = match spec.split_once(':') {
+        Some((r, s)) => (r, s.trim().parse::<i64>().map_err(|_| bad())?),
+        None => (spec, 1),
+    };
+    let (a, b) = match range.trim().split_once('-').filter(|(a, _)| !a.is_empty()) {
+        Some((a, b)) => (a.trim().parse::<i64>().map_err(|_| bad())?, b.trim().parse::<i64>().map_err(|_| bad())?),
+        None => {
+            let n = range.trim().parse::<i64>().map_err(|_| bad())?;
+            (n, n)
+        }
+    };
+    if step < 1 || b < a {
+        return Err(bad());
+    }
+    Ok((a..=b).step_by(step as usize).collect())
+}
+
+/// The top level for a whole shot: the largest natural top level of its frames (the first
+/// level whose grid spans at most two cells over each frame's emissive extent).
+pub fn shot_top_level(scene: &SceneFile, frames: &[i64]) -> Result<usize, Error> {
+    let mut top = 0;
+    for &f in frames {
+        let s = scene.for_frame(f)?;
+        let file = CacheFile::new(s.volume_path());
+        let grids = FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles())?;
+        let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
+        let h0 = model.source().map_or(1.0, |g| g.transform().voxel_size().max_element());
+        top = top.max(LightHierarchy::natural_top_level(&emissive_lights(&model), h0));
+    }
+    Ok(top)
+}
+
+fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
+    let mut text = vec![
+        ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("source".to_string(), frame.file.path.display().to_string()),
+        ("frame".to_string(), frame.file.frame.map_or("-".to_string(), |f| f.to_string())),
+        ("method".to_string(), format!("{:?}", scene.render.method).to_lowercase()),
+        ("placement".to_string(), format!("{:?}", scene.lighting.placement).to_lowercase()),
+        ("alpha".to_string(), scene.lighting.alpha.to_string()),
+        ("spp".to_string(), scene.render.spp.to_string()),
+        ("lights".to_string(), frame.lights.to_string()),
+    ];
+    for (name, secs) in frame.timings.rows() {
+        if name != "write" {
+            text.push((format!("time/{}", name.replace(' ', "_")), format!("{secs:.4}")));
+        }
+    }
+    ExrMetadata {
+        chromaticities: scene.volume.emission.color_space.chromaticities(),
+        pixel_aspect: scene.camera.pixel_aspect,
+        text,
+    }
+}
+
+/// Renders the frame `scene` describes and writes its EXR and PNG (each atomically).
+pub fn render_and_write(
+    scene: &SceneFile,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
+) -> Result<FrameOutcome, Error> {
+    let frame = render_frame(scene, progress)?;
+    let t = Instant::now();
+    let img = &frame.image;
+    let exr = scene.output_path();
+    let png = scene.png_path();
+    let compression = output::compression_by_name(&scene.output.compression).expect("validated scene");
+    let planes = ExrPlanes {
+        width: img.width as usize,
+        height: img.height as usize,
+        beauty: &img.beauty,
+        aovs: scene.output.aovs.then_some((&img.emission[..], &img.scattering[..], &img.depth[..])),
+    };
+    output::write_exr(&exr, planes, scene.output.half, compression, &metadata(scene, &frame))?;
+    if let Some(p) = &png {
+        output::write_png(p, img.width, img.height, &img.rgb(), scene.output.exposure)?;
+    }
+    let mut timings = frame.timings;
+    timings.write = t.elapsed().as_secs_f64();
+    Ok(FrameOutcome { exr, png, timings, frame: frame.file.frame })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_specs() {
+        assert_eq!(parse_frames("7").unwrap(), vec![7]);
+        assert_eq!(parse_frames("10-13").unwrap(), vec![10, 11, 12, 13]);
+        assert_eq!(parse_frames("1-9:4").unwrap(), vec![1, 5, 9]);
+        assert!(parse_frames("9-1").is_err() && parse_frames("a-b").is_err() && parse_frames("1-5:0").is_err());
+    }
+}

@@ -1,0 +1,66 @@
+//! Temporal stability (lgh.md §8): over consecutive frames of a smooth simulation, the LGH
+//! image must change as the reference image changes — no flicker or popping of its own.
+//! Needs `../shared/data` (mantaflow64 frames 11–13).
+
+mod common;
+
+use pyrolight::batch::shot_top_level;
+use pyrolight::render::{render_frame, FrameImage};
+use pyrolight::scene::SceneFile;
+
+fn difference(a: &FrameImage, b: &FrameImage) -> Vec<[f32; 4]> {
+    a.beauty.iter().zip(&b.beauty).map(|(x, y)| [x[0] - y[0], x[1] - y[1], x[2] - y[2], 0.0]).collect()
+}
+
+fn norm(v: &[[f32; 4]]) -> f64 {
+    v.iter().map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) as f64).sum::<f64>().sqrt()
+}
+
+#[test]
+fn lgh_changes_between_frames_as_the_reference_does() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("stability");
+    let path = dir.join("shot.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nresolution = [64, 36]\n\n[volume]\npath = \"{}/mantaflow64/explosion.{{frame:04}}.vdb\"\n\
+             density_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 2\n\n[output]\npath = \"f.####.exr\"\n",
+            data.display()
+        ),
+    )
+    .unwrap();
+    let frames = [11i64, 12, 13];
+    let mut base = SceneFile::load(&path, &[]).unwrap();
+    base.lighting.top_level = Some(shot_top_level(&base, &frames).unwrap());
+    let render = |f: i64, reference: bool| {
+        let mut s = base.for_frame(f).unwrap();
+        if reference {
+            s.render.method = pyrolight::scene::Method::Reference;
+        }
+        render_frame(&s, &|_, _, _| {}).unwrap().image
+    };
+    let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false)).collect();
+    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true)).collect();
+    for k in 0..frames.len() - 1 {
+        let d_lgh = difference(&lgh[k + 1], &lgh[k]);
+        let d_ref = difference(&reference[k + 1], &reference[k]);
+        let flicker: Vec<[f32; 4]> =
+            d_lgh.iter().zip(&d_ref).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2], 0.0]).collect();
+        let ratio = norm(&flicker) / norm(&d_ref);
+        let change = norm(&d_ref) / norm(&reference[k].beauty);
+        eprintln!(
+            "frames {}→{}: reference change {change:.3}, LGH change off by {ratio:.4} of it",
+            frames[k],
+            frames[k + 1]
+        );
+        assert!(change > 0.02, "the shot must move between frames");
+        // Measured: 0.6% (11→12) and 1.0% (12→13) of a 27% / 21% change.
+        assert!(
+            ratio < 0.03,
+            "frames {}→{}: LGH frame-to-frame change differs by {ratio} of the reference's",
+            frames[k],
+            frames[k + 1]
+        );
+    }
+}
