@@ -84,7 +84,7 @@ fn main() {
     let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
-    let h0 = model.source().unwrap().transform().voxel_size().x;
+    let h0 = model.voxel_size().unwrap();
     let density = grids.density().unwrap();
     let mut points = Vec::new();
     density.for_each_block(|o, _| {

@@ -50,7 +50,7 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64]) -> Result<usize, Error>
         let file = CacheFile::new(s.volume_path());
         let grids = FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles())?;
         let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
-        let h0 = model.source().map_or(1.0, |g| g.transform().voxel_size().max_element());
+        let h0 = model.voxel_size().unwrap_or(1.0);
         top = top.max(LightHierarchy::natural_top_level(&emissive_lights(&model), h0));
     }
     Ok(top)

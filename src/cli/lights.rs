@@ -94,7 +94,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let t = Instant::now();
     let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
     let lights = emissive_lights(&model);
-    let h0 = model.source().map_or(1.0, |s| s.transform().voxel_size().max_element());
+    let h0 = model.voxel_size().unwrap_or(1.0);
     let lights_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let hs = HierarchySettings {

@@ -94,6 +94,11 @@ impl<'a> EmissionModel<'a> {
         self.source
     }
 
+    /// Voxel size h0 of the emitting grid (its largest edge): the spacing of the level-0 lights.
+    pub fn voxel_size(&self) -> Option<f32> {
+        self.source.map(|s| s.transform().voxel_size().max_element())
+    }
+
     /// ε for a source value at world point `x` (other grids sampled at `x`).
     #[inline]
     fn emission_of_value(&self, value: f32, x: Vec3) -> Vec3 {

@@ -106,7 +106,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&scene.volume.emission, &grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
-    let h0 = model.source().map_or(medium.voxel_size(), |s| s.transform().voxel_size().max_element());
+    let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
 
     let scattering = scene.lighting.scattering
