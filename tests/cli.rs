@@ -54,4 +54,16 @@ fn lights_json_reports_every_level() {
     }
     let out = pyrolight().args(["lights", "--blackbody", "nope"]).arg(common::bundled_frame()).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // Binding the emission to another grid by name: a missing one is an input error naming it.
+    let out = pyrolight().args(["lights", "--grid", "flame=fire"]).arg(common::bundled_frame()).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("'fire'"));
+    let out = pyrolight()
+        .args(["lights", "--json", "--grid", "flame=density"])
+        .arg(common::bundled_frame())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(r["levels"][0]["lights"].as_u64().unwrap() > 39961, "density has more voxels above 0.01 than flame");
 }

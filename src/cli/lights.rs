@@ -29,6 +29,9 @@ pub struct LightsArgs {
     /// Fix the top level ℓmax (default: from the emissive extent).
     #[arg(long)]
     pub top_level: Option<usize>,
+    /// Bind a grid explicitly, ROLE=NAME (density, temperature or flame; an empty NAME unbinds).
+    #[arg(long = "grid", value_name = "ROLE=NAME")]
+    pub grids: Vec<String>,
     /// Blackbody mode: planck, cycles or normalized.
     #[arg(long, default_value = "cycles")]
     pub blackbody: String,
@@ -89,7 +92,19 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     if args.shadows {
         roles.push(crate::volume::GridRole::Density);
     }
-    let grids = FrameGrids::load(&file, &GridBinding::default(), &roles)?;
+    let mut binding = GridBinding::default();
+    for g in &args.grids {
+        let (role, name) =
+            g.split_once('=').ok_or_else(|| Error::Usage(format!("--grid: expected ROLE=NAME, got '{g}'")))?;
+        let slot = match role {
+            "density" => &mut binding.density,
+            "temperature" => &mut binding.temperature,
+            "flame" => &mut binding.flame,
+            _ => return Err(Error::Usage(format!("--grid: unknown role '{role}' (density, temperature or flame)"))),
+        };
+        *slot = Some(name.to_string());
+    }
+    let grids = FrameGrids::load(&file, &binding, &roles)?;
     let load_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
