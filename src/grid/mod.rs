@@ -5,5 +5,5 @@
 mod sparse_grid;
 mod transform;
 
-pub use sparse_grid::{block_exit, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS};
+pub use sparse_grid::{block_exit, floor_ivec3, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS};
 pub use transform::{GridTransform, IndexPoint};

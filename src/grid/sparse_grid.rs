@@ -58,6 +58,15 @@ pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
     t.max(0.0)
 }
 
+/// ⌊p⌋ per component as integers, without a libm call (x86-64's baseline has no SSE4.1
+/// rounding instruction, and `f32::floor` then costs a function call in the hot loops).
+/// Valid for |p| < 2³¹.
+#[inline]
+pub fn floor_ivec3(p: Vec3) -> IVec3 {
+    let i = p.as_ivec3(); // truncates toward zero
+    i - IVec3::new((p.x < i.x as f32) as i32, (p.y < i.y as f32) as i32, (p.z < i.z as f32) as i32)
+}
+
 /// The local coordinate of a local index.
 #[inline]
 pub fn local_coord(i: usize) -> IVec3 {
@@ -229,7 +238,7 @@ impl SparseGrid {
     #[inline]
     pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
         let ip = self.transform.index_from_world(p).0;
-        let block = (ip + Vec3::splat(0.5)).floor().as_ivec3() >> 3;
+        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> 3;
         if !self.empty_near(block) {
             return 0.0;
         }
@@ -239,10 +248,12 @@ impl SparseGrid {
     #[inline]
     fn table_slot(&self, block: IVec3) -> Option<usize> {
         let r = block - self.block_min;
-        if r.cmplt(IVec3::ZERO).any() || r.cmpge(self.block_dims).any() {
+        let d = self.block_dims;
+        // One unsigned comparison per axis rejects both r < 0 and r ≥ dims.
+        if r.x as u32 >= d.x as u32 || r.y as u32 >= d.y as u32 || r.z as u32 >= d.z as u32 {
             return None;
         }
-        Some(((r.x * self.block_dims.y + r.y) * self.block_dims.z + r.z) as usize)
+        Some(((r.x * d.y + r.y) * d.z + r.z) as usize)
     }
 
     pub fn name(&self) -> &str {
@@ -295,9 +306,8 @@ impl SparseGrid {
     /// Trilinear interpolation in index space (voxel centres at integers).
     #[inline]
     pub fn sample_index(&self, p: IndexPoint) -> f32 {
-        let base = p.0.floor();
-        let f = p.0 - base;
-        let i = base.as_ivec3();
+        let i = floor_ivec3(p.0);
+        let f = p.0 - i.as_vec3();
         let mut c = [0.0f32; 8];
         if (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
             // All eight corners share one block: one table lookup.
@@ -443,6 +453,14 @@ mod tests {
         let mut n = 0;
         g.for_each_voxel(|_, _| n += 1);
         assert_eq!(n, 3);
+    }
+
+    #[test]
+    fn floor_matches_std() {
+        for v in [-2.5f32, -1.0, -0.999, -0.0, 0.0, 0.3, 1.0, 7.99, 1e6 + 0.5, -3e6 - 0.25] {
+            let p = Vec3::new(v, -v, v * 0.5);
+            assert_eq!(floor_ivec3(p), p.floor().as_ivec3(), "{p}");
+        }
     }
 
     #[test]

@@ -10,7 +10,7 @@ pub struct IndexPoint(pub Vec3);
 impl IndexPoint {
     /// The voxel containing this point.
     pub fn voxel(self) -> IVec3 {
-        (self.0 + Vec3::splat(0.5)).floor().as_ivec3()
+        super::sparse_grid::floor_ivec3(self.0 + Vec3::splat(0.5))
     }
 }
 

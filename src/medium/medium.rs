@@ -3,7 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{block_exit, SparseGrid};
+use crate::grid::{block_exit, floor_ivec3, SparseGrid};
 
 /// Optical settings of the volume (scene file `[volume]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -84,7 +84,7 @@ impl<'a> Medium<'a> {
         while k < n {
             let s = (k as f32 + 0.5) * dt;
             let p = ia + dir * s;
-            let block = (p + Vec3::splat(0.5)).floor().as_ivec3() >> 3;
+            let block = floor_ivec3(p + Vec3::splat(0.5)) >> 3;
             if grid.empty_near(block) {
                 // Jump to the first sample past this block.
                 let exit = block_exit(p, dir, block);

@@ -38,13 +38,22 @@ impl IlluminationCache {
             .map(|&origin| {
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 let mut n = 0;
+                // Occupancy of the block and a one-voxel border, read once (10³ look-ups).
+                let mut occupied = [false; 1000];
+                for (k, o) in occupied.iter_mut().enumerate() {
+                    let c = IVec3::new(k as i32 / 100, (k as i32 / 10) % 10, k as i32 % 10) - IVec3::ONE;
+                    *o = density.value(origin + c) > 0.0;
+                }
                 for i in 0..BLOCK_VOXELS {
-                    let ijk = origin + local_coord(i);
-                    let needed =
-                        (0..27).any(|k| density.value(ijk + IVec3::new(k / 9 - 1, (k / 3) % 3 - 1, k % 3 - 1)) > 0.0);
+                    let l = local_coord(i);
+                    let needed = (0..27).any(|k| {
+                        let c = l + IVec3::new(k / 9, (k / 3) % 3, k % 3); // border-shifted
+                        occupied[(c.x * 100 + c.y * 10 + c.z) as usize]
+                    });
                     if !needed {
                         continue;
                     }
+                    let ijk = origin + l;
                     n += 1;
                     let x = t.voxel_centre(ijk);
                     let (f0, f1) = light.fluence_moments(x);
