@@ -1,8 +1,12 @@
 //! pyrolight: renders self-illuminating explosions from OpenVDB caches with the Lighting Grid
 //! Hierarchy (Yuksel & Yuksel 2017). The modules follow the data flow:
 //!
-//! `vdb` (the OpenVDB shim) → `grid` (sparse grids) → `volume` (bound, validated grids of a
-//! frame) → … → `cli` (commands).
+//! `vdb` (the OpenVDB shim, the only module that sees cxx) → `grid` (block-sparse grids) →
+//! `volume` (bound, validated grids of a frame) → `medium` and `emission` (optics) → `lights`
+//! (one light per emissive voxel) → `lgh` (the hierarchy and its twin) → `shadow` (filtered
+//! density, shadow maps, exact twin) → `render` (camera, integrator, illumination cache) →
+//! `output` (EXR, PNG) → `batch` (frames of a shot) → `cli` (commands). `scene` parses scene
+//! files; `error` holds the crate error and the exit codes.
 
 // Negated comparisons (`!(x >= 0.0)`) are deliberate: they also reject NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
