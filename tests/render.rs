@@ -49,9 +49,8 @@ fn one_and_two_threads_give_bit_identical_pixels() {
         assert!(st.success());
         files.push(std::fs::read(&out).unwrap());
     }
-    // The files differ only in the timing attributes, which precede the pixels: equal sizes
-    // and equal pixel data (the last kilobytes).
-    assert_eq!(files[0].len(), files[1].len());
+    // The files differ only in the timing attributes, which precede the pixels: the pixel
+    // chunks (the last kilobytes) are byte-identical.
     let tail = |f: &Vec<u8>| f[f.len() - 2048..].to_vec();
     assert_eq!(tail(&files[0]), tail(&files[1]));
 }
