@@ -9,7 +9,7 @@ mod support;
 
 use std::time::Instant;
 
-use glam::{IVec3, Vec3};
+use glam::Vec3;
 use pyrolight::emission::EmissionModel;
 use pyrolight::grid::local_coord;
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
@@ -19,7 +19,7 @@ use pyrolight::render::{render_frame, FrameRender, LightSource};
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
 use pyrolight::vdb::CacheFile;
-use pyrolight::volume::{FrameGrids, GridRole};
+use pyrolight::volume::FrameGrids;
 use rayon::prelude::*;
 
 fn scene(path: &std::path::Path, res: [u32; 2], extra: &[&str]) -> SceneFile {
@@ -72,14 +72,11 @@ fn main() {
         cache.timings.render / emission.timings.render,
         tc / (2.0 * te + precompute(&cache) - precompute(&emission))
     );
-    let _ = (cache, sample, emission);
 
     // Per-voxel reference on res-128: evaluated at every 27th cache voxel (every third voxel on
     // each axis), timed and compared with the LGH value at the same voxels.
     let s = scene(&f128, [960, 540], &[]);
-    let mut roles = s.volume.emission.roles();
-    roles.push(GridRole::Density);
-    let grids = FrameGrids::load(&CacheFile::new(&f128), &s.volume.grids, &roles).unwrap();
+    let grids = FrameGrids::load(&CacheFile::new(&f128), &s.volume.grids, &s.volume.roles()).unwrap();
     let ms = s.volume.medium();
     let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
@@ -95,7 +92,6 @@ fn main() {
             }
         }
     });
-    let _ = IVec3::ZERO;
     let hierarchy = LightHierarchy::build(lights.clone(), h0, &HierarchySettings::default());
     let sl = ShadowedLighting::build(&hierarchy, &medium, QueryParams::default(), s.lighting.shadows, &|_, _| {});
     let twin = ExactShadowedTwin::new(&lights, &medium, h0);

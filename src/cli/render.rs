@@ -16,7 +16,7 @@ use crate::lights::emissive_lights;
 use crate::render::estimate_reference_cost;
 use crate::scene::{Method, SceneFile};
 use crate::vdb::CacheFile;
-use crate::volume::{FrameGrids, GridRole};
+use crate::volume::FrameGrids;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -180,9 +180,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
     let file = CacheFile::new(scene.volume_path());
-    let mut roles = scene.volume.emission.roles();
-    roles.push(GridRole::Density);
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &roles)?;
+    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
     let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
     let n = emissive_lights(&model).len();
     let cost = estimate_reference_cost(scene, &grids, n);

@@ -22,7 +22,7 @@ use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 use crate::vdb::CacheFile;
-use crate::volume::{FrameGrids, GridRole};
+use crate::volume::FrameGrids;
 
 /// Seconds per stage.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -66,15 +66,6 @@ pub type Progress<'p> = &'p (dyn Fn(&str, usize, usize) + Sync);
 
 const TILE: u32 = 16;
 
-/// The grid roles a scene reads.
-fn roles(scene: &SceneFile) -> Vec<GridRole> {
-    let mut r = scene.volume.emission.roles();
-    r.push(GridRole::Density);
-    r.sort();
-    r.dedup();
-    r
-}
-
 /// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×
 /// samples per exact shadow ray, for the scene's placement.
 pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: usize) -> f64 {
@@ -98,7 +89,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let mut timings = StageTimings::default();
     let file = CacheFile::new(scene.volume_path());
     let t = Instant::now();
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &roles(scene))?;
+    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
     timings.load = t.elapsed().as_secs_f64();
 
     let t = Instant::now();

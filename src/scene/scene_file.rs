@@ -8,7 +8,7 @@ use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
-use crate::volume::GridBinding;
+use crate::volume::{GridBinding, GridRole};
 
 /// `[camera]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,6 +91,15 @@ impl Default for VolumeSettings {
 }
 
 impl VolumeSettings {
+    /// The grid roles a render of this volume reads: the density and what the emission needs.
+    pub fn roles(&self) -> Vec<GridRole> {
+        let mut r = self.emission.roles();
+        r.push(GridRole::Density);
+        r.sort();
+        r.dedup();
+        r
+    }
+
     pub fn medium(&self) -> MediumSettings {
         MediumSettings { density_scale: self.density_scale, albedo: self.albedo, g: self.g }
     }
