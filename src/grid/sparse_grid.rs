@@ -1,10 +1,13 @@
 //! [`SparseGrid`]: a block-sparse float grid. Storage is 8³ blocks (OpenVDB leaves) plus
-//! constant blocks (expanded from active tiles) found through a dense table over the active
-//! block bounds: memory is 2 KiB per stored block plus 4 bytes per 8³ region of the block
-//! bounding box, never per voxel of the bounding box. Built once, immutable, `Sync`.
+//! constant blocks (active tiles), found through a [`SparseIndex`] keyed by block coordinate:
+//! memory is 2 KiB per stored block, 16 KiB per 128³ region that holds (or borders) a block, and
+//! one word per region covered by a large tile — it follows the active data, never the
+//! bounding box (two voxels a million voxels apart cost two regions). Built once, immutable,
+//! `Sync`.
 
 use glam::{IVec3, Vec3};
 
+use super::sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
 use crate::vdb::RawFloatGrid;
 
@@ -12,8 +15,16 @@ use crate::vdb::RawFloatGrid;
 pub const BLOCK_DIM: i32 = 8;
 /// Voxels per block.
 pub const BLOCK_VOXELS: usize = 512;
+/// Edge of a region of the block index in voxels (tiles this large are stored per region).
+const REGION_VOXELS: i32 = BLOCK_DIM * REGION_DIM;
 
-const EMPTY: u32 = u32::MAX;
+/// Block entry: the low 30 bits index `values` (dense) or `constants` (constant block).
+const INDEX_MASK: u32 = (1 << 30) - 1;
+/// No block is stored here.
+const NO_BLOCK: u32 = INDEX_MASK;
+/// The block or one of its 26 neighbours holds a non-background value.
+const NEAR: u32 = 1 << 30;
+/// The block is constant (an active tile).
 const CONSTANT: u32 = 1 << 31;
 
 /// One stored block.
@@ -42,11 +53,12 @@ pub fn local_index(ijk: IVec3) -> usize {
 }
 
 /// Ray parameter from index-space point `p` along `dir` (index units per unit of the
-/// parameter) to the exit of `block`'s voxel box (voxel i covers [i − ½, i + ½]).
+/// parameter) to the exit of the voxel box of `edge` voxels starting at voxel `origin` (voxel i
+/// covers [i − ½, i + ½]).
 #[inline]
-pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
-    let lo = (block * BLOCK_DIM).as_vec3() - Vec3::splat(0.5);
-    let hi = lo + Vec3::splat(BLOCK_DIM as f32);
+pub fn box_exit(p: Vec3, dir: Vec3, origin: IVec3, edge: i32) -> f32 {
+    let lo = origin.as_vec3() - Vec3::splat(0.5);
+    let hi = lo + Vec3::splat(edge as f32);
     let mut t = f32::INFINITY;
     for k in 0..3 {
         if dir[k] > 0.0 {
@@ -56,6 +68,12 @@ pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
         }
     }
     t.max(0.0)
+}
+
+/// [`box_exit`] of the 8³ block with block coordinate `block`.
+#[inline]
+pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
+    box_exit(p, dir, block * BLOCK_DIM, BLOCK_DIM)
 }
 
 /// ⌊p⌋ per component as integers, without a libm call (x86-64's baseline has no SSE4.1
@@ -80,28 +98,27 @@ pub struct SparseGrid {
     name: String,
     background: f32,
     transform: GridTransform,
-    /// Block bounds (block coordinates, `min` inclusive) and the table over them.
-    block_min: IVec3,
-    block_dims: IVec3,
-    table: Vec<u32>,
+    /// Block coordinate → entry (index, [`CONSTANT`], [`NEAR`]).
+    index: SparseIndex,
     /// Dense block data, 512 values each, and each dense block's origin and maximum.
     values: Vec<f32>,
     dense_origins: Vec<IVec3>,
     dense_max: Vec<f32>,
-    /// Constant block values.
+    /// Constant block values (small and large tiles).
     constants: Vec<f32>,
+    /// Tiles stored per block: block coordinate and constant index.
+    small_tiles: Vec<(IVec3, u32)>,
+    /// Tiles stored per region (edge a multiple of 128 voxels): origin voxel, edge, constant index.
+    large_tiles: Vec<(IVec3, i32, u32)>,
     /// Inclusive index bounds of the stored blocks' non-background voxels.
     voxel_min: IVec3,
     voxel_max: IVec3,
     active_voxels: u64,
-    /// Over the block bounds grown by one block: does any block within one block (27-
-    /// neighbourhood) hold a non-background value? If not, every trilinear sample inside the
-    /// block is the background (empty-space skipping).
-    near_occupied: Vec<bool>,
 }
 
 impl SparseGrid {
-    /// Builds the grid from a raw VDB copy. Tiles become constant blocks.
+    /// Builds the grid from a raw VDB copy. Tiles become constant blocks (or constant regions
+    /// for tiles of 128³ voxels and more).
     pub fn from_raw(raw: &RawFloatGrid) -> Self {
         let transform = GridTransform::from_cols_array(&raw.world_from_index);
         let mut blocks: Vec<(IVec3, BlockSource)> = Vec::new();
@@ -109,8 +126,13 @@ impl SparseGrid {
             blocks.push((IVec3::from_array(*o) >> 3, BlockSource::Leaf(n)));
         }
         for &(o, edge, v) in &raw.tiles {
+            let origin = IVec3::from_array(o);
+            if edge >= REGION_VOXELS && edge % REGION_VOXELS == 0 && (origin % REGION_VOXELS) == IVec3::ZERO {
+                blocks.push((origin >> 3, BlockSource::LargeTile(edge, v)));
+                continue;
+            }
             let per_axis = (edge / BLOCK_DIM).max(1);
-            let base = IVec3::from_array(o) >> 3;
+            let base = origin >> 3;
             for x in 0..per_axis {
                 for y in 0..per_axis {
                     for z in 0..per_axis {
@@ -150,32 +172,25 @@ impl SparseGrid {
         leaf_values: &[f32],
         active_voxels: u64,
     ) -> Self {
-        let (block_min, block_max) = if blocks.is_empty() {
-            (IVec3::ZERO, IVec3::splat(-1))
-        } else {
-            blocks.iter().fold((IVec3::MAX, IVec3::MIN), |(lo, hi), (b, _)| (lo.min(*b), hi.max(*b)))
-        };
-        let block_dims = (block_max - block_min + IVec3::ONE).max(IVec3::ZERO);
-        let cells = block_dims.x as usize * block_dims.y as usize * block_dims.z as usize;
         let mut grid = SparseGrid {
             name,
             background,
             transform,
-            block_min,
-            block_dims,
-            table: vec![EMPTY; cells],
+            index: SparseIndex::empty(NO_BLOCK),
             values: Vec::with_capacity(leaf_values.len()),
             dense_origins: Vec::new(),
             dense_max: Vec::new(),
             constants: Vec::new(),
+            small_tiles: Vec::new(),
+            large_tiles: Vec::new(),
             voxel_min: IVec3::MAX,
             voxel_max: IVec3::MIN,
             active_voxels,
-            near_occupied: Vec::new(),
         };
+        let mut index = SparseIndexBuilder::new(NO_BLOCK);
         let mut occupied_blocks: Vec<IVec3> = Vec::new();
+        let mut occupied_regions: Vec<IVec3> = Vec::new();
         for (b, src) in blocks {
-            let slot = grid.table_slot(b).expect("block inside its own bounds");
             let origin = b * BLOCK_DIM;
             match src {
                 BlockSource::Leaf(n) => {
@@ -194,30 +209,65 @@ impl SparseGrid {
                     if any {
                         occupied_blocks.push(b);
                     }
-                    grid.table[slot] = grid.dense_origins.len() as u32;
+                    index.set(b, grid.dense_origins.len() as u32);
                     grid.dense_origins.push(origin);
                     grid.dense_max.push(max);
                     grid.values.extend_from_slice(v);
                 }
                 BlockSource::Constant(c) => {
-                    grid.table[slot] = CONSTANT | grid.constants.len() as u32;
+                    let ci = grid.constants.len() as u32;
+                    index.set(b, CONSTANT | ci);
                     grid.constants.push(c);
+                    grid.small_tiles.push((b, ci));
                     if c != background {
                         occupied_blocks.push(b);
                         grid.voxel_min = grid.voxel_min.min(origin);
                         grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(BLOCK_DIM - 1));
                     }
                 }
+                BlockSource::LargeTile(edge, c) => {
+                    let ci = grid.constants.len() as u32;
+                    grid.constants.push(c);
+                    grid.large_tiles.push((origin, edge, ci));
+                    let near = if c != background { NEAR } else { 0 };
+                    let r0 = origin >> (3 + REGION_SHIFT);
+                    let n = edge / REGION_VOXELS;
+                    for x in 0..n {
+                        for y in 0..n {
+                            for z in 0..n {
+                                let r = r0 + IVec3::new(x, y, z);
+                                index.set_region(r, CONSTANT | near | ci);
+                                if near != 0 {
+                                    occupied_regions.push(r);
+                                }
+                            }
+                        }
+                    }
+                    if near != 0 {
+                        grid.voxel_min = grid.voxel_min.min(origin);
+                        grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(edge - 1));
+                    }
+                }
             }
         }
-        let nd = grid.block_dims + IVec3::splat(2);
-        grid.near_occupied = vec![false; (nd.x.max(0) * nd.y.max(0) * nd.z.max(0)) as usize];
+        // Near flags: every neighbour of an occupied block (creating the regions they fall in),
+        // and, conservatively, every block of the regions around an occupied large tile.
         for b in occupied_blocks {
             for n in 0..27 {
-                let r = b - grid.block_min + IVec3::new(n / 9, (n / 3) % 3, n % 3);
-                grid.near_occupied[((r.x * nd.y + r.y) * nd.z + r.z) as usize] = true;
+                index.update(b + IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1), |e| e | NEAR);
             }
         }
+        for r in occupied_regions {
+            for n in 0..27 {
+                let q = r + IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1);
+                if index.has_region(q) {
+                    index.update_region(q, |e| e | NEAR);
+                } else {
+                    index.set_region(q, NO_BLOCK | NEAR);
+                }
+            }
+        }
+        grid.index = index.build();
         grid
     }
 
@@ -225,35 +275,35 @@ impl SparseGrid {
     /// within one block holds anything else).
     #[inline]
     pub fn empty_near(&self, block: IVec3) -> bool {
-        let nd = self.block_dims + IVec3::splat(2);
-        let r = block - self.block_min + IVec3::ONE;
-        if r.cmplt(IVec3::ZERO).any() || r.cmpge(nd).any() {
-            return true;
+        self.index.get(block) & NEAR == 0
+    }
+
+    /// The largest cell around block `block` in which every trilinear sample is the background:
+    /// its origin voxel and edge (voxels) — a whole 128³ region where nothing is stored near
+    /// it, else the block itself — or `None` if the block is not [`empty_near`](Self::empty_near).
+    #[inline]
+    pub fn empty_cell(&self, block: IVec3) -> Option<(IVec3, i32)> {
+        match self.index.lookup(block) {
+            Lookup::Absent => {}
+            Lookup::Uniform(e) if e & NEAR == 0 => {}
+            Lookup::Uniform(_) => return None,
+            Lookup::Table(e) => return (e & NEAR == 0).then_some((block * BLOCK_DIM, BLOCK_DIM)),
         }
-        !self.near_occupied[((r.x * nd.y + r.y) * nd.z + r.z) as usize]
+        let region = block >> REGION_SHIFT;
+        Some((region * REGION_VOXELS, REGION_VOXELS))
     }
 
     /// If the block containing world point `p` is [`empty_near`](Self::empty_near), the
-    /// distance along the unit world direction `dir` to that block's exit; otherwise 0.
+    /// distance along the unit world direction `dir` to the exit of its empty cell (see
+    /// [`empty_cell`](Self::empty_cell)); otherwise 0.
     #[inline]
     pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
         let ip = self.transform.index_from_world(p).0;
         let block = floor_ivec3(ip + Vec3::splat(0.5)) >> 3;
-        if !self.empty_near(block) {
-            return 0.0;
+        match self.empty_cell(block) {
+            Some((origin, edge)) => box_exit(ip, self.transform.index_direction(dir), origin, edge),
+            None => 0.0,
         }
-        block_exit(ip, self.transform.index_direction(dir), block)
-    }
-
-    #[inline]
-    fn table_slot(&self, block: IVec3) -> Option<usize> {
-        let r = block - self.block_min;
-        let d = self.block_dims;
-        // One unsigned comparison per axis rejects both r < 0 and r ≥ dims.
-        if r.x as u32 >= d.x as u32 || r.y as u32 >= d.y as u32 || r.z as u32 >= d.z as u32 {
-            return None;
-        }
-        Some(((r.x * d.y + r.y) * d.z + r.z) as usize)
     }
 
     pub fn name(&self) -> &str {
@@ -273,13 +323,14 @@ impl SparseGrid {
     /// The block with block coordinate `block` (= voxel >> 3), if stored.
     #[inline]
     pub fn block(&self, block: IVec3) -> Option<Block<'_>> {
-        let entry = self.table[self.table_slot(block)?];
-        if entry == EMPTY {
+        let entry = self.index.get(block);
+        let i = entry & INDEX_MASK;
+        if i == NO_BLOCK {
             None
         } else if entry & CONSTANT != 0 {
-            Some(Block::Constant(self.constants[(entry & !CONSTANT) as usize]))
+            Some(Block::Constant(self.constants[i as usize]))
         } else {
-            let s = entry as usize * BLOCK_VOXELS;
+            let s = i as usize * BLOCK_VOXELS;
             Some(Block::Dense(&self.values[s..s + BLOCK_VOXELS]))
         }
     }
@@ -287,10 +338,14 @@ impl SparseGrid {
     /// Largest value of a block (the background where none is stored), for empty-space skipping.
     #[inline]
     pub fn block_max(&self, block: IVec3) -> f32 {
-        match self.table_slot(block).map(|s| self.table[s]) {
-            None | Some(EMPTY) => self.background,
-            Some(e) if e & CONSTANT != 0 => self.constants[(e & !CONSTANT) as usize],
-            Some(e) => self.dense_max[e as usize],
+        let entry = self.index.get(block);
+        let i = entry & INDEX_MASK;
+        if i == NO_BLOCK {
+            self.background
+        } else if entry & CONSTANT != 0 {
+            self.constants[i as usize]
+        } else {
+            self.dense_max[i as usize]
         }
     }
 
@@ -366,20 +421,22 @@ impl SparseGrid {
         Some((wmin, wmax))
     }
 
-    /// Visits every stored block: its origin voxel and contents.
+    /// Visits every stored block: its origin voxel and contents (large tiles block by block).
     pub fn for_each_block(&self, mut f: impl FnMut(IVec3, Block<'_>)) {
         for (n, &origin) in self.dense_origins.iter().enumerate() {
             f(origin, Block::Dense(&self.values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS]));
         }
-        if self.constants.is_empty() {
-            return;
+        for &(b, ci) in &self.small_tiles {
+            f(b * BLOCK_DIM, Block::Constant(self.constants[ci as usize]));
         }
-        for (slot, &e) in self.table.iter().enumerate() {
-            if e != EMPTY && e & CONSTANT != 0 {
-                let s = slot as i32;
-                let d = self.block_dims;
-                let r = IVec3::new(s / (d.y * d.z), (s / d.z) % d.y, s % d.z);
-                f((self.block_min + r) * BLOCK_DIM, Block::Constant(self.constants[(e & !CONSTANT) as usize]));
+        for &(origin, edge, ci) in &self.large_tiles {
+            let n = edge / BLOCK_DIM;
+            for x in 0..n {
+                for y in 0..n {
+                    for z in 0..n {
+                        f(origin + IVec3::new(x, y, z) * BLOCK_DIM, Block::Constant(self.constants[ci as usize]));
+                    }
+                }
             }
         }
     }
@@ -399,23 +456,27 @@ impl SparseGrid {
 
     /// Bytes held by this grid.
     pub fn memory_bytes(&self) -> usize {
-        self.table.len() * 4
+        self.index.memory_bytes()
             + self.values.len() * 4
             + self.dense_origins.len() * 12
             + self.dense_max.len() * 4
             + self.constants.len() * 4
-            + self.near_occupied.len()
+            + self.small_tiles.len() * 16
+            + self.large_tiles.len() * 20
     }
 
-    /// Number of stored blocks (dense and constant).
-    pub fn block_count(&self) -> usize {
-        self.dense_origins.len() + self.constants.len()
+    /// Number of stored blocks (dense and constant; a large tile counts each of its blocks).
+    pub fn block_count(&self) -> u64 {
+        let large: u64 = self.large_tiles.iter().map(|&(_, e, _)| ((e / BLOCK_DIM) as u64).pow(3)).sum();
+        (self.dense_origins.len() + self.small_tiles.len()) as u64 + large
     }
 }
 
 enum BlockSource {
     Leaf(usize),
     Constant(f32),
+    /// A tile covering whole regions: edge (voxels) and value.
+    LargeTile(i32, f32),
 }
 
 #[cfg(test)]

@@ -1,9 +1,11 @@
 //! [`LightLevel`]: the lights of one hierarchy level and their spatial index — lights sorted
-//! by brick (a cube of 4 level spacings) and a dense brick table over the level's bounds, so a
-//! query visits only the bricks its ball overlaps: no search tree, no allocation per query.
+//! by brick (a cube of 4 level spacings) and a sparse brick index (memory follows the occupied
+//! bricks, not the level's bounds), so a query visits only the bricks its ball overlaps: no
+//! search tree, no allocation per query.
 
 use glam::{IVec3, Vec3};
 
+use crate::grid::{SparseIndex, SparseIndexBuilder};
 use crate::lights::PointLight;
 
 const EMPTY: u32 = u32::MAX;
@@ -16,9 +18,11 @@ pub struct LightLevel {
     spacing: f32,
     lights: Vec<PointLight>,
     brick_size: f32,
+    /// Inclusive brick bounds of the lights.
     brick_min: IVec3,
-    brick_dims: IVec3,
-    table: Vec<u32>,
+    brick_max: IVec3,
+    /// Brick → index into `ranges`.
+    bricks: SparseIndex,
     ranges: Vec<(u32, u32)>,
 }
 
@@ -30,30 +34,24 @@ impl LightLevel {
         let (brick_min, brick_max) = lights
             .iter()
             .fold((IVec3::MAX, IVec3::MIN), |(lo, hi), l| (lo.min(brick_of(l.position)), hi.max(brick_of(l.position))));
-        let brick_dims = if lights.is_empty() { IVec3::ZERO } else { brick_max - brick_min + IVec3::ONE };
-        let slot = |b: IVec3| {
-            let r = b - brick_min;
-            ((r.x * brick_dims.y + r.y) * brick_dims.z + r.z) as usize
-        };
-        let mut keyed: Vec<(usize, PointLight)> = lights.drain(..).map(|l| (slot(brick_of(l.position)), l)).collect();
-        keyed.sort_by_key(|(s, _)| *s);
-        let slots: Vec<usize> = keyed.iter().map(|(s, _)| *s).collect();
+        let mut keyed: Vec<(IVec3, PointLight)> = lights.drain(..).map(|l| (brick_of(l.position), l)).collect();
+        keyed.sort_by_key(|(b, _)| (b.x, b.y, b.z));
+        let keys: Vec<IVec3> = keyed.iter().map(|(b, _)| *b).collect();
         lights.extend(keyed.into_iter().map(|(_, l)| l));
-        let cells = (brick_dims.x * brick_dims.y * brick_dims.z) as usize;
-        let mut table = vec![EMPTY; cells];
+        let mut bricks = SparseIndexBuilder::new(EMPTY);
         let mut ranges: Vec<(u32, u32)> = Vec::new();
         let mut start = 0usize;
         while start < lights.len() {
-            let s = slots[start];
+            let b = keys[start];
             let mut end = start + 1;
-            while end < lights.len() && slots[end] == s {
+            while end < lights.len() && keys[end] == b {
                 end += 1;
             }
-            table[s] = ranges.len() as u32;
+            bricks.set(b, ranges.len() as u32);
             ranges.push((start as u32, end as u32));
             start = end;
         }
-        LightLevel { level, spacing, lights, brick_size, brick_min, brick_dims, table, ranges }
+        LightLevel { level, spacing, lights, brick_size, brick_min, brick_max, bricks: bricks.build(), ranges }
     }
 
     pub fn level(&self) -> usize {
@@ -69,7 +67,7 @@ impl LightLevel {
 
     /// Bytes held by the lights and the index.
     pub fn memory_bytes(&self) -> usize {
-        self.lights.len() * std::mem::size_of::<PointLight>() + self.table.len() * 4 + self.ranges.len() * 8
+        self.lights.len() * std::mem::size_of::<PointLight>() + self.bricks.memory_bytes() + self.ranges.len() * 8
     }
 
     /// Calls `f(index, light, d²)` for every light with `lo² ≤ d² < hi²` of `x`, in a fixed
@@ -90,15 +88,11 @@ impl LightLevel {
             return;
         }
         let b0 = ((x - Vec3::splat(hi)) / self.brick_size).floor().as_ivec3().max(self.brick_min);
-        let b1 = ((x + Vec3::splat(hi)) / self.brick_size)
-            .floor()
-            .as_ivec3()
-            .min(self.brick_min + self.brick_dims - IVec3::ONE);
+        let b1 = ((x + Vec3::splat(hi)) / self.brick_size).floor().as_ivec3().min(self.brick_max);
         for bx in b0.x..=b1.x {
             for by in b0.y..=b1.y {
-                let row = ((bx - self.brick_min.x) * self.brick_dims.y + (by - self.brick_min.y)) * self.brick_dims.z;
                 for bz in b0.z..=b1.z {
-                    let e = self.table[(row + bz - self.brick_min.z) as usize];
+                    let e = self.bricks.get(IVec3::new(bx, by, bz));
                     if e == EMPTY {
                         continue;
                     }

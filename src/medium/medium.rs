@@ -3,7 +3,7 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{block_exit, floor_ivec3, SparseGrid};
+use crate::grid::{box_exit, floor_ivec3, SparseGrid};
 
 /// Optical settings of the volume (scene file `[volume]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -85,9 +85,9 @@ impl<'a> Medium<'a> {
             let s = (k as f32 + 0.5) * dt;
             let p = ia + dir * s;
             let block = floor_ivec3(p + Vec3::splat(0.5)) >> 3;
-            if grid.empty_near(block) {
-                // Jump to the first sample past this block.
-                let exit = block_exit(p, dir, block);
+            if let Some((origin, edge)) = grid.empty_cell(block) {
+                // Jump to the first sample past this empty block (or region).
+                let exit = box_exit(p, dir, origin, edge);
                 let next = ((s + exit) / dt - 0.5).ceil().max(k as f32 + 1.0);
                 k = next as usize;
                 continue;

@@ -41,7 +41,7 @@ pub struct FilterLevelStats {
     pub level: usize,
     /// Voxel size of the stored grid (world units).
     pub voxel_size: f32,
-    pub blocks: usize,
+    pub blocks: u64,
     pub memory_bytes: usize,
     pub build_seconds: f64,
 }

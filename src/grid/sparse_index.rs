@@ -1,0 +1,264 @@
+//! [`SparseIndex`]: a map from integer 3-D keys (block or brick coordinates) to `u32` entries
+//! whose memory follows the keys that are set, not their bounding box. Two levels: keys are
+//! grouped in regions of 16³; a region is either a 16³ table of entries or *uniform* (one entry
+//! for all its keys, so a huge constant tile costs one word per region). The top level over the
+//! regions is a dense array when the regions' bounding box is small (the common case of a
+//! simulation domain: one look-up more than a flat table) and a hash map otherwise (a stray
+//! voxel far from the rest). Built once, then read-only and `Sync`.
+
+use glam::IVec3;
+use rustc_hash::FxHashMap;
+
+/// log2 of the region edge in keys.
+pub const REGION_SHIFT: i32 = 4;
+/// Region edge in keys.
+pub const REGION_DIM: i32 = 1 << REGION_SHIFT;
+const REGION_KEYS: usize = 1 << (3 * REGION_SHIFT);
+
+/// Top-level entry: no region.
+const ABSENT: u32 = u32::MAX;
+/// Top-level flag: the region is uniform; the low bits index `uniform`.
+const UNIFORM: u32 = 1 << 31;
+/// The dense top level is used while it has at most this many cells (4 MiB).
+const DENSE_TOP_LIMIT: usize = 1 << 20;
+
+/// Where a key's entry comes from (see [`SparseIndex::lookup`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lookup {
+    /// No region holds the key: the entry is the default, and so is every key of its region.
+    Absent,
+    /// The key's region is uniform with this entry.
+    Uniform(u32),
+    /// The key's own entry in a region table.
+    Table(u32),
+}
+
+impl Lookup {
+    #[inline]
+    pub fn entry(self, default: u32) -> u32 {
+        match self {
+            Lookup::Absent => default,
+            Lookup::Uniform(e) | Lookup::Table(e) => e,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Top {
+    Dense { min: IVec3, dims: IVec3, cells: Vec<u32> },
+    Hashed(FxHashMap<IVec3, u32>),
+}
+
+/// A sparse key → `u32` map; keys never set read as `default`.
+#[derive(Debug, Clone)]
+pub struct SparseIndex {
+    default: u32,
+    top: Top,
+    tables: Vec<Box<[u32]>>,
+    uniform: Vec<u32>,
+}
+
+/// Collects the entries of a [`SparseIndex`] before its top level is laid out.
+#[derive(Debug, Clone)]
+pub struct SparseIndexBuilder {
+    default: u32,
+    regions: FxHashMap<IVec3, u32>,
+    tables: Vec<Box<[u32]>>,
+    uniform: Vec<u32>,
+}
+
+#[inline]
+fn local(key: IVec3) -> usize {
+    let l = key & IVec3::splat(REGION_DIM - 1);
+    ((l.x << (2 * REGION_SHIFT)) | (l.y << REGION_SHIFT) | l.z) as usize
+}
+
+impl SparseIndexBuilder {
+    pub fn new(default: u32) -> Self {
+        SparseIndexBuilder { default, regions: FxHashMap::default(), tables: Vec::new(), uniform: Vec::new() }
+    }
+
+    /// The current entry of `key`.
+    pub fn get(&self, key: IVec3) -> u32 {
+        match self.regions.get(&(key >> REGION_SHIFT)) {
+            None => self.default,
+            Some(&e) if e & UNIFORM != 0 => self.uniform[(e & !UNIFORM) as usize],
+            Some(&e) => self.tables[e as usize][local(key)],
+        }
+    }
+
+    /// Is `region` (a key >> [`REGION_SHIFT`]) stored, as a table or uniform?
+    pub fn has_region(&self, region: IVec3) -> bool {
+        self.regions.contains_key(&region)
+    }
+
+    /// The uniform entry of `region`, if it is uniform.
+    pub fn uniform_entry(&self, region: IVec3) -> Option<u32> {
+        match self.regions.get(&region) {
+            Some(&e) if e & UNIFORM != 0 => Some(self.uniform[(e & !UNIFORM) as usize]),
+            _ => None,
+        }
+    }
+
+    /// Sets one key, turning a uniform or absent region into a table first.
+    pub fn set(&mut self, key: IVec3, entry: u32) {
+        let region = key >> REGION_SHIFT;
+        let t = match self.regions.get(&region).copied() {
+            Some(e) if e & UNIFORM == 0 => e as usize,
+            other => {
+                let fill = match other {
+                    None => self.default,
+                    Some(e) => self.uniform[(e & !UNIFORM) as usize],
+                };
+                self.tables.push(vec![fill; REGION_KEYS].into_boxed_slice());
+                let t = self.tables.len() - 1;
+                self.regions.insert(region, t as u32);
+                t
+            }
+        };
+        self.tables[t][local(key)] = entry;
+    }
+
+    /// Updates one key in place with `f(old)`; an absent region is created only when the new
+    /// entry differs from the default, and a uniform region only when it differs from its entry.
+    pub fn update(&mut self, key: IVec3, f: impl FnOnce(u32) -> u32) {
+        let old = self.get(key);
+        let new = f(old);
+        if new != old {
+            self.set(key, new);
+        }
+    }
+
+    /// Makes a whole region uniform with `entry` (replacing whatever it held).
+    pub fn set_region(&mut self, region: IVec3, entry: u32) {
+        self.uniform.push(entry);
+        self.regions.insert(region, UNIFORM | (self.uniform.len() - 1) as u32);
+    }
+
+    /// Applies `f` to every entry of `region` (uniform regions stay uniform); absent regions
+    /// are left alone.
+    pub fn update_region(&mut self, region: IVec3, f: impl Fn(u32) -> u32) {
+        match self.regions.get(&region).copied() {
+            None => {}
+            Some(e) if e & UNIFORM != 0 => {
+                let u = &mut self.uniform[(e & !UNIFORM) as usize];
+                *u = f(*u);
+            }
+            Some(e) => self.tables[e as usize].iter_mut().for_each(|x| *x = f(*x)),
+        }
+    }
+
+    /// Lays out the top level: dense over the regions' bounds when small, hashed otherwise.
+    pub fn build(self) -> SparseIndex {
+        let (lo, hi) = self
+            .regions
+            .keys()
+            .fold((IVec3::MAX, IVec3::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+        let dims = if self.regions.is_empty() { IVec3::ZERO } else { hi - lo + IVec3::ONE };
+        let cells = dims.as_i64vec3();
+        let cells = (cells.x * cells.y * cells.z) as u64;
+        let top = if cells as usize <= DENSE_TOP_LIMIT.max(self.regions.len() * 8) && cells < u32::MAX as u64 {
+            let mut dense = vec![ABSENT; cells as usize];
+            for (&r, &e) in &self.regions {
+                let d = r - lo;
+                dense[((d.x * dims.y + d.y) * dims.z + d.z) as usize] = e;
+            }
+            Top::Dense { min: lo, dims, cells: dense }
+        } else {
+            Top::Hashed(self.regions)
+        };
+        SparseIndex { default: self.default, top, tables: self.tables, uniform: self.uniform }
+    }
+}
+
+impl SparseIndex {
+    /// An index with no keys set.
+    pub fn empty(default: u32) -> Self {
+        SparseIndexBuilder::new(default).build()
+    }
+
+    #[inline]
+    fn top_entry(&self, region: IVec3) -> u32 {
+        match &self.top {
+            Top::Dense { min, dims, cells } => {
+                let r = region - *min;
+                // One unsigned comparison per axis rejects both r < 0 and r ≥ dims.
+                if r.x as u32 >= dims.x as u32 || r.y as u32 >= dims.y as u32 || r.z as u32 >= dims.z as u32 {
+                    return ABSENT;
+                }
+                cells[((r.x * dims.y + r.y) * dims.z + r.z) as usize]
+            }
+            Top::Hashed(map) => map.get(&region).copied().unwrap_or(ABSENT),
+        }
+    }
+
+    /// Where `key`'s entry comes from, and the entry.
+    #[inline]
+    pub fn lookup(&self, key: IVec3) -> Lookup {
+        let e = self.top_entry(key >> REGION_SHIFT);
+        if e == ABSENT {
+            Lookup::Absent
+        } else if e & UNIFORM != 0 {
+            Lookup::Uniform(self.uniform[(e & !UNIFORM) as usize])
+        } else {
+            Lookup::Table(self.tables[e as usize][local(key)])
+        }
+    }
+
+    /// The entry of `key` (the default where none is set).
+    #[inline]
+    pub fn get(&self, key: IVec3) -> u32 {
+        self.lookup(key).entry(self.default)
+    }
+
+    /// Bytes held: the top level and 16 KiB per region table.
+    pub fn memory_bytes(&self) -> usize {
+        let top = match &self.top {
+            Top::Dense { cells, .. } => cells.len() * 4,
+            Top::Hashed(map) => map.capacity() * 16,
+        };
+        top + self.tables.len() * REGION_KEYS * 4 + self.uniform.len() * 4
+    }
+
+    /// Is the top level hashed (the regions' bounding box was too large for a dense array)?
+    pub fn is_hashed(&self) -> bool {
+        matches!(self.top, Top::Hashed(_))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_far_apart_cost_two_regions() {
+        let mut b = SparseIndexBuilder::new(7);
+        b.set(IVec3::new(-3, 5, 1), 1);
+        b.set(IVec3::splat(1_000_000), 2);
+        let idx = b.build();
+        assert!(idx.is_hashed());
+        assert_eq!(idx.get(IVec3::new(-3, 5, 1)), 1);
+        assert_eq!(idx.get(IVec3::splat(1_000_000)), 2);
+        assert_eq!(idx.get(IVec3::splat(1_000_001)), 7);
+        assert_eq!(idx.lookup(IVec3::splat(500_000)), Lookup::Absent);
+        assert!(idx.memory_bytes() < 64 * 1024, "{}", idx.memory_bytes());
+    }
+
+    #[test]
+    fn uniform_regions_and_dense_top() {
+        let mut b = SparseIndexBuilder::new(0);
+        for x in 0..4 {
+            b.set_region(IVec3::new(x, 0, 0), 9);
+        }
+        b.set(IVec3::new(17, 3, 3), 5); // region (1, 0, 0): becomes a table filled with 9
+        b.update(IVec3::new(100, 100, 100), |e| e); // unchanged: creates nothing
+        assert!(!b.has_region(IVec3::splat(100) >> REGION_SHIFT));
+        let idx = b.build();
+        assert!(!idx.is_hashed());
+        assert_eq!(idx.get(IVec3::new(17, 3, 3)), 5);
+        assert_eq!(idx.lookup(IVec3::new(18, 3, 3)), Lookup::Table(9));
+        assert_eq!(idx.lookup(IVec3::new(40, 15, 0)), Lookup::Uniform(9));
+        assert_eq!(idx.get(IVec3::new(64, 0, 0)), 0);
+        assert_eq!(idx.get(IVec3::new(-1, 0, 0)), 0);
+    }
+}
