@@ -7,10 +7,9 @@ use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
-use crate::output::{self, ExrMetadata, ExrPlanes};
+use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
 use crate::render::{render_frame, FrameRender, StageTimings};
 use crate::scene::SceneFile;
-use crate::vdb::CacheFile;
 use crate::volume::FrameGrids;
 
 /// What rendering one frame produced.
@@ -47,7 +46,7 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64]) -> Result<usize, Error>
     let mut top = 0;
     for &f in frames {
         let s = scene.for_frame(f)?;
-        let file = CacheFile::new(s.volume_path());
+        let file = s.cache_file();
         let grids = FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles())?;
         let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
         let h0 = model.voxel_size().unwrap_or(1.0);
@@ -96,9 +95,20 @@ pub fn render_and_write(
         beauty: &img.beauty,
         aovs: scene.output.aovs.then_some((&img.emission[..], &img.scattering[..], &img.depth[..])),
     };
-    output::write_exr(&exr, planes, scene.output.half, compression, &metadata(scene, &frame))?;
-    if let Some(p) = &png {
-        output::write_png(p, img.width, img.height, &img.rgb(), scene.output.exposure)?;
+    // Both files are complete before either replaces its target.
+    let exr_file = AtomicFile::new(&exr)?;
+    output::write_exr(exr_file.tmp_path(), planes, scene.output.half, compression, &metadata(scene, &frame))?;
+    let png_file = match &png {
+        Some(p) => {
+            let f = AtomicFile::new(p)?;
+            output::write_png(f.tmp_path(), img.width, img.height, &img.rgb(), scene.output.exposure)?;
+            Some(f)
+        }
+        None => None,
+    };
+    exr_file.commit()?;
+    if let Some(f) = png_file {
+        f.commit()?;
     }
     let mut timings = frame.timings;
     timings.write = t.elapsed().as_secs_f64();

@@ -36,6 +36,9 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    if let Err(e) = crate::output::remove_temporaries_on_signals() {
+        eprintln!("pyrolight: warning: {e}");
+    }
     let result: Result<(), Error> = match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Lights(args) => lights::run(&args),

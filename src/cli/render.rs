@@ -4,7 +4,7 @@
 //! per-stage timings.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 
 use clap::Args;
@@ -14,8 +14,8 @@ use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::render::estimate_reference_cost;
-use crate::scene::{Method, SceneFile};
-use crate::vdb::CacheFile;
+use crate::output::{self, OutputTarget};
+use crate::scene::{expand_frame_pattern, Method, SceneFile};
 use crate::volume::FrameGrids;
 
 #[derive(Args, Debug)]
@@ -38,10 +38,10 @@ pub struct RenderArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// `lgh` or `reference`.
-    #[arg(long)]
+    #[arg(long, value_parser = ["lgh", "reference"])]
     pub method: Option<String>,
     /// `cache` or `sample`.
-    #[arg(long)]
+    #[arg(long, value_parser = ["cache", "sample"])]
     pub placement: Option<String>,
     /// Render a frame range, N, A-B or A-B:STEP; `volume.path` and `output.path` need a frame
     /// pattern (`{frame:04}` or `####`). The hierarchy's top level is fixed for the whole range.
@@ -77,16 +77,19 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
     Ok(o)
 }
 
-/// Fails early (before rendering) if the output directory cannot take a file.
-fn check_writable(path: &Path) -> Result<(), Error> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let probe = dir.join(format!(".pyrolight-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| Error::Output {
-        path: path.display().to_string(),
-        detail: format!("directory {} is not writable: {e}", dir.display()),
-    })?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
+/// Every output of the run (EXR and PNG of each frame) against every input (the scene file and
+/// each frame's cache): see [`output::check_outputs`].
+fn check_outputs(args: &RenderArgs, scenes: &[SceneFile]) -> Result<(), Error> {
+    let mut inputs = vec![args.scene.clone()];
+    let mut outputs = Vec::new();
+    for s in scenes {
+        inputs.push(s.volume_path());
+        outputs.push(OutputTarget { key: "output.path", path: s.output_path() });
+        if let Some(p) = s.png_path() {
+            outputs.push(OutputTarget { key: "output.png", path: p });
+        }
+    }
+    output::check_outputs(&outputs, &inputs)
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
@@ -99,6 +102,12 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         .build()
         .map_err(|e| Error::Internal(e.to_string()))?;
     let scenes: Vec<SceneFile> = match &args.frames {
+        None if expand_frame_pattern(&base.volume.path, 0).is_some() => {
+            return Err(Error::Usage(format!(
+                "volume.path '{}' has a frame pattern: say which frames to render with --frames (e.g. --frames 16 or --frames 1-48)",
+                base.volume.path
+            )));
+        }
         None => vec![base],
         Some(spec) => {
             let frames = parse_frames(spec).map_err(Error::Usage)?;
@@ -112,12 +121,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
             frames.iter().map(|&f| base.for_frame(f)).collect::<Result<_, _>>()?
         }
     };
-    for s in &scenes {
-        check_writable(&s.output_path())?;
-        if let Some(p) = s.png_path() {
-            check_writable(&p)?;
-        }
-    }
+    check_outputs(args, &scenes)?;
     if scenes[0].render.method == Method::Reference && !args.quiet {
         print_reference_estimate(&scenes[0], pool.current_num_threads())?;
     }
@@ -179,7 +183,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
-    let file = CacheFile::new(scene.volume_path());
+    let file = scene.cache_file();
     let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
     let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
     let n = emissive_lights(&model).len();

@@ -1,7 +1,8 @@
 //! The production EXR: one part with channels R, G, B, A (beauty, half by default), the AOVs
 //! `emission.{R,G,B}`, `scattering.{R,G,B}` (same precision) and `Z` (float, camera distance at
 //! which the transmittance falls below ½; +∞ where it never does), plus metadata attributes
-//! and `chromaticities`.
+//! and `chromaticities`. Writes the file it is given: callers stage it through an
+//! [`AtomicFile`](super::AtomicFile).
 
 use std::path::Path;
 
@@ -11,7 +12,6 @@ use exr::prelude::{
     IntegerBounds, Layer, LayerAttributes, LineOrder, SmallVec, Text, Vec2, WritableImage,
 };
 
-use super::write_atomically;
 use crate::error::Error;
 
 /// Compression by scene-file name.
@@ -96,5 +96,5 @@ pub fn write_exr(
             .insert(Text::from(format!("pyrolight/{k}").as_str()), AttributeValue::Text(Text::from(v.as_str())));
     }
     let image = Image::new(attributes, layer);
-    write_atomically(path, |tmp| image.write().to_file(tmp).map_err(|e| e.to_string()))
+    image.write().to_file(path).map_err(|e| Error::Output { path: path.display().to_string(), detail: e.to_string() })
 }

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use super::write_atomically;
 use crate::error::Error;
 
 /// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
@@ -15,12 +14,13 @@ pub fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
-/// Writes linear RGB pixels (row-major, top row first) as an 8-bit sRGB PNG.
+/// Writes linear RGB pixels (row-major, top row first) as an 8-bit sRGB PNG to `path` (callers
+/// stage it through an [`AtomicFile`](super::AtomicFile)).
 pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]], exposure: f32) -> Result<(), Error> {
     let gain = 2f32.powf(exposure);
     let bytes: Vec<u8> = rgb.iter().flat_map(|p| p.map(|c| (srgb_encode(c * gain) * 255.0 + 0.5) as u8)).collect();
-    write_atomically(path, |tmp| {
-        let file = std::fs::File::create(tmp).map_err(|e| e.to_string())?;
+    let write = || -> Result<(), String> {
+        let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
@@ -28,7 +28,8 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]], exposur
         let mut w = enc.write_header().map_err(|e| e.to_string())?;
         w.write_image_data(&bytes).map_err(|e| e.to_string())?;
         w.finish().map_err(|e| e.to_string())
-    })
+    };
+    write().map_err(|detail| Error::Output { path: path.display().to_string(), detail })
 }
 
 #[cfg(test)]

@@ -87,7 +87,7 @@ pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: us
 /// Renders the frame a scene describes.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
-    let file = CacheFile::new(scene.volume_path());
+    let file = scene.cache_file();
     let t = Instant::now();
     let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
     timings.load = t.elapsed().as_secs_f64();

@@ -8,6 +8,7 @@ use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
+use crate::vdb::CacheFile;
 use crate::volume::{GridBinding, GridRole};
 
 /// `[camera]`.
@@ -228,6 +229,10 @@ pub struct SceneFile {
     /// The scene file itself (for messages).
     #[serde(skip)]
     pub source: PathBuf,
+    /// The frame of a sequence this scene renders (set by [`SceneFile::for_frame`]); messages
+    /// and metadata use it instead of digits guessed from the cache's name.
+    #[serde(skip)]
+    pub frame: Option<i64>,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -267,6 +272,7 @@ impl SceneFile {
             detail: format!("{key}: no frame pattern ({{frame:04}} or ####) to render a frame range with"),
         };
         let mut s = self.clone();
+        s.frame = Some(frame);
         s.volume.path = super::expand_frame_pattern(&self.volume.path, frame).ok_or_else(|| fail("volume.path"))?;
         s.output.path = super::expand_frame_pattern(&self.output.path, frame).ok_or_else(|| fail("output.path"))?;
         if let Some(png) = self.output.png.as_deref().filter(|p| !p.is_empty()) {
@@ -287,6 +293,13 @@ impl SceneFile {
 
     pub fn volume_path(&self) -> PathBuf {
         self.resolve(&self.volume.path)
+    }
+    /// The cache as messages name it: its path and the frame (of the sequence, else from its name).
+    pub fn cache_file(&self) -> CacheFile {
+        match self.frame {
+            Some(f) => CacheFile::with_frame(self.volume_path(), f),
+            None => CacheFile::new(self.volume_path()),
+        }
     }
     pub fn output_path(&self) -> PathBuf {
         self.resolve(&self.output.path)

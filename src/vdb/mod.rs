@@ -25,6 +25,11 @@ impl CacheFile {
         let frame = frame_number_of(&path);
         CacheFile { path, frame }
     }
+
+    /// A cache of a known frame (a frame range names its frames; no guess from the name).
+    pub fn with_frame(path: impl Into<PathBuf>, frame: i64) -> Self {
+        CacheFile { path: path.into(), frame: Some(frame) }
+    }
 }
 
 impl fmt::Display for CacheFile {

@@ -1,0 +1,119 @@
+//! [`check_outputs`]: the promise that pyrolight never destroys a user's file. Before any work,
+//! every output of a run (each frame's EXR and PNG) is checked: the EXR ends in `.exr` and the
+//! preview in `.png`; each is a regular file or absent (never a directory or a device); no two
+//! outputs are the same file; no output is one of the inputs (the caches of every frame, the
+//! scene file), by path or by identity (hard links, symbolic links); its directory exists and
+//! takes a new file.
+
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
+
+use super::atomic_file::check_output_target;
+use crate::error::Error;
+
+/// One output of a run: the scene key it comes from (for messages) and its path.
+#[derive(Debug, Clone)]
+pub struct OutputTarget {
+    pub key: &'static str,
+    pub path: PathBuf,
+}
+
+/// An absolute, lexically clean form of `p` with its directory's symbolic links resolved.
+fn normalized(p: &Path) -> PathBuf {
+    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    match (abs.parent().and_then(|d| d.canonicalize().ok()), abs.file_name()) {
+        (Some(dir), Some(name)) => dir.join(name),
+        _ => abs,
+    }
+}
+
+/// (device, inode) of an existing file, following symbolic links.
+fn identity(p: &Path) -> Option<(u64, u64)> {
+    std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()))
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    normalized(a) == normalized(b) || matches!((identity(a), identity(b)), (Some(x), Some(y)) if x == y)
+}
+
+/// Fails early (before rendering) if the output's directory cannot take a new file.
+fn check_directory(t: &OutputTarget) -> Result<(), Error> {
+    let fail = |detail: String| Error::Output { path: t.path.display().to_string(), detail: format!("{}: {detail}", t.key) };
+    let dir = t.path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(fail(format!("directory {} does not exist", dir.display())));
+    }
+    let probe = dir.join(format!(".pyrolight-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| fail(format!("directory {} is not writable: {e}", dir.display())))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+fn has_extension(p: &Path, ext: &str) -> bool {
+    p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
+/// Checks every output of a run against the rules above. `inputs` are the files the run reads.
+pub fn check_outputs(outputs: &[OutputTarget], inputs: &[PathBuf]) -> Result<(), Error> {
+    for (n, t) in outputs.iter().enumerate() {
+        let fail = |detail: String| Error::Output { path: t.path.display().to_string(), detail: format!("{}: {detail}", t.key) };
+        let ext = if t.key == "output.png" { "png" } else { "exr" };
+        if !has_extension(&t.path, ext) {
+            return Err(fail(format!("the file name must end in .{ext}")));
+        }
+        check_output_target(&t.path)
+            .map_err(|e| if let Error::Output { detail, .. } = e { fail(detail) } else { e })?;
+        if let Some(input) = inputs.iter().find(|i| same_file(&t.path, i)) {
+            return Err(fail(format!("it is the input {}; pyrolight never writes over its inputs", input.display())));
+        }
+        if let Some(other) = outputs[..n].iter().find(|o| same_file(&o.path, &t.path)) {
+            return Err(fail(format!("{} is the same file; every output needs its own name", other.key)));
+        }
+        check_directory(t)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn target(key: &'static str, p: &Path) -> OutputTarget {
+        OutputTarget { key, path: p.to_path_buf() }
+    }
+
+    #[test]
+    fn inputs_devices_and_duplicates_are_refused() {
+        let dir = std::env::temp_dir().join(format!("pyrolight-outputs-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let cache = dir.join("fire.0001.vdb");
+        std::fs::write(&cache, b"cache").unwrap();
+        let exr = dir.join("out.exr");
+        let ok = [target("output.path", &exr), target("output.png", &dir.join("out.png"))];
+        check_outputs(&ok, std::slice::from_ref(&cache)).unwrap();
+        // The cache itself, through `..`, and through a hard link named .exr.
+        let alias = dir.join("sub/../fire.0001.vdb");
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let link = dir.join("link.exr");
+        std::fs::hard_link(&cache, &link).unwrap();
+        for p in [&cache, &alias] {
+            let e = check_outputs(&[target("output.png", p)], std::slice::from_ref(&cache)).unwrap_err().to_string();
+            assert!(e.contains(".png"), "{e}");
+        }
+        let e = check_outputs(&[target("output.path", &link)], std::slice::from_ref(&cache)).unwrap_err().to_string();
+        assert!(e.contains("never writes over its inputs"), "{e}");
+        let dev = dir.join("dev.exr");
+        std::os::unix::fs::symlink("/dev/null", &dev).unwrap();
+        let e = check_outputs(&[target("output.path", &dev)], &[]).unwrap_err().to_string();
+        assert!(e.contains("a device"), "{e}");
+        let e = check_outputs(&[target("output.path", Path::new("/dev/null"))], &[]).unwrap_err().to_string();
+        assert!(e.contains(".exr"), "{e}");
+        let dup = [target("output.path", &exr), target("output.png", &exr)];
+        assert!(check_outputs(&dup, &[]).unwrap_err().to_string().contains(".png"));
+        let dup = [target("output.path", &exr), target("output.path", &dir.join("sub/../out.exr"))];
+        assert!(check_outputs(&dup, &[]).unwrap_err().to_string().contains("same file"));
+        assert_eq!(std::fs::read(&cache).unwrap(), b"cache");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
