@@ -15,8 +15,13 @@ pub mod exit_code {
     pub const INPUT: i32 = 3;
     /// The scene file (or a `--set` override) is invalid.
     pub const SCENE: i32 = 4;
-    /// An output could not be written.
+    /// An output could not be written, or would have replaced an input, a device or another
+    /// output.
     pub const OUTPUT: i32 = 5;
+    /// Refused before any work: the estimated memory or time exceeds the limits.
+    pub const REFUSED: i32 = 6;
+    /// The render overflowed 32-bit floats (a non-finite pixel); nothing was written.
+    pub const OVERFLOW: i32 = 7;
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -29,6 +34,10 @@ pub enum Error {
     Output { path: String, detail: String },
     #[error("{0}")]
     Usage(String),
+    #[error("refused: {0}")]
+    Refused(String),
+    #[error("{0}")]
+    Overflow(String),
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -41,6 +50,8 @@ impl Error {
             Error::Scene { .. } => exit_code::SCENE,
             Error::Output { .. } => exit_code::OUTPUT,
             Error::Usage(_) => exit_code::USAGE,
+            Error::Refused(_) => exit_code::REFUSED,
+            Error::Overflow(_) => exit_code::OVERFLOW,
             Error::Internal(_) => exit_code::INTERNAL,
         }
     }

@@ -8,7 +8,7 @@ use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
 use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
-use crate::render::{render_frame, FrameRender, StageTimings};
+use crate::render::{render_frame, FrameRender, Progress, StageTimings};
 use crate::scene::SceneFile;
 use crate::volume::FrameGrids;
 
@@ -79,10 +79,7 @@ fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
 }
 
 /// Renders the frame `scene` describes and writes its EXR and PNG (each atomically).
-pub fn render_and_write(
-    scene: &SceneFile,
-    progress: &(dyn Fn(&str, usize, usize) + Sync),
-) -> Result<FrameOutcome, Error> {
+pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameOutcome, Error> {
     let frame = render_frame(scene, progress)?;
     let t = Instant::now();
     let img = &frame.image;

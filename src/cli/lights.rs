@@ -11,9 +11,10 @@ use serde::Serialize;
 
 use crate::emission::{BlackbodyMode, EmissionModel, EmissionSettings};
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
+use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
 use crate::lights::emissive_lights;
 use crate::medium::{Medium, MediumSettings};
+use crate::render::{available_memory_bytes, FrameCost, Limits};
 use crate::shadow::{ShadowLevelStats, ShadowSettings, ShadowedLighting};
 use crate::vdb::CacheFile;
 use crate::volume::{FrameGrids, GridBinding};
@@ -106,6 +107,14 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     }
     let grids = FrameGrids::load(&file, &binding, &roles)?;
     let load_seconds = t.elapsed().as_secs_f64();
+    if let Some(top) = args.top_level.filter(|&t| t > MAX_TOP_LEVEL) {
+        return Err(Error::Usage(format!("--top-level: {top} is above the largest supported level {MAX_TOP_LEVEL}")));
+    }
+    // The lights (one per emissive voxel) and the hierarchy must fit in memory.
+    let emissive = settings.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max();
+    let cost = FrameCost { memory: vec![("lights", emissive.unwrap_or(0) as f64 * 128.0)], seconds: vec![] };
+    let limits = Limits { memory_bytes: available_memory_bytes().map(|b| 0.9 * b), seconds: None };
+    limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
     let t = Instant::now();
     let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
     let lights = emissive_lights(&model);

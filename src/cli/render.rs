@@ -13,8 +13,8 @@ use crate::batch::{parse_frames, render_and_write, shot_top_level};
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lights::emissive_lights;
-use crate::render::estimate_reference_cost;
 use crate::output::{self, OutputTarget};
+use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes, Observer};
 use crate::scene::{expand_frame_pattern, Method, SceneFile};
 use crate::volume::FrameGrids;
 
@@ -47,6 +47,10 @@ pub struct RenderArgs {
     /// pattern (`{frame:04}` or `####`). The hierarchy's top level is fixed for the whole range.
     #[arg(long)]
     pub frames: Option<String>,
+    /// Render even when the estimated memory or time exceeds the limits (render.memory_limit,
+    /// render.time_limit).
+    #[arg(long)]
+    pub force: bool,
     /// Print no progress (timings are still printed).
     #[arg(long, short)]
     pub quiet: bool,
@@ -73,6 +77,10 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
     }
     if let Some(p) = &args.placement {
         o.push(format!("lighting.placement=\"{p}\""));
+    }
+    if args.force {
+        o.push("render.memory_limit=0".into());
+        o.push("render.time_limit=0".into());
     }
     Ok(o)
 }
@@ -125,17 +133,76 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     if scenes[0].render.method == Method::Reference && !args.quiet {
         print_reference_estimate(&scenes[0], pool.current_num_threads())?;
     }
-    let quiet = args.quiet;
-    let terminal = std::io::stderr().is_terminal();
-    let last = Mutex::new((String::new(), 0usize));
-    let bar = Mutex::new(None::<indicatif::ProgressBar>);
-    let progress = |stage: &str, done: usize, total: usize| {
-        if quiet {
+    let observer = CliObserver::new(args.quiet);
+    for scene in &scenes {
+        let outcome = pool.install(|| render_and_write(scene, &observer));
+        observer.finish_stage();
+        let outcome = outcome?;
+        let t = &outcome.timings;
+        let total: f64 = t.rows().iter().map(|r| r.1).sum();
+        let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
+        let frame = outcome.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
+        eprintln!(
+            "{frame}wrote {}{}",
+            outcome.exr.display(),
+            outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
+        );
+        let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
+        eprintln!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
+    }
+    Ok(())
+}
+
+fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
+    let file = scene.cache_file();
+    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
+    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
+    let n = emissive_lights(&model).len();
+    let cost = estimate_reference_cost(scene, &grids, n);
+    eprintln!(
+        "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
+        cost * 1e-8 / threads as f64,
+    );
+    Ok(())
+}
+
+/// Progress on stderr (a bar on a terminal, a line per tenth otherwise; nothing with `-q`) and
+/// warnings (always).
+struct CliObserver {
+    quiet: bool,
+    terminal: bool,
+    /// The stage shown and the last tenth printed.
+    last: Mutex<(String, usize)>,
+    bar: Mutex<Option<indicatif::ProgressBar>>,
+}
+
+impl CliObserver {
+    fn new(quiet: bool) -> Self {
+        CliObserver {
+            quiet,
+            terminal: std::io::stderr().is_terminal(),
+            last: Mutex::new((String::new(), 0)),
+            bar: Mutex::new(None),
+        }
+    }
+
+    /// Clears the bar at the end of a frame.
+    fn finish_stage(&self) {
+        if let Some(b) = self.bar.lock().unwrap().take() {
+            b.finish_and_clear();
+        }
+        *self.last.lock().unwrap() = (String::new(), 0);
+    }
+}
+
+impl Observer for CliObserver {
+    fn progress(&self, stage: &str, done: usize, total: usize) {
+        if self.quiet {
             return;
         }
-        if terminal {
-            let mut b = bar.lock().unwrap();
-            let mut l = last.lock().unwrap();
+        if self.terminal {
+            let mut b = self.bar.lock().unwrap();
+            let mut l = self.last.lock().unwrap();
             if l.0 != stage {
                 if let Some(old) = b.take() {
                     old.finish_and_clear();
@@ -154,43 +221,19 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                 pb.set_position(done as u64);
             }
         } else {
-            let mut l = last.lock().unwrap();
+            let mut l = self.last.lock().unwrap();
             let tenth = done * 10 / total.max(1);
             if l.0 != stage || tenth > l.1 {
                 eprintln!("{stage}: {done}/{total}");
                 *l = (stage.to_string(), tenth);
             }
         }
-    };
-    for scene in &scenes {
-        let outcome = pool.install(|| render_and_write(scene, &progress))?;
-        if let Some(b) = bar.lock().unwrap().take() {
-            b.finish_and_clear();
-        }
-        *last.lock().unwrap() = (String::new(), 0);
-        let t = &outcome.timings;
-        let total: f64 = t.rows().iter().map(|r| r.1).sum();
-        let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
-        let frame = outcome.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
-        eprintln!(
-            "{frame}wrote {}{}",
-            outcome.exr.display(),
-            outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
-        );
-        eprintln!("{frame}timings: {} (total {total:.2} s)", line.join(", "));
     }
-    Ok(())
-}
 
-fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
-    let file = scene.cache_file();
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
-    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
-    let n = emissive_lights(&model).len();
-    let cost = estimate_reference_cost(scene, &grids, n);
-    eprintln!(
-        "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
-        cost * 1e-8 / threads as f64,
-    );
-    Ok(())
+    fn warning(&self, message: &str) {
+        match self.bar.lock().unwrap().as_ref() {
+            Some(pb) => pb.println(format!("pyrolight: warning: {message}")),
+            None => eprintln!("pyrolight: warning: {message}"),
+        }
+    }
 }

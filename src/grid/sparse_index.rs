@@ -150,10 +150,7 @@ impl SparseIndexBuilder {
 
     /// Lays out the top level: dense over the regions' bounds when small, hashed otherwise.
     pub fn build(self) -> SparseIndex {
-        let (lo, hi) = self
-            .regions
-            .keys()
-            .fold((IVec3::MAX, IVec3::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+        let (lo, hi) = self.regions.keys().fold((IVec3::MAX, IVec3::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
         let dims = if self.regions.is_empty() { IVec3::ZERO } else { hi - lo + IVec3::ONE };
         let cells = dims.as_i64vec3();
         let cells = (cells.x * cells.y * cells.z) as u64;

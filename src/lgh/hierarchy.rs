@@ -20,6 +20,10 @@ use super::blend;
 use super::light_level::LightLevel;
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
+/// The largest top level supported: spacings up to 2³⁰·h0 (beyond, the level arithmetic
+/// loses precision and shifts overflow).
+pub const MAX_TOP_LEVEL: usize = 30;
+
 /// How the hierarchy is laid out (fixed for a shot for temporal stability).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HierarchySettings {
@@ -212,6 +216,7 @@ impl LightHierarchy {
     /// Builds levels 0…ℓmax from the level-0 lights (voxel size `h0`).
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
         let top = settings.top_level.unwrap_or_else(|| Self::natural_top_level(&level0, h0));
+        assert!(top <= MAX_TOP_LEVEL, "top level {top} above MAX_TOP_LEVEL (validated by the scene)");
         let sum = |ls: &[PointLight]| ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array();
         let t0 = Instant::now();
         let mut levels = Vec::with_capacity(top + 1);
@@ -262,7 +267,7 @@ impl LightHierarchy {
             .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), l| (lo.min(l.position), hi.max(l.position)));
         let extent = (hi - lo).max_element() + h0;
         let mut level = 0;
-        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < 30 {
+        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
             level += 1;
         }
         level

@@ -13,4 +13,3 @@ pub use atomic_file::{check_output_target, remove_temporaries_on_signals, write_
 pub use exr_output::{compression_by_name, write_exr, ExrMetadata, ExrPlanes};
 pub use output_paths::{check_outputs, OutputTarget};
 pub use png_preview::{srgb_encode, write_png};
-

@@ -38,7 +38,8 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Fails early (before rendering) if the output's directory cannot take a new file.
 fn check_directory(t: &OutputTarget) -> Result<(), Error> {
-    let fail = |detail: String| Error::Output { path: t.path.display().to_string(), detail: format!("{}: {detail}", t.key) };
+    let fail =
+        |detail: String| Error::Output { path: t.path.display().to_string(), detail: format!("{}: {detail}", t.key) };
     let dir = t.path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !dir.is_dir() {
         return Err(fail(format!("directory {} does not exist", dir.display())));
@@ -56,7 +57,10 @@ fn has_extension(p: &Path, ext: &str) -> bool {
 /// Checks every output of a run against the rules above. `inputs` are the files the run reads.
 pub fn check_outputs(outputs: &[OutputTarget], inputs: &[PathBuf]) -> Result<(), Error> {
     for (n, t) in outputs.iter().enumerate() {
-        let fail = |detail: String| Error::Output { path: t.path.display().to_string(), detail: format!("{}: {detail}", t.key) };
+        let fail = |detail: String| Error::Output {
+            path: t.path.display().to_string(),
+            detail: format!("{}: {detail}", t.key),
+        };
         let ext = if t.key == "output.png" { "png" } else { "exr" };
         if !has_extension(&t.path, ext) {
             return Err(fail(format!("the file name must end in .{ext}")));

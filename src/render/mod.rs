@@ -4,6 +4,7 @@
 //! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
 
 mod camera;
+mod frame_cost;
 mod frame_image;
 mod illumination_cache;
 mod integrator;
@@ -12,9 +13,13 @@ mod pipeline;
 mod pixel_rng;
 
 pub use camera::Camera;
+pub use frame_cost::{
+    available_memory_bytes, estimate_frame_cost, format_bytes, format_seconds, peak_memory_bytes, shadow_map_bytes,
+    FrameCost, Limits,
+};
 pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, RaySample};
 pub use light_source::LightSource;
-pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, StageTimings};
+pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, Observer, Progress, StageTimings};
 pub use pixel_rng::PixelRng;

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::Camera;
+use super::frame_cost::{estimate_frame_cost, format_seconds, shadow_map_bytes};
 use super::frame_image::FrameImage;
 use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
@@ -21,8 +22,8 @@ use crate::lights::emissive_lights;
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
-use crate::vdb::CacheFile;
-use crate::volume::FrameGrids;
+use crate::vdb::{CacheFile, VdbError};
+use crate::volume::{FrameGrids, GridRole};
 
 /// Seconds per stage.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -61,8 +62,26 @@ pub struct FrameRender {
     pub cache_voxels: usize,
 }
 
-/// Progress: `(stage, done, total)`.
-pub type Progress<'p> = &'p (dyn Fn(&str, usize, usize) + Sync);
+/// What a render tells its caller while it works: progress per stage and warnings (a grid
+/// missing, a setting clamped, a long estimate). A closure `Fn(stage, done, total)` is an
+/// observer that ignores warnings.
+pub trait Observer: Sync {
+    fn progress(&self, stage: &str, done: usize, total: usize);
+    fn warning(&self, message: &str) {
+        let _ = message;
+    }
+}
+
+impl<F: Fn(&str, usize, usize) + Sync> Observer for F {
+    fn progress(&self, stage: &str, done: usize, total: usize) {
+        self(stage, done, total)
+    }
+}
+
+pub type Progress<'p> = &'p dyn Observer;
+
+/// Estimates above this many seconds are announced before the work starts.
+const ANNOUNCE_SECONDS: f64 = 600.0;
 
 const TILE: u32 = 16;
 
@@ -84,6 +103,49 @@ pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: us
     points * lights as f64 * steps_per_shadow_ray as f64
 }
 
+/// "frame 16 (explosion.0016.vdb)" or the file name alone.
+fn frame_name(file: &CacheFile) -> String {
+    let name = file.path.file_name().map_or_else(|| file.path.display().to_string(), |n| n.to_string_lossy().into());
+    match file.frame {
+        Some(f) => format!("frame {f} ({name})"),
+        None => name,
+    }
+}
+
+/// Warns of every grid role the render reads that the file does not have (naming the file,
+/// frame and the names looked for); a file with neither density nor emission is an error.
+fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<'_>) -> Result<(), Error> {
+    let missing: Vec<GridRole> = scene.volume.roles().into_iter().filter(|&r| grids.get(r).is_none()).collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let emission_roles = scene.volume.emission.roles();
+    let nothing_emits = emission_roles.iter().all(|r| missing.contains(r));
+    let looked_for = |r: GridRole| match scene.volume.grids.name_of(r) {
+        Some(name) => format!("'{name}'"),
+        None => r.aliases().join(", "),
+    };
+    if nothing_emits && missing.contains(&GridRole::Density) {
+        return Err(Error::Vdb(VdbError::NothingToRender {
+            file: grids.file.clone(),
+            detail: format!(
+                "no density grid (looked for {}) and no emission grid (looked for {})",
+                looked_for(GridRole::Density),
+                emission_roles.iter().map(|&r| looked_for(r)).collect::<Vec<_>>().join("; ")
+            ),
+        }));
+    }
+    for r in missing {
+        let effect = match r {
+            GridRole::Density => "the volume neither absorbs nor scatters: emission only",
+            _ if nothing_emits => "nothing emits: only smoke lit by the background",
+            _ => "rendered without it",
+        };
+        observer.warning(&format!("{}: no {} grid (looked for {}): {effect}", grids.file, r.as_str(), looked_for(r)));
+    }
+    Ok(())
+}
+
 /// Renders the frame a scene describes.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
@@ -91,6 +153,22 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
     timings.load = t.elapsed().as_secs_f64();
+
+    warn_missing_grids(scene, &grids, progress)?;
+
+    let threads = rayon::current_num_threads();
+    let limits = scene.render.limits();
+    let what = frame_name(&file);
+    let emissive = scene.volume.emission.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max();
+    let cost = estimate_frame_cost(scene, &grids, emissive.unwrap_or(0), threads);
+    limits.check(&what, &cost).map_err(Error::Refused)?;
+    if cost.total_seconds() > ANNOUNCE_SECONDS {
+        progress.warning(&format!(
+            "{what} is estimated at {} on {threads} threads ({})",
+            format_seconds(cost.total_seconds()),
+            cost.time_breakdown()
+        ));
+    }
 
     let t = Instant::now();
     let ms = scene.volume.medium();
@@ -115,9 +193,23 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));
     timings.hierarchy = t.elapsed().as_secs_f64();
 
+    if let Some(h) = &hierarchy {
+        if scene.lighting.l_min > h.top_level() {
+            progress.warning(&format!(
+                "{what}: lighting.l_min {} is above the hierarchy's top level {}; level {} is used alone",
+                scene.lighting.l_min,
+                h.top_level(),
+                h.top_level()
+            ));
+        }
+        let mut with_maps = cost.clone();
+        with_maps.memory.push(("shadow maps", shadow_map_bytes(h, &scene.lighting.shadows)));
+        limits.check(&what, &with_maps).map_err(Error::Refused)?;
+    }
+
     let t = Instant::now();
     let shadowed = hierarchy.as_ref().map(|h| {
-        ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress("shadows", d, n))
+        ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress.progress("shadows", d, n))
     });
     let shadow_seconds = t.elapsed().as_secs_f64();
     if let Some(sl) = &shadowed {
@@ -136,7 +228,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let cache = match (source, scene.lighting.placement, grids.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
-            Some(IlluminationCache::build(density, &src, ms.g != 0.0, &|d, n| progress("illumination", d, n)))
+            Some(IlluminationCache::build(density, &src, ms.g != 0.0, &|d, n| progress.progress("illumination", d, n)))
         }
         _ => None,
     };
@@ -152,6 +244,14 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
     let image = render_image(scene, &integrator, progress);
     timings.render = t.elapsed().as_secs_f64();
+    if let Some(bad) = image.beauty.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        let (x, y) = (bad as u32 % image.width, bad as u32 / image.width);
+        return Err(Error::Overflow(format!(
+            "{what}: pixel ({x}, {y}) is not finite ({:?}): the emission or density overflows 32-bit floats; \
+             lower volume.emission.intensity or volume.density_scale",
+            image.beauty[bad]
+        )));
+    }
     Ok(FrameRender {
         image,
         timings,
@@ -196,7 +296,7 @@ fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progre
                     out.push((x, y, acc));
                 }
             }
-            progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
+            progress.progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
             out
         })
         .collect();

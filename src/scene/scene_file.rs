@@ -175,11 +175,39 @@ pub struct RenderSettings {
     pub background: [f32; 3],
     /// Worker threads; 0 = all cores. Default 0.
     pub threads: usize,
+    /// Refuse a frame whose estimated peak memory exceeds this (GiB); default (absent) 90% of
+    /// the memory the system reports available; 0 = no limit.
+    pub memory_limit: Option<f32>,
+    /// Refuse a frame whose estimated time exceeds this (hours); default 24; 0 = no limit.
+    pub time_limit: f32,
+}
+
+impl RenderSettings {
+    /// The limits a frame is checked against before work starts.
+    pub fn limits(&self) -> crate::render::Limits {
+        let gib = 1024f64.powi(3);
+        let memory_bytes = match self.memory_limit {
+            Some(l) if l > 0.0 => Some(l as f64 * gib),
+            Some(_) => None,
+            None => crate::render::available_memory_bytes().map(|b| 0.9 * b),
+        };
+        let seconds = (self.time_limit > 0.0).then_some(self.time_limit as f64 * 3600.0);
+        crate::render::Limits { memory_bytes, seconds }
+    }
 }
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        RenderSettings { method: Method::Lgh, step: 0.5, spp: 4, seed: 0, background: [0.0; 3], threads: 0 }
+        RenderSettings {
+            method: Method::Lgh,
+            step: 0.5,
+            spp: 4,
+            seed: 0,
+            background: [0.0; 3],
+            threads: 0,
+            memory_limit: None,
+            time_limit: 24.0,
+        }
     }
 }
 

@@ -71,6 +71,8 @@ pub enum VdbError {
     NonLinear { file: CacheFile, grid: String, detail: String },
     #[error("{file}: grid '{grid}': {detail}")]
     BadValues { file: CacheFile, grid: String, detail: String },
+    #[error("{file}: nothing to render: {detail}")]
+    NothingToRender { file: CacheFile, detail: String },
     #[error("{file}: cannot write: {detail}")]
     Write { file: CacheFile, detail: String },
 }

@@ -16,7 +16,8 @@ pub struct FrameGrids {
 
 impl FrameGrids {
     /// Loads the grids bound to `roles` (unbound roles are skipped; nothing else is read).
-    /// Rejects non-finite values in any grid and negative values in density and flame grids.
+    /// Rejects non-finite values (active voxels and the background) in any grid and negative
+    /// values in density and flame grids.
     pub fn load(file: &CacheFile, binding: &GridBinding, roles: &[GridRole]) -> Result<Self, VdbError> {
         let metas = vdb::list_grids(file)?;
         let mut bound: Vec<(GridRole, String)> = Vec::new();
@@ -29,6 +30,20 @@ impl FrameGrids {
         let raws = vdb::read_float_grids(file, &names)?;
         let mut grids = BTreeMap::new();
         for ((role, name), raw) in bound.into_iter().zip(raws) {
+            if !raw.background.is_finite() {
+                return Err(VdbError::BadValues {
+                    file: file.clone(),
+                    grid: name,
+                    detail: format!("the background value is {}; it must be finite", raw.background),
+                });
+            }
+            if matches!(role, GridRole::Density | GridRole::Flame) && raw.background < 0.0 {
+                return Err(VdbError::BadValues {
+                    file: file.clone(),
+                    grid: name,
+                    detail: format!("{} background {} must not be negative", role.as_str(), raw.background),
+                });
+            }
             if raw.non_finite_count > 0 {
                 return Err(VdbError::BadValues {
                     file: file.clone(),

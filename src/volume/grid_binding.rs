@@ -48,6 +48,11 @@ pub struct GridBinding {
 }
 
 impl GridBinding {
+    /// The grid name explicitly bound to `role`, if any (`None` for the alias table or unbound).
+    pub fn name_of(&self, role: GridRole) -> Option<&str> {
+        self.explicit(role).filter(|n| !n.is_empty())
+    }
+
     fn explicit(&self, role: GridRole) -> Option<&str> {
         match role {
             GridRole::Density => self.density.as_deref(),
@@ -71,12 +76,28 @@ impl GridBinding {
                     })
                 }
             }
-            None => Ok(role.aliases().iter().find_map(|alias| {
-                grids
-                    .iter()
-                    .find(|g| g.value_type == "float" && g.name.eq_ignore_ascii_case(alias))
-                    .map(|g| g.name.clone())
-            })),
+            None => {
+                let named = |alias: &&str, float: bool| {
+                    grids.iter().find(|g| (g.value_type == "float") == float && g.name.eq_ignore_ascii_case(alias))
+                };
+                if let Some(g) = role.aliases().iter().find_map(|a| named(a, true)) {
+                    return Ok(Some(g.name.clone()));
+                }
+                // A grid with the role's name but another type is a mistake, not an absence.
+                match role.aliases().iter().find_map(|a| named(a, false)) {
+                    Some(g) => Err(VdbError::NotFloat {
+                        file: file.clone(),
+                        grid: g.name.clone(),
+                        detail: format!(
+                            "value type {}; the {} grid must be float (bind another with volume.grids.{})",
+                            g.value_type,
+                            role.as_str(),
+                            role.as_str()
+                        ),
+                    }),
+                    None => Ok(None),
+                }
+            }
         }
     }
 }
@@ -116,5 +137,10 @@ mod tests {
         assert_eq!(b.resolve(&f, &grids, GridRole::Temperature).unwrap(), None);
         let err = b.resolve(&f, &grids, GridRole::Flame).unwrap_err().to_string();
         assert!(err.contains("'nope'") && err.contains("x.vdb"), "{err}");
+        // A vec3 grid named `density` and no float alias: an error naming it, not silence.
+        let vec_only = vec![meta("density", "vec3s"), meta("flame", "float")];
+        let err = auto.resolve(&f, &vec_only, GridRole::Density).unwrap_err();
+        assert!(matches!(err, VdbError::NotFloat { ref grid, .. } if grid == "density"), "{err}");
+        assert_eq!(auto.resolve(&f, &vec_only, GridRole::Temperature).unwrap(), None);
     }
 }

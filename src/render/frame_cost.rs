@@ -1,0 +1,243 @@
+//! [`FrameCost`]: what a frame will take, estimated before the work starts from the scene and
+//! the loaded grids' sizes — peak memory by structure and seconds by stage — and the
+//! [`Limits`] a run refuses to exceed (with the numbers, before any work), so that a typo such
+//! as `spp = 4294967295` or `step = 1e-9`, or a cache with a billion active voxels, is a clear
+//! refusal rather than hours of work or a crash. The constants are measured on this project's
+//! 2-core benchmark machine (`cargo bench --bench render`) and err on the high side.
+
+use glam::Vec3;
+
+use crate::lgh::LightHierarchy;
+use crate::scene::{Method, Placement, SceneFile};
+use crate::shadow::ShadowSettings;
+use crate::volume::FrameGrids;
+
+/// Bytes per pixel at the render's peak: the image planes (beauty, AOVs, depth: 44 bytes) and
+/// the per-tile samples they are gathered from (52 bytes).
+const IMAGE_BYTES_PER_PIXEL: f64 = 96.0;
+/// Bytes per level-0 light: the light (24) and the hierarchy's vertex sums while it is built.
+const BYTES_PER_LIGHT: f64 = 128.0;
+/// Seconds of one thread per camera march step (trilinear look-ups, emission, cache).
+const SECONDS_PER_MARCH_STEP: f64 = 20e-9;
+/// Seconds of one thread per illumination-cache voxel at α = 2 (res-128 dense look: ~270 µs).
+const SECONDS_PER_CACHE_VOXEL: f64 = 300e-6;
+/// Seconds of one thread per exact shadow-march sample of the `reference` method.
+const SECONDS_PER_SHADOW_SAMPLE: f64 = 10e-9;
+
+/// An estimate of a frame's peak memory and time.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameCost {
+    /// (structure, bytes).
+    pub memory: Vec<(&'static str, f64)>,
+    /// (stage, seconds on the run's threads).
+    pub seconds: Vec<(&'static str, f64)>,
+}
+
+impl FrameCost {
+    pub fn memory_bytes(&self) -> f64 {
+        self.memory.iter().map(|m| m.1).sum()
+    }
+    pub fn total_seconds(&self) -> f64 {
+        self.seconds.iter().map(|s| s.1).sum()
+    }
+
+    /// "image 1.2 GiB + lights 30 MiB …".
+    pub fn memory_breakdown(&self) -> String {
+        let parts: Vec<String> =
+            self.memory.iter().filter(|m| m.1 >= 1.0).map(|(n, b)| format!("{n} {}", format_bytes(*b))).collect();
+        parts.join(" + ")
+    }
+
+    /// "render 3 s + illumination 2 h …".
+    pub fn time_breakdown(&self) -> String {
+        let parts: Vec<String> =
+            self.seconds.iter().filter(|s| s.1 >= 0.01).map(|(n, s)| format!("{n} {}", format_seconds(*s))).collect();
+        parts.join(" + ")
+    }
+}
+
+/// What a run may use. `None` is no limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub memory_bytes: Option<f64>,
+    pub seconds: Option<f64>,
+}
+
+impl Limits {
+    /// No limits (`--force`).
+    pub const NONE: Limits = Limits { memory_bytes: None, seconds: None };
+
+    /// Checks `cost` against the limits: the refusal names the estimate, its breakdown, the
+    /// limit and the setting that raises it.
+    pub fn check(&self, what: &str, cost: &FrameCost) -> Result<(), String> {
+        if let Some(limit) = self.memory_bytes {
+            if cost.memory_bytes() > limit {
+                return Err(format!(
+                    "{what} would need about {} of memory ({}), more than the {} allowed \
+                     (render.memory_limit, default 90% of the memory available); lower the resolution, \
+                     or pass --force",
+                    format_bytes(cost.memory_bytes()),
+                    cost.memory_breakdown(),
+                    format_bytes(limit)
+                ));
+            }
+        }
+        if let Some(limit) = self.seconds {
+            if cost.total_seconds() > limit {
+                return Err(format!(
+                    "{what} would take about {} ({}), more than the {} allowed (render.time_limit); \
+                     check render.spp, render.step and the resolution, or pass --force",
+                    format_seconds(cost.total_seconds()),
+                    cost.time_breakdown(),
+                    format_seconds(limit)
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Bytes the operating system reports as available (`MemAvailable`), if it says.
+pub fn available_memory_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// The process's peak resident memory so far (`VmHWM`), if the system reports it.
+pub fn peak_memory_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+pub fn format_bytes(b: f64) -> String {
+    const UNITS: [&str; 5] = ["B", "KiB", "MiB", "GiB", "TiB"];
+    let mut v = b;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < UNITS.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{v:.0} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+pub fn format_seconds(s: f64) -> String {
+    if !s.is_finite() {
+        "forever".into()
+    } else if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else if s < 48.0 * 3600.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else if s < 3.0e9 {
+        format!("{:.0} days", s / 86400.0)
+    } else {
+        format!("{:.1e} years", s / 3.156e7)
+    }
+}
+
+/// The frame's cost before anything but the grids is built. `lights` is the number of
+/// emissive voxels (an upper bound of the level-0 lights); `threads` the worker threads.
+pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, threads: usize) -> FrameCost {
+    let threads = threads.max(1) as f64;
+    let [w, h] = scene.camera.resolution;
+    let pixels = w as f64 * h as f64;
+    let spp = scene.render.spp as f64;
+    let mut memory = vec![("image", pixels * IMAGE_BYTES_PER_PIXEL)];
+    let mut seconds = Vec::new();
+
+    let density = grids.density();
+    let bounds = grids
+        .roles()
+        .filter_map(|(_, g)| g.world_bounds())
+        .fold(None, |acc: Option<(Vec3, Vec3)>, b| Some(acc.map_or(b, |a| (a.0.min(b.0), a.1.max(b.1)))));
+    let voxel = grids.roles().map(|(_, g)| g.transform().voxel_size().min_element()).fold(f32::INFINITY, f32::min);
+    let diag_voxels = bounds.map_or(0.0, |(lo, hi)| ((hi - lo).length() / voxel) as f64);
+    // Rays cross about half the box diagonal; empty-space skipping leaves about half the steps.
+    let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5;
+    seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP / threads));
+
+    let scattering =
+        scene.lighting.scattering && density.is_some() && scene.volume.albedo.iter().any(|&a| a > 0.0) && lights > 0;
+    if !scattering {
+        return FrameCost { memory, seconds };
+    }
+    let lights = lights as f64;
+    let density = density.expect("scattering needs density");
+    let blocks = density.block_count() as f64;
+    let cache_voxels = density.active_voxels() as f64 * 1.5;
+    match scene.render.method {
+        Method::Lgh => {
+            memory.push(("lights", lights * BYTES_PER_LIGHT));
+            // Filtered densities: about a third of the density's blocks over all levels.
+            memory.push(("filtered density", blocks * 2048.0 * 0.35));
+            let a = scene.lighting.alpha as f64 / 2.0;
+            match scene.lighting.placement {
+                Placement::Cache => {
+                    let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
+                    memory.push(("illumination cache", blocks * 2048.0 * channels));
+                    seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
+                }
+                Placement::Sample => {
+                    let queries = pixels * spp * steps_per_ray * 0.5;
+                    seconds.push(("illumination", queries * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
+                }
+            }
+        }
+        Method::Reference => {
+            let points = match scene.lighting.placement {
+                Placement::Cache => cache_voxels,
+                Placement::Sample => pixels * spp * steps_per_ray * 0.5,
+            };
+            if scene.lighting.placement == Placement::Cache {
+                let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
+                memory.push(("illumination cache", blocks * 2048.0 * channels));
+            }
+            memory.push(("lights", lights * 24.0));
+            let shadow_samples = diag_voxels / 3.0 / 0.5 * 0.5;
+            seconds.push(("illumination", points * lights * shadow_samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+        }
+    }
+    FrameCost { memory, seconds }
+}
+
+/// Bytes of the cube shadow maps the hierarchy's levels will get (exact: lights per level are
+/// known once the hierarchy is built).
+pub fn shadow_map_bytes(hierarchy: &LightHierarchy, s: &ShadowSettings) -> f64 {
+    if !s.enabled {
+        return 0.0;
+    }
+    let per_light = 6.0 * (s.map_resolution * s.map_resolution * s.depth_samples) as f64 * 2.0;
+    hierarchy.levels().iter().skip(s.map_from_level).map(|l| l.lights().len() as f64 * per_light).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refusals_carry_the_numbers() {
+        let cost = FrameCost {
+            memory: vec![("image", 21.0 * 1024f64.powi(3)), ("lights", 1e6)],
+            seconds: vec![("render", 5.0), ("illumination", 3.0e5)],
+        };
+        let e =
+            Limits { memory_bytes: Some(8.0 * 1024f64.powi(3)), seconds: None }.check("frame 3", &cost).unwrap_err();
+        assert!(
+            e.contains("frame 3") && e.contains("21.0 GiB") && e.contains("8.0 GiB") && e.contains("image 21.0 GiB"),
+            "{e}"
+        );
+        let e = Limits { memory_bytes: None, seconds: Some(86400.0) }.check("frame 3", &cost).unwrap_err();
+        assert!(e.contains("3 days") && e.contains("24.0 h"), "{e}");
+        assert!(Limits::NONE.check("frame 3", &cost).is_ok());
+        assert_eq!(format_seconds(1e12), "3.2e4 years");
+    }
+}
