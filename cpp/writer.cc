@@ -41,8 +41,11 @@ void write_float_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> spec
                                    spec.voxel_coords[3 * i + 2]);
             acc.setValueOn(c, spec.voxel_values[i]);
         }
-        // Level 1 (8^3-voxel leaf-sized) tiles live in internal nodes of depth 2; 128^3 in depth 1.
-        const openvdb::Index level = spec.tile_size == 8 ? 1 : 2;
+        // Tile levels: 1 = 8^3 (in the lower internal nodes), 2 = 128^3, 3 = 4096^3 (root tiles).
+        if (spec.tile_size != 8 && spec.tile_size != 128 && spec.tile_size != 4096) {
+            throw std::runtime_error("invalid: tile_size must be 8, 128 or 4096");
+        }
+        const openvdb::Index level = spec.tile_size == 8 ? 1 : spec.tile_size == 128 ? 2 : 3;
         for (size_t i = 0; i < spec.tile_values.size(); ++i) {
             const openvdb::Coord c(spec.tile_origins[3 * i], spec.tile_origins[3 * i + 1],
                                    spec.tile_origins[3 * i + 2]);

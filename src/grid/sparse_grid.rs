@@ -279,18 +279,20 @@ impl SparseGrid {
     }
 
     /// The largest cell around block `block` in which every trilinear sample is the background:
-    /// its origin voxel and edge (voxels) — a whole 128³ region where nothing is stored near
-    /// it, else the block itself — or `None` if the block is not [`empty_near`](Self::empty_near).
+    /// its origin voxel and edge (voxels) — a cell of absent regions (128³ voxels or larger, far
+    /// from any data), a uniform empty region, else the block itself — or `None` if the block
+    /// is not [`empty_near`](Self::empty_near).
     #[inline]
     pub fn empty_cell(&self, block: IVec3) -> Option<(IVec3, i32)> {
         match self.index.lookup(block) {
-            Lookup::Absent => {}
-            Lookup::Uniform(e) if e & NEAR == 0 => {}
-            Lookup::Uniform(_) => return None,
-            Lookup::Table(e) => return (e & NEAR == 0).then_some((block * BLOCK_DIM, BLOCK_DIM)),
+            Lookup::Absent => {
+                let (first, edge) = self.index.absent_cell(block);
+                Some((first * BLOCK_DIM, edge * BLOCK_DIM))
+            }
+            Lookup::Uniform(e) if e & NEAR == 0 => Some(((block >> REGION_SHIFT) * REGION_VOXELS, REGION_VOXELS)),
+            Lookup::Uniform(_) => None,
+            Lookup::Table(e) => (e & NEAR == 0).then_some((block * BLOCK_DIM, BLOCK_DIM)),
         }
-        let region = block >> REGION_SHIFT;
-        Some((region * REGION_VOXELS, REGION_VOXELS))
     }
 
     /// If the block containing world point `p` is [`empty_near`](Self::empty_near), the

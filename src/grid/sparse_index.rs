@@ -49,6 +49,11 @@ enum Top {
     Hashed(FxHashMap<IVec3, u32>),
 }
 
+/// log2 of the growth of each level of the absent-cell pyramid (cells of 32³ of the level below).
+const PYRAMID_SHIFT: i32 = 5;
+/// At most this many pyramid levels (cells up to 16·32⁴ keys).
+const PYRAMID_LEVELS: usize = 4;
+
 /// A sparse key → `u32` map; keys never set read as `default`.
 #[derive(Debug, Clone)]
 pub struct SparseIndex {
@@ -56,6 +61,9 @@ pub struct SparseIndex {
     top: Top,
     tables: Vec<Box<[u32]>>,
     uniform: Vec<u32>,
+    /// Level k holds the cells of 16·32^k keys that contain a region, so that a long run of
+    /// absent regions (keys far apart) is crossed in a few jumps.
+    pyramid: Vec<rustc_hash::FxHashSet<IVec3>>,
 }
 
 /// Collects the entries of a [`SparseIndex`] before its top level is laid out.
@@ -154,6 +162,13 @@ impl SparseIndexBuilder {
         let dims = if self.regions.is_empty() { IVec3::ZERO } else { hi - lo + IVec3::ONE };
         let cells = dims.as_i64vec3();
         let cells = (cells.x * cells.y * cells.z) as u64;
+        let mut pyramid: Vec<rustc_hash::FxHashSet<IVec3>> = Vec::new();
+        let mut below: Vec<IVec3> = self.regions.keys().copied().collect();
+        while below.len() > 1 && pyramid.len() < PYRAMID_LEVELS {
+            let level: rustc_hash::FxHashSet<IVec3> = below.iter().map(|&c| c >> PYRAMID_SHIFT).collect();
+            below = level.iter().copied().collect();
+            pyramid.push(level);
+        }
         let top = if cells as usize <= DENSE_TOP_LIMIT.max(self.regions.len() * 8) && cells < u32::MAX as u64 {
             let mut dense = vec![ABSENT; cells as usize];
             for (&r, &e) in &self.regions {
@@ -164,7 +179,7 @@ impl SparseIndexBuilder {
         } else {
             Top::Hashed(self.regions)
         };
-        SparseIndex { default: self.default, top, tables: self.tables, uniform: self.uniform }
+        SparseIndex { default: self.default, top, tables: self.tables, uniform: self.uniform, pyramid }
     }
 }
 
@@ -202,6 +217,24 @@ impl SparseIndex {
         }
     }
 
+    /// For a key whose region is absent: the largest cell around it that holds no region — its
+    /// first key and edge (in keys): the region itself or a cell of 16·32^k keys.
+    #[inline]
+    pub fn absent_cell(&self, key: IVec3) -> (IVec3, i32) {
+        let region = key >> REGION_SHIFT;
+        let mut shift = REGION_SHIFT;
+        let mut cell = region;
+        for level in &self.pyramid {
+            let up = cell >> PYRAMID_SHIFT;
+            if level.contains(&up) {
+                break;
+            }
+            cell = up;
+            shift += PYRAMID_SHIFT;
+        }
+        (cell << shift, 1 << shift)
+    }
+
     /// The entry of `key` (the default where none is set).
     #[inline]
     pub fn get(&self, key: IVec3) -> u32 {
@@ -214,7 +247,8 @@ impl SparseIndex {
             Top::Dense { cells, .. } => cells.len() * 4,
             Top::Hashed(map) => map.capacity() * 16,
         };
-        top + self.tables.len() * REGION_KEYS * 4 + self.uniform.len() * 4
+        let pyramid: usize = self.pyramid.iter().map(|l| l.capacity() * 16).sum();
+        top + self.tables.len() * REGION_KEYS * 4 + self.uniform.len() * 4 + pyramid
     }
 
     /// Is the top level hashed (the regions' bounding box was too large for a dense array)?
@@ -238,6 +272,13 @@ mod tests {
         assert_eq!(idx.get(IVec3::splat(1_000_000)), 2);
         assert_eq!(idx.get(IVec3::splat(1_000_001)), 7);
         assert_eq!(idx.lookup(IVec3::splat(500_000)), Lookup::Absent);
+        // Far from both keys the absent cell is large; it never contains a set key.
+        let (o, e) = idx.absent_cell(IVec3::splat(500_000));
+        assert!(e >= 16 * 32 * 32, "{e}");
+        for k in [IVec3::new(-3, 5, 1), IVec3::splat(1_000_000)] {
+            assert!(!((k - o).cmpge(IVec3::ZERO).all() && (k - o).cmplt(IVec3::splat(e)).all()), "{o} {e}");
+        }
+        assert_eq!(idx.absent_cell(IVec3::new(-3, 5, 40)).1, 16, "beside a region: the region alone");
         assert!(idx.memory_bytes() < 64 * 1024, "{}", idx.memory_bytes());
     }
 

@@ -89,6 +89,13 @@ impl CubeShadowMap {
                         let mut t = t0;
                         while t < t1 {
                             let dt = (step_factor * width(t)).min(t1 - t);
+                            // Empty space longer than a step (the filter only narrows along the
+                            // ray, so the cell stays empty): jump it.
+                            let run = fd.empty_run(origin + dir * t, dir, width(t));
+                            if run >= dt {
+                                t += run;
+                                continue;
+                            }
                             let tm = t + 0.5 * dt;
                             tau += fd.density(origin + dir * tm, width(tm)) * dt;
                             t += dt;

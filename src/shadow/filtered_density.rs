@@ -203,6 +203,16 @@ impl<'a> FilteredDensity<'a> {
         self.level_grid(level).sample_world(x)
     }
 
+    /// The distance from `x` along the unit direction `dir` over which ρ(·, δ') is zero for
+    /// every δ' ≤ `delta` (0 if it may not be): the empty cell of the widest grid the blend at
+    /// `delta` reads, whose support holds that of every narrower level.
+    #[inline]
+    pub fn empty_run(&self, x: Vec3, dir: Vec3, delta: f32) -> f32 {
+        let u = (delta / self.h0).max(1.0).log2();
+        let level = (u.ceil() as usize).min(self.levels.len());
+        self.level_grid(level).empty_run(x, dir)
+    }
+
     /// Eq. 7: ρ(x, δ) for filter width δ: the linear blend of ρ_ℓ−1 and ρ_ℓ for
     /// h_ℓ−1 ≤ δ ≤ h_ℓ; ρ_0 below h0, ρ_top above h_top.
     #[inline]

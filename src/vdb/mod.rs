@@ -205,7 +205,7 @@ pub struct FixtureGrid {
     /// Give the grid a frustum (non-linear) transform.
     pub frustum: bool,
     pub voxels: Vec<([i32; 3], f32)>,
-    /// Active tiles (origin a multiple of `tile_size`), all of edge `tile_size` (8 or 128).
+    /// Active tiles (origin a multiple of `tile_size`), all of edge `tile_size` (8, 128 or 4096).
     pub tiles: Vec<([i32; 3], f32)>,
     pub tile_size: i32,
 }

@@ -37,11 +37,13 @@ impl FrameGrids {
                     detail: format!("the background value is {}; it must be finite", raw.background),
                 });
             }
-            if matches!(role, GridRole::Density | GridRole::Flame) && raw.background < 0.0 {
+            if matches!(role, GridRole::Density | GridRole::Flame) && raw.background != 0.0 {
+                // Outside its active voxels a grid holds its background; density or flame there
+                // would fill all of space, which no renderer (nor the empty-space skipping) models.
                 return Err(VdbError::BadValues {
                     file: file.clone(),
                     grid: name,
-                    detail: format!("{} background {} must not be negative", role.as_str(), raw.background),
+                    detail: format!("{} background is {}; it must be 0", role.as_str(), raw.background),
                 });
             }
             if raw.non_finite_count > 0 {

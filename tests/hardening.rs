@@ -1,0 +1,313 @@
+//! Hostile but fair inputs (issue: never destroy a user's files, never crash on a valid cache,
+//! never print a wrong image silently): every case runs the real binary and checks the exit
+//! code, the message, and that no input changed and no file was left behind.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use pyrolight::vdb::{write_fixture, write_vector_fixture, CacheFile, FixtureGrid};
+
+fn pyrolight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+}
+
+fn run(args: &[&str], scene: &Path) -> Output {
+    pyrolight().arg("render").arg(scene).args(["-q"]).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Files in `dir`, sorted (names only).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+fn scene_for(dir: &Path, cache: &str, extra: &str) -> PathBuf {
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
+             [volume]\npath = \"{cache}\"\ndensity_scale = 4.0\n\n[render]\nspp = 1\n\n{extra}"
+        ),
+    )
+    .unwrap();
+    scene
+}
+
+fn grid(name: &str, voxel_size: f64, voxels: Vec<([i32; 3], f32)>) -> FixtureGrid {
+    FixtureGrid { name: name.into(), voxel_size, voxels, ..Default::default() }
+}
+
+#[test]
+fn outputs_never_replace_inputs_devices_or_each_other() {
+    let dir = common::scratch("hardening_outputs");
+    let scene = common::small_scene(&dir, "");
+    let cache = dir.join("small.0007.vdb");
+    let before = std::fs::read(&cache).unwrap();
+    let scene_text = std::fs::read(&scene).unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["-o".into(), cache.display().to_string()],
+        vec!["--set".into(), "output.png=small.0007.vdb".into()],
+        vec!["-o".into(), scene.display().to_string()],
+        vec!["-o".into(), "/dev/null".into()],
+        vec!["-o".into(), "/dev/full".into()],
+        vec!["--set".into(), "output.png=out/small.exr".into()],
+        vec!["-o".into(), dir.join("out.png").display().to_string()],
+    ];
+    for args in &cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run(&a, &scene);
+        assert_eq!(o.status.code(), Some(5), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("output."), "{args:?}: {}", stderr(&o));
+    }
+    // A symbolic link named .exr pointing at the cache, and one pointing at a device.
+    std::os::unix::fs::symlink(&cache, dir.join("link.exr")).unwrap();
+    std::os::unix::fs::symlink("/dev/null", dir.join("null.exr")).unwrap();
+    for l in ["link.exr", "null.exr"] {
+        let o = run(&["-o", dir.join(l).to_str().unwrap()], &scene);
+        assert_eq!(o.status.code(), Some(5), "{l}: {}", stderr(&o));
+    }
+    // A frame range whose output pattern is the cache pattern destroys nothing.
+    let o =
+        run(&["--frames", "7", "--set", "volume.path=small.####.vdb", "--set", "output.path=small.####.vdb"], &scene);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let o = run(
+        &[
+            "--frames",
+            "7",
+            "--set",
+            "volume.path=small.####.vdb",
+            "--set",
+            "output.path=small.####.exr",
+            "--set",
+            "output.png=small.####.vdb",
+        ],
+        &scene,
+    );
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&cache).unwrap(), before, "the cache is untouched");
+    assert_eq!(std::fs::read(&scene).unwrap(), scene_text, "the scene file is untouched");
+    for dev in ["/dev/null", "/dev/full"] {
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::metadata(dev).unwrap().file_type().is_char_device(), "{dev} is still a device");
+    }
+    // An output path that is a directory fails at once, before any rendering.
+    std::fs::create_dir_all(dir.join("taken.exr")).unwrap();
+    let o =
+        pyrolight().arg("render").arg(&scene).args(["-o", dir.join("taken.exr").to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(5));
+    assert!(stderr(&o).contains("a directory") && !stderr(&o).contains("render:"), "{}", stderr(&o));
+    assert_eq!(listing(&dir), ["link.exr", "null.exr", "out", "scene.toml", "small.0007.vdb", "taken.exr"]);
+    assert!(listing(&dir.join("out")).is_empty());
+}
+
+/// Peak resident memory the render reports on stderr, in MiB.
+fn reported_peak_mib(o: &Output) -> f64 {
+    let e = stderr(o);
+    let tail = e.split("peak memory ").nth(1).unwrap_or_else(|| panic!("no peak memory in: {e}"));
+    let mut parts = tail.split_whitespace();
+    let v: f64 = parts.next().unwrap().parse().unwrap();
+    match parts.next().unwrap().trim_end_matches(',') {
+        "KiB" => v / 1024.0,
+        "MiB" => v,
+        "GiB" => v * 1024.0,
+        u => panic!("unit {u}"),
+    }
+}
+
+#[test]
+fn voxels_far_apart_cost_memory_of_the_voxels_not_the_box() {
+    let dir = common::scratch("hardening_far");
+    // Two emissive, dense voxels 10⁶ voxels apart on the diagonal, and 100 000 apart.
+    for (name, far) in [("far.vdb", 1_000_000), ("near.vdb", 100_000)] {
+        let f = [far, far, far];
+        let density = grid("density", 0.05, vec![([40, 40, 30], 0.8), (f, 0.8)]);
+        let flame = grid("flame", 0.05, vec![([40, 40, 30], 0.9), (f, 0.9)]);
+        write_fixture(&CacheFile::new(dir.join(name)), &[density, flame]).unwrap();
+    }
+    for name in ["far.vdb", "near.vdb"] {
+        let scene = scene_for(&dir, name, "[output]\npath = \"far.exr\"\n");
+        let o = pyrolight().arg("render").arg(&scene).arg("-q").output().unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let peak = reported_peak_mib(&o);
+        assert!(peak < 100.0, "{name}: peak memory {peak:.1} MiB");
+        let o = pyrolight().args(["lights", "--json", "--shadows"]).arg(dir.join(name)).output().unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_huge_active_tile_is_refused_with_numbers_not_a_crash() {
+    let dir = common::scratch("hardening_tile");
+    // One active 4096³ tile of flame (68 G voxels) in a file of a few KB.
+    let flame = FixtureGrid {
+        name: "flame".into(),
+        voxel_size: 0.05,
+        tiles: vec![([0, 0, 0], 0.5)],
+        tile_size: 4096,
+        ..Default::default()
+    };
+    let density = grid("density", 0.05, vec![([1, 1, 1], 0.5)]);
+    let cache = dir.join("tile.vdb");
+    write_fixture(&CacheFile::new(&cache), &[density, flame]).unwrap();
+    assert!(std::fs::metadata(&cache).unwrap().len() < 100_000);
+    let o = pyrolight().args(["info", "--json"]).arg(&cache).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scene = scene_for(&dir, "tile.vdb", "[output]\npath = \"tile.exr\"\n");
+    let o = run(&[], &scene);
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert!(stderr(&o).contains("GiB") || stderr(&o).contains("TiB"), "{}", stderr(&o));
+    let o = pyrolight().args(["lights"]).arg(&cache).output().unwrap();
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert_eq!(listing(&dir), ["scene.toml", "tile.vdb"]);
+}
+
+#[test]
+fn runaway_settings_are_refused_before_work_with_the_estimate() {
+    let dir = common::scratch("hardening_runaway");
+    let scene = common::small_scene(&dir, "");
+    let cases: [&[&str]; 3] = [
+        &["--res", "16384x16384", "--set", "render.memory_limit=8"],
+        &["--set", "render.step=1e-9"],
+        &["--spp", "4294967295"],
+    ];
+    for args in cases {
+        let t = std::time::Instant::now();
+        let o = run(args, &scene);
+        assert_eq!(o.status.code(), Some(6), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("refused") && e.contains("about") && e.contains("--force"), "{args:?}: {e}");
+        assert!(t.elapsed().as_secs_f64() < 20.0, "{args:?} refused only after {:?}", t.elapsed());
+    }
+    assert!(listing(&dir.join("out")).is_empty());
+}
+
+#[test]
+fn wrong_or_missing_grids_are_named() {
+    let dir = common::scratch("hardening_grids");
+    let ball = |v: f32| -> Vec<([i32; 3], f32)> {
+        let mut out = Vec::new();
+        for i in -3..=3 {
+            for j in -3..=3 {
+                for k in -3..=3 {
+                    out.push(([40 + i, 40 + j, 30 + k], v));
+                }
+            }
+        }
+        out
+    };
+    // NaN background of the density grid.
+    let mut d = grid("density", 0.05, ball(0.5));
+    d.background = f32::NAN;
+    write_fixture(&CacheFile::new(dir.join("nanbg.vdb")), &[d, grid("flame", 0.05, ball(0.9))]).unwrap();
+    // A vec3 grid named density.
+    write_vector_fixture(&CacheFile::new(dir.join("vec3_density.vdb")), "density").unwrap();
+    // No grids at all; no flame; no density.
+    write_fixture(&CacheFile::new(dir.join("empty.vdb")), &[]).unwrap();
+    write_fixture(&CacheFile::new(dir.join("smoke.vdb")), &[grid("density", 0.05, ball(0.5))]).unwrap();
+    write_fixture(&CacheFile::new(dir.join("fire.vdb")), &[grid("flame", 0.05, ball(0.9))]).unwrap();
+    // A flame value so large that the emission overflows 32-bit floats.
+    write_fixture(
+        &CacheFile::new(dir.join("hot.vdb")),
+        &[grid("density", 0.05, ball(0.5)), grid("flame", 0.05, ball(1e30))],
+    )
+    .unwrap();
+    let expect = |cache: &str, code: i32, words: &[&str]| {
+        let scene = scene_for(&dir, cache, "[output]\npath = \"out.exr\"\n");
+        let o = run(&[], &scene);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{cache}: {e}");
+        for w in words {
+            assert!(e.contains(w), "{cache}: '{w}' not in: {e}");
+        }
+        if code != 0 {
+            assert!(!dir.join("out.exr").exists() && !dir.join("out.png").exists(), "{cache}: output left");
+        }
+        let _ = std::fs::remove_file(dir.join("out.exr"));
+        let _ = std::fs::remove_file(dir.join("out.png"));
+    };
+    expect("nanbg.vdb", 3, &["nanbg.vdb", "'density'", "background"]);
+    expect("vec3_density.vdb", 3, &["'density'", "vec3s", "float"]);
+    expect("empty.vdb", 3, &["empty.vdb", "nothing to render", "density"]);
+    expect("smoke.vdb", 0, &["warning", "smoke.vdb", "no flame grid", "flame, flames, fire"]);
+    expect("fire.vdb", 0, &["warning", "fire.vdb", "no density grid", "emission only"]);
+    expect("hot.vdb", 7, &["not finite", "overflows"]);
+}
+
+#[test]
+fn frame_patterns_need_frames_and_frames_are_named_as_given() {
+    let dir = common::scratch("hardening_frames");
+    let scene = common::small_scene(&dir, "");
+    let o = run(&["--set", "volume.path=small.{frame:04}.vdb", "-o", "x.exr"], &scene);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--frames"), "{}", stderr(&o));
+    let out = dir.join("out/f.####.exr");
+    let o = run(&["--frames=-3", "--set", "volume.path=small.####.vdb", "-o", out.to_str().unwrap()], &scene);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("small.-003.vdb (frame -3)"), "{}", stderr(&o));
+    let o = run(&["--method", "bogus"], &scene);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = run(&["--placement", "everywhere"], &scene);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn l_min_above_the_top_level_is_a_warning() {
+    let dir = common::scratch("hardening_lmin");
+    let scene = common::small_scene(&dir, "");
+    let o = run(&["--set", "lighting.l_min=25"], &scene);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning") && stderr(&o).contains("l_min 25"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_signal_during_the_write_leaves_no_temporary_file() {
+    let dir = common::scratch("hardening_signal");
+    // Emission only at a large size: rendering is quick, the float EXR write takes a while.
+    let scene = common::small_scene(&dir, "[lighting]\nscattering = false\n");
+    let out = dir.join("out");
+    for (n, sig) in [(0, "TERM"), (1, "INT"), (2, "TERM")] {
+        let mut child = pyrolight()
+            .arg("render")
+            .arg(&scene)
+            .args(["-q", "--res", "3000x2000", "--set", "output.half=false", "--set", "output.compression=zips"])
+            .args(["-o", out.join(format!("s{n}.exr")).to_str().unwrap()])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for a temporary file to appear, then signal.
+        let t = std::time::Instant::now();
+        let mut seen = false;
+        while t.elapsed().as_secs() < 60 {
+            if listing(&out).iter().any(|f| f.contains(".tmp-")) {
+                seen = true;
+                break;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        assert!(seen, "no temporary file seen");
+        Command::new("kill").args([&format!("-{sig}"), &child.id().to_string()]).status().unwrap();
+        let o = child.wait_with_output().unwrap();
+        let want = if sig == "TERM" { 143 } else { 130 };
+        let left = listing(&out);
+        assert!(left.iter().all(|f| !f.contains(".tmp-")), "left behind: {left:?}");
+        if o.status.code() == Some(want) {
+            assert!(!left.contains(&format!("s{n}.exr")), "{left:?}");
+        } else {
+            // The write finished before the signal arrived: then both files are complete.
+            assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+            assert!(left.contains(&format!("s{n}.exr")) && left.contains(&format!("s{n}.png")), "{left:?}");
+        }
+    }
+}
