@@ -37,13 +37,26 @@ impl fmt::Display for CacheFile {
     }
 }
 
-/// The frame number in a cache file name: the last run of digits in the stem
-/// (`explosion.0016.vdb` → 16, `fire_12.vdb` → 12).
+/// The frame number in a cache file name: the trailing run of digits of the stem when it
+/// follows a `.` or `_` separator, with an optional `-` sign directly after the separator, or
+/// the whole stem when it is all digits (`explosion.0016.vdb` → 16, `fire_12.vdb` → 12,
+/// `explosion.-003.vdb` → −3, `0042.vdb` → 42). Digits elsewhere in the name are not a frame
+/// (`vec3_density.vdb`, `explosion_v2.vdb` → none).
 pub fn frame_number_of(path: &Path) -> Option<i64> {
     let stem = path.file_stem()?.to_str()?;
-    let end = stem.rfind(|c: char| c.is_ascii_digit())? + 1;
-    let start = stem[..end].rfind(|c: char| !c.is_ascii_digit()).map_or(0, |i| i + 1);
-    stem[start..end].parse().ok()
+    let digits_start = stem.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    if digits_start == stem.len() {
+        return None;
+    }
+    let head = &stem[..digits_start];
+    let (head, sign) = match head.strip_suffix('-') {
+        Some(h) if h.ends_with(['.', '_']) => (h, -1),
+        _ => (head, 1),
+    };
+    if !(head.is_empty() && sign == 1 || head.ends_with(['.', '_'])) {
+        return None;
+    }
+    stem[digits_start..].parse::<i64>().ok().map(|n| sign * n)
 }
 
 /// Why a cache could not be read. Every variant names the file (and frame); grid-level
@@ -235,8 +248,20 @@ mod tests {
 
     #[test]
     fn frame_numbers_from_names() {
-        assert_eq!(frame_number_of(Path::new("a/explosion.0016.vdb")), Some(16));
-        assert_eq!(frame_number_of(Path::new("fire_12.vdb")), Some(12));
-        assert_eq!(frame_number_of(Path::new("v2/smoke.vdb")), None);
+        let frame = |name: &str| frame_number_of(Path::new(name));
+        assert_eq!(frame("a/explosion.0016.vdb"), Some(16));
+        assert_eq!(frame("fire_12.vdb"), Some(12));
+        assert_eq!(frame("0042.vdb"), Some(42));
+        assert_eq!(frame("explosion.-003.vdb"), Some(-3));
+        assert_eq!(frame("explosion_-7.vdb"), Some(-7));
+        assert_eq!(frame("v2/smoke.vdb"), None);
+        assert_eq!(frame("smoke.vdb"), None);
+        assert_eq!(frame("vec3_density.vdb"), None);
+        assert_eq!(frame("v2_smoke.vdb"), None);
+        assert_eq!(frame("explosion_v2.vdb"), None);
+        assert_eq!(frame("fire-12.vdb"), None);
+        assert_eq!(frame("explosion.--3.vdb"), None);
+        assert_eq!(frame("-3.vdb"), None);
+        assert_eq!(frame("explosion.99999999999999999999.vdb"), None);
     }
 }
