@@ -20,6 +20,10 @@ use super::blend;
 use super::light_level::LightLevel;
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
+/// The highest hierarchy level: spacings h_ℓ = 2^ℓ·h0 stay exact in `u64` and in f32 range,
+/// and 2^30 voxels span any cache. Scene files may not ask for more.
+pub const MAX_TOP_LEVEL: usize = 30;
+
 /// How the hierarchy is laid out (fixed for a shot for temporal stability).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HierarchySettings {
@@ -262,7 +266,7 @@ impl LightHierarchy {
             .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), l| (lo.min(l.position), hi.max(l.position)));
         let extent = (hi - lo).max_element() + h0;
         let mut level = 0;
-        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < 30 {
+        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
             level += 1;
         }
         level

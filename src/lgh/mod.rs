@@ -10,5 +10,5 @@ mod hierarchy;
 mod light_level;
 
 pub use brute_force::BruteForce;
-pub use hierarchy::{HierarchySettings, LevelStats, LightHierarchy, LightVisit, QueryParams};
+pub use hierarchy::{HierarchySettings, LevelStats, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
 pub use light_level::LightLevel;
