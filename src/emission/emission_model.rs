@@ -9,6 +9,10 @@ use super::kelvin_mapping::KelvinMapping;
 use crate::grid::SparseGrid;
 use crate::volume::{FrameGrids, GridRole};
 
+/// The largest accepted `intensity`: beyond it the emission of a hot voxel summed over a
+/// cache's lights can overflow f32 (Planck radiance at 10 000 K is ~2e8 W·m⁻²·sr⁻¹).
+pub const MAX_INTENSITY: f32 = 1e12;
+
 /// Emission settings (scene file table `[volume.emission]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -54,6 +58,22 @@ impl EmissionSettings {
         r.sort();
         r.dedup();
         r
+    }
+
+    /// Checks ranges serde cannot: `Err((key, why))` names the key within `[volume.emission]`
+    /// (`kelvin.scale`, `intensity`, `intensity_grid`, …).
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        self.kelvin.validate().map_err(|(field, why)| (format!("kelvin.{field}"), why))?;
+        let i = self.intensity;
+        if !(i.is_finite() && (0.0..=MAX_INTENSITY).contains(&i)) {
+            return Err(("intensity".into(), format!("{i} must be within [0, {MAX_INTENSITY:e}]")));
+        }
+        if let Some(name) = self.intensity_grid.as_deref() {
+            if self.intensity_role().is_none() {
+                return Err(("intensity_grid".into(), format!("'{name}' is not one of flame, temperature, density")));
+            }
+        }
+        Ok(())
     }
 
     fn intensity_role(&self) -> Option<GridRole> {
@@ -132,5 +152,33 @@ impl<'a> EmissionModel<'a> {
             Some(s) => self.emission_of_value(value, s.transform().voxel_centre(ijk)),
             None => Vec3::ZERO,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_names_the_key() {
+        let with = |f: &dyn Fn(&mut EmissionSettings)| {
+            let mut s = EmissionSettings::default();
+            f(&mut s);
+            s.validate()
+        };
+        assert_eq!(with(&|_| ()), Ok(()));
+        for name in ["flame", "temperature", "density"] {
+            assert_eq!(with(&|s| s.intensity_grid = Some(name.into())), Ok(()), "{name}");
+        }
+        let (key, why) = with(&|s| s.intensity_grid = Some("bogus".into())).unwrap_err();
+        assert_eq!(key, "intensity_grid");
+        assert!(why.contains("'bogus'") && why.contains("flame, temperature, density"), "{why}");
+        assert_eq!(with(&|s| s.intensity = 0.0), Ok(()));
+        assert_eq!(with(&|s| s.intensity = MAX_INTENSITY), Ok(()));
+        for bad in [-1.0, f32::NAN, f32::INFINITY, 1e13, f32::MAX] {
+            assert_eq!(with(&|s| s.intensity = bad).unwrap_err().0, "intensity", "{bad}");
+        }
+        let flame = KelvinMapping::BlenderFlame { ignition: 3.0, max: 1.0, threshold: 0.0 };
+        assert_eq!(with(&|s| s.kelvin = flame).unwrap_err().0, "kelvin.max");
     }
 }

@@ -73,6 +73,34 @@ impl KelvinMapping {
         }
     }
 
+    /// Checks the parameters: `Err((field, why))` names the field of the `kelvin` table.
+    /// Linear: `scale` finite and > 0, `offset` finite. Blender flame: all finite,
+    /// `max` > `ignition` ≥ 0, `threshold` ≥ 0.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        match *self {
+            KelvinMapping::Linear { scale, offset, .. } => {
+                if !(scale.is_finite() && scale > 0.0) {
+                    return Err(("scale", format!("{scale} must be finite and > 0 (K per grid unit)")));
+                }
+                if !offset.is_finite() {
+                    return Err(("offset", format!("{offset} must be finite (K)")));
+                }
+            }
+            KelvinMapping::BlenderFlame { ignition, max, threshold } => {
+                if !(ignition.is_finite() && ignition >= 0.0) {
+                    return Err(("ignition", format!("{ignition} must be finite and ≥ 0")));
+                }
+                if !(max.is_finite() && max > ignition) {
+                    return Err(("max", format!("{max} must be finite and > ignition ({ignition})")));
+                }
+                if !(threshold.is_finite() && threshold >= 0.0) {
+                    return Err(("threshold", format!("{threshold} must be finite and ≥ 0")));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Kelvin for a grid value, or `None` where nothing is emitted.
     #[inline]
     pub fn kelvin(&self, value: f32) -> Option<f32> {
@@ -101,5 +129,27 @@ mod tests {
         let l = KelvinMapping::Linear { grid: GridRoleName::Temperature, scale: 500.0, offset: 300.0 };
         assert_eq!(l.kelvin(2.0), Some(1300.0));
         assert_eq!(l.source(), GridRole::Temperature);
+    }
+
+    #[test]
+    fn validate_names_the_bad_field() {
+        let linear = |scale, offset| KelvinMapping::Linear { grid: GridRoleName::Flame, scale, offset };
+        let flame = |ignition, max, threshold| KelvinMapping::BlenderFlame { ignition, max, threshold };
+        assert_eq!(KelvinMapping::default().validate(), Ok(()));
+        assert_eq!(linear(500.0, -300.0).validate(), Ok(()));
+        assert_eq!(flame(0.0, 0.1, 0.0).validate(), Ok(()));
+        let field = |m: KelvinMapping| m.validate().unwrap_err().0;
+        for scale in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert_eq!(field(linear(scale, 0.0)), "scale", "scale {scale}");
+        }
+        assert_eq!(field(linear(1.0, f32::NAN)), "offset");
+        assert_eq!(field(linear(1.0, f32::NEG_INFINITY)), "offset");
+        assert_eq!(field(flame(-0.5, 3.0, 0.01)), "ignition");
+        assert_eq!(field(flame(f32::NAN, 3.0, 0.01)), "ignition");
+        assert_eq!(field(flame(1.5, 1.5, 0.01)), "max");
+        assert_eq!(field(flame(1.5, f32::INFINITY, 0.01)), "max");
+        assert_eq!(field(flame(1.5, 3.0, -0.1)), "threshold");
+        assert_eq!(field(flame(1.5, 3.0, f32::NAN)), "threshold");
+        assert!(flame(2.0, 1.0, 0.0).validate().unwrap_err().1.contains("ignition (2)"));
     }
 }

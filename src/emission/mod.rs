@@ -10,5 +10,5 @@ pub use blackbody::{
     cie_xyz_bar, planck_radiance, planck_xyz, planckian_locus_xy, xyz_to_linear, Blackbody, BlackbodyMode, ColorSpace,
     CYCLES_SCALE, STEFAN_BOLTZMANN, T_MIN_KELVIN,
 };
-pub use emission_model::{EmissionModel, EmissionSettings};
+pub use emission_model::{EmissionModel, EmissionSettings, MAX_INTENSITY};
 pub use kelvin_mapping::KelvinMapping;
