@@ -1,11 +1,16 @@
-//! The editable scene: the TOML scene file ([`SceneFile`]) with its defaults, validation and
-//! `--set key=value` overrides, paths resolved against the scene file. Parsing only: loading
-//! caches and building render data belong to `render`.
+//! The editable scene: the TOML scene file ([`SceneFile`]) with its defaults, validation (range
+//! errors located at their key's line, [`KeyOrigin`]) and `--set key=value` overrides, paths
+//! resolved against the scene file. Parsing only: loading caches and building render data
+//! belong to `render`.
 
 mod frame_pattern;
+mod key_origin;
 mod scene_file;
+mod validation;
 
 pub use frame_pattern::expand_frame_pattern;
+pub use key_origin::KeyOrigin;
+pub use validation::Invalid;
 
 pub use scene_file::{
     CameraSettings, LightingSettings, Method, OutputSettings, Placement, RenderSettings, SceneFile, VolumeSettings,

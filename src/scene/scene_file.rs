@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::KeyOrigin;
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
@@ -236,7 +237,8 @@ fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
 
 impl SceneFile {
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
-    /// strings), then validates. Errors name the key, and the line for errors in the file.
+    /// strings), then validates. Errors name the key, and the line for errors in the file
+    /// (`(from --set)` for a value an override gave).
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| scene_error(path, format!("cannot read: {e}")))?;
         Self::parse(&text, path, overrides)
@@ -254,7 +256,7 @@ impl SceneFile {
             SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
-        scene.validate().map_err(|e| scene_error(path, e))?;
+        scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;
         Ok(scene)
     }
 
@@ -298,75 +300,6 @@ impl SceneFile {
             Some(p) => Some(self.resolve(p)),
             None => Some(self.output_path().with_extension("png")),
         }
-    }
-
-    /// Checks values serde cannot: ranges and required keys. Names the key.
-    pub fn validate(&self) -> Result<(), String> {
-        let c = &self.camera;
-        let finite3 = |v: [f32; 3]| v.iter().all(|x| x.is_finite());
-        if self.volume.path.is_empty() {
-            return Err("volume.path: required (the VDB cache to render)".into());
-        }
-        if c.resolution[0] == 0 || c.resolution[1] == 0 || c.resolution[0] > 16384 || c.resolution[1] > 16384 {
-            return Err(format!("camera.resolution: {:?} must be 1…16384 on each axis", c.resolution));
-        }
-        let fov = c.horizontal_fov();
-        if !(fov > 0.0 && fov < 179.0) {
-            return Err(format!("camera.fov: {fov}° must be in (0, 179)"));
-        }
-        if !(c.pixel_aspect > 0.0) || !(c.aperture > 0.0) {
-            return Err("camera.pixel_aspect and camera.aperture must be positive".into());
-        }
-        if !finite3(c.position) || !finite3(c.look_at) || !finite3(c.up) {
-            return Err("camera.position, look_at and up must be finite".into());
-        }
-        let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
-        if fwd.length() == 0.0 || fwd.cross(glam::Vec3::from(c.up)).length() < 1e-6 * fwd.length() {
-            return Err("camera: look_at must differ from position and not lie along up".into());
-        }
-        let v = &self.volume;
-        if !(v.density_scale >= 0.0 && v.density_scale.is_finite()) {
-            return Err(format!("volume.density_scale: {} must be ≥ 0", v.density_scale));
-        }
-        if v.albedo.iter().any(|a| !(0.0..=1.0).contains(a)) {
-            return Err(format!("volume.albedo: {:?} must be within [0, 1]", v.albedo));
-        }
-        if !(v.g > -1.0 && v.g < 1.0) {
-            return Err(format!("volume.g: {} must be in (−1, 1)", v.g));
-        }
-        if !(v.emission.intensity >= 0.0 && v.emission.intensity.is_finite()) {
-            return Err("volume.emission.intensity must be ≥ 0".into());
-        }
-        let l = &self.lighting;
-        if !(l.alpha >= 1.0 && l.alpha.is_finite()) {
-            return Err(format!("lighting.alpha: {} must be ≥ 1", l.alpha));
-        }
-        let s = &l.shadows;
-        if s.map_resolution < 1 || s.depth_samples < 2 || !(s.step_factor > 0.0) || !(s.map_narrowing >= 0.0) {
-            return Err(
-                "lighting.shadows: map_resolution ≥ 1, depth_samples ≥ 2, step_factor > 0, map_narrowing ≥ 0".into()
-            );
-        }
-        let r = &self.render;
-        if !(r.step > 0.0 && r.step.is_finite()) {
-            return Err(format!("render.step: {} must be > 0 (voxels)", r.step));
-        }
-        if r.spp == 0 {
-            return Err("render.spp must be ≥ 1".into());
-        }
-        if !finite3(r.background) {
-            return Err("render.background must be finite".into());
-        }
-        if crate::output::compression_by_name(&self.output.compression).is_none() {
-            return Err(format!(
-                "output.compression: '{}' is not one of none, rle, zips, zip, piz, pxr24",
-                self.output.compression
-            ));
-        }
-        if self.output.path.is_empty() {
-            return Err("output.path: required".into());
-        }
-        Ok(())
     }
 }
 
@@ -445,5 +378,27 @@ mod tests {
         assert!(e.contains("volume.path"), "{e}");
         let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["lighting.alpha=0.5".into()]).unwrap_err().to_string();
         assert!(e.contains("lighting.alpha"), "{e}");
+    }
+
+    #[test]
+    fn range_errors_carry_the_line_or_the_override() {
+        let text = format!("{MINIMAL}\n[render]\nspp = 0\n");
+        let e = SceneFile::parse(&text, Path::new("s.toml"), &[]).unwrap_err();
+        assert_eq!(e.exit_code(), crate::error::exit_code::SCENE);
+        assert_eq!(e.to_string(), "scene s.toml: line 5: render.spp: 0 must be ≥ 1");
+        let e = SceneFile::parse(MINIMAL, Path::new("s.toml"), &["render.spp=0".into()]).unwrap_err().to_string();
+        assert_eq!(e, "scene s.toml: render.spp: 0 must be ≥ 1 (from --set)");
+        // The override wins over the file, so the error is the override's even if the file is bad too.
+        let e = SceneFile::parse(&text, Path::new("s.toml"), &["render.spp=0".into()]).unwrap_err().to_string();
+        assert!(e.ends_with("(from --set)") && !e.contains("line"), "{e}");
+        // A file value beside an unrelated override still has its line.
+        let e = SceneFile::parse(&text, Path::new("s.toml"), &["render.seed=3".into()]).unwrap_err().to_string();
+        assert!(e.contains("line 5: render.spp"), "{e}");
+        let text = format!("{MINIMAL}emission = {{ kelvin = {{ mode = \"linear\", scale = -2 }} }}\n");
+        let e = SceneFile::parse(&text, Path::new("s.toml"), &[]).unwrap_err().to_string();
+        assert!(e.contains("line 3: volume.emission.kelvin.scale: -2"), "{e}");
+        let text = format!("[lighting]\ntop_level = 2\nl_min = 4\n{MINIMAL}");
+        let e = SceneFile::parse(&text, Path::new("s.toml"), &[]).unwrap_err().to_string();
+        assert!(e.contains("line 3: lighting.l_min: 4 is above lighting.top_level (2)"), "{e}");
     }
 }

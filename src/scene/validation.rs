@@ -1,0 +1,208 @@
+//! [`SceneFile::validate`]: the ranges, required keys and combinations serde cannot check. Each
+//! failure is an [`Invalid`] that names its key, so that the loader can point at the key's line
+//! in the scene file (or at the `--set` override that gave it).
+
+use std::fmt;
+
+use super::SceneFile;
+use crate::lgh::MAX_TOP_LEVEL;
+
+/// A scene value out of range: the dotted key it is about (`render.spp`) and the whole message,
+/// which starts with that key.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Invalid {
+    pub key: String,
+    pub message: String,
+}
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Invalid {}
+
+/// `key: why`.
+fn invalid(key: &str, why: impl fmt::Display) -> Invalid {
+    Invalid { key: key.to_string(), message: format!("{key}: {why}") }
+}
+
+/// Err naming `key` unless `ok`.
+fn check(ok: bool, key: &str, why: impl FnOnce() -> String) -> Result<(), Invalid> {
+    if ok {
+        Ok(())
+    } else {
+        Err(invalid(key, why()))
+    }
+}
+
+fn finite3(v: [f32; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl SceneFile {
+    /// Checks values serde cannot: ranges, required keys and combinations. The error names the
+    /// key (the first bad one, in the order of the README's table).
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let c = &self.camera;
+        check(!self.volume.path.is_empty(), "volume.path", || "required (the VDB cache to render)".into())?;
+        check(c.resolution.iter().all(|&r| (1..=16384).contains(&r)), "camera.resolution", || {
+            format!("{:?} must be 1…16384 on each axis", c.resolution)
+        })?;
+        check(c.aperture.is_finite() && c.aperture > 0.0, "camera.aperture", || {
+            format!("{} must be > 0 (mm)", c.aperture)
+        })?;
+        if let Some(fl) = c.focal_length {
+            check(fl.is_finite() && fl > 0.0, "camera.focal_length", || format!("{fl} must be > 0 (mm)"))?;
+        }
+        let fov = c.horizontal_fov();
+        let fov_key = if c.fov.is_none() && c.focal_length.is_some() { "camera.focal_length" } else { "camera.fov" };
+        check(fov > 0.0 && fov < 179.0, fov_key, || format!("a field of view of {fov}° must be in (0, 179)"))?;
+        check(c.pixel_aspect.is_finite() && c.pixel_aspect > 0.0, "camera.pixel_aspect", || {
+            format!("{} must be > 0", c.pixel_aspect)
+        })?;
+        for (key, v) in [("camera.position", c.position), ("camera.look_at", c.look_at), ("camera.up", c.up)] {
+            check(finite3(v), key, || format!("{v:?} must be finite"))?;
+        }
+        let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
+        check(fwd.length() > 0.0, "camera.look_at", || "must differ from camera.position".into())?;
+        check(fwd.cross(glam::Vec3::from(c.up)).length() >= 1e-6 * fwd.length(), "camera.up", || {
+            "must not lie along the view direction (look_at − position)".into()
+        })?;
+
+        let v = &self.volume;
+        check(v.density_scale >= 0.0 && v.density_scale.is_finite(), "volume.density_scale", || {
+            format!("{} must be ≥ 0", v.density_scale)
+        })?;
+        check(v.albedo.iter().all(|a| (0.0..=1.0).contains(a)), "volume.albedo", || {
+            format!("{:?} must be within [0, 1]", v.albedo)
+        })?;
+        check(v.g > -1.0 && v.g < 1.0, "volume.g", || format!("{} must be in (−1, 1)", v.g))?;
+        v.emission.validate().map_err(|(key, why)| invalid(&format!("volume.emission.{key}"), why))?;
+
+        let l = &self.lighting;
+        check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", l.alpha))?;
+        if let Some(top) = l.top_level {
+            check(top <= MAX_TOP_LEVEL, "lighting.top_level", || {
+                format!("{top} is above the limit of {MAX_TOP_LEVEL} levels")
+            })?;
+            check(l.l_min <= top, "lighting.l_min", || format!("{} is above lighting.top_level ({top})", l.l_min))?;
+        }
+        let s = &l.shadows;
+        check(s.map_resolution >= 1, "lighting.shadows.map_resolution", || {
+            format!("{} must be ≥ 1 (texels)", s.map_resolution)
+        })?;
+        check(s.depth_samples >= 2, "lighting.shadows.depth_samples", || format!("{} must be ≥ 2", s.depth_samples))?;
+        check(s.map_narrowing >= 0.0 && s.map_narrowing.is_finite(), "lighting.shadows.map_narrowing", || {
+            format!("{} must be ≥ 0", s.map_narrowing)
+        })?;
+        check(s.step_factor > 0.0 && s.step_factor.is_finite(), "lighting.shadows.step_factor", || {
+            format!("{} must be > 0", s.step_factor)
+        })?;
+
+        let r = &self.render;
+        check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", r.step))?;
+        check(r.spp >= 1, "render.spp", || format!("{} must be ≥ 1", r.spp))?;
+        check(finite3(r.background) && r.background.iter().all(|&b| b >= 0.0), "render.background", || {
+            format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
+        })?;
+
+        let o = &self.output;
+        check(!o.path.is_empty(), "output.path", || "required".into())?;
+        check(crate::output::compression_by_name(&o.compression).is_some(), "output.compression", || {
+            format!("'{}' is not one of none, rle, zips, zip, piz, pxr24", o.compression)
+        })?;
+        check(o.exposure.is_finite(), "output.exposure", || format!("{} must be finite (stops)", o.exposure))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> SceneFile {
+        let mut s = SceneFile::default();
+        s.volume.path = "x.vdb".into();
+        s
+    }
+
+    /// The key `validate` names after `edit`.
+    fn bad_key(edit: impl FnOnce(&mut SceneFile)) -> String {
+        let mut s = scene();
+        edit(&mut s);
+        let e = s.validate().unwrap_err();
+        assert!(e.message.starts_with(&e.key), "{e:?}");
+        e.key
+    }
+
+    #[test]
+    fn the_default_scene_is_valid() {
+        assert_eq!(scene().validate(), Ok(()));
+        let mut s = scene();
+        s.lighting.top_level = Some(MAX_TOP_LEVEL);
+        s.lighting.l_min = MAX_TOP_LEVEL;
+        s.render.background = [0.0, 0.5, 2.0];
+        s.output.exposure = -3.0;
+        s.camera.focal_length = Some(50.0);
+        assert_eq!(s.validate(), Ok(()));
+    }
+
+    #[test]
+    fn camera_keys_are_named_separately() {
+        for fl in [0.0, -35.0, f32::NAN, f32::INFINITY] {
+            let mut s = scene();
+            s.camera.focal_length = Some(fl);
+            let e = s.validate().unwrap_err();
+            assert_eq!(e.key, "camera.focal_length", "{fl}");
+            assert!(e.message.contains("must be > 0 (mm)"), "{e}");
+        }
+        // A focal length so short that the field of view reaches 179°.
+        assert_eq!(bad_key(|s| s.camera.focal_length = Some(0.01)), "camera.focal_length");
+        assert_eq!(bad_key(|s| s.camera.fov = Some(0.0)), "camera.fov");
+        assert_eq!(bad_key(|s| s.camera.aperture = 0.0), "camera.aperture");
+        assert_eq!(bad_key(|s| s.camera.aperture = f32::NAN), "camera.aperture");
+        assert_eq!(bad_key(|s| s.camera.pixel_aspect = -1.0), "camera.pixel_aspect");
+        assert_eq!(bad_key(|s| s.camera.pixel_aspect = f32::INFINITY), "camera.pixel_aspect");
+        assert_eq!(bad_key(|s| s.camera.look_at = s.camera.position), "camera.look_at");
+        assert_eq!(bad_key(|s| s.camera.up = [0.0, 1.0, 0.0]), "camera.up");
+        assert_eq!(bad_key(|s| s.camera.position[1] = f32::NAN), "camera.position");
+    }
+
+    #[test]
+    fn values_that_would_render_wrong_images_are_rejected() {
+        assert_eq!(bad_key(|s| s.render.background = [0.1, -0.2, 0.0]), "render.background");
+        assert_eq!(bad_key(|s| s.render.background = [f32::INFINITY, 0.0, 0.0]), "render.background");
+        assert_eq!(bad_key(|s| s.output.exposure = f32::NAN), "output.exposure");
+        assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
+        assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
+        assert_eq!(
+            bad_key(|s| s.volume.emission.intensity_grid = Some("bogus".into())),
+            "volume.emission.intensity_grid"
+        );
+        let linear = toml::from_str("mode = \"linear\"\nscale = 0.0").unwrap();
+        assert_eq!(bad_key(|s| s.volume.emission.kelvin = linear), "volume.emission.kelvin.scale");
+        assert_eq!(bad_key(|s| s.lighting.shadows.step_factor = f32::NAN), "lighting.shadows.step_factor");
+        assert_eq!(bad_key(|s| s.lighting.shadows.depth_samples = 1), "lighting.shadows.depth_samples");
+    }
+
+    #[test]
+    fn hierarchy_levels_are_bounded() {
+        let mut s = scene();
+        s.lighting.top_level = Some(64);
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.key, "lighting.top_level");
+        assert!(e.message.contains("64") && e.message.contains(&MAX_TOP_LEVEL.to_string()), "{e}");
+        assert_eq!(bad_key(|s| s.lighting.top_level = Some(MAX_TOP_LEVEL + 1)), "lighting.top_level");
+        let mut s = scene();
+        s.lighting.top_level = Some(3);
+        s.lighting.l_min = 5;
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.key, "lighting.l_min");
+        assert!(e.message.contains('5') && e.message.contains('3'), "{e}");
+        // With an automatic top level the render warns instead.
+        s.lighting.top_level = None;
+        assert_eq!(s.validate(), Ok(()));
+    }
+}
