@@ -67,3 +67,54 @@ fn lights_json_reports_every_level() {
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(r["levels"][0]["lights"].as_u64().unwrap() > 39961, "density has more voxels above 0.01 than flame");
 }
+
+#[test]
+fn info_counts_non_finite_voxels() {
+    use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
+    let dir = common::scratch("info-nan");
+    let file = dir.join("dirty.0005.vdb");
+    let voxels = vec![([0, 0, 0], 0.5), ([1, 0, 0], f32::NAN), ([2, 0, 0], 2.0), ([3, 0, 0], f32::INFINITY)];
+    let grids = [
+        FixtureGrid { name: "flame".into(), voxel_size: 0.1, voxels, ..Default::default() },
+        FixtureGrid { name: "density".into(), voxel_size: 0.1, voxels: vec![([0, 0, 0], 1.0)], ..Default::default() },
+    ];
+    write_fixture(&CacheFile::new(&file), &grids).unwrap();
+    let out = pyrolight().args(["info", "--json"]).arg(&file).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let flame = rows.as_array().unwrap().iter().find(|r| r["name"] == "flame").unwrap();
+    assert_eq!(flame["non_finite"], 2);
+    assert_eq!(flame["active_voxels"], 4);
+    assert_eq!((flame["min"].as_f64(), flame["max"].as_f64()), (Some(0.5), Some(2.0)));
+    let density = rows.as_array().unwrap().iter().find(|r| r["name"] == "density").unwrap();
+    assert_eq!(density["non_finite"], 0);
+
+    let out = pyrolight().arg("info").arg(&file).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    let row = lines.iter().position(|l| l.trim_start().starts_with("flame")).expect(&text);
+    assert!(lines[row + 1].contains("NaN/inf: 2 voxels"), "{text}");
+    assert_eq!(text.matches("NaN/inf").count(), 1, "only the dirty grid is flagged: {text}");
+}
+
+#[test]
+fn info_says_when_a_file_has_no_grids() {
+    use pyrolight::vdb::{write_fixture, CacheFile};
+    let dir = common::scratch("info-empty");
+    let file = dir.join("nothing.0002.vdb");
+    write_fixture(&CacheFile::new(&file), &[]).unwrap();
+    let out = pyrolight().arg("info").arg(&file).arg(common::bundled_frame()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let first = text.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("nothing.0002.vdb") && first.contains("(frame 2)") && first.contains("(no grids)"),
+        "{text}"
+    );
+    assert!(text.contains("explosion.0016.vdb") && text.contains("temperature"), "the next file still prints: {text}");
+    let out = pyrolight().args(["info", "--json"]).arg(&file).output().unwrap();
+    assert!(out.status.success());
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rows, serde_json::json!([]));
+}

@@ -1,5 +1,6 @@
 //! `pyrolight info FILE.vdb… [--json]`: one row per grid with its type, active voxels, voxel
-//! size, world bounds and, for float grids, min / max / mean over active voxels.
+//! size, world bounds and, for float grids, min / max / mean over the finite active voxels and
+//! the count of NaN / infinite ones. A file without grids says so.
 
 use std::path::PathBuf;
 
@@ -36,6 +37,9 @@ pub struct GridRow {
     pub min: Option<f32>,
     pub max: Option<f32>,
     pub mean: Option<f64>,
+    /// Active voxels holding NaN or ±inf (float grids; tiles counted per voxel), excluded from
+    /// min / max / mean.
+    pub non_finite: Option<u64>,
 }
 
 /// Describes the grids of one file: metadata for every grid, plus statistics for float grids.
@@ -48,13 +52,16 @@ pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
         .into_iter()
         .map(|m| {
             let s = stats.iter().find(|s| s.name == m.name);
+            // Statistics only over finite voxels: none when there are none.
+            let finite = s.filter(|s| s.active_voxel_count > s.non_finite_count);
             GridRow {
                 file: file.path.display().to_string(),
                 frame: file.frame,
                 active_voxels: s.map_or(m.file_voxel_count, |s| s.active_voxel_count as i64),
-                min: s.map(|s| s.value_min),
-                max: s.map(|s| s.value_max),
-                mean: s.map(|s| s.value_mean),
+                min: finite.map(|s| s.value_min),
+                max: finite.map(|s| s.value_max),
+                mean: finite.map(|s| s.value_mean),
+                non_finite: s.map(|s| s.non_finite_count),
                 name: m.name,
                 value_type: m.value_type,
                 class: m.grid_class,
@@ -70,37 +77,50 @@ pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
 }
 
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
-    let mut rows = Vec::new();
+    let mut files = Vec::new();
     for path in &args.files {
-        rows.extend(describe(&CacheFile::new(path))?);
+        let file = CacheFile::new(path);
+        let rows = describe(&file)?;
+        files.push((file, rows));
     }
     if args.json {
+        let rows: Vec<&GridRow> = files.iter().flat_map(|(_, rows)| rows).collect();
         println!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
-    let mut last_file = None;
-    for r in &rows {
-        if last_file != Some(&r.file) {
-            println!("{}{}", r.file, r.frame.map(|f| format!("  (frame {f})")).unwrap_or_default());
-            println!(
-                "  {:<14} {:<7} {:>11} {:>9}  {:<44} {:>11} {:>11} {:>11}",
-                "grid", "type", "active", "voxel", "world bounds", "min", "max", "mean"
-            );
-            last_file = Some(&r.file);
+    for (file, rows) in &files {
+        let frame = file.frame.map(|f| format!("  (frame {f})")).unwrap_or_default();
+        if rows.is_empty() {
+            println!("{}{frame}  (no grids)", file.path.display());
+            continue;
         }
-        let fmt3 = |v: [f64; 3]| format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2]);
-        let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4e}"));
+        println!("{}{frame}", file.path.display());
         println!(
-            "  {:<14} {:<7} {:>11} {:>9.5}  {:<44} {:>11} {:>11} {:>11}",
-            r.name,
-            r.value_type,
-            r.active_voxels,
-            r.voxel_size[0],
-            format!("{} – {}", fmt3(r.world_min), fmt3(r.world_max)),
-            num(r.min.map(f64::from)),
-            num(r.max.map(f64::from)),
-            num(r.mean),
+            "  {:<14} {:<7} {:>11} {:>9}  {:<44} {:>11} {:>11} {:>11}",
+            "grid", "type", "active", "voxel", "world bounds", "min", "max", "mean"
         );
+        for r in rows {
+            print_row(r);
+        }
     }
     Ok(())
+}
+
+fn print_row(r: &GridRow) {
+    let fmt3 = |v: [f64; 3]| format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2]);
+    let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4e}"));
+    println!(
+        "  {:<14} {:<7} {:>11} {:>9.5}  {:<44} {:>11} {:>11} {:>11}",
+        r.name,
+        r.value_type,
+        r.active_voxels,
+        r.voxel_size[0],
+        format!("{} – {}", fmt3(r.world_min), fmt3(r.world_max)),
+        num(r.min.map(f64::from)),
+        num(r.max.map(f64::from)),
+        num(r.mean),
+    );
+    if let Some(n) = r.non_finite.filter(|&n| n > 0) {
+        println!("  {:<14} NaN/inf: {n} voxels (not in min / max / mean)", "");
+    }
 }
