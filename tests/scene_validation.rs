@@ -23,7 +23,7 @@ fn bad_values_name_the_key_and_its_line() {
         ("[render]\nbackground = [0.1, -0.5, 0]\n", "line 4: render.background", "≥ 0"),
         ("[output]\nexposure = nan\n", "line 4: output.exposure", "finite"),
         ("[output]\nexposure = -inf\n", "line 4: output.exposure", "finite"),
-        ("emission.kelvin = { mode = \"linear\", scale = 0 }\n", "line 3: volume.emission.kelvin.scale", "> 0"),
+        ("emission.kelvin = { mode = \"linear\", scale = -5 }\n", "line 3: volume.emission.kelvin.scale", "≥ 0"),
         ("emission.kelvin = { mode = \"linear\", offset = inf }\n", "line 3: volume.emission.kelvin.offset", "finite"),
         (
             "[volume.emission.kelvin]\nmode = \"blender_flame\"\nignition = 2\nmax = 1\n",

@@ -74,13 +74,13 @@ impl KelvinMapping {
     }
 
     /// Checks the parameters: `Err((field, why))` names the field of the `kelvin` table.
-    /// Linear: `scale` finite and > 0, `offset` finite. Blender flame: all finite,
+    /// Linear: `scale` finite and ≥ 0 (0: the constant temperature `offset`), `offset` finite. Blender flame: all finite,
     /// `max` > `ignition` ≥ 0, `threshold` ≥ 0.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         match *self {
             KelvinMapping::Linear { scale, offset, .. } => {
-                if !(scale.is_finite() && scale > 0.0) {
-                    return Err(("scale", format!("{scale} must be finite and > 0 (K per grid unit)")));
+                if !(scale.is_finite() && scale >= 0.0) {
+                    return Err(("scale", format!("{scale} must be finite and ≥ 0 (K per grid unit)")));
                 }
                 if !offset.is_finite() {
                     return Err(("offset", format!("{offset} must be finite (K)")));
@@ -137,9 +137,10 @@ mod tests {
         let flame = |ignition, max, threshold| KelvinMapping::BlenderFlame { ignition, max, threshold };
         assert_eq!(KelvinMapping::default().validate(), Ok(()));
         assert_eq!(linear(500.0, -300.0).validate(), Ok(()));
+        assert_eq!(linear(0.0, 3000.0).validate(), Ok(()), "a constant temperature");
         assert_eq!(flame(0.0, 0.1, 0.0).validate(), Ok(()));
         let field = |m: KelvinMapping| m.validate().unwrap_err().0;
-        for scale in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        for scale in [-1.0, -0.0001, f32::NAN, f32::INFINITY] {
             assert_eq!(field(linear(scale, 0.0)), "scale", "scale {scale}");
         }
         assert_eq!(field(linear(1.0, f32::NAN)), "offset");

@@ -181,7 +181,7 @@ mod tests {
             bad_key(|s| s.volume.emission.intensity_grid = Some("bogus".into())),
             "volume.emission.intensity_grid"
         );
-        let linear = toml::from_str("mode = \"linear\"\nscale = 0.0").unwrap();
+        let linear = toml::from_str("mode = \"linear\"\nscale = -1.0").unwrap();
         assert_eq!(bad_key(|s| s.volume.emission.kelvin = linear), "volume.emission.kelvin.scale");
         assert_eq!(bad_key(|s| s.lighting.shadows.step_factor = f32::NAN), "lighting.shadows.step_factor");
         assert_eq!(bad_key(|s| s.lighting.shadows.depth_samples = 1), "lighting.shadows.depth_samples");
