@@ -20,8 +20,8 @@ use super::blend;
 use super::light_level::LightLevel;
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
-/// The largest top level supported: spacings up to 2³⁰·h0 (beyond, the level arithmetic
-/// loses precision and shifts overflow).
+/// The highest hierarchy level: spacings h_ℓ = 2^ℓ·h0 stay exact in `u64` and in f32 range,
+/// and 2^30 voxels span any cache. Scene files may not ask for more.
 pub const MAX_TOP_LEVEL: usize = 30;
 
 /// How the hierarchy is laid out (fixed for a shot for temporal stability).
