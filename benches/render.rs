@@ -15,7 +15,7 @@ use pyrolight::grid::local_coord;
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::Medium;
-use pyrolight::render::{render_frame, FrameRender, LightSource};
+use pyrolight::render::{render_frame, FrameRender, LightSource, Silent};
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
 use pyrolight::vdb::CacheFile;
@@ -35,7 +35,7 @@ fn scene(path: &std::path::Path, res: [u32; 2], extra: &[&str]) -> SceneFile {
 
 fn run(s: &SceneFile) -> (FrameRender, f64) {
     let t = Instant::now();
-    let f = render_frame(s, &|_, _, _| {}).unwrap();
+    let f = render_frame(s, &Silent).unwrap();
     (f, t.elapsed().as_secs_f64())
 }
 

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use pyrolight::render::{render_frame, FrameImage};
+use pyrolight::render::{render_frame, FrameImage, Silent};
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
 
@@ -19,7 +19,7 @@ fn render(scene: &SceneFile, threads: usize) -> FrameImage {
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| render_frame(scene, &|_, _, _| {}).unwrap().image)
+        .install(|| render_frame(scene, &Silent).unwrap().image)
 }
 
 #[test]

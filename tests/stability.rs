@@ -5,7 +5,7 @@
 mod common;
 
 use pyrolight::batch::shot_top_level;
-use pyrolight::render::{render_frame, FrameImage};
+use pyrolight::render::{render_frame, FrameImage, Silent};
 use pyrolight::scene::SceneFile;
 
 fn difference(a: &FrameImage, b: &FrameImage) -> Vec<[f32; 4]> {
@@ -38,7 +38,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
         if reference {
             s.render.method = pyrolight::scene::Method::Reference;
         }
-        render_frame(&s, &|_, _, _| {}).unwrap().image
+        render_frame(&s, &Silent).unwrap().image
     };
     let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false)).collect();
     let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true)).collect();

@@ -21,5 +21,5 @@ pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, RaySample};
 pub use light_source::LightSource;
-pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, Observer, Progress, StageTimings};
+pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
 pub use pixel_rng::PixelRng;

@@ -80,6 +80,13 @@ impl<F: Fn(&str, usize, usize) + Sync> Observer for F {
 
 pub type Progress<'p> = &'p dyn Observer;
 
+/// An observer that ignores everything (tests, benchmarks).
+pub struct Silent;
+
+impl Observer for Silent {
+    fn progress(&self, _: &str, _: usize, _: usize) {}
+}
+
 /// Estimates above this many seconds are announced before the work starts.
 const ANNOUNCE_SECONDS: f64 = 600.0;
 

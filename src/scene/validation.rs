@@ -107,6 +107,12 @@ impl SceneFile {
         check(finite3(r.background) && r.background.iter().all(|&b| b >= 0.0), "render.background", || {
             format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
         })?;
+        if let Some(m) = r.memory_limit {
+            check(m >= 0.0 && m.is_finite(), "render.memory_limit", || format!("{m} must be ≥ 0 (GiB; 0 = none)"))?;
+        }
+        check(r.time_limit >= 0.0 && r.time_limit.is_finite(), "render.time_limit", || {
+            format!("{} must be ≥ 0 (hours; 0 = none)", r.time_limit)
+        })?;
 
         let o = &self.output;
         check(!o.path.is_empty(), "output.path", || "required".into())?;
@@ -174,6 +180,8 @@ mod tests {
     fn values_that_would_render_wrong_images_are_rejected() {
         assert_eq!(bad_key(|s| s.render.background = [0.1, -0.2, 0.0]), "render.background");
         assert_eq!(bad_key(|s| s.render.background = [f32::INFINITY, 0.0, 0.0]), "render.background");
+        assert_eq!(bad_key(|s| s.render.memory_limit = Some(-1.0)), "render.memory_limit");
+        assert_eq!(bad_key(|s| s.render.time_limit = f32::NAN), "render.time_limit");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NAN), "output.exposure");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
