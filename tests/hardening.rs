@@ -239,7 +239,7 @@ fn wrong_or_missing_grids_are_named() {
     expect("empty.vdb", 3, &["empty.vdb", "nothing to render", "density"]);
     expect("smoke.vdb", 0, &["warning", "smoke.vdb", "no flame grid", "flame, flames, fire"]);
     expect("fire.vdb", 0, &["warning", "fire.vdb", "no density grid", "emission only"]);
-    expect("hot.vdb", 7, &["not finite", "overflows"]);
+    expect("hot.vdb", 7, &["not a finite value", "overflows"]);
 }
 
 #[test]

@@ -110,6 +110,37 @@ pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: us
     points * lights as f64 * steps_per_shadow_ray as f64
 }
 
+/// Largest finite half float: EXR half channels hold nothing brighter.
+const HALF_MAX: f32 = 65504.0;
+
+/// Refuses an image with a non-finite value, or one a half-float EXR cannot hold, in any
+/// colour plane (Z is +∞ by design where the volume never becomes opaque).
+fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result<(), Error> {
+    let limit = if scene.output.half { HALF_MAX } else { f32::MAX };
+    let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 3] = [
+        ("beauty", Box::new(image.beauty.iter().flatten().copied())),
+        ("emission", Box::new(image.emission.iter().flatten().copied())),
+        ("scattering", Box::new(image.scattering.iter().flatten().copied())),
+    ];
+    for (name, values) in planes {
+        let channels = if name == "beauty" { 4 } else { 3 };
+        if let Some((i, v)) = values.enumerate().find(|(_, v)| !(v.abs() <= limit)) {
+            let p = (i / channels) as u32;
+            let (x, y) = (p % image.width, p / image.width);
+            let fix = if v.is_finite() {
+                "it exceeds the half-float range of the EXR: set output.half = false, or lower"
+            } else {
+                "the emission or density overflows 32-bit floats: lower"
+            };
+            return Err(Error::Overflow(format!(
+                "{what}: {name} pixel ({x}, {y}) is {v}, not a finite value the output can hold; {fix} \
+                 volume.emission.intensity or volume.density_scale (nothing was written)"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// "frame 16 (explosion.0016.vdb)" or the file name alone.
 fn frame_name(file: &CacheFile) -> String {
     let name = file.path.file_name().map_or_else(|| file.path.display().to_string(), |n| n.to_string_lossy().into());
@@ -251,14 +282,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
     let image = render_image(scene, &integrator, progress);
     timings.render = t.elapsed().as_secs_f64();
-    if let Some(bad) = image.beauty.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-        let (x, y) = (bad as u32 % image.width, bad as u32 / image.width);
-        return Err(Error::Overflow(format!(
-            "{what}: pixel ({x}, {y}) is not finite ({:?}): the emission or density overflows 32-bit floats; \
-             lower volume.emission.intensity or volume.density_scale",
-            image.beauty[bad]
-        )));
-    }
+    check_finite(scene, &what, &image)?;
     Ok(FrameRender {
         image,
         timings,
