@@ -31,7 +31,7 @@ impl Rng {
 /// The corrupted copy number `i`: even cases cut the file, odd ones flip 1–8 bytes.
 fn corrupt(original: &[u8], i: usize, rng: &mut Rng) -> (Vec<u8>, String) {
     let mut bytes = original.to_vec();
-    if i % 2 == 0 {
+    if i.is_multiple_of(2) {
         let len = 1 + rng.below(original.len() - 1);
         bytes.truncate(len);
         (bytes, format!("cut at {len}"))

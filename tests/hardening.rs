@@ -274,11 +274,22 @@ fn a_signal_during_the_write_leaves_no_temporary_file() {
     // Emission only at a large size: rendering is quick, the float EXR write takes a while.
     let scene = common::small_scene(&dir, "[lighting]\nscattering = false\n");
     let out = dir.join("out");
+    let mut interrupted = 0;
     for (n, sig) in [(0, "TERM"), (1, "INT"), (2, "TERM")] {
         let mut child = pyrolight()
             .arg("render")
             .arg(&scene)
-            .args(["-q", "--res", "3000x2000", "--set", "output.half=false", "--set", "output.compression=zips"])
+            .args([
+                "-q",
+                "--res",
+                "1600x1000",
+                "--spp",
+                "1",
+                "--set",
+                "output.half=false",
+                "--set",
+                "output.compression=zips",
+            ])
             .args(["-o", out.join(format!("s{n}.exr")).to_str().unwrap()])
             .stderr(std::process::Stdio::piped())
             .spawn()
@@ -287,7 +298,7 @@ fn a_signal_during_the_write_leaves_no_temporary_file() {
         let t = std::time::Instant::now();
         let mut seen = false;
         while t.elapsed().as_secs() < 60 {
-            if listing(&out).iter().any(|f| f.contains(".tmp-")) {
+            if listing(&out).iter().any(|f| f.starts_with(&format!(".s{n}.exr.tmp-"))) {
                 seen = true;
                 break;
             }
@@ -303,11 +314,13 @@ fn a_signal_during_the_write_leaves_no_temporary_file() {
         let left = listing(&out);
         assert!(left.iter().all(|f| !f.contains(".tmp-")), "left behind: {left:?}");
         if o.status.code() == Some(want) {
+            interrupted += 1;
             assert!(!left.contains(&format!("s{n}.exr")), "{left:?}");
         } else {
             // The write finished before the signal arrived: then both files are complete.
-            assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+            assert_eq!(o.status.code(), Some(0), "{:?}: {}", o.status, stderr(&o));
             assert!(left.contains(&format!("s{n}.exr")) && left.contains(&format!("s{n}.png")), "{left:?}");
         }
     }
+    assert!(interrupted >= 1, "no run was interrupted during its write");
 }

@@ -8,7 +8,7 @@
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
-use super::atomic_file::check_output_target;
+use super::atomic_file::{check_output_target, AtomicFile};
 use crate::error::Error;
 
 /// One output of a run: the scene key it comes from (for messages) and its path.
@@ -44,9 +44,11 @@ fn check_directory(t: &OutputTarget) -> Result<(), Error> {
     if !dir.is_dir() {
         return Err(fail(format!("directory {} does not exist", dir.display())));
     }
-    let probe = dir.join(format!(".pyrolight-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(|e| fail(format!("directory {} is not writable: {e}", dir.display())))?;
-    let _ = std::fs::remove_file(probe);
+    // The probe is an AtomicFile that is never committed: dropped, it is removed (and a signal
+    // meanwhile removes it too).
+    let probe = AtomicFile::new(&dir.join(".pyrolight-probe"))?;
+    std::fs::write(probe.tmp_path(), b"")
+        .map_err(|e| fail(format!("directory {} is not writable: {e}", dir.display())))?;
     Ok(())
 }
 
