@@ -3,10 +3,12 @@
 //! block maxima, empty cells). Knows nothing of OpenVDB (it consumes `vdb::RawFloatGrid`) nor of
 //! what the values mean.
 
+mod block_index;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
 
+pub use block_index::BlockIndex;
 pub use sparse_grid::{
     block_exit, box_exit, floor_ivec3, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
 };

@@ -1,5 +1,6 @@
 //! [`SparseGrid`]: a block-sparse float grid. Storage is 8³ blocks (OpenVDB leaves) plus
-//! constant blocks (active tiles), found through a [`SparseIndex`] keyed by block coordinate:
+//! constant blocks (active tiles), found through a [`BlockIndex`] keyed by block coordinate (a
+//! flat table for compact data, else a two-level [`SparseIndex`](super::SparseIndex)):
 //! memory is 2 KiB per stored block, 16 KiB per 128³ region that holds (or borders) a block, and
 //! one word per region covered by a large tile — it follows the active data, never the
 //! bounding box (two voxels a million voxels apart cost two regions). Built once, immutable,
@@ -7,7 +8,8 @@
 
 use glam::{IVec3, Vec3};
 
-use super::sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
+use super::block_index::BlockIndex;
+use super::sparse_index::{Lookup, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
 use crate::vdb::RawFloatGrid;
 
@@ -99,7 +101,7 @@ pub struct SparseGrid {
     background: f32,
     transform: GridTransform,
     /// Block coordinate → entry (index, [`CONSTANT`], [`NEAR`]).
-    index: SparseIndex,
+    index: BlockIndex,
     /// Dense block data, 512 values each, and each dense block's origin and maximum.
     values: Vec<f32>,
     dense_origins: Vec<IVec3>,
@@ -176,7 +178,7 @@ impl SparseGrid {
             name,
             background,
             transform,
-            index: SparseIndex::empty(NO_BLOCK),
+            index: BlockIndex::empty(NO_BLOCK),
             values: Vec::with_capacity(leaf_values.len()),
             dense_origins: Vec::new(),
             dense_max: Vec::new(),
@@ -267,13 +269,13 @@ impl SparseGrid {
                 }
             }
         }
-        grid.index = index.build();
+        grid.index = BlockIndex::build(index, NO_BLOCK);
         grid
     }
 
     /// True when every trilinear sample inside block `block` is the background (no block
     /// within one block holds anything else).
-    #[inline]
+    #[inline(always)]
     pub fn empty_near(&self, block: IVec3) -> bool {
         self.index.get(block) & NEAR == 0
     }
@@ -323,7 +325,7 @@ impl SparseGrid {
     }
 
     /// The block with block coordinate `block` (= voxel >> 3), if stored.
-    #[inline]
+    #[inline(always)]
     pub fn block(&self, block: IVec3) -> Option<Block<'_>> {
         let entry = self.index.get(block);
         let i = entry & INDEX_MASK;
@@ -338,7 +340,7 @@ impl SparseGrid {
     }
 
     /// Largest value of a block (the background where none is stored), for empty-space skipping.
-    #[inline]
+    #[inline(always)]
     pub fn block_max(&self, block: IVec3) -> f32 {
         let entry = self.index.get(block);
         let i = entry & INDEX_MASK;
@@ -352,7 +354,7 @@ impl SparseGrid {
     }
 
     /// The value of voxel `ijk` (the background outside stored blocks).
-    #[inline]
+    #[inline(always)]
     pub fn value(&self, ijk: IVec3) -> f32 {
         match self.block(ijk >> 3) {
             Some(b) => b.value(local_index(ijk)),

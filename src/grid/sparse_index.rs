@@ -156,6 +156,37 @@ impl SparseIndexBuilder {
         }
     }
 
+    /// The entries as one flat table over the regions' bounds (first key, dimensions in keys,
+    /// entries x-major), if that table has at most `max_cells` entries; otherwise `self` back.
+    pub fn into_flat(self, max_cells: usize) -> Result<(IVec3, IVec3, Vec<u32>), Self> {
+        let (lo, hi) = self.regions.keys().fold((IVec3::MAX, IVec3::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+        if self.regions.is_empty() {
+            return Ok((IVec3::ZERO, IVec3::ZERO, Vec::new()));
+        }
+        let dims = (hi - lo + IVec3::ONE).as_i64vec3() * REGION_DIM as i64;
+        let cells = dims.x * dims.y * dims.z;
+        if cells > max_cells as i64 {
+            return Err(self);
+        }
+        let (min, dims) = (lo * REGION_DIM, dims.as_ivec3());
+        let mut entries = vec![self.default; cells as usize];
+        for (&r, &e) in &self.regions {
+            for l in 0..REGION_KEYS {
+                let k = r * REGION_DIM + IVec3::new((l >> 8) as i32, ((l >> 4) & 15) as i32, (l & 15) as i32);
+                let v =
+                    if e & UNIFORM != 0 { self.uniform[(e & !UNIFORM) as usize] } else { self.tables[e as usize][l] };
+                let d = k - min;
+                entries[((d.x * dims.y + d.y) * dims.z + d.z) as usize] = v;
+            }
+        }
+        Ok((min, dims, entries))
+    }
+
+    /// Number of regions holding entries (tables or uniform).
+    pub fn region_count(&self) -> usize {
+        self.regions.len()
+    }
+
     /// Lays out the top level: dense over the regions' bounds when small, hashed otherwise.
     pub fn build(self) -> SparseIndex {
         let (lo, hi) = self.regions.keys().fold((IVec3::MAX, IVec3::MIN), |(lo, hi), &r| (lo.min(r), hi.max(r)));
@@ -189,7 +220,7 @@ impl SparseIndex {
         SparseIndexBuilder::new(default).build()
     }
 
-    #[inline]
+    #[inline(always)]
     fn top_entry(&self, region: IVec3) -> u32 {
         match &self.top {
             Top::Dense { min, dims, cells } => {
@@ -200,12 +231,18 @@ impl SparseIndex {
                 }
                 cells[((r.x * dims.y + r.y) * dims.z + r.z) as usize]
             }
-            Top::Hashed(map) => map.get(&region).copied().unwrap_or(ABSENT),
+            Top::Hashed(map) => Self::hashed_entry(map, region),
         }
     }
 
+    /// The hashed top level, out of line so that the dense path inlines into the hot loops.
+    #[inline(never)]
+    fn hashed_entry(map: &FxHashMap<IVec3, u32>, region: IVec3) -> u32 {
+        map.get(&region).copied().unwrap_or(ABSENT)
+    }
+
     /// Where `key`'s entry comes from, and the entry.
-    #[inline]
+    #[inline(always)]
     pub fn lookup(&self, key: IVec3) -> Lookup {
         let e = self.top_entry(key >> REGION_SHIFT);
         if e == ABSENT {
@@ -236,7 +273,7 @@ impl SparseIndex {
     }
 
     /// The entry of `key` (the default where none is set).
-    #[inline]
+    #[inline(always)]
     pub fn get(&self, key: IVec3) -> u32 {
         self.lookup(key).entry(self.default)
     }

@@ -89,15 +89,19 @@ impl CubeShadowMap {
                         let mut t = t0;
                         while t < t1 {
                             let dt = (step_factor * width(t)).min(t1 - t);
-                            // Empty space longer than a step (the filter only narrows along the
-                            // ray, so the cell stays empty): jump it.
-                            let run = fd.empty_run(origin + dir * t, dir, width(t));
-                            if run >= dt {
-                                t += run;
-                                continue;
-                            }
                             let tm = t + 0.5 * dt;
-                            tau += fd.density(origin + dir * tm, width(tm)) * dt;
+                            let rho = fd.density(origin + dir * tm, width(tm));
+                            // Where the density is zero, empty space longer than a step (the
+                            // filter only narrows along the ray, so the cell stays empty) is
+                            // jumped.
+                            if rho == 0.0 {
+                                let run = fd.empty_run(origin + dir * t, dir, width(t));
+                                if run >= dt {
+                                    t += run;
+                                    continue;
+                                }
+                            }
+                            tau += rho * dt;
                             t += dt;
                         }
                         taus[base + k] = tau * density_scale;
