@@ -22,6 +22,9 @@ pub mod exit_code {
     pub const REFUSED: i32 = 6;
     /// The render overflowed 32-bit floats (a non-finite pixel); nothing was written.
     pub const OVERFLOW: i32 = 7;
+    /// Some frames of a batch failed (each named on its own error line); the others were
+    /// written. A batch whose every frame failed the same way exits with that failure's code.
+    pub const FRAMES_FAILED: i32 = 8;
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +41,8 @@ pub enum Error {
     Refused(String),
     #[error("{0}")]
     Overflow(String),
+    #[error("{} of {total} frames failed: {}", failed.len(), failed.iter().map(|f| f.to_string()).collect::<Vec<_>>().join(", "))]
+    FramesFailed { failed: Vec<i64>, total: usize, code: i32 },
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -52,6 +57,7 @@ impl Error {
             Error::Usage(_) => exit_code::USAGE,
             Error::Refused(_) => exit_code::REFUSED,
             Error::Overflow(_) => exit_code::OVERFLOW,
+            Error::FramesFailed { code, .. } => *code,
             Error::Internal(_) => exit_code::INTERNAL,
         }
     }

@@ -245,11 +245,14 @@ fn frame_ranges_render_every_frame_with_patterns() {
         assert!(dir.join("out").join(f).is_file(), "{f} missing: {err}");
     }
     assert!(err.contains("frame 8: wrote"), "{err}");
-    // A missing frame fails the range before anything renders (the shot's top level reads
-    // every frame first): exit 3, naming it.
+    // A missing frame fails only itself (the others render): exit 8, naming it.
+    std::fs::remove_dir_all(dir.join("out")).unwrap();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
     let o = pyrolight().args(["render", "-q", "--frames", "7-9"]).arg(&scene).output().unwrap();
-    assert_eq!(o.status.code(), Some(3));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("small.0009.vdb (frame 9)"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(8), "{err}");
+    assert!(err.contains("small.0009.vdb (frame 9)") && err.contains("1 of 3 frames failed: 9"), "{err}");
+    assert!(dir.join("out/small.0007.exr").is_file() && dir.join("out/small.0008.exr").is_file());
     // Without a pattern a range is a scene error.
     let plain = common::small_scene(&common::scratch("frames_plain"), "");
     let o = pyrolight().args(["render", "-q", "--frames", "7-8"]).arg(&plain).output().unwrap();

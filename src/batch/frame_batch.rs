@@ -18,48 +18,42 @@ pub struct FrameOutcome {
     pub png: Option<PathBuf>,
     pub timings: StageTimings,
     pub frame: Option<i64>,
-}
-
-/// Parses `N`, `A-B` or `A-B:STEP` (inclusive) into frame numbers.
-pub fn parse_frames(spec: &str) -> Result<Vec<i64>, String> {
-    let bad = || format!("--frames: expected N, A-B or A-B:STEP, got '{spec}'");
-    let (range, step) = match spec.split_once(':') {
-        Some((r, s)) => (r, s.trim().parse::<i64>().map_err(|_| bad())?),
-        None => (spec, 1),
-    };
-    let (a, b) = match range.trim().split_once('-').filter(|(a, _)| !a.is_empty()) {
-        Some((a, b)) => (a.trim().parse::<i64>().map_err(|_| bad())?, b.trim().parse::<i64>().map_err(|_| bad())?),
-        None => {
-            let n = range.trim().parse::<i64>().map_err(|_| bad())?;
-            (n, n)
-        }
-    };
-    if step < 1 || b < a {
-        return Err(bad());
-    }
-    Ok((a..=b).step_by(step as usize).collect())
+    /// Level-0 lights and voxels of the illumination cache.
+    pub lights: usize,
+    pub cache_voxels: usize,
 }
 
 /// The top level for a whole shot: the largest natural top level of its frames (the first
-/// level whose grid spans at most two cells over each frame's emissive extent).
-pub fn shot_top_level(scene: &SceneFile, frames: &[i64]) -> Result<usize, Error> {
+/// level whose grid spans at most two cells over each frame's emissive extent). Only the
+/// emission grids are read (not density). A frame whose cache cannot be read is left out (it
+/// fails on its own when rendered); the frames left out are returned with the level, so that
+/// every chunk of a shot with the same unreadable frames agrees. A scene error (no frame
+/// pattern) fails the whole shot.
+pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> Result<(usize, Vec<i64>), Error> {
     let mut top = 0;
+    let mut unreadable = Vec::new();
     for &f in frames {
-        let s = scene.for_frame(f)?;
+        let s = scene.for_shot_frame(f, cache_offset)?;
         let file = s.cache_file();
-        let grids = FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles())?;
+        let grids = match FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles()) {
+            Ok(g) => g,
+            Err(_) => {
+                unreadable.push(f);
+                continue;
+            }
+        };
         let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
         let h0 = model.voxel_size().unwrap_or(1.0);
         top = top.max(LightHierarchy::natural_top_level(&emissive_lights(&model), h0));
     }
-    Ok(top)
+    Ok((top, unreadable))
 }
 
 fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
     let mut text = vec![
         ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("source".to_string(), frame.file.path.display().to_string()),
-        ("frame".to_string(), frame.file.frame.map_or("-".to_string(), |f| f.to_string())),
+        ("frame".to_string(), scene.frame.or(frame.file.frame).map_or("-".to_string(), |f| f.to_string())),
         ("method".to_string(), format!("{:?}", scene.render.method).to_lowercase()),
         ("placement".to_string(), format!("{:?}", scene.lighting.placement).to_lowercase()),
         ("alpha".to_string(), scene.lighting.alpha.to_string()),
@@ -109,18 +103,12 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     }
     let mut timings = frame.timings;
     timings.write = t.elapsed().as_secs_f64();
-    Ok(FrameOutcome { exr, png, timings, frame: frame.file.frame })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn frame_specs() {
-        assert_eq!(parse_frames("7").unwrap(), vec![7]);
-        assert_eq!(parse_frames("10-13").unwrap(), vec![10, 11, 12, 13]);
-        assert_eq!(parse_frames("1-9:4").unwrap(), vec![1, 5, 9]);
-        assert!(parse_frames("9-1").is_err() && parse_frames("a-b").is_err() && parse_frames("1-5:0").is_err());
-    }
+    Ok(FrameOutcome {
+        exr,
+        png,
+        timings,
+        frame: scene.frame.or(frame.file.frame),
+        lights: frame.lights,
+        cache_voxels: frame.cache_voxels,
+    })
 }

@@ -1,6 +1,7 @@
 //! The command line: argument parsing and dispatch to one file per command. Owns what is
 //! printed and the exit code; the work itself lives in the library modules.
 
+mod batch_observer;
 mod info;
 mod lights;
 mod render;

@@ -1,20 +1,20 @@
 //! `pyrolight render SCENE.toml [--set key=value]… [--output F] [--res WxH] [--spp N]
-//! [--threads N] [--method lgh|reference] [--placement cache|sample] [--frames A-B]`: renders a
-//! frame (or a range) to EXR (half RGBA beauty, AOVs, metadata) and a PNG preview; prints
-//! per-stage timings.
+//! [--threads N] [--method lgh|reference] [--placement cache|sample] [--frames SPEC
+//! [--shot-frames SPEC] [--frame-offset N] [--skip-existing] [--stats F.jsonl]] [--progress P]`:
+//! renders a frame (or a batch, each frame isolated from the others' failures) to EXR (half
+//! RGBA beauty, AOVs, metadata) and a PNG preview; prints per-stage timings.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::Mutex;
 
 use clap::Args;
 
-use crate::batch::{parse_frames, render_and_write, shot_top_level};
+use super::batch_observer::ProgressDialect;
+use crate::batch::{render_and_write, shot_top_level, FrameSpec, FrameStats, StatsFile};
 use crate::emission::EmissionModel;
-use crate::error::Error;
+use crate::error::{exit_code, Error};
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
-use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes, Observer};
+use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes};
 use crate::scene::{expand_frame_pattern, Method, SceneFile};
 use crate::volume::FrameGrids;
 
@@ -43,15 +43,34 @@ pub struct RenderArgs {
     /// `cache` or `sample`.
     #[arg(long, value_parser = ["cache", "sample"])]
     pub placement: Option<String>,
-    /// Render a frame range, N, A-B or A-B:STEP; `volume.path` and `output.path` need a frame
-    /// pattern (`{frame:04}` or `####`). The hierarchy's top level is fixed for the whole range.
-    #[arg(long)]
+    /// Frames to render: N, A-B, A-B:STEP, A-BxSTEP or lists (1,5,10-20); negative frames
+    /// allowed. `volume.path` and `output.path` need a frame pattern ({frame:04}, ####, $F4,
+    /// %04d). A frame that fails does not stop the others (exit 8 at the end).
+    #[arg(long, allow_hyphen_values = true)]
     pub frames: Option<String>,
+    /// The whole shot these frames belong to (same syntax): the hierarchy's top level comes
+    /// from all of its caches, so that every chunk of the shot lights the same.
+    #[arg(long, allow_hyphen_values = true, value_name = "SPEC")]
+    pub shot_frames: Option<String>,
+    /// Cache frame = shot frame + N (outputs keep the shot frame).
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
+    pub frame_offset: Option<i64>,
+    /// Skip a frame whose EXR is complete (header and every chunk read) and whose PNG exists;
+    /// a truncated EXR is rendered again.
+    #[arg(long)]
+    pub skip_existing: bool,
+    /// Write one JSON line per frame (status, timings, lights, memory, settings) to FILE,
+    /// rewritten atomically after each frame.
+    #[arg(long, value_name = "FILE.jsonl")]
+    pub stats: Option<PathBuf>,
+    /// Progress: auto (a bar on a terminal, plain otherwise), bar, plain, openjd, none.
+    #[arg(long, value_parser = ["auto", "bar", "plain", "openjd", "none"])]
+    pub progress: Option<String>,
     /// Render even when the estimated memory or time exceeds the limits (render.memory_limit,
     /// render.time_limit).
     #[arg(long)]
     pub force: bool,
-    /// Print no progress (timings are still printed).
+    /// Print no progress (timings are still printed): --progress none.
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -105,10 +124,22 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     if let Some(o) = &args.output {
         base.output.path = std::path::absolute(o).unwrap_or_else(|_| o.clone()).display().to_string();
     }
+    let dialect = ProgressDialect::resolve(args.progress.as_deref(), args.quiet);
+    let chatty = dialect != ProgressDialect::None;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(base.render.threads)
         .build()
         .map_err(|e| Error::Internal(e.to_string()))?;
+    for (flag, given) in [
+        ("--shot-frames", args.shot_frames.is_some()),
+        ("--frame-offset", args.frame_offset.is_some()),
+        ("--skip-existing", args.skip_existing),
+    ] {
+        if given && args.frames.is_none() {
+            return Err(Error::Usage(format!("{flag} needs --frames (the frames this task renders)")));
+        }
+    }
+    let offset = args.frame_offset.unwrap_or(0);
     let scenes: Vec<SceneFile> = match &args.frames {
         None if expand_frame_pattern(&base.volume.path, 0).is_some() => {
             return Err(Error::Usage(format!(
@@ -118,30 +149,79 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         }
         None => vec![base],
         Some(spec) => {
-            let frames = parse_frames(spec).map_err(Error::Usage)?;
-            if base.lighting.top_level.is_none() && frames.len() > 1 {
-                let top = shot_top_level(&base, &frames)?;
-                if !args.quiet {
-                    eprintln!("shot: {} frames, hierarchy top level {top} for all of them", frames.len());
+            let frames = FrameSpec::parse("--frames", spec).map_err(Error::Usage)?;
+            let shot = match &args.shot_frames {
+                Some(s) => FrameSpec::parse("--shot-frames", s).map_err(Error::Usage)?,
+                None => frames.clone(),
+            };
+            if let Some(f) = frames.frames().iter().find(|f| !shot.frames().contains(f)) {
+                return Err(Error::Usage(format!(
+                    "--frames '{spec}': frame {f} is not in --shot-frames '{}'",
+                    args.shot_frames.as_deref().unwrap_or_default()
+                )));
+            }
+            if base.lighting.top_level.is_none() && (shot.frames().len() > 1 || args.shot_frames.is_some()) {
+                let (top, unreadable) = shot_top_level(&base, shot.frames(), offset)?;
+                if chatty {
+                    let left_out = if unreadable.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (unreadable, left out: {})", join(&unreadable))
+                    };
+                    eprintln!(
+                        "shot: {} frames, hierarchy top level {top} for all of them{left_out}",
+                        shot.frames().len()
+                    );
                 }
                 base.lighting.top_level = Some(top);
             }
-            frames.iter().map(|&f| base.for_frame(f)).collect::<Result<_, _>>()?
+            frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?
         }
     };
     check_outputs(args, &scenes)?;
-    if scenes[0].render.method == Method::Reference && !args.quiet {
-        print_reference_estimate(&scenes[0], pool.current_num_threads())?;
+    if let Some(p) = &args.stats {
+        check_stats_path(p, args, &scenes)?;
     }
-    let observer = CliObserver::new(args.quiet);
-    for scene in &scenes {
-        let outcome = pool.install(|| render_and_write(scene, &observer));
-        observer.finish_stage();
-        let outcome = outcome?;
+    if scenes[0].render.method == Method::Reference && chatty {
+        // A cache that cannot be read fails its frame below.
+        let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
+    }
+    let observer = dialect.observer();
+    let mut stats = args.stats.as_deref().map(StatsFile::new);
+    let mut failures: Vec<(Option<i64>, Error)> = Vec::new();
+    for (i, scene) in scenes.iter().enumerate() {
+        observer.begin_frame(i, scenes.len(), scene.frame);
+        let frame = scene.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
+        if args.skip_existing {
+            if let Some(why) = complete_outputs(scene) {
+                observer.end_frame();
+                eprintln!("{frame}skipped: {why}");
+                if let Some(s) = &mut stats {
+                    s.push(&FrameStats::new(scene, "skipped"))?;
+                }
+                continue;
+            }
+        }
+        let outcome = pool.install(|| render_and_write(scene, observer.as_ref()));
+        observer.end_frame();
+        let outcome = match outcome {
+            Ok(o) => o,
+            Err(e) if args.frames.is_none() => return Err(e),
+            Err(e) => {
+                eprintln!("pyrolight: error: {frame}{e}");
+                if let Some(s) = &mut stats {
+                    let mut line = FrameStats::new(scene, "failed");
+                    line.error = Some(e.to_string());
+                    line.exit_code = Some(e.exit_code());
+                    s.push(&line)?;
+                }
+                failures.push((scene.frame, e));
+                continue;
+            }
+        };
         let t = &outcome.timings;
         let total: f64 = t.rows().iter().map(|r| r.1).sum();
         let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
-        let frame = outcome.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
         eprintln!(
             "{frame}wrote {}{}",
             outcome.exr.display(),
@@ -149,6 +229,73 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         );
         let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
         eprintln!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
+        if let Some(s) = &mut stats {
+            let mut l = FrameStats::new(scene, "ok");
+            l.timings = Some(outcome.timings.clone());
+            l.lights = Some(outcome.lights);
+            l.cache_voxels = Some(outcome.cache_voxels);
+            s.push(&l)?;
+        }
+    }
+    if failures.is_empty() {
+        return Ok(());
+    }
+    // Every frame failed the same way: that way's own code (a wrong path for the whole shot
+    // reads as exit 3); else "some frames failed".
+    let first = failures[0].1.exit_code();
+    let code = if failures.len() == scenes.len() && failures.iter().all(|(_, e)| e.exit_code() == first) {
+        first
+    } else {
+        exit_code::FRAMES_FAILED
+    };
+    Err(Error::FramesFailed {
+        failed: failures.iter().map(|(f, _)| f.unwrap_or_default()).collect(),
+        total: scenes.len(),
+        code,
+    })
+}
+
+fn join(frames: &[i64]) -> String {
+    frames.iter().map(|f| f.to_string()).collect::<Vec<_>>().join(", ")
+}
+
+/// For `--skip-existing`: why this frame's outputs are already complete (its EXR reads fully,
+/// and its PNG, if one is wanted, exists), or `None` to render it.
+fn complete_outputs(scene: &SceneFile) -> Option<String> {
+    let exr = scene.output_path();
+    if !exr.exists() {
+        return None;
+    }
+    if let Err(why) = output::check_complete_exr(&exr) {
+        eprintln!("{}: {why}; rendering it again", exr.display());
+        return None;
+    }
+    if scene.png_path().is_some_and(|p| !p.is_file()) {
+        return None;
+    }
+    Some(format!("{} is complete", exr.display()))
+}
+
+/// The stats file must be a regular file (or absent) in an existing directory, and none of
+/// the run's inputs or images.
+fn check_stats_path(p: &std::path::Path, args: &RenderArgs, scenes: &[SceneFile]) -> Result<(), Error> {
+    output::check_output_target(p)?;
+    let fail = |detail: String| Error::Output { path: p.display().to_string(), detail: format!("--stats: {detail}") };
+    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(fail(format!("directory {} does not exist", dir.display())));
+    }
+    let same = |q: &std::path::Path| match (std::fs::canonicalize(p), std::fs::canonicalize(q)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    let mut others = vec![args.scene.clone()];
+    for s in scenes {
+        others.extend([s.volume_path(), s.output_path()]);
+        others.extend(s.png_path());
+    }
+    if let Some(o) = others.iter().find(|o| same(o)) {
+        return Err(fail(format!("it is {}, an input or image of this run", o.display())));
     }
     Ok(())
 }
@@ -164,76 +311,4 @@ fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Err
         cost * 1e-8 / threads as f64,
     );
     Ok(())
-}
-
-/// Progress on stderr (a bar on a terminal, a line per tenth otherwise; nothing with `-q`) and
-/// warnings (always).
-struct CliObserver {
-    quiet: bool,
-    terminal: bool,
-    /// The stage shown and the last tenth printed.
-    last: Mutex<(String, usize)>,
-    bar: Mutex<Option<indicatif::ProgressBar>>,
-}
-
-impl CliObserver {
-    fn new(quiet: bool) -> Self {
-        CliObserver {
-            quiet,
-            terminal: std::io::stderr().is_terminal(),
-            last: Mutex::new((String::new(), 0)),
-            bar: Mutex::new(None),
-        }
-    }
-
-    /// Clears the bar at the end of a frame.
-    fn finish_stage(&self) {
-        if let Some(b) = self.bar.lock().unwrap().take() {
-            b.finish_and_clear();
-        }
-        *self.last.lock().unwrap() = (String::new(), 0);
-    }
-}
-
-impl Observer for CliObserver {
-    fn progress(&self, stage: &str, done: usize, total: usize) {
-        if self.quiet {
-            return;
-        }
-        if self.terminal {
-            let mut b = self.bar.lock().unwrap();
-            let mut l = self.last.lock().unwrap();
-            if l.0 != stage {
-                if let Some(old) = b.take() {
-                    old.finish_and_clear();
-                }
-                let pb = indicatif::ProgressBar::new(total as u64);
-                pb.set_style(
-                    indicatif::ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {eta}")
-                        .unwrap()
-                        .progress_chars("=> "),
-                );
-                pb.set_message(stage.to_string());
-                *b = Some(pb);
-                l.0 = stage.to_string();
-            }
-            if let Some(pb) = b.as_ref() {
-                pb.set_position(done as u64);
-            }
-        } else {
-            let mut l = self.last.lock().unwrap();
-            let tenth = done * 10 / total.max(1);
-            if l.0 != stage || tenth > l.1 {
-                eprintln!("{stage}: {done}/{total}");
-                *l = (stage.to_string(), tenth);
-            }
-        }
-    }
-
-    fn warning(&self, message: &str) {
-        match self.bar.lock().unwrap().as_ref() {
-            Some(pb) => pb.println(format!("pyrolight: warning: {message}")),
-            None => eprintln!("pyrolight: warning: {message}"),
-        }
-    }
 }

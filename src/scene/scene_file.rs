@@ -262,6 +262,10 @@ pub struct SceneFile {
     /// and metadata use it instead of digits guessed from the cache's name.
     #[serde(skip)]
     pub frame: Option<i64>,
+    /// The cache's frame when it differs from the shot frame (`--frame-offset`): the cache
+    /// path and the messages about the cache use it; the output and metadata use `frame`.
+    #[serde(skip)]
+    pub cache_frame: Option<i64>,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -297,13 +301,25 @@ impl SceneFile {
     /// EXR and PNG paths replaced. The cache path must have one; output paths without one would
     /// be overwritten by every frame, which is an error too.
     pub fn for_frame(&self, frame: i64) -> Result<SceneFile, Error> {
+        self.for_shot_frame(frame, 0)
+    }
+
+    /// The scene of shot frame `frame` whose cache is frame `frame + cache_offset` of the
+    /// simulation (a simulation started before or after the shot): outputs are named after the
+    /// shot frame, the cache after its own.
+    pub fn for_shot_frame(&self, frame: i64, cache_offset: i64) -> Result<SceneFile, Error> {
         let fail = |key: &str| Error::Scene {
             path: self.source.display().to_string(),
             detail: format!("{key}: no frame pattern ({{frame:04}} or ####) to render a frame range with"),
         };
         let mut s = self.clone();
         s.frame = Some(frame);
-        s.volume.path = super::expand_frame_pattern(&self.volume.path, frame).ok_or_else(|| fail("volume.path"))?;
+        let cache_frame = frame.checked_add(cache_offset).ok_or_else(|| {
+            Error::Usage(format!("--frame-offset {cache_offset}: frame {frame} + {cache_offset} overflows"))
+        })?;
+        s.cache_frame = (cache_offset != 0).then_some(cache_frame);
+        s.volume.path =
+            super::expand_frame_pattern(&self.volume.path, cache_frame).ok_or_else(|| fail("volume.path"))?;
         s.output.path = super::expand_frame_pattern(&self.output.path, frame).ok_or_else(|| fail("output.path"))?;
         if let Some(png) = self.output.png.as_deref().filter(|p| !p.is_empty()) {
             s.output.png = Some(super::expand_frame_pattern(png, frame).ok_or_else(|| fail("output.png"))?);
@@ -326,7 +342,7 @@ impl SceneFile {
     }
     /// The cache as messages name it: its path and the frame (of the sequence, else from its name).
     pub fn cache_file(&self) -> CacheFile {
-        match self.frame {
+        match self.cache_frame.or(self.frame) {
             Some(f) => CacheFile::with_frame(self.volume_path(), f),
             None => CacheFile::new(self.volume_path()),
         }

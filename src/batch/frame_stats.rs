@@ -1,0 +1,95 @@
+//! [`StatsFile`]: the machine-readable record of a batch (`render --stats FILE.jsonl`), one JSON
+//! line per frame ([`FrameStats`]): frame, cache, status (`ok`, `failed`, `skipped`) and error,
+//! seconds per stage, lights, illumination-cache voxels, peak memory, a settings summary and
+//! the version. The whole file is rewritten atomically after every frame, so a batch killed at
+//! any moment leaves the lines of its finished frames and never a partial line.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::Error;
+use crate::output::write_atomically;
+use crate::render::StageTimings;
+use crate::scene::SceneFile;
+
+/// The settings that change an image, as recorded with each frame.
+#[derive(Debug, Clone, Serialize)]
+pub struct SettingsSummary {
+    pub method: String,
+    pub placement: String,
+    pub alpha: f32,
+    pub spp: u32,
+    pub resolution: [u32; 2],
+    pub top_level: Option<usize>,
+}
+
+impl SettingsSummary {
+    pub fn of(scene: &SceneFile) -> Self {
+        SettingsSummary {
+            method: format!("{:?}", scene.render.method).to_lowercase(),
+            placement: format!("{:?}", scene.lighting.placement).to_lowercase(),
+            alpha: scene.lighting.alpha,
+            spp: scene.render.spp,
+            resolution: scene.camera.resolution,
+            top_level: scene.lighting.top_level,
+        }
+    }
+}
+
+/// One frame's line.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameStats {
+    pub frame: Option<i64>,
+    pub cache: PathBuf,
+    pub output: PathBuf,
+    /// `ok`, `failed` or `skipped` (`--skip-existing` found a complete output).
+    pub status: &'static str,
+    pub error: Option<String>,
+    pub exit_code: Option<i32>,
+    pub timings: Option<StageTimings>,
+    pub lights: Option<usize>,
+    pub cache_voxels: Option<usize>,
+    pub peak_memory_bytes: Option<f64>,
+    pub settings: SettingsSummary,
+    pub version: &'static str,
+}
+
+impl FrameStats {
+    /// A line for `scene` with `status`; the caller fills in what the frame produced.
+    pub fn new(scene: &SceneFile, status: &'static str) -> Self {
+        FrameStats {
+            frame: scene.frame,
+            cache: scene.volume_path(),
+            output: scene.output_path(),
+            status,
+            error: None,
+            exit_code: None,
+            timings: None,
+            lights: None,
+            cache_voxels: None,
+            peak_memory_bytes: crate::render::peak_memory_bytes(),
+            settings: SettingsSummary::of(scene),
+            version: env!("CARGO_PKG_VERSION"),
+        }
+    }
+}
+
+/// The stats of a batch so far, rewritten to its file after every frame.
+pub struct StatsFile {
+    path: PathBuf,
+    lines: Vec<String>,
+}
+
+impl StatsFile {
+    pub fn new(path: &Path) -> Self {
+        StatsFile { path: path.to_path_buf(), lines: Vec::new() }
+    }
+
+    /// Adds a frame's line and rewrites the file (atomically).
+    pub fn push(&mut self, stats: &FrameStats) -> Result<(), Error> {
+        self.lines.push(serde_json::to_string(stats).map_err(|e| Error::Internal(e.to_string()))?);
+        let text = self.lines.join("\n") + "\n";
+        write_atomically(&self.path, |p| std::fs::write(p, &text).map_err(|e| e.to_string()))
+    }
+}
