@@ -1,0 +1,286 @@
+//! Shots on a render farm (issue 12): frame specs and path tokens through the CLI, per-frame
+//! isolation and its exit codes, chunks of a shot lighting the same, `--skip-existing`,
+//! `--stats`, the progress dialects, and a signal in the middle of a batch. Every case runs the
+//! real binary.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn pyrolight() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+}
+
+fn render(scene: &Path, args: &[&str]) -> Output {
+    pyrolight().arg("render").arg(scene).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// The small scene as a sequence: `small.{frame:04}.vdb` → `out/small.####.exr`, with the
+/// cache copied to each of `frames`. Tiny resolution and one sample: renders in milliseconds.
+fn sequence(name: &str, frames: &[i64], extra: &str) -> (PathBuf, PathBuf) {
+    let dir = common::scratch(name);
+    let scene = common::small_scene(&dir, extra);
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let text = text
+        .replace("small.0007.vdb", "small.{frame:04}.vdb")
+        .replace("out/small.exr", "out/small.####.exr")
+        .replace("resolution = [48, 32]", "resolution = [24, 16]")
+        .replace("spp = 2", "spp = 1");
+    std::fs::write(&scene, text).unwrap();
+    for &f in frames {
+        if f != 7 {
+            std::fs::copy(dir.join("small.0007.vdb"), dir.join(format!("small.{f:04}.vdb"))).unwrap();
+        }
+    }
+    if !frames.contains(&7) {
+        std::fs::remove_file(dir.join("small.0007.vdb")).unwrap();
+    }
+    (dir, scene)
+}
+
+fn exrs(dir: &Path) -> Vec<String> {
+    listing(&dir.join("out")).into_iter().filter(|f| f.ends_with(".exr")).collect()
+}
+
+#[test]
+fn one_missing_frame_fails_alone_and_stats_say_so() {
+    let (dir, scene) = sequence("farm_missing", &[1, 2, 4, 5], "");
+    // A corrupt cache too: frame 4 is cut to its first bytes.
+    let four = dir.join("small.0004.vdb");
+    let bytes = std::fs::read(&four).unwrap();
+    std::fs::write(&four, &bytes[..bytes.len() / 3]).unwrap();
+    let stats = dir.join("stats.jsonl");
+    let o = render(&scene, &["-q", "--frames", "1-5", "--stats", stats.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(8), "{err}");
+    assert_eq!(exrs(&dir), ["small.0001.exr", "small.0002.exr", "small.0005.exr"], "{err}");
+    assert!(err.contains("pyrolight: error: frame 3: ") && err.contains("small.0003.vdb (frame 3)"), "{err}");
+    assert!(err.contains("pyrolight: error: frame 4: ") && err.contains("small.0004.vdb (frame 4)"), "{err}");
+    assert!(err.contains("2 of 5 frames failed: 3, 4"), "{err}");
+    // One JSON line per frame, in order, with the status and what the frame produced.
+    let text = std::fs::read_to_string(&stats).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 5, "{text}");
+    let status: Vec<&str> = lines.iter().map(|l| l["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["ok", "ok", "failed", "failed", "ok"]);
+    let ok = &lines[0];
+    assert_eq!(ok["frame"], 1);
+    assert!(ok["cache"].as_str().unwrap().ends_with("small.0001.vdb"));
+    assert!(ok["lights"].as_u64().unwrap() > 0 && ok["cache_voxels"].as_u64().unwrap() > 0, "{ok}");
+    assert!(ok["timings"]["render"].as_f64().unwrap() > 0.0 && ok["timings"]["write"].as_f64().unwrap() > 0.0);
+    assert!(ok["peak_memory_bytes"].as_f64().unwrap() > 1e6);
+    assert_eq!(ok["settings"]["spp"], 1);
+    assert_eq!(ok["settings"]["resolution"], serde_json::json!([24, 16]));
+    assert_eq!(ok["settings"]["method"], "lgh");
+    assert_eq!(ok["version"], env!("CARGO_PKG_VERSION"));
+    assert!(lines[2]["error"].as_str().unwrap().contains("small.0003.vdb"));
+    assert_eq!(lines[2]["exit_code"], 3);
+    // Every frame failing the same way exits with that failure's own code.
+    let o = render(&scene, &["-q", "--frames", "20-21"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("2 of 2 frames failed: 20, 21"), "{}", stderr(&o));
+    // Settings errors still fail before any frame.
+    std::fs::remove_dir_all(dir.join("out")).unwrap();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let o = render(&scene, &["-q", "--frames", "1-5", "--set", "render.spp=0"]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    let o = render(&scene, &["-q", "--frames", "1-5", "-o", dir.join("nowhere/x.####.exr").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert!(exrs(&dir).is_empty());
+}
+
+#[test]
+fn frame_specs_tokens_and_offsets_through_the_cli() {
+    let (dir, scene) = sequence("farm_specs", &[-2, -1, 7, 8, 10], "");
+    // A bad spec is a usage error naming it.
+    for spec in ["5-1", "1-5:0", "1-5x0", "a", "1,,2"] {
+        let o = render(&scene, &["-q", "--frames", spec]);
+        assert_eq!(o.status.code(), Some(2), "{spec}: {}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("--frames '{spec}'")), "{spec}: {}", stderr(&o));
+    }
+    // A list with negatives, a step and a duplicate; Houdini and printf tokens.
+    let out = dir.join("out/tok.%04d.exr");
+    let o = render(
+        &scene,
+        &["-q", "--frames", "-2--1,7-10x3,7", "--set", "volume.path=small.$F4.vdb", "-o", out.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<String> = exrs(&dir);
+    assert_eq!(names, ["tok.-001.exr", "tok.-002.exr", "tok.0007.exr", "tok.0010.exr"]);
+    assert_eq!(stderr(&o).matches("wrote").count(), 4, "the duplicate 7 renders once");
+    // Shot frames 1001-1002 read caches 7 and 8: outputs carry the shot frame.
+    let o = render(&scene, &["-q", "--frames", "1001-1002", "--frame-offset", "-994", "--set", "output.png=\"\""]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("out/small.1001.exr").is_file() && dir.join("out/small.1002.exr").is_file());
+    let o = render(&scene, &["-q", "--frames", "1003", "--frame-offset", "-994"]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("small.0009.vdb (frame 9)"), "the cache is named by its own frame: {}", stderr(&o));
+    // Chunk frames must lie in the shot.
+    let o = render(&scene, &["-q", "--frames", "7-8", "--shot-frames", "8-10"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("frame 7 is not in --shot-frames"), "{}", stderr(&o));
+}
+
+/// Every channel's samples of an EXR, as bits (half or float).
+fn pixel_bits(path: &Path) -> Vec<(String, Vec<u32>)> {
+    use exr::prelude::*;
+    let image = read_all_flat_layers_from_file(path).unwrap();
+    let mut out = Vec::new();
+    for layer in &image.layer_data {
+        for ch in &layer.channel_data.list {
+            let bits: Vec<u32> = match &ch.sample_data {
+                FlatSamples::F16(v) => v.iter().map(|h| h.to_bits() as u32).collect(),
+                FlatSamples::F32(v) => v.iter().map(|f| f.to_bits()).collect(),
+                FlatSamples::U32(v) => v.clone(),
+            };
+            out.push((ch.name.to_string(), bits));
+        }
+    }
+    out
+}
+
+#[test]
+fn chunks_of_a_shot_light_the_same_as_the_whole_shot() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("farm_chunks");
+    let scene = dir.join("shot.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}/mantaflow64/explosion.####.vdb\"\n\
+             density_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 1\n\n[output]\npath = \"whole/e.####.exr\"\npng = \"\"\n",
+            data.display()
+        ),
+    )
+    .unwrap();
+    for d in ["whole", "chunks", "alone"] {
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+    }
+    let top = |o: &Output| {
+        let e = stderr(o);
+        let at = e.find("hierarchy top level ").unwrap_or_else(|| panic!("{e}"));
+        e[at..].split_whitespace().nth(3).unwrap().parse::<usize>().unwrap()
+    };
+    let whole = render(&scene, &["--progress", "plain", "--frames", "10-14"]);
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    let chunk_out = dir.join("chunks/e.####.exr");
+    let mut tops = Vec::new();
+    for chunk in ["10-11", "12-14"] {
+        let o = render(
+            &scene,
+            &["--progress", "plain", "--frames", chunk, "--shot-frames", "10-14", "-o", chunk_out.to_str().unwrap()],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        tops.push(top(&o));
+    }
+    assert_eq!(tops, [top(&whole), top(&whole)]);
+    for f in 10..=14 {
+        let name = format!("e.{f:04}.exr");
+        let (a, b) = (pixel_bits(&dir.join("whole").join(&name)), pixel_bits(&dir.join("chunks").join(&name)));
+        assert_eq!(a.len(), 11, "R G B A, 6 AOVs and Z");
+        assert!(a == b, "frame {f}: chunked pixels differ from the whole shot's");
+    }
+    // Without --shot-frames the first chunk chooses its own level (reported for the record).
+    let alone = dir.join("alone/e.####.exr");
+    let o = render(&scene, &["--progress", "plain", "--frames", "10-11", "-o", alone.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!("top level: whole shot {}, chunk 10-11 alone {}", top(&whole), top(&o));
+}
+
+#[test]
+fn skip_existing_skips_complete_exrs_and_renders_truncated_ones() {
+    let (dir, scene) = sequence("farm_skip", &[7, 8], "");
+    let o = render(&scene, &["-q", "--frames", "7-8"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (good, cut) = (dir.join("out/small.0007.exr"), dir.join("out/small.0008.exr"));
+    let whole = std::fs::read(&cut).unwrap();
+    std::fs::write(&cut, &whole[..whole.len() - 100]).unwrap();
+    assert!(pyrolight::output::check_complete_exr(&good).is_ok());
+    assert!(pyrolight::output::check_complete_exr(&cut).is_err(), "a truncated EXR is not complete");
+    let before = std::fs::metadata(&good).unwrap().modified().unwrap();
+    let stats = dir.join("stats.jsonl");
+    let o = render(&scene, &["-q", "--frames", "7-8", "--skip-existing", "--stats", stats.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("frame 7: skipped") && !err.contains("frame 7: wrote"), "{err}");
+    assert!(err.contains("small.0008.exr: incomplete") && err.contains("frame 8: wrote"), "{err}");
+    assert_eq!(std::fs::metadata(&good).unwrap().modified().unwrap(), before, "frame 7 untouched");
+    assert_eq!(std::fs::read(&cut).unwrap().len(), whole.len());
+    assert!(pyrolight::output::check_complete_exr(&cut).is_ok());
+    let text = std::fs::read_to_string(&stats).unwrap();
+    assert!(text.lines().next().unwrap().contains("\"status\":\"skipped\""), "{text}");
+    // A missing preview is rendered again too.
+    std::fs::remove_file(dir.join("out/small.0007.png")).unwrap();
+    let o = render(&scene, &["-q", "--frames", "7-8", "--skip-existing"]);
+    assert!(stderr(&o).contains("frame 7: wrote") && stderr(&o).contains("frame 8: skipped"), "{}", stderr(&o));
+}
+
+#[test]
+fn progress_dialects() {
+    let (_dir, scene) = sequence("farm_progress", &[7, 8], "");
+    let o = render(&scene, &["--frames", "7-8", "--progress", "openjd"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let percents: Vec<u32> =
+        out.lines().filter_map(|l| l.strip_prefix("openjd_progress: ")).map(|p| p.parse().unwrap()).collect();
+    assert!(percents.windows(2).all(|w| w[0] < w[1]), "increasing: {percents:?}");
+    assert_eq!((percents[0], *percents.last().unwrap()), (0, 100), "{percents:?}");
+    assert!(percents.contains(&50), "frame 7 ends at 50%: {percents:?}");
+    for needle in ["openjd_status: frame 7: render", "openjd_status: frame 8: illumination"] {
+        assert!(out.contains(needle), "{needle}: {out}");
+    }
+    assert!(out.lines().all(|l| l.starts_with("openjd_")), "stdout is only the protocol: {out}");
+    let o = render(&scene, &["--frames", "7-8", "--progress", "plain"]);
+    assert!(stderr(&o).contains("frame 8: render: 2/2") && stdout(&o).is_empty(), "{}", stderr(&o));
+    // -q and none print no progress; not a terminal: auto is plain.
+    let o = render(&scene, &["--frames", "7-8", "-q"]);
+    assert!(!stderr(&o).contains("render: ") && stdout(&o).is_empty(), "{}", stderr(&o));
+    let o = render(&scene, &["--frames", "7-8"]);
+    assert!(stderr(&o).contains("frame 7: render: "), "{}", stderr(&o));
+}
+
+#[test]
+fn sigterm_mid_batch_keeps_finished_frames_and_no_partial_file() {
+    // Emission only at a large float EXR: each frame takes a while, mostly writing.
+    let (dir, scene) = sequence("farm_sigterm", &[1, 2, 3], "[lighting]\nscattering = false\n");
+    let out = dir.join("out");
+    let mut child = pyrolight()
+        .arg("render")
+        .arg(&scene)
+        .args(["-q", "--frames", "1-3", "--res", "2000x1400", "--set", "output.half=false"])
+        .args(["--set", "output.compression=zips"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while t.elapsed().as_secs() < 120 && !listing(&out).contains(&"small.0001.png".to_string()) {
+        assert!(child.try_wait().unwrap().is_none(), "the batch ended before frame 1 was written");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let left = listing(&out);
+    assert_eq!(o.status.code(), Some(143), "{} {left:?}", stderr(&o));
+    assert!(left.iter().all(|f| !f.contains(".tmp-")), "left behind: {left:?}");
+    assert!(pyrolight::output::check_complete_exr(&out.join("small.0001.exr")).is_ok(), "{left:?}");
+    assert!(!left.contains(&"small.0003.exr".to_string()), "{left:?}");
+    for f in left.iter().filter(|f| f.ends_with(".exr")) {
+        assert!(pyrolight::output::check_complete_exr(&out.join(f)).is_ok(), "{f} is partial");
+    }
+}
