@@ -155,16 +155,24 @@ fn pixel_bits(path: &Path) -> Vec<(String, Vec<u32>)> {
     out
 }
 
-#[test]
-fn chunks_of_a_shot_light_the_same_as_the_whole_shot() {
-    let Some(data) = common::shared_data() else { return };
-    let dir = common::scratch("farm_chunks");
+/// The hierarchy top level a render reports (`shot: … hierarchy top level N …`).
+fn reported_top(o: &Output) -> usize {
+    let e = stderr(o);
+    let at = e.find("hierarchy top level ").unwrap_or_else(|| panic!("{e}"));
+    e[at..].split_whitespace().nth(3).unwrap().parse().unwrap()
+}
+
+/// Renders the mantaflow64 frames `shot` as one batch into `whole/`, then as `chunks` (each
+/// with `--shot-frames shot`) into `chunks/` and alone (without it) into `alone/`; returns the
+/// top levels (whole, each chunk, each chunk alone).
+fn render_shot(dir: &Path, data: &Path, shot: &str, chunks: &[&str]) -> (usize, Vec<usize>, Vec<usize>) {
     let scene = dir.join("shot.toml");
     std::fs::write(
         &scene,
         format!(
             "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}/mantaflow64/explosion.####.vdb\"\n\
-             density_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 1\n\n[output]\npath = \"whole/e.####.exr\"\npng = \"\"\n",
+             density_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 1\n\n\
+             [output]\npath = \"whole/e.####.exr\"\npng = \"\"\nhalf = false\n",
             data.display()
         ),
     )
@@ -172,35 +180,57 @@ fn chunks_of_a_shot_light_the_same_as_the_whole_shot() {
     for d in ["whole", "chunks", "alone"] {
         std::fs::create_dir_all(dir.join(d)).unwrap();
     }
-    let top = |o: &Output| {
-        let e = stderr(o);
-        let at = e.find("hierarchy top level ").unwrap_or_else(|| panic!("{e}"));
-        e[at..].split_whitespace().nth(3).unwrap().parse::<usize>().unwrap()
-    };
-    let whole = render(&scene, &["--progress", "plain", "--frames", "10-14"]);
+    let whole = render(&scene, &["--progress", "plain", "--frames", shot]);
     assert!(whole.status.success(), "{}", stderr(&whole));
-    let chunk_out = dir.join("chunks/e.####.exr");
-    let mut tops = Vec::new();
-    for chunk in ["10-11", "12-14"] {
-        let o = render(
-            &scene,
-            &["--progress", "plain", "--frames", chunk, "--shot-frames", "10-14", "-o", chunk_out.to_str().unwrap()],
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
-        tops.push(top(&o));
+    let (mut with_shot, mut alone) = (Vec::new(), Vec::new());
+    for chunk in chunks {
+        for (out, tops, extra) in
+            [("chunks", &mut with_shot, vec!["--shot-frames", shot]), ("alone", &mut alone, vec![])]
+        {
+            let o = dir.join(out).join("e.####.exr");
+            let o = pyrolight()
+                .arg("render")
+                .arg(&scene)
+                .args(["--progress", "plain", "--frames", chunk, "-o", o.to_str().unwrap()])
+                .args(extra)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", stderr(&o));
+            tops.push(reported_top(&o));
+        }
     }
-    assert_eq!(tops, [top(&whole), top(&whole)]);
+    (reported_top(&whole), with_shot, alone)
+}
+
+#[test]
+fn chunks_of_a_shot_light_the_same_as_the_whole_shot() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("farm_chunks");
+    let (whole, chunks, alone) = render_shot(&dir, &data, "10-14", &["10-11", "12-14"]);
+    assert_eq!(chunks, [whole, whole]);
+    eprintln!("frames 10-14: top level {whole}; chunks alone {alone:?}");
     for f in 10..=14 {
         let name = format!("e.{f:04}.exr");
         let (a, b) = (pixel_bits(&dir.join("whole").join(&name)), pixel_bits(&dir.join("chunks").join(&name)));
         assert_eq!(a.len(), 11, "R G B A, 6 AOVs and Z");
         assert!(a == b, "frame {f}: chunked pixels differ from the whole shot's");
     }
-    // Without --shot-frames the first chunk chooses its own level (reported for the record).
-    let alone = dir.join("alone/e.####.exr");
-    let o = render(&scene, &["--progress", "plain", "--frames", "10-11", "-o", alone.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    eprintln!("top level: whole shot {}, chunk 10-11 alone {}", top(&whole), top(&o));
+}
+
+#[test]
+fn a_chunk_alone_would_pop_at_the_boundary() {
+    // Frames 5–6 alone need top level 3, frames 7–8 level 4: without --shot-frames the first
+    // chunk lights differently from the whole shot; with it, identically.
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("farm_chunks_pop");
+    let (whole, chunks, alone) = render_shot(&dir, &data, "5-8", &["5-6", "7-8"]);
+    assert_eq!((whole, chunks.clone(), alone.clone()), (4, vec![4, 4], vec![3, 4]));
+    for f in 5..=8 {
+        let name = format!("e.{f:04}.exr");
+        let whole = pixel_bits(&dir.join("whole").join(&name));
+        assert!(whole == pixel_bits(&dir.join("chunks").join(&name)), "frame {f}");
+        assert_eq!(whole == pixel_bits(&dir.join("alone").join(&name)), f >= 7, "frame {f} alone");
+    }
 }
 
 #[test]
