@@ -32,7 +32,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     .unwrap();
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
-    base.lighting.top_level = Some(shot_top_level(&base, &frames).unwrap());
+    base.lighting.top_level = Some(shot_top_level(&base, &frames, 0).unwrap().0);
     let render = |f: i64, reference: bool| {
         let mut s = base.for_frame(f).unwrap();
         if reference {
