@@ -272,10 +272,16 @@ fn progress_dialects() {
     assert!(percents.windows(2).all(|w| w[0] < w[1]), "increasing: {percents:?}");
     assert_eq!((percents[0], *percents.last().unwrap()), (0, 100), "{percents:?}");
     assert!(percents.contains(&50), "frame 7 ends at 50%: {percents:?}");
-    for needle in ["openjd_status: frame 7: render", "openjd_status: frame 8: illumination"] {
+    for needle in
+        ["openjd_status: frame 7: render", "openjd_status: frame 8: illumination", "openjd_status: frame 8: done"]
+    {
         assert!(out.contains(needle), "{needle}: {out}");
     }
     assert!(out.lines().all(|l| l.starts_with("openjd_")), "stdout is only the protocol: {out}");
+    // A failed frame says so; the batch still reaches 100%.
+    let o = render(&scene, &["--frames", "7-9", "--progress", "openjd"]);
+    assert_eq!(o.status.code(), Some(8), "{}", stderr(&o));
+    assert!(stdout(&o).contains("openjd_status: frame 9: failed") && stdout(&o).ends_with("openjd_progress: 100\n"));
     let o = render(&scene, &["--frames", "7-8", "--progress", "plain"]);
     assert!(stderr(&o).contains("frame 8: render: 2/2") && stdout(&o).is_empty(), "{}", stderr(&o));
     // -q and none print no progress; not a terminal: auto is plain.

@@ -15,8 +15,8 @@ use crate::render::Observer;
 pub trait BatchObserver: Observer {
     /// Frame `index` of `count` (0-based) starts.
     fn begin_frame(&self, index: usize, count: usize, frame: Option<i64>);
-    /// The frame that began last is done (rendered, skipped or failed).
-    fn end_frame(&self);
+    /// The frame that began last is over: `outcome` is `done`, `skipped` or `failed`.
+    fn end_frame(&self, outcome: &str);
 }
 
 /// `--progress` values.
@@ -73,7 +73,7 @@ impl Observer for NoProgress {
 
 impl BatchObserver for NoProgress {
     fn begin_frame(&self, _: usize, _: usize, _: Option<i64>) {}
-    fn end_frame(&self) {}
+    fn end_frame(&self, _: &str) {}
 }
 
 /// A bar per stage on stderr.
@@ -118,7 +118,7 @@ impl BatchObserver for BarProgress {
         self.state.lock().unwrap().2 = frame;
     }
 
-    fn end_frame(&self) {
+    fn end_frame(&self, _: &str) {
         let mut s = self.state.lock().unwrap();
         if let Some(b) = s.1.take() {
             b.finish_and_clear();
@@ -155,7 +155,7 @@ impl BatchObserver for PlainProgress {
         *self.state.lock().unwrap() = (String::new(), 0, frame);
     }
 
-    fn end_frame(&self) {}
+    fn end_frame(&self, _: &str) {}
 }
 
 /// Where each stage sits in a frame's progress (fractions of the frame; the rest of the work,
@@ -231,9 +231,9 @@ impl BatchObserver for OpenJdProgress {
         s.report(0.0);
     }
 
-    fn end_frame(&self) {
+    fn end_frame(&self, outcome: &str) {
         let mut s = self.state.lock().unwrap();
-        s.status("done");
+        s.status(outcome);
         s.report(1.0);
     }
 }

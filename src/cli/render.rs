@@ -194,7 +194,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         let frame = scene.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
         if args.skip_existing {
             if let Some(why) = complete_outputs(scene) {
-                observer.end_frame();
+                observer.end_frame("skipped");
                 eprintln!("{frame}skipped: {why}");
                 if let Some(s) = &mut stats {
                     s.push(&FrameStats::new(scene, "skipped"))?;
@@ -203,7 +203,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
             }
         }
         let outcome = pool.install(|| render_and_write(scene, observer.as_ref()));
-        observer.end_frame();
+        observer.end_frame(if outcome.is_ok() { "done" } else { "failed" });
         let outcome = match outcome {
             Ok(o) => o,
             Err(e) if args.frames.is_none() => return Err(e),
