@@ -320,3 +320,54 @@ fn sigterm_mid_batch_keeps_finished_frames_and_no_partial_file() {
         assert!(pyrolight::output::check_complete_exr(&out.join(f)).is_ok(), "{f} is partial");
     }
 }
+
+#[test]
+fn a_48_frame_batch_peaks_at_its_largest_frame() {
+    // Memory is released between frames: the peak of a 48-frame batch is that of its largest
+    // frame rendered alone, within 10%. The stats' peak (VmHWM) is cumulative; the frame at
+    // which the batch's peak last rose, and the frame with the most cache voxels, are rendered
+    // alone (same shot, hence the same top level) for the bound.
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("farm_memory");
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let scene = dir.join("shot.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}/mantaflow64/explosion.####.vdb\"\n\
+             density_scale = 4.0\n\n[render]\nspp = 1\n\n[output]\npath = \"out/e.####.exr\"\npng = \"\"\n",
+            data.display()
+        ),
+    )
+    .unwrap();
+    let read_stats = |p: &Path| -> Vec<serde_json::Value> {
+        std::fs::read_to_string(p).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    };
+    let stats = dir.join("batch.jsonl");
+    let o = render(&scene, &["-q", "--frames", "1-48", "--stats", stats.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines = read_stats(&stats);
+    assert_eq!(lines.len(), 48);
+    let peak = |l: &serde_json::Value| l["peak_memory_bytes"].as_f64().unwrap();
+    let batch_peak = peak(&lines[47]);
+    let rose_last = lines.iter().find(|l| peak(l) >= batch_peak).unwrap()["frame"].as_i64().unwrap();
+    let most_voxels =
+        lines.iter().max_by_key(|l| l["cache_voxels"].as_u64().unwrap()).unwrap()["frame"].as_i64().unwrap();
+    let mut largest: f64 = 0.0;
+    for f in [rose_last, most_voxels] {
+        let one = dir.join(format!("frame{f}.jsonl"));
+        let out = dir.join("out/alone.####.exr");
+        let f = f.to_string();
+        let args = ["-q", "--frames", &f, "--shot-frames", "1-48", "--stats", one.to_str().unwrap()];
+        let o = render(&scene, &[&args[..], &["-o", out.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        largest = largest.max(peak(&read_stats(&one)[0]));
+    }
+    let mib = |b: f64| b / (1 << 20) as f64;
+    eprintln!(
+        "48 frames: peak {:.1} MiB; alone: frames {rose_last} and {most_voxels} peak {:.1} MiB",
+        mib(batch_peak),
+        mib(largest)
+    );
+    assert!(batch_peak <= 1.1 * largest, "batch {:.1} MiB > 1.1 × {:.1} MiB", mib(batch_peak), mib(largest));
+}
