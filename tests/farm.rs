@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::{listing, stderr};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -16,19 +18,8 @@ fn render(scene: &Path, args: &[&str]) -> Output {
     pyrolight().arg("render").arg(scene).args(args).output().unwrap()
 }
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    v.sort();
-    v
 }
 
 /// The small scene as a sequence: `small.{frame:04}.vdb` → `out/small.####.exr`, with the

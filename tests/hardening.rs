@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::{listing, stderr};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -15,18 +17,6 @@ fn pyrolight() -> Command {
 
 fn run(args: &[&str], scene: &Path) -> Output {
     pyrolight().arg("render").arg(scene).args(["-q"]).args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Files in `dir`, sorted (names only).
-fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    v.sort();
-    v
 }
 
 fn scene_for(dir: &Path, cache: &str, extra: &str) -> PathBuf {

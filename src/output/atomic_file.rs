@@ -38,7 +38,9 @@ pub fn remove_temporaries_on_signals() -> Result<(), Error> {
                     let _ = std::fs::remove_file(p);
                 }
                 eprintln!("pyrolight: interrupted (signal {sig}); no partial output left");
-                std::process::exit(128 + sig);
+                // `_exit`: no atexit handlers or static destructors (OpenVDB's, TBB's) run while
+                // the render threads are still working, which could crash the exit itself.
+                signal_hook::low_level::exit(128 + sig);
             }
         })
         .map_err(|e| Error::Internal(format!("cannot start the signal thread: {e}")))?;

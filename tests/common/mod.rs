@@ -75,3 +75,16 @@ pub fn small_scene(dir: &Path, extra: &str) -> PathBuf {
     std::fs::create_dir_all(dir.join("out")).unwrap();
     scene
 }
+
+/// A finished command's stderr as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Files in `dir`, sorted (names only).
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
