@@ -104,11 +104,12 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
     Ok(o)
 }
 
-/// Every output of the run (EXR and PNG of each frame) against every input (the scene file and
-/// each frame's cache): see [`output::check_outputs`].
+/// Every output of the run (EXR and PNG of each frame, the stats file) against every input
+/// (the scene file and each frame's cache): see [`output::check_outputs`].
 fn check_outputs(args: &RenderArgs, scenes: &[SceneFile]) -> Result<(), Error> {
     let mut inputs = vec![args.scene.clone()];
-    let mut outputs = Vec::new();
+    let mut outputs: Vec<OutputTarget> =
+        args.stats.iter().map(|p| OutputTarget { key: "--stats", path: p.clone() }).collect();
     for s in scenes {
         inputs.push(s.volume_path());
         outputs.push(OutputTarget { key: "output.path", path: s.output_path() });
@@ -179,9 +180,6 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         }
     };
     check_outputs(args, &scenes)?;
-    if let Some(p) = &args.stats {
-        check_stats_path(p, args, &scenes)?;
-    }
     if scenes[0].render.method == Method::Reference && chatty {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
@@ -274,30 +272,6 @@ fn complete_outputs(scene: &SceneFile) -> Option<String> {
         return None;
     }
     Some(format!("{} is complete", exr.display()))
-}
-
-/// The stats file must be a regular file (or absent) in an existing directory, and none of
-/// the run's inputs or images.
-fn check_stats_path(p: &std::path::Path, args: &RenderArgs, scenes: &[SceneFile]) -> Result<(), Error> {
-    output::check_output_target(p)?;
-    let fail = |detail: String| Error::Output { path: p.display().to_string(), detail: format!("--stats: {detail}") };
-    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    if !dir.is_dir() {
-        return Err(fail(format!("directory {} does not exist", dir.display())));
-    }
-    let same = |q: &std::path::Path| match (std::fs::canonicalize(p), std::fs::canonicalize(q)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    let mut others = vec![args.scene.clone()];
-    for s in scenes {
-        others.extend([s.volume_path(), s.output_path()]);
-        others.extend(s.png_path());
-    }
-    if let Some(o) = others.iter().find(|o| same(o)) {
-        return Err(fail(format!("it is {}, an input or image of this run", o.display())));
-    }
-    Ok(())
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {

@@ -1,6 +1,6 @@
 //! [`check_outputs`]: the promise that pyrolight never destroys a user's file. Before any work,
-//! every output of a run (each frame's EXR and PNG) is checked: the EXR ends in `.exr` and the
-//! preview in `.png`; each is a regular file or absent (never a directory or a device); no two
+//! every output of a run (each frame's EXR and PNG, the stats file) is checked: the EXR ends in
+//! `.exr`, the preview in `.png` and the stats in `.jsonl`; each is a regular file or absent (never a directory or a device); no two
 //! outputs are the same file; no output is one of the inputs (the caches of every frame, the
 //! scene file), by path or by identity (hard links, symbolic links); its directory exists and
 //! takes a new file.
@@ -11,11 +11,23 @@ use std::path::{Path, PathBuf};
 use super::atomic_file::{check_output_target, AtomicFile};
 use crate::error::Error;
 
-/// One output of a run: the scene key it comes from (for messages) and its path.
+/// One output of a run: the scene key or flag it comes from (for messages) and its path.
 #[derive(Debug, Clone)]
 pub struct OutputTarget {
     pub key: &'static str,
     pub path: PathBuf,
+}
+
+impl OutputTarget {
+    /// The extension the file must have: `.png` for the preview, `.jsonl` for `--stats`,
+    /// `.exr` for images.
+    fn extension(&self) -> &'static str {
+        match self.key {
+            "output.png" => "png",
+            "--stats" => "jsonl",
+            _ => "exr",
+        }
+    }
 }
 
 /// An absolute, lexically clean form of `p` with its directory's symbolic links resolved.
@@ -63,7 +75,7 @@ pub fn check_outputs(outputs: &[OutputTarget], inputs: &[PathBuf]) -> Result<(),
             path: t.path.display().to_string(),
             detail: format!("{}: {detail}", t.key),
         };
-        let ext = if t.key == "output.png" { "png" } else { "exr" };
+        let ext = t.extension();
         if !has_extension(&t.path, ext) {
             return Err(fail(format!("the file name must end in .{ext}")));
         }
@@ -119,6 +131,9 @@ mod tests {
         assert!(check_outputs(&dup, &[]).unwrap_err().to_string().contains(".png"));
         let dup = [target("output.path", &exr), target("output.path", &dir.join("sub/../out.exr"))];
         assert!(check_outputs(&dup, &[]).unwrap_err().to_string().contains("same file"));
+        let e = check_outputs(&[target("--stats", &dir.join("stats.txt"))], &[]).unwrap_err().to_string();
+        assert!(e.contains("--stats") && e.contains(".jsonl"), "{e}");
+        check_outputs(&[target("--stats", &dir.join("stats.jsonl"))], std::slice::from_ref(&cache)).unwrap();
         assert_eq!(std::fs::read(&cache).unwrap(), b"cache");
         let _ = std::fs::remove_dir_all(&dir);
     }
