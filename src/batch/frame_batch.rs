@@ -12,6 +12,8 @@ use crate::render::{render_frame, FrameRender, Progress, StageTimings};
 use crate::scene::SceneFile;
 use crate::volume::FrameGrids;
 
+use super::frame_stats::SettingsSummary;
+
 /// What rendering one frame produced.
 pub struct FrameOutcome {
     pub exr: PathBuf,
@@ -49,13 +51,19 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> R
     Ok((top, unreadable))
 }
 
+/// The shot frame a render is of: the batch's frame, else the one in the cache's name.
+fn shot_frame(scene: &SceneFile, frame: &FrameRender) -> Option<i64> {
+    scene.frame.or(frame.file.frame)
+}
+
 fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
+    let settings = SettingsSummary::of(scene);
     let mut text = vec![
         ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("source".to_string(), frame.file.path.display().to_string()),
-        ("frame".to_string(), scene.frame.or(frame.file.frame).map_or("-".to_string(), |f| f.to_string())),
-        ("method".to_string(), format!("{:?}", scene.render.method).to_lowercase()),
-        ("placement".to_string(), format!("{:?}", scene.lighting.placement).to_lowercase()),
+        ("frame".to_string(), shot_frame(scene, frame).map_or("-".to_string(), |f| f.to_string())),
+        ("method".to_string(), settings.method),
+        ("placement".to_string(), settings.placement),
         ("alpha".to_string(), scene.lighting.alpha.to_string()),
         ("spp".to_string(), scene.render.spp.to_string()),
         ("lights".to_string(), frame.lights.to_string()),
@@ -101,14 +109,8 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     if let Some(f) = png_file {
         f.commit()?;
     }
+    let shot = shot_frame(scene, &frame);
     let mut timings = frame.timings;
     timings.write = t.elapsed().as_secs_f64();
-    Ok(FrameOutcome {
-        exr,
-        png,
-        timings,
-        frame: scene.frame.or(frame.file.frame),
-        lights: frame.lights,
-        cache_voxels: frame.cache_voxels,
-    })
+    Ok(FrameOutcome { exr, png, timings, frame: shot, lights: frame.lights, cache_voxels: frame.cache_voxels })
 }

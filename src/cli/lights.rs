@@ -14,7 +14,7 @@ use crate::error::Error;
 use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
 use crate::lights::emissive_lights;
 use crate::medium::{Medium, MediumSettings};
-use crate::render::{available_memory_bytes, FrameCost, Limits};
+use crate::render::{default_memory_limit, emissive_voxel_bound, lights_memory_bytes, FrameCost, Limits};
 use crate::shadow::{ShadowLevelStats, ShadowSettings, ShadowedLighting};
 use crate::vdb::CacheFile;
 use crate::volume::{FrameGrids, GridBinding};
@@ -111,9 +111,9 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         return Err(Error::Usage(format!("--top-level: {top} is above the largest supported level {MAX_TOP_LEVEL}")));
     }
     // The lights (one per emissive voxel) and the hierarchy must fit in memory.
-    let emissive = settings.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max();
-    let cost = FrameCost { memory: vec![("lights", emissive.unwrap_or(0) as f64 * 128.0)], seconds: vec![] };
-    let limits = Limits { memory_bytes: available_memory_bytes().map(|b| 0.9 * b), seconds: None };
+    let lights_bytes = lights_memory_bytes(emissive_voxel_bound(&grids, &settings));
+    let cost = FrameCost { memory: vec![("lights", lights_bytes)], seconds: vec![] };
+    let limits = Limits { memory_bytes: default_memory_limit(), seconds: None };
     limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
     let t = Instant::now();
     let model = EmissionModel::new(&settings, &grids, Vec3::ONE);

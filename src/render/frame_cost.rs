@@ -7,6 +7,7 @@
 
 use glam::Vec3;
 
+use crate::emission::EmissionSettings;
 use crate::lgh::LightHierarchy;
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::ShadowSettings;
@@ -176,7 +177,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let cache_voxels = density.active_voxels() as f64 * 1.5;
     match scene.render.method {
         Method::Lgh => {
-            memory.push(("lights", lights * BYTES_PER_LIGHT));
+            memory.push(("lights", lights_memory_bytes(lights as u64)));
             // Filtered densities: about a third of the density's blocks over all levels.
             memory.push(("filtered density", blocks * 2048.0 * 0.35));
             let a = scene.lighting.alpha as f64 / 2.0;
@@ -193,20 +194,50 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
             }
         }
         Method::Reference => {
-            let points = match scene.lighting.placement {
-                Placement::Cache => cache_voxels,
-                Placement::Sample => pixels * spp * steps_per_ray * 0.5,
-            };
             if scene.lighting.placement == Placement::Cache {
                 let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
                 memory.push(("illumination cache", blocks * 2048.0 * channels));
             }
             memory.push(("lights", lights * 24.0));
-            let shadow_samples = diag_voxels / 3.0 / 0.5 * 0.5;
-            seconds.push(("illumination", points * lights * shadow_samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+            let samples = estimate_reference_cost(scene, grids, lights as usize);
+            seconds.push(("illumination", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
         }
     }
     FrameCost { memory, seconds }
+}
+
+/// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×
+/// samples per exact shadow ray, for the scene's placement.
+pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: usize) -> f64 {
+    let Some(density) = grids.density() else { return 0.0 };
+    let h = density.transform().voxel_size().max_element();
+    let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+    let diag = (hi - lo).length();
+    let steps_per_shadow_ray = (diag / 3.0) / (0.5 * h) * 0.5; // half of it skipped as empty
+    let points = match scene.lighting.placement {
+        Placement::Cache => density.active_voxels() as f64 * 1.5,
+        Placement::Sample => {
+            let [w, hgt] = scene.camera.resolution;
+            w as f64 * hgt as f64 * scene.render.spp as f64 * (diag / (scene.render.step * h)) as f64 * 0.3
+        }
+    };
+    points * lights as f64 * steps_per_shadow_ray as f64
+}
+
+/// An upper bound of a frame's level-0 lights: the active voxels of the largest grid its
+/// emission reads (every light is an emissive voxel).
+pub fn emissive_voxel_bound(grids: &FrameGrids, emission: &EmissionSettings) -> u64 {
+    emission.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max().unwrap_or(0)
+}
+
+/// Memory the level-0 lights and the hierarchy's build need for `lights` lights.
+pub fn lights_memory_bytes(lights: u64) -> f64 {
+    lights as f64 * BYTES_PER_LIGHT
+}
+
+/// The default memory limit: 90% of what the system reports available (none if it does not).
+pub fn default_memory_limit() -> Option<f64> {
+    available_memory_bytes().map(|b| 0.9 * b)
 }
 
 /// Bytes of the cube shadow maps the hierarchy's levels will get (exact: lights per level are

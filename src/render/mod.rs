@@ -14,12 +14,12 @@ mod pixel_rng;
 
 pub use camera::Camera;
 pub use frame_cost::{
-    available_memory_bytes, estimate_frame_cost, format_bytes, format_seconds, peak_memory_bytes, shadow_map_bytes,
-    FrameCost, Limits,
+    available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
+    format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
 };
 pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, RaySample};
 pub use light_source::LightSource;
-pub use pipeline::{estimate_reference_cost, render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
+pub use pipeline::{render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
 pub use pixel_rng::PixelRng;

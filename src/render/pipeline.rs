@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::Camera;
-use super::frame_cost::{estimate_frame_cost, format_seconds, shadow_map_bytes};
+use super::frame_cost::{emissive_voxel_bound, estimate_frame_cost, format_seconds, shadow_map_bytes};
 use super::frame_image::FrameImage;
 use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
@@ -91,24 +91,6 @@ impl Observer for Silent {
 const ANNOUNCE_SECONDS: f64 = 600.0;
 
 const TILE: u32 = 16;
-
-/// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×
-/// samples per exact shadow ray, for the scene's placement.
-pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: usize) -> f64 {
-    let Some(density) = grids.density() else { return 0.0 };
-    let h = density.transform().voxel_size().max_element();
-    let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
-    let diag = (hi - lo).length();
-    let steps_per_shadow_ray = (diag / 3.0) / (0.5 * h) * 0.5; // half of it skipped as empty
-    let points = match scene.lighting.placement {
-        Placement::Cache => density.active_voxels() as f64 * 1.5,
-        Placement::Sample => {
-            let [w, hgt] = scene.camera.resolution;
-            w as f64 * hgt as f64 * scene.render.spp as f64 * (diag / (scene.render.step * h)) as f64 * 0.3
-        }
-    };
-    points * lights as f64 * steps_per_shadow_ray as f64
-}
 
 /// Largest finite half float: EXR half channels hold nothing brighter.
 const HALF_MAX: f32 = 65504.0;
@@ -197,8 +179,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let threads = rayon::current_num_threads();
     let limits = scene.render.limits();
     let what = frame_name(&file);
-    let emissive = scene.volume.emission.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max();
-    let cost = estimate_frame_cost(scene, &grids, emissive.unwrap_or(0), threads);
+    let cost = estimate_frame_cost(scene, &grids, emissive_voxel_bound(&grids, &scene.volume.emission), threads);
     limits.check(&what, &cost).map_err(Error::Refused)?;
     if cost.total_seconds() > ANNOUNCE_SECONDS {
         progress.warning(&format!(

@@ -190,7 +190,7 @@ impl RenderSettings {
         let memory_bytes = match self.memory_limit {
             Some(l) if l > 0.0 => Some(l as f64 * gib),
             Some(_) => None,
-            None => crate::render::available_memory_bytes().map(|b| 0.9 * b),
+            None => crate::render::default_memory_limit(),
         };
         let seconds = (self.time_limit > 0.0).then_some(self.time_limit as f64 * 3600.0);
         crate::render::Limits { memory_bytes, seconds }
