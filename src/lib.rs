@@ -17,6 +17,7 @@ pub mod batch;
 pub mod cli;
 pub mod emission;
 pub mod error;
+pub mod eval;
 pub mod grid;
 pub mod lgh;
 pub mod lights;

@@ -232,7 +232,7 @@ fn shadowed_lgh_matches_the_exact_twin_on_a_real_frame() {
             &hierarchy,
             &medium,
             QueryParams { alpha, l_min: 0 },
-            ShadowSettings::default(),
+            ShadowSettings { map_from_level: 3, ..Default::default() },
             &|_, _| {},
         );
         let mut errs: Vec<f32> = points.par_iter().zip(exact).map(|(&x, &e)| rel_err(sl.illumination(x), e)).collect();

@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 use super::blend;
+use super::dim_light_merge::merge_dim_lights;
 use super::light_level::LightLevel;
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
@@ -34,11 +35,21 @@ pub struct HierarchySettings {
     pub origin: Vec3,
     /// Luminance weights of the working colour space (for vertex positions).
     pub luminance: Vec3,
+    /// Lights of the `merge_levels` finest levels dimmer than this fraction of their level's
+    /// brightest are merged per cell of the next level (see `merge_dim_lights`); 0 = off.
+    pub merge_dim: f32,
+    pub merge_levels: usize,
 }
 
 impl Default for HierarchySettings {
     fn default() -> Self {
-        HierarchySettings { top_level: None, origin: Vec3::ZERO, luminance: Vec3::new(0.2126, 0.7152, 0.0722) }
+        HierarchySettings {
+            top_level: None,
+            origin: Vec3::ZERO,
+            luminance: Vec3::new(0.2126, 0.7152, 0.0722),
+            merge_dim: 0.0,
+            merge_levels: 0,
+        }
     }
 }
 
@@ -221,8 +232,16 @@ impl LightHierarchy {
         let t0 = Instant::now();
         let mut levels = Vec::with_capacity(top + 1);
         let mut stats = Vec::with_capacity(top + 1);
-        let total0 = sum(&level0);
-        let l0 = LightLevel::new(0, h0, level0);
+        // Dim lights of a fine level merge per cell of the next level; the next level is
+        // still built from every light (the unmerged lights and vertex sums).
+        let merged = |level: usize, lights: &[PointLight]| -> Option<Vec<PointLight>> {
+            (level < settings.merge_levels && settings.merge_dim > 0.0 && level < top).then(|| {
+                let cell = h0 * (1u64 << (level + 1)) as f32;
+                merge_dim_lights(lights, settings.merge_dim, settings.origin, cell, settings.luminance)
+            })
+        };
+        let l0 = LightLevel::new(0, h0, merged(0, &level0).unwrap_or_else(|| level0.clone()));
+        let total0 = sum(l0.lights());
         stats.push(LevelStats {
             level: 0,
             spacing: h0,
@@ -236,11 +255,14 @@ impl LightHierarchy {
             let t = Instant::now();
             let h = h0 * (1u64 << level) as f32;
             sums = if level == 1 {
-                splat_lights(l0.lights(), settings.origin, h, settings.luminance)
+                splat_lights(&level0, settings.origin, h, settings.luminance)
             } else {
                 coarsen(&sums)
             };
-            let lights = lights_of(&sums, settings.origin, h);
+            let mut lights = lights_of(&sums, settings.origin, h);
+            if let Some(m) = merged(level, &lights) {
+                lights = m;
+            }
             let total = sum(&lights);
             let lv = LightLevel::new(level, h, lights);
             stats.push(LevelStats {
@@ -299,10 +321,23 @@ impl LightHierarchy {
     /// Hands every light that contributes at `x` with its blend weight to `f` (Eq. 2–4), in a
     /// fixed order. Visits only lights within 2·r_ℓ below the top level.
     #[inline]
-    pub fn query(&self, params: &QueryParams, x: Vec3, mut f: impl FnMut(LightVisit<'_>)) {
+    pub fn query(&self, params: &QueryParams, x: Vec3, f: impl FnMut(LightVisit<'_>)) {
+        self.query_levels(params, x, 0..=MAX_TOP_LEVEL, f)
+    }
+
+    /// [`query`](Self::query) restricted to the levels in `levels` (the blend weights are those
+    /// of the whole hierarchy): the sum over disjoint ranges covering every level is the query.
+    #[inline]
+    pub fn query_levels(
+        &self,
+        params: &QueryParams,
+        x: Vec3,
+        levels: std::ops::RangeInclusive<usize>,
+        mut f: impl FnMut(LightVisit<'_>),
+    ) {
         let top = self.top_level();
         let first = params.l_min.min(top);
-        for level in first..=top {
+        for level in first.max(*levels.start())..=top.min(*levels.end()) {
             let lv = &self.levels[level];
             let h = lv.spacing();
             let r = params.alpha * h;
@@ -344,6 +379,36 @@ mod tests {
             let q: Vec3 = (0..8).map(|c| (origin + (k + corner(c)).as_vec3() * h) * w[c]).sum();
             assert!((q - p).length() < 1e-4 * (1.0 + p.length()), "{q} vs {p}");
             assert!(w.iter().all(|&x| (0.0..=1.0).contains(&x)));
+        }
+    }
+
+    #[test]
+    fn level_ranges_partition_the_query() {
+        // The lattice cache sums disjoint level ranges: together they are the Eq. 2–4 query.
+        let lights: Vec<PointLight> = (0..3000)
+            .map(|i| {
+                let f = i as f32;
+                PointLight {
+                    position: Vec3::new((f * 0.37).sin(), (f * 0.11).cos(), (f * 0.05).sin()) * 2.0,
+                    intensity: Vec3::new(1.0, 0.5, 0.25) * (1.0 + (f * 0.7).sin().abs()),
+                }
+            })
+            .collect();
+        let h = LightHierarchy::build(lights, 0.05, &HierarchySettings::default());
+        let params = QueryParams { alpha: 2.0, l_min: 1 };
+        let top = h.top_level();
+        assert!(top >= 4);
+        for n in 0..50 {
+            let x = Vec3::new((n as f32 * 0.3).sin(), (n as f32 * 0.17).cos(), n as f32 * 0.02) * 2.2;
+            let whole = h.illumination(&params, x);
+            let mut parts = Vec3::ZERO;
+            for levels in [0..=1, 2..=2, 3..=top] {
+                h.query_levels(&params, x, levels, |v| parts += v.light.intensity * (v.weight * v.falloff));
+            }
+            assert!((parts - whole).length() <= 1e-5 * whole.length(), "{parts} vs {whole}");
+            let mut none = 0;
+            h.query_levels(&params, x, 0..=0, |_| none += 1);
+            assert_eq!(none, 0, "level 0 is below l_min");
         }
     }
 }

@@ -6,9 +6,11 @@
 
 pub mod blend;
 mod brute_force;
+mod dim_light_merge;
 mod hierarchy;
 mod light_level;
 
 pub use brute_force::BruteForce;
+pub use dim_light_merge::merge_dim_lights;
 pub use hierarchy::{HierarchySettings, LevelStats, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
 pub use light_level::LightLevel;

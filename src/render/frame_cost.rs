@@ -185,7 +185,10 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                 Placement::Cache => {
                     let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
                     memory.push(("illumination cache", blocks * 2048.0 * channels));
-                    seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
+                    // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
+                    // about a sixth of the per-voxel time).
+                    let lattice = if scene.lighting.lattice >= 1.0 { 1.0 / 6.0 } else if scene.lighting.lattice > 0.0 { 0.5 } else { 1.0 };
+                    seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
                 }
                 Placement::Sample => {
                     let queries = pixels * spp * steps_per_ray * 0.5;

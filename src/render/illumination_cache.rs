@@ -8,8 +8,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
+use rustc_hash::FxHashMap;
+
+use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
-use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
+use crate::grid::{local_coord, local_index, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
 
 pub struct IlluminationCache {
     f0: [SparseGrid; 3],
@@ -18,69 +21,124 @@ pub struct IlluminationCache {
     voxels: usize,
 }
 
+/// Values per lattice point: F0 (RGB), then F1 per axis and channel when anisotropic.
+type Planes = Vec<Vec<f32>>;
+
+/// The needed voxels of one density block (origin, mask of its 512 voxels).
+type BlockMask = (IVec3, Box<[bool; BLOCK_VOXELS]>);
+
 impl IlluminationCache {
-    /// Evaluates `light` at the centre of every voxel of the density grid whose 27-neighbourhood
-    /// holds density (the voxels the march's trilinear lookups can reach), in parallel over
-    /// blocks. `progress(done, total)` is called per block.
+    /// Evaluates `light` for every voxel of the density grid whose 27-neighbourhood holds
+    /// density (the voxels the march's trilinear lookups can reach), in parallel over blocks:
+    /// the levels of each group of `plan` on its lattice, the coarse lattices interpolated
+    /// trilinearly to the voxels. `progress(done, total)` is called per block.
     pub fn build(
         density: &SparseGrid,
         light: &LightSource<'_>,
+        plan: &LatticePlan,
         anisotropic: bool,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Self {
         let mut origins = Vec::new();
         density.for_each_block(|o, _| origins.push(o));
         let t = *density.transform();
-        let done = AtomicUsize::new(0);
         let channels = if anisotropic { 12 } else { 3 };
-        let blocks: Vec<(IVec3, Vec<Vec<f32>>, usize)> = origins
+        let masks: Vec<BlockMask> = origins.par_iter().map(|&o| (o, needed_voxels(density, o))).collect();
+
+        // Coarse lattices first: the points whose cells hold a needed voxel.
+        let coarse: Vec<(&LatticeGroup, Vec<(IVec3, Box<[bool; BLOCK_VOXELS]>)>)> = plan
+            .groups
+            .iter()
+            .filter(|g| g.spacing > 1)
+            .map(|g| (g, lattice_points(&masks, g.spacing)))
+            .collect();
+        let total = masks.len() + coarse.iter().map(|(_, b)| b.len()).sum::<usize>();
+        let done = AtomicUsize::new(0);
+        let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+        let h = t.voxel_size().max_element();
+        let near = plan.near_shadow.filter(|_| matches!(light, LightSource::Lgh(_)));
+        // Per group: spacing, near-shadow length in voxels (0: none), planes (per bin when
+        // the near shadow is applied).
+        let coarse_grids: Vec<(i32, usize, LatticeField)> = coarse
+            .iter()
+            .map(|(g, blocks)| {
+                let ct = t.coarsened(g.spacing as f32);
+                let near_voxels = near.map_or(0, |_| (g.spacing as usize / 2).clamp(1, NEAR_VOXELS));
+                let bins = if near_voxels > 0 { 6 } else { 1 };
+                let evaluated: Vec<(IVec3, Planes)> = blocks
+                    .par_iter()
+                    .map(|(origin, mask)| {
+                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins];
+                        for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+                            let x = ct.voxel_centre(*origin + local_coord(i));
+                            if near_voxels > 0 {
+                                let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h);
+                                for (b, m) in far.into_iter().enumerate() {
+                                    store(&mut planes[b * channels..(b + 1) * channels], i, m);
+                                }
+                            } else {
+                                store(&mut planes, i, light.fluence_moments_levels(x, g.levels.clone()));
+                            }
+                        }
+                        tick();
+                        (*origin, planes)
+                    })
+                    .collect();
+                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins))
+            })
+            .collect();
+
+        let fine = plan.groups.iter().find(|g| g.spacing == 1).map(|g| g.levels.clone());
+        let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
-            .map(|&origin| {
+            .map(|(origin, mask)| {
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 let mut n = 0;
-                // Occupancy of the block and a one-voxel border, read once (10³ look-ups).
-                let mut occupied = [false; 1000];
-                for (k, o) in occupied.iter_mut().enumerate() {
-                    let c = IVec3::new(k as i32 / 100, (k as i32 / 10) % 10, k as i32 % 10) - IVec3::ONE;
-                    *o = density.value(origin + c) > 0.0;
-                }
-                for i in 0..BLOCK_VOXELS {
-                    let l = local_coord(i);
-                    let needed = (0..27).any(|k| {
-                        let c = l + IVec3::new(k / 9, (k / 3) % 3, k % 3); // border-shifted
-                        occupied[(c.x * 100 + c.y * 10 + c.z) as usize]
-                    });
-                    if !needed {
-                        continue;
-                    }
-                    let ijk = origin + l;
+                for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                     n += 1;
-                    let x = t.voxel_centre(ijk);
-                    let (f0, f1) = light.fluence_moments(x);
-                    for c in 0..3 {
-                        planes[c][i] = f0[c];
+                    let ijk = *origin + local_coord(i);
+                    if let Some(levels) = &fine {
+                        store(&mut planes, i, light.fluence_moments_levels(t.voxel_centre(ijk), levels.clone()));
                     }
-                    if anisotropic {
-                        for axis in 0..3 {
-                            for c in 0..3 {
-                                planes[3 + axis * 3 + c][i] = f1[axis][c];
+                    let taus = near.map(|sigma_t_per_density| {
+                        near_optical_depths(density, t.voxel_centre(ijk), h, sigma_t_per_density)
+                    });
+                    for (s, near_voxels, field) in &coarse_grids {
+                        let mut acc = [0.0f32; 6 * 12];
+                        let acc = &mut acc[..field.planes];
+                        field.sample(ijk.as_vec3() / *s as f32, acc);
+                        match (&taus, *near_voxels) {
+                            (Some(taus), n) if n > 0 => {
+                                for (b, tau) in taus.iter().enumerate() {
+                                    let tr = (-tau[n - 1]).exp();
+                                    for (c, plane) in planes.iter_mut().enumerate() {
+                                        plane[i] += tr * acc[b * channels + c];
+                                    }
+                                }
+                            }
+                            _ => {
+                                for (plane, v) in planes.iter_mut().zip(acc.iter()) {
+                                    plane[i] += v;
+                                }
                             }
                         }
                     }
                 }
-                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(d, origins.len());
-                (origin, planes, n)
+                tick();
+                (*origin, planes, n)
             })
             .collect();
         let voxels = blocks.iter().map(|b| b.2).sum();
-        let grid = |c: usize| {
-            let bl: Vec<(IVec3, Vec<f32>)> = blocks.iter().map(|(o, p, _)| (*o, p[c].clone())).collect();
-            SparseGrid::from_blocks(format!("illumination_{c}"), 0.0, t, bl)
-        };
-        let f0 = [grid(0), grid(1), grid(2)];
-        let f1 = anisotropic.then(|| (3..12).map(grid).collect());
+        let evaluated: Vec<(IVec3, Planes)> = blocks.into_iter().map(|(o, p, _)| (o, p)).collect();
+        let mut grids = planes_to_grids(t, &evaluated, channels).into_iter();
+        let f0 = [grids.next().unwrap(), grids.next().unwrap(), grids.next().unwrap()];
+        let f1 = anisotropic.then(|| grids.collect());
         IlluminationCache { f0, f1, voxels }
+    }
+
+    /// The cached fluence F0 (per RGB channel) at voxel `ijk` of the density grid.
+    pub fn fluence(&self, ijk: IVec3) -> Vec3 {
+        Vec3::new(self.f0[0].value(ijk), self.f0[1].value(ijk), self.f0[2].value(ijk))
     }
 
     /// Voxels evaluated.
@@ -111,4 +169,144 @@ impl IlluminationCache {
         }
         l.max(Vec3::ZERO) / (4.0 * std::f32::consts::PI)
     }
+}
+
+/// Longest near-shadow stretch, in voxels: the receiver's last stretch of every coarse-lattice
+/// light's shadow is marched per voxel over half the lattice spacing (at least one voxel, at
+/// most this). Measured on res-128 frame 16 (dense, lattice 1, the voxel subsample against the
+/// exact twin): half the spacing 2.24%, the whole spacing 3.22%, twice 6.8%, a quarter 2.44%
+/// luminance relative RMSE: the six direction bins err more the longer the stretch.
+const NEAR_VOXELS: usize = 4;
+
+/// Optical depth from `x` toward each of the six axis directions (±x, ±y, ±z, the bins of
+/// `LightSource::far_field_binned`) over 1…[`NEAR_VOXELS`] voxels of size `h`, through the
+/// unfiltered density (midpoint rule, one sample per voxel).
+fn near_optical_depths(density: &SparseGrid, x: Vec3, h: f32, sigma_t_per_density: f32) -> [[f32; NEAR_VOXELS]; 6] {
+    let mut taus = [[0.0f32; NEAR_VOXELS]; 6];
+    for (b, tau) in taus.iter_mut().enumerate() {
+        let mut dir = Vec3::ZERO;
+        dir[b / 2] = if b % 2 == 0 { 1.0 } else { -1.0 };
+        let mut sum = 0.0;
+        for (k, t) in tau.iter_mut().enumerate() {
+            sum += density.sample_world(x + dir * ((k as f32 + 0.5) * h));
+            *t = sum * h * sigma_t_per_density;
+        }
+    }
+    taus
+}
+
+/// The voxels of the block at `origin` whose 27-neighbourhood holds density. The occupancy of
+/// the block and a one-voxel border is read once (10³ look-ups).
+fn needed_voxels(density: &SparseGrid, origin: IVec3) -> Box<[bool; BLOCK_VOXELS]> {
+    let mut occupied = [false; 1000];
+    for (k, o) in occupied.iter_mut().enumerate() {
+        let c = IVec3::new(k as i32 / 100, (k as i32 / 10) % 10, k as i32 % 10) - IVec3::ONE;
+        *o = density.value(origin + c) > 0.0;
+    }
+    let mut mask = Box::new([false; BLOCK_VOXELS]);
+    for (i, m) in mask.iter_mut().enumerate() {
+        let l = local_coord(i);
+        *m = (0..27).any(|k| {
+            let c = l + IVec3::new(k / 9, (k / 3) % 3, k % 3); // border-shifted
+            occupied[(c.x * 100 + c.y * 10 + c.z) as usize]
+        });
+    }
+    mask
+}
+
+/// The points of the lattice of spacing `s` voxels (lattice index j at voxel s·j) that the
+/// trilinear interpolation at the needed voxels reads, as blocks of the lattice in key order
+/// (a fixed order: the image does not depend on threads).
+fn lattice_points(masks: &[BlockMask], s: i32) -> Vec<BlockMask> {
+    let mut blocks: FxHashMap<IVec3, Box<[bool; BLOCK_VOXELS]>> = FxHashMap::default();
+    for (origin, mask) in masks {
+        for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+            let v = *origin + local_coord(i);
+            let j = IVec3::new(v.x.div_euclid(s), v.y.div_euclid(s), v.z.div_euclid(s));
+            // A voxel on a lattice plane reads only that plane (its weight on the next is 0).
+            let on = v - j * s;
+            for n in 0..8 {
+                let d = IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1);
+                if (d.x == 1 && on.x == 0) || (d.y == 1 && on.y == 0) || (d.z == 1 && on.z == 0) {
+                    continue;
+                }
+                let c = j + d;
+                let b = blocks.entry(c >> 3).or_insert_with(|| Box::new([false; BLOCK_VOXELS]));
+                b[local_index(c)] = true;
+            }
+        }
+    }
+    let mut v: Vec<BlockMask> = blocks.into_iter().map(|(k, m)| (k << 3, m)).collect();
+    v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
+    v
+}
+
+/// Several planes of values on a sparse lattice (blocks of 8³ points), one block table for
+/// all planes: memory follows the evaluated blocks however far apart they lie.
+struct LatticeField {
+    blocks: FxHashMap<IVec3, usize>,
+    planes: usize,
+    /// Block slot × plane × 512 values.
+    values: Vec<f32>,
+}
+
+impl LatticeField {
+    fn new(evaluated: Vec<(IVec3, Planes)>, planes: usize) -> Self {
+        let mut blocks = FxHashMap::default();
+        let mut values = Vec::with_capacity(evaluated.len() * planes * BLOCK_VOXELS);
+        for (slot, (origin, p)) in evaluated.into_iter().enumerate() {
+            blocks.insert(origin >> 3, slot);
+            for plane in p {
+                values.extend_from_slice(&plane);
+            }
+        }
+        LatticeField { blocks, planes, values }
+    }
+
+    /// Adds the trilinear interpolation of every plane at lattice index point `p` to `out`
+    /// (points outside the evaluated blocks count as 0).
+    #[inline]
+    fn sample(&self, p: Vec3, out: &mut [f32]) {
+        let i = p.floor();
+        let f = p - i;
+        let i = i.as_ivec3();
+        for n in 0..8 {
+            let d = IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1);
+            let w = (if d.x == 1 { f.x } else { 1.0 - f.x })
+                * (if d.y == 1 { f.y } else { 1.0 - f.y })
+                * (if d.z == 1 { f.z } else { 1.0 - f.z });
+            if w == 0.0 {
+                continue;
+            }
+            let c = i + d;
+            let Some(&slot) = self.blocks.get(&(c >> 3)) else { continue };
+            let base = slot * self.planes * BLOCK_VOXELS + local_index(c);
+            for (k, o) in out.iter_mut().enumerate() {
+                *o += w * self.values[base + k * BLOCK_VOXELS];
+            }
+        }
+    }
+}
+
+#[inline]
+fn store(planes: &mut [Vec<f32>], i: usize, (f0, f1): (Vec3, [Vec3; 3])) {
+    for c in 0..3 {
+        planes[c][i] = f0[c];
+    }
+    if planes.len() > 3 {
+        for axis in 0..3 {
+            for c in 0..3 {
+                planes[3 + axis * 3 + c][i] = f1[axis][c];
+            }
+        }
+    }
+}
+
+fn planes_to_grids(t: GridTransform, blocks: &[(IVec3, Planes)], channels: usize) -> Vec<SparseGrid> {
+    (0..channels)
+        .map(|c| {
+            let bl: Vec<(IVec3, Vec<f32>)> = blocks.iter().map(|(o, p)| (*o, p[c].clone())).collect();
+            SparseGrid::from_blocks(format!("illumination_{c}"), 0.0, t, bl)
+        })
+        .collect()
 }

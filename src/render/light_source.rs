@@ -1,8 +1,11 @@
 //! [`LightSource`]: where in-scattered light comes from — the shadowed hierarchy or the exact
 //! reference (every level-0 light, exact transmittance). Both hand out the same quantities.
 
+use std::ops::RangeInclusive;
+
 use glam::Vec3;
 
+use crate::lgh::MAX_TOP_LEVEL;
 use crate::medium::henyey_greenstein;
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 
@@ -15,12 +18,15 @@ pub enum LightSource<'a> {
 impl LightSource<'_> {
     /// Calls `f(light position, fluence)` for every contributing light: fluence = I·falloff·V
     /// (times the blend weight for the hierarchy), per RGB channel.
+    /// `levels` restricts the hierarchy to some of its levels; the reference has none and
+    /// hands out every light for any range that contains level 0.
     #[inline]
-    fn for_each(&self, x: Vec3, mut f: impl FnMut(Vec3, Vec3)) {
+    fn for_each(&self, x: Vec3, levels: RangeInclusive<usize>, mut f: impl FnMut(Vec3, Vec3)) {
         match self {
-            LightSource::Lgh(sl) => {
-                sl.query(x, |v, t| f(v.light.position, v.light.intensity * (v.weight * v.falloff * t)))
-            }
+            LightSource::Lgh(sl) => sl.query_levels(x, levels, |v, t| {
+                f(v.light.position, v.light.intensity * (v.weight * v.falloff * t))
+            }),
+            LightSource::Reference(_) if *levels.start() > 0 => {}
             LightSource::Reference(twin) => twin.query(x, |l, falloff, t| f(l.position, l.intensity * (falloff * t))),
         }
     }
@@ -30,7 +36,7 @@ impl LightSource<'_> {
     #[inline]
     pub fn in_scattered(&self, x: Vec3, wo: Vec3, g: f32) -> Vec3 {
         let mut sum = Vec3::ZERO;
-        self.for_each(x, |p, fl| {
+        self.for_each(x, 0..=MAX_TOP_LEVEL, |p, fl| {
             let d = x - p;
             let len = d.length();
             let cos = if len > 0.0 { d.dot(wo) / len } else { 0.0 };
@@ -43,9 +49,15 @@ impl LightSource<'_> {
     /// per RGB channel — what the illumination cache stores.
     #[inline]
     pub fn fluence_moments(&self, x: Vec3) -> (Vec3, [Vec3; 3]) {
+        self.fluence_moments_levels(x, 0..=MAX_TOP_LEVEL)
+    }
+
+    /// [`fluence_moments`](Self::fluence_moments) of the hierarchy levels in `levels` only.
+    #[inline]
+    pub fn fluence_moments_levels(&self, x: Vec3, levels: RangeInclusive<usize>) -> (Vec3, [Vec3; 3]) {
         let mut f0 = Vec3::ZERO;
         let mut f1 = [Vec3::ZERO; 3];
-        self.for_each(x, |p, fl| {
+        self.for_each(x, levels, |p, fl| {
             f0 += fl;
             let d = x - p;
             let len = d.length();
@@ -57,5 +69,42 @@ impl LightSource<'_> {
             }
         });
         (f0, f1)
+    }
+
+    /// The far field of the levels in `levels` at a lattice point `q`, split by where the
+    /// light comes from into the six axis directions (±x, ±y, ±z; a light seen in unit
+    /// direction u counts with weight u_axis² toward the bin of its sign, Σ = 1). Each light's
+    /// shadow stops `near` short of `q` (the transmittance is taken at the point `near` from
+    /// `q` toward the light): the receiver's own last stretch is applied per voxel by the
+    /// cache, through the unfiltered density, where it varies. Per bin: fluence and its first
+    /// moment, as [`fluence_moments`](Self::fluence_moments).
+    pub fn far_field_binned(&self, q: Vec3, levels: RangeInclusive<usize>, near: f32) -> [(Vec3, [Vec3; 3]); 6] {
+        let mut bins = [(Vec3::ZERO, [Vec3::ZERO; 3]); 6];
+        let LightSource::Lgh(sl) = self else {
+            return bins;
+        };
+        sl.hierarchy().query_levels(sl.params(), q, levels, |v| {
+            let to_light = v.light.position - q;
+            let d = v.distance;
+            if !(d > 0.0) {
+                return;
+            }
+            let u = to_light / d;
+            let y = if d > near { q + u * near } else { q };
+            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, y));
+            let w = -u; // travel direction of the light at q
+            for axis in 0..3 {
+                let share = u[axis] * u[axis];
+                if share > 0.0 {
+                    let bin = &mut bins[2 * axis + (u[axis] < 0.0) as usize];
+                    let f = fl * share;
+                    bin.0 += f;
+                    for k in 0..3 {
+                        bin.1[k] += f * w[k];
+                    }
+                }
+            }
+        });
+        bins
     }
 }

@@ -8,6 +8,7 @@ mod frame_cost;
 mod frame_image;
 mod illumination_cache;
 mod integrator;
+mod lattice_plan;
 mod light_source;
 mod pipeline;
 mod pixel_rng;
@@ -20,6 +21,7 @@ pub use frame_cost::{
 pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, RaySample};
+pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::LightSource;
 pub use pipeline::{render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
 pub use pixel_rng::PixelRng;

@@ -13,11 +13,12 @@ use super::frame_cost::{emissive_voxel_bound, estimate_frame_cost, format_second
 use super::frame_image::FrameImage;
 use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
+use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
+use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile};
@@ -201,12 +202,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         && grids.density().is_some()
         && ms.albedo.iter().any(|&a| a > 0.0)
         && !lights.is_empty();
-    let params = QueryParams { alpha: scene.lighting.alpha, l_min: scene.lighting.l_min };
-    let hs = HierarchySettings {
-        top_level: scene.lighting.top_level,
-        luminance: scene.volume.emission.color_space.luminance_weights(),
-        ..Default::default()
-    };
+    let params = scene.query_params();
+    let hs = scene.hierarchy_settings();
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
     let t = Instant::now();
     let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));
@@ -247,7 +244,19 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let cache = match (source, scene.lighting.placement, grids.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
-            Some(IlluminationCache::build(density, &src, ms.g != 0.0, &|d, n| progress.progress("illumination", d, n)))
+            let plan = match &hierarchy {
+                Some(h) => LatticePlan::new(
+                    params.l_min.min(h.top_level())..=h.top_level(),
+                    h0,
+                    medium.voxel_size(),
+                    scene.lighting.lattice,
+                    scene.lighting.near_shadow.then_some(ms.density_scale),
+                ),
+                None => LatticePlan::per_voxel(0..=0),
+            };
+            Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, &|d, n| {
+                progress.progress("illumination", d, n)
+            }))
         }
         _ => None,
     };

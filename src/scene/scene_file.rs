@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::KeyOrigin;
 use crate::emission::EmissionSettings;
 use crate::error::Error;
+use crate::lgh::{HierarchySettings, QueryParams};
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
@@ -130,6 +131,22 @@ pub struct LightingSettings {
     pub top_level: Option<usize>,
     /// `cache` (default) or `sample`.
     pub placement: Placement,
+    /// Illumination cache only: level ℓ is evaluated on a lattice of spacing `lattice`·h_ℓ
+    /// (rounded down to a power of two of voxels, never below one voxel) and interpolated to
+    /// the voxels; the first used level is always evaluated at every voxel; 0 evaluates every
+    /// level at every voxel. Unitless, default 1 (measured: see `benches/RESULTS.md`).
+    pub lattice: f32,
+    /// With `lattice`: each coarse-lattice light's shadow stops short of the lattice point by
+    /// the lattice spacing (at most 4 voxels), and every voxel applies that last stretch itself
+    /// through the unfiltered density, per direction the light comes from (six axis bins), so
+    /// self-shadowing finer than the lattice is kept. Default true.
+    pub near_shadow: bool,
+    /// Lights of the `merge_levels` finest levels dimmer than `merge_dim` times their level's
+    /// brightest merge, per cell of the next level, into one light of their summed intensity
+    /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off).
+    pub merge_dim: f32,
+    /// How many of the finest levels `merge_dim` applies to. Default 2.
+    pub merge_levels: usize,
     /// Single scattering on (default) or off (emission only).
     pub scattering: bool,
     /// `[lighting.shadows]`.
@@ -143,6 +160,10 @@ impl Default for LightingSettings {
             l_min: 0,
             top_level: None,
             placement: Placement::Cache,
+            lattice: 1.0,
+            near_shadow: true,
+            merge_dim: 0.0,
+            merge_levels: 2,
             scattering: true,
             shadows: ShadowSettings::default(),
         }
@@ -273,6 +294,22 @@ fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
 }
 
 impl SceneFile {
+    /// The hierarchy layout this scene asks for.
+    pub fn hierarchy_settings(&self) -> HierarchySettings {
+        HierarchySettings {
+            top_level: self.lighting.top_level,
+            luminance: self.volume.emission.color_space.luminance_weights(),
+            merge_dim: self.lighting.merge_dim,
+            merge_levels: self.lighting.merge_levels,
+            ..Default::default()
+        }
+    }
+
+    /// The hierarchy query this scene asks for.
+    pub fn query_params(&self) -> QueryParams {
+        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.l_min }
+    }
+
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
     /// strings), then validates. Errors name the key, and the line for errors in the file
     /// (`(from --set)` for a value an override gave).

@@ -83,6 +83,12 @@ impl SceneFile {
 
         let l = &self.lighting;
         check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", l.alpha))?;
+        check((0.0..1.0).contains(&l.merge_dim), "lighting.merge_dim", || {
+            format!("{} must be ≥ 0 and < 1 (a fraction of the level's brightest light)", l.merge_dim)
+        })?;
+        check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
+            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", l.lattice)
+        })?;
         if let Some(top) = l.top_level {
             check(top <= MAX_TOP_LEVEL, "lighting.top_level", || {
                 format!("{top} is above the limit of {MAX_TOP_LEVEL} levels")

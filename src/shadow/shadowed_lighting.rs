@@ -2,6 +2,7 @@
 //! cube shadow maps for the levels from `map_from_level` up (few lights, long ranges), the cone
 //! march through ρ(x, δ) below it (ranges of a few voxels, filter widths of a few voxels).
 
+use std::ops::RangeInclusive;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -12,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::cone_march::cone_optical_depth;
 use super::cube_shadow_map::CubeShadowMap;
 use super::filtered_density::{FilterResolution, FilteredDensity};
-use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams};
+use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
 use crate::medium::Medium;
 
 /// Shadow settings (scene file `[lighting.shadows]`).
@@ -20,7 +21,10 @@ use crate::medium::Medium;
 #[serde(default, deny_unknown_fields)]
 pub struct ShadowSettings {
     /// Levels ≥ this one use precomputed cube shadow maps; finer levels march on the fly
-    /// (default 3).
+    /// (default 31: none). Measured with the illumination cache's coarse lattices (lattice 1),
+    /// which query the coarse levels at few points: marching them costs 0.01 s where the maps
+    /// took 1.3 s (res-128) and 7.8 s (res-256) to precompute, at the same error (2.24% against
+    /// 2.41%), and halves the peak memory. Maps pay for placement `sample` and `lattice = 0`.
     pub map_from_level: usize,
     /// Texels per cube face edge (default 16).
     pub map_resolution: usize,
@@ -45,7 +49,7 @@ pub struct ShadowSettings {
 impl Default for ShadowSettings {
     fn default() -> Self {
         ShadowSettings {
-            map_from_level: 3,
+            map_from_level: MAX_TOP_LEVEL + 1,
             map_resolution: 16,
             depth_samples: 48,
             step_factor: 1.0,
@@ -158,6 +162,12 @@ impl<'a> ShadowedLighting<'a> {
     pub fn stats(&self) -> &[ShadowLevelStats] {
         &self.stats
     }
+    pub fn hierarchy(&self) -> &'a LightHierarchy {
+        self.hierarchy
+    }
+    pub fn params(&self) -> &QueryParams {
+        &self.params
+    }
     pub fn filtered(&self) -> Option<&FilteredDensity<'a>> {
         self.filtered.as_ref()
     }
@@ -182,8 +192,14 @@ impl<'a> ShadowedLighting<'a> {
 
     /// Hands every contributing light, its blend weight and its transmittance to `f`.
     #[inline]
-    pub fn query(&self, x: Vec3, mut f: impl FnMut(&LightVisit<'_>, f32)) {
-        self.hierarchy.query(&self.params, x, |v| {
+    pub fn query(&self, x: Vec3, f: impl FnMut(&LightVisit<'_>, f32)) {
+        self.query_levels(x, 0..=MAX_TOP_LEVEL, f)
+    }
+
+    /// [`query`](Self::query) over the levels in `levels` only.
+    #[inline]
+    pub fn query_levels(&self, x: Vec3, levels: RangeInclusive<usize>, mut f: impl FnMut(&LightVisit<'_>, f32)) {
+        self.hierarchy.query_levels(&self.params, x, levels, |v| {
             let t = self.transmittance(&v, x);
             f(&v, t)
         });

@@ -1,0 +1,212 @@
+//! Illumination benchmark (issue 10's levers; one run, compare ratios): every lever of the
+//! illumination stage as a row — the time of each stage, the peak memory of the process, the
+//! self-lit frame against the emission-only frame, and the error against the `reference`:
+//! - res-128 frame 16 and res-256 frame 16, dense look (density ×8, albedo 0.8), 320×240,
+//!   16 spp: each row is a `pyrolight render` process (its `--stats` line gives the timings
+//!   and the peak memory);
+//! - res-128 frame 16: luminance relative RMSE (metrics.md) of the cached fluence against the
+//!   exact twin at every 27th voxel with density (every third on each axis; the twin's values
+//!   are kept in `target/bench-cache/` so reruns are cheap);
+//! - res-64 frame 12 at 160×90, 1 spp: luminance relative RMSE of the whole image against the
+//!   `reference` method's image.
+//! Run: `cargo bench --bench illumination` (about 15 minutes on 2 cores the first time).
+
+#[path = "support/mod.rs"]
+mod support;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::{IVec3, Vec3};
+use pyrolight::emission::EmissionModel;
+use pyrolight::eval::{luminance, ImageMetrics};
+use pyrolight::grid::local_coord;
+use pyrolight::lgh::LightHierarchy;
+use pyrolight::lights::emissive_lights;
+use pyrolight::medium::Medium;
+use pyrolight::render::{render_frame, IlluminationCache, LatticePlan, LightSource, Silent};
+use pyrolight::scene::SceneFile;
+use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
+use pyrolight::vdb::CacheFile;
+use pyrolight::volume::FrameGrids;
+use rayon::prelude::*;
+
+/// The levers: a name and the scene overrides that select it.
+const LEVERS: &[(&str, &[&str])] = &[
+    ("per voxel, maps ≥ 3 (before)", &["lighting.lattice=0", "lighting.shadows.map_from_level=3"]),
+    ("lattice 0.5, maps ≥ 3, whole shadows", &["lighting.lattice=0.5", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
+    ("lattice 1, maps ≥ 3, whole shadows", &["lighting.lattice=1", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
+    ("l_min 1, per voxel, maps ≥ 3", &["lighting.lattice=0", "lighting.l_min=1", "lighting.shadows.map_from_level=3"]),
+    ("lattice 0.5, maps ≥ 3", &["lighting.lattice=0.5", "lighting.shadows.map_from_level=3"]),
+    ("lattice 1, maps ≥ 3", &["lighting.lattice=1", "lighting.shadows.map_from_level=3"]),
+    ("lattice 0.5, no maps", &["lighting.lattice=0.5", "lighting.shadows.map_from_level=30"]),
+    ("lattice 1, no maps", &["lighting.lattice=1", "lighting.shadows.map_from_level=30"]),
+    ("lattice 2, no maps", &["lighting.lattice=2", "lighting.shadows.map_from_level=30"]),
+    ("defaults", &[]),
+];
+
+fn scene_text(path: &Path, res: [u32; 2], spp: u32) -> String {
+    format!(
+        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+         [render]\nspp = {spp}\n",
+        res[0],
+        res[1],
+        path.display()
+    )
+}
+
+fn scene(path: &Path, res: [u32; 2], spp: u32, extra: &[&str]) -> SceneFile {
+    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    SceneFile::parse(&scene_text(path, res, spp), Path::new("bench.toml"), &o).unwrap()
+}
+
+/// Timings and peak memory of one `pyrolight render` process.
+struct Run {
+    stages: serde_json::Value,
+    total: f64,
+    peak_mib: f64,
+}
+
+fn run_process(dir: &Path, cache: &Path, overrides: &[&str]) -> Run {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text(cache, [320, 240], 16)).unwrap();
+    let stats = dir.join("stats.jsonl");
+    let _ = std::fs::remove_file(&stats);
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_pyrolight"));
+    cmd.arg("render").arg(&scene).arg("-q").arg("--force").arg("-o").arg(dir.join("out.exr")).arg("--stats").arg(&stats);
+    for o in overrides {
+        cmd.arg("--set").arg(o);
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let line: serde_json::Value = serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
+    let stages = line["timings"].clone();
+    let total = stages.as_object().unwrap().values().map(|v| v.as_f64().unwrap()).sum();
+    Run { stages, total, peak_mib: line["peak_memory_bytes"].as_f64().unwrap() / (1024.0 * 1024.0) }
+}
+
+fn stage(r: &Run, k: &str) -> f64 {
+    r.stages[k].as_f64().unwrap_or(0.0)
+}
+
+/// Every 27th voxel with density (every third on each axis).
+fn subsample(density: &pyrolight::grid::SparseGrid) -> Vec<IVec3> {
+    let mut v = Vec::new();
+    density.for_each_block(|o, _| {
+        for i in 0..512 {
+            let ijk = o + local_coord(i);
+            if ijk.x % 3 == 0 && ijk.y % 3 == 0 && ijk.z % 3 == 0 && density.value(ijk) > 0.0 {
+                v.push(ijk);
+            }
+        }
+    });
+    v
+}
+
+/// The exact twin's fluence at `points`, cached in `target/bench-cache/NAME`.
+fn reference_fluence(name: &str, compute: impl FnOnce() -> Vec<Vec3>) -> Vec<Vec3> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-cache").join(name);
+    if let Ok(b) = std::fs::read(&path) {
+        let f: Vec<f32> = b.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
+        return f.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect();
+    }
+    let v = compute();
+    let _ = std::fs::create_dir_all(path.parent().unwrap());
+    let bytes: Vec<u8> = v.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
+    let _ = std::fs::write(&path, bytes);
+    v
+}
+
+/// Luminance relative RMSE (metrics.md) of `test` against `reference` values.
+fn lum_rel_rmse(test: &[Vec3], reference: &[Vec3]) -> f64 {
+    let y = |v: &Vec3| luminance(v.to_array());
+    let se: f64 = test.iter().zip(reference).map(|(a, b)| (y(a) - y(b)).powi(2)).sum();
+    let mean: f64 = reference.iter().map(y).sum::<f64>() / reference.len() as f64;
+    (se / reference.len() as f64).sqrt() / mean
+}
+
+/// The illumination cache a scene builds (the pipeline's own steps), for the subsample error.
+fn cache_fluence(s: &SceneFile, cache: &Path, points: &[IVec3]) -> Vec<Vec3> {
+    let grids = FrameGrids::load(&CacheFile::new(cache), &s.volume.grids, &s.volume.roles()).unwrap();
+    let ms = s.volume.medium();
+    let medium = Medium::new(grids.density(), ms);
+    let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let h0 = model.voxel_size().unwrap();
+    let params = s.query_params();
+    let h = LightHierarchy::build(lights, h0, &s.hierarchy_settings());
+    let sl = ShadowedLighting::build(&h, &medium, params, s.lighting.shadows, &|_, _| {});
+    let plan = LatticePlan::new(params.l_min.min(h.top_level())..=h.top_level(), h0, medium.voxel_size(), s.lighting.lattice, s.lighting.near_shadow.then_some(ms.density_scale));
+    let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
+    points.iter().map(|&p| c.fluence(p)).collect()
+}
+
+fn main() {
+    let data = support::shared_data();
+    let f128 = data.join("mantaflow128/explosion.0016.vdb");
+    let f256 = data.join("mantaflow256/explosion.0016.vdb");
+    let f64_ = data.join("mantaflow64/explosion.0012.vdb");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-illumination");
+    std::fs::create_dir_all(&dir).unwrap();
+
+    // Error references.
+    let s128 = scene(&f128, [320, 240], 16, &[]);
+    let grids = FrameGrids::load(&CacheFile::new(&f128), &s128.volume.grids, &s128.volume.roles()).unwrap();
+    let points = subsample(grids.density().unwrap());
+    let ref128 = reference_fluence("res128_f16_dense_every27.f32", || {
+        let ms = s128.volume.medium();
+        let medium = Medium::new(grids.density(), ms);
+        let model = EmissionModel::new(&s128.volume.emission, &grids, ms.sigma_a_per_density());
+        let lights = emissive_lights(&model);
+        let twin = ExactShadowedTwin::new(&lights, &medium, model.voxel_size().unwrap());
+        let t = grids.density().unwrap().transform();
+        points.par_iter().map(|&p| LightSource::Reference(&twin).fluence_moments(t.voxel_centre(p)).0).collect()
+    });
+    let ref64 = render_frame(&scene(&f64_, [160, 90], 1, &["render.method=reference"]), &Silent).unwrap().image;
+
+    let mut r = String::from("# illumination benchmark (2 threads)\n\n");
+    for (name, cache) in [("res-128 frame 16", &f128), ("res-256 frame 16", &f256)] {
+        let floor = run_process(&dir, cache, &["lighting.scattering=false"]);
+        r += &format!(
+            "## {name}, dense look, 320×240, 16 spp\n\nEmission-only frame: {:.2} s (render {:.2} s), peak {:.0} MiB.\n\n",
+            floor.total,
+            stage(&floor, "render"),
+            floor.peak_mib
+        );
+        let with_error = name.starts_with("res-128");
+        r += "| lever | shadows s | illumination s | render s | total s | × emission-only | peak MiB |";
+        r += if with_error { " lum. rel. RMSE, res-128 voxels | lum. rel. RMSE, res-64 image |\n|---|---|---|---|---|---|---|---|---|\n" } else { "\n|---|---|---|---|---|---|---|\n" };
+        // `LEVERS=a,b` runs only the levers whose names contain a or b; `FRAMES=128` only res-128.
+        let only = std::env::var("LEVERS").ok();
+        if std::env::var("FRAMES").is_ok_and(|f| !name.contains(&f)) {
+            continue;
+        }
+        for (lever, overrides) in LEVERS {
+            if only.as_ref().is_some_and(|o| !o.split(',').any(|w| lever.contains(w))) {
+                continue;
+            }
+            let run = run_process(&dir, cache, overrides);
+            r += &format!(
+                "| {lever} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+                stage(&run, "shadows") + stage(&run, "filtered_density"),
+                stage(&run, "illumination"),
+                stage(&run, "render"),
+                run.total,
+                run.total / floor.total,
+                run.peak_mib
+            );
+            if with_error {
+                let e128 = lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &f128, &points), &ref128);
+                let img = render_frame(&scene(&f64_, [160, 90], 1, overrides), &Silent).unwrap().image;
+                let e64 = ImageMetrics::of(&img, &ref64).rel_rmse_lum;
+                r += &format!(" {:.2}% | {:.2}% |", 100.0 * e128, 100.0 * e64);
+            }
+            r += "\n";
+            eprintln!("{name}: {lever} done");
+        }
+        r += "\n";
+    }
+    r += &format!("Voxel subsample: {} voxels of res-128 frame 16.\n", points.len());
+    support::write_report("illumination", &r);
+}

@@ -1,0 +1,114 @@
+//! [`LatticePlan`]: where the illumination cache evaluates each hierarchy level. A level-ℓ
+//! contribution is band-limited at h_ℓ (its lights are spaced h_ℓ and used only beyond r_ℓ/2,
+//! its shadows start in density filtered at h_ℓ), so it is evaluated on a lattice of spacing
+//! `fraction`·h_ℓ of the density grid's voxels and interpolated trilinearly to the voxels; the
+//! fine levels, whose spacing rounds to one voxel, are evaluated at every voxel. Owns only this
+//! choice; the evaluation is `IlluminationCache`'s.
+
+use std::ops::RangeInclusive;
+
+/// Levels evaluated on one lattice.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LatticeGroup {
+    /// Lattice spacing in voxels of the density grid (a power of two, ≥ 1).
+    pub spacing: i32,
+    pub levels: RangeInclusive<usize>,
+}
+
+/// The groups of a hierarchy, finest first; together they cover every level once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatticePlan {
+    pub groups: Vec<LatticeGroup>,
+    /// σt per unit density when the coarse lattices leave the receiver's last stretch of
+    /// each shadow to the voxels (`lighting.near_shadow`); `None` interpolates whole shadows.
+    pub near_shadow: Option<f32>,
+}
+
+/// Coarsest lattice spacing, in voxels: beyond it the lattice saves nothing measurable.
+pub const MAX_LATTICE_SPACING: i32 = 64;
+
+/// Lattice spacing in voxels for a level of spacing `h_level` on a grid of voxel size
+/// `h_voxel`: the largest power of two ≤ `fraction`·h_level/h_voxel, at least 1 (at most
+/// [`MAX_LATTICE_SPACING`]). `fraction` 0 evaluates every level at every voxel.
+pub fn lattice_spacing(h_level: f32, h_voxel: f32, fraction: f32) -> i32 {
+    let s = fraction * h_level / h_voxel;
+    if !(s >= 2.0) {
+        return 1;
+    }
+    let p = s.log2().floor().min(MAX_LATTICE_SPACING.ilog2() as f32) as u32;
+    // Guard the rounding of log2 at exact powers of two.
+    let mut v = 1i32 << p;
+    if ((v * 2) as f32) <= s && v < MAX_LATTICE_SPACING {
+        v *= 2;
+    }
+    v
+}
+
+impl LatticePlan {
+    /// Every level at every voxel (the reference, or `fraction` 0).
+    pub fn per_voxel(levels: RangeInclusive<usize>) -> Self {
+        LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None }
+    }
+
+    /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing.
+    pub fn new(
+        levels: RangeInclusive<usize>,
+        h0: f32,
+        h_voxel: f32,
+        fraction: f32,
+        near_shadow: Option<f32>,
+    ) -> Self {
+        let mut groups: Vec<LatticeGroup> = Vec::new();
+        let first = *levels.start();
+        for level in levels {
+            // The first level reaches down to distance 0 (the ball rule near its lights): it
+            // varies at the voxels, so it is always evaluated there.
+            let spacing =
+                if level == first { 1 } else { lattice_spacing(h0 * (1u64 << level) as f32, h_voxel, fraction) };
+            match groups.last_mut() {
+                Some(g) if g.spacing == spacing => g.levels = *g.levels.start()..=level,
+                _ => groups.push(LatticeGroup { spacing, levels: level..=level }),
+            }
+        }
+        LatticePlan { groups, near_shadow }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spacing_is_the_power_of_two_below_the_fraction_of_the_level() {
+        let h = 0.03125;
+        assert_eq!(lattice_spacing(h, h, 0.5), 1);
+        assert_eq!(lattice_spacing(2.0 * h, h, 0.5), 1);
+        assert_eq!(lattice_spacing(4.0 * h, h, 0.5), 2);
+        assert_eq!(lattice_spacing(8.0 * h, h, 0.5), 4);
+        assert_eq!(lattice_spacing(8.0 * h, h, 1.0), 8);
+        assert_eq!(lattice_spacing(12.0 * h, h, 1.0), 8);
+        assert_eq!(lattice_spacing(1e6 * h, h, 1.0), MAX_LATTICE_SPACING);
+        assert_eq!(lattice_spacing(1e6 * h, h, 0.0), 1);
+        assert_eq!(lattice_spacing(f32::NAN, h, 1.0), 1);
+        // Emission voxels twice the density voxels: level 0 already spans two density voxels.
+        assert_eq!(lattice_spacing(2.0 * h, h, 1.0), 2);
+    }
+
+    #[test]
+    fn groups_cover_every_level_once_finest_first() {
+        let h = 0.03125;
+        let p = LatticePlan::new(0..=5, h, h, 0.5, None);
+        assert_eq!(
+            p.groups,
+            vec![
+                LatticeGroup { spacing: 1, levels: 0..=1 },
+                LatticeGroup { spacing: 2, levels: 2..=2 },
+                LatticeGroup { spacing: 4, levels: 3..=3 },
+                LatticeGroup { spacing: 8, levels: 4..=4 },
+                LatticeGroup { spacing: 16, levels: 5..=5 },
+            ]
+        );
+        assert_eq!(p.near_shadow, None);
+        assert_eq!(LatticePlan::new(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
+    }
+}

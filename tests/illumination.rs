@@ -1,0 +1,107 @@
+//! The illumination stage's levers (issue 10): each against the `reference` method on a real
+//! frame, with the error measured when the lever was chosen (headroom stated); the coarse
+//! lattices and merged dim lights bit-identical for any thread count; merged levels keep
+//! their totals.
+
+mod common;
+
+use glam::DVec3;
+use pyrolight::emission::EmissionModel;
+use pyrolight::eval::ImageMetrics;
+use pyrolight::lgh::LightHierarchy;
+use pyrolight::lights::emissive_lights;
+use pyrolight::render::{render_frame, FrameImage, Silent};
+use pyrolight::scene::SceneFile;
+use pyrolight::vdb::CacheFile;
+use pyrolight::volume::FrameGrids;
+
+fn render(scene: &SceneFile, threads: usize) -> FrameImage {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| render_frame(scene, &Silent).unwrap().image)
+}
+
+/// res-64 frame 12, dense look, 64×48: every lever's luminance relative RMSE (metrics.md)
+/// against the `reference` method with the same placement (the per-voxel cache).
+#[test]
+fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("levers_vs_reference");
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+             resolution = [64, 48]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+             [render]\nspp = 2\n",
+            data.join("mantaflow64/explosion.0012.vdb").display()
+        ),
+    )
+    .unwrap();
+    let load = |o: &[&str]| SceneFile::load(&path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+    let reference = render(&load(&["render.method=reference"]), 2);
+    // (lever, overrides, bound). Measured (luminance relative RMSE, metrics.md): every level
+    // at every voxel 1.14%, lattice 0.5 1.15%, lattice 1 1.10%, no maps 1.10%, merged dim
+    // lights (0.2) 1.09%, defaults 1.10%; bounds 1.5% (≈ 35% headroom: small changes of
+    // the method may move these by a few tenths of a point, a broken lever by far more).
+    let levers: [(&str, &[&str], f64); 6] = [
+        ("every level at every voxel", &["lighting.lattice=0", "lighting.shadows.map_from_level=3"], 0.015),
+        ("lattice 0.5", &["lighting.lattice=0.5"], 0.015),
+        ("lattice 1", &["lighting.lattice=1"], 0.015),
+        ("lattice 1 with shadow maps", &["lighting.shadows.map_from_level=3"], 0.015),
+        ("merged dim lights", &["lighting.merge_dim=0.2"], 0.015),
+        ("defaults", &[], 0.015),
+    ];
+    for (name, o, bound) in levers {
+        let m = ImageMetrics::of(&render(&load(o), 2), &reference);
+        eprintln!("{name}: luminance relative RMSE {:.4}, mean ratio {:.4}", m.rel_rmse_lum, m.mean_lum_ratio);
+        assert!(m.rel_rmse_lum < bound, "{name}: {m:?}");
+    }
+}
+
+/// Coarse lattices and merged lights change nothing in the determinism of the image.
+#[test]
+fn lattices_and_merged_lights_are_bit_identical_on_one_and_two_threads() {
+    let dir = common::scratch("lattice_determinism");
+    let path = common::small_scene(&dir, "");
+    for o in [["lighting.lattice=1", "lighting.merge_dim=0.1"], ["lighting.lattice=2", "lighting.l_min=1"]] {
+        let scene = SceneFile::load(&path, &o.map(String::from)).unwrap();
+        let (a, b) = (render(&scene, 1), render(&scene, 2));
+        let bits = |im: &FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{o:?}");
+        assert!(a.scattering.iter().any(|p| p[0] > 0.0));
+    }
+}
+
+/// lgh.md §7: merging dim lights of the fine levels keeps every level's total (to 1e-5), leaves
+/// the coarser levels as they were, and visits fewer lights.
+#[test]
+fn merging_dim_lights_keeps_every_level_total() {
+    let frame = common::bundled_frame();
+    let dir = common::scratch("merge_totals");
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, format!("[volume]\npath = \"{}\"\n", frame.display())).unwrap();
+    let plain = SceneFile::load(&path, &[]).unwrap();
+    let merging = SceneFile::load(&path, &["lighting.merge_dim=0.2".into(), "lighting.merge_levels=2".into()]).unwrap();
+    let grids = FrameGrids::load(&CacheFile::new(&frame), &plain.volume.grids, &plain.volume.roles()).unwrap();
+    let model = EmissionModel::new(&plain.volume.emission, &grids, plain.volume.medium().sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let h0 = model.voxel_size().unwrap();
+    let a = LightHierarchy::build(lights.clone(), h0, &plain.hierarchy_settings());
+    let b = LightHierarchy::build(lights, h0, &merging.hierarchy_settings());
+    assert_eq!(a.top_level(), b.top_level());
+    for (la, lb) in a.levels().iter().zip(b.levels()) {
+        let total = |l: &pyrolight::lgh::LightLevel| l.lights().iter().fold(DVec3::ZERO, |s, p| s + p.intensity.as_dvec3());
+        let (ta, tb) = (total(la), total(lb));
+        let rel = ((ta - tb).abs() / ta).max_element();
+        eprintln!("level {}: {} → {} lights, total off by {rel:.2e}", la.level(), la.lights().len(), lb.lights().len());
+        assert!(rel < 1e-5, "level {}: {ta} vs {tb}", la.level());
+        if la.level() < 2 {
+            assert!(lb.lights().len() < la.lights().len(), "level {} merged nothing", la.level());
+        } else {
+            assert_eq!(la.lights(), lb.lights(), "level {} must be untouched", la.level());
+        }
+    }
+}
