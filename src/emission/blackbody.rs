@@ -6,6 +6,8 @@ use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::cycles_blackbody::CyclesColour;
+
 /// Stefan–Boltzmann constant (W·m⁻²·K⁻⁴), as Cycles uses it.
 pub const STEFAN_BOLTZMANN: f64 = 5.670373e-8;
 /// Cycles' Principled Volume blackbody scale: σ · 1e-6 / π (radiance per K⁴ per unit length).
@@ -147,23 +149,31 @@ pub fn xyz_to_linear(xyz: [f64; 3], space: ColorSpace) -> Vec3 {
 pub enum BlackbodyMode {
     /// Physical Planck radiance (W·m⁻²·sr⁻¹, ȳ-weighted) in linear RGB.
     Planck,
-    /// Blender Cycles' Principled Volume: 5.670373e-8 · 1e-6/π · T⁴ × unit-luminance colour.
+    /// Blender Cycles' Principled Volume: 5.670373e-8 · 1e-6/π · T⁴ × Cycles' own blackbody
+    /// colour (measured from Blender 3.4; unit luminance, held constant below 800 K and above
+    /// 12 000 K, some channels slightly negative below ~1900 K as in Cycles).
     #[default]
     Cycles,
     /// Unit-luminance blackbody colour (Arnold/USD style); scale with the intensity setting.
     Normalized,
 }
 
-/// Blackbody radiance by table: unit-luminance colour and ln(luminance) every 10 K.
+/// Blackbody radiance by table: for `planck` and `normalized`, the unit-luminance Planck colour
+/// and ln(luminance) every 10 K; for `cycles`, Cycles' measured colour ([`CyclesColour`]).
 #[derive(Debug, Clone)]
 pub struct Blackbody {
     mode: BlackbodyMode,
     colour: Vec<Vec3>,
     ln_luminance: Vec<f32>,
+    cycles: Option<CyclesColour>,
 }
 
 impl Blackbody {
     pub fn new(mode: BlackbodyMode, space: ColorSpace) -> Self {
+        if mode == BlackbodyMode::Cycles {
+            let cycles = Some(CyclesColour::new(space));
+            return Blackbody { mode, colour: Vec::new(), ln_luminance: Vec::new(), cycles };
+        }
         let n = ((T_MAX_KELVIN - T_MIN_KELVIN) / TABLE_STEP) as usize + 1;
         let w = space.luminance_weights();
         let cie = cie_table();
@@ -177,15 +187,19 @@ impl Blackbody {
             })
             .collect();
         let (colour, ln_luminance) = entries.into_iter().unzip();
-        Blackbody { mode, colour, ln_luminance }
+        Blackbody { mode, colour, ln_luminance, cycles: None }
     }
 
     /// Linear RGB radiance (per unit length for the emission coefficient) at `kelvin`; zero
-    /// below [`T_MIN_KELVIN`], the colour held at 40 000 K above it.
+    /// below [`T_MIN_KELVIN`]; above it `planck` and `normalized` hold the colour of 40 000 K
+    /// and `cycles` Cycles' colour of 12 000 K.
     #[inline]
     pub fn radiance(&self, kelvin: f32) -> Vec3 {
         if !(kelvin >= T_MIN_KELVIN) {
             return Vec3::ZERO;
+        }
+        if let Some(c) = &self.cycles {
+            return c.colour(kelvin) * (CYCLES_SCALE * (kelvin as f64).powi(4)) as f32;
         }
         let u = ((kelvin.min(T_MAX_KELVIN) - T_MIN_KELVIN) / TABLE_STEP).min((self.colour.len() - 1) as f32);
         let i = (u as usize).min(self.colour.len() - 2);
@@ -193,7 +207,7 @@ impl Blackbody {
         let c = self.colour[i].lerp(self.colour[i + 1], f);
         match self.mode {
             BlackbodyMode::Normalized => c,
-            BlackbodyMode::Cycles => c * (CYCLES_SCALE * (kelvin as f64).powi(4)) as f32,
+            BlackbodyMode::Cycles => unreachable!("cycles colours come from CyclesColour"),
             BlackbodyMode::Planck => {
                 let ln_y = self.ln_luminance[i] + (self.ln_luminance[i + 1] - self.ln_luminance[i]) * f;
                 c * ln_y.exp()
@@ -250,14 +264,20 @@ mod tests {
         for mode in [BlackbodyMode::Planck, BlackbodyMode::Cycles, BlackbodyMode::Normalized] {
             for space in [ColorSpace::Rec709, ColorSpace::Acescg] {
                 let bb = Blackbody::new(mode, space);
+                let w = space.luminance_weights();
                 for t in [f32::NAN, -5.0, 0.0, 499.0, 500.0, 800.0, 1234.5, 1500.0, 3000.0, 6500.0, 39999.0, 1e6] {
                     let c = bb.radiance(t);
-                    assert!(c.is_finite() && c.min_element() >= 0.0, "{mode:?} {space:?} {t}: {c}");
+                    // Cycles' colour has slightly negative channels when cool (as Cycles does);
+                    // its luminance is never negative.
+                    let non_negative =
+                        if mode == BlackbodyMode::Cycles { w.dot(c) >= 0.0 } else { c.min_element() >= 0.0 };
+                    assert!(c.is_finite() && non_negative, "{mode:?} {space:?} {t}: {c}");
                 }
                 assert_eq!(bb.radiance(400.0), Vec3::ZERO);
                 let warm = bb.radiance(1500.0);
                 let cool = bb.radiance(12000.0);
-                assert!(warm.x / warm.z > cool.x / cool.z);
+                // Warm is redder and less blue, per unit luminance (Cycles' blue is < 0 at 1500 K).
+                assert!(warm.x / w.dot(warm) > cool.x / w.dot(cool) && warm.z / w.dot(warm) < cool.z / w.dot(cool));
             }
         }
     }

@@ -7,6 +7,7 @@ mod camera;
 mod frame_cost;
 mod frame_image;
 mod illumination_cache;
+mod image_metrics;
 mod integrator;
 mod light_source;
 mod pipeline;
@@ -19,6 +20,7 @@ pub use frame_cost::{
 };
 pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
+pub use image_metrics::{luminance_relative_rmse, mean_luminance_ratio, relative_rmse};
 pub use integrator::{Integrator, Lighting, RaySample};
 pub use light_source::LightSource;
 pub use pipeline::{render_frame, FrameRender, Observer, Progress, Silent, StageTimings};

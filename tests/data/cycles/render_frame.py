@@ -1,0 +1,113 @@
+# Renders a Blender Mantaflow cache with Blender Cycles as pyrolight's tests/cycles.rs compares
+# it: single scattering (volume bounces 0), box filter 1 px, view transform Standard, black
+# world, no denoising. Material: Principled Volume, Density 1 × the `density` grid, Color 0.5
+# grey (albedo 0.5), Absorption Color black, Blackbody Intensity 1, temperature from the
+# `flame` grid with Blender's fluid flame mapping T = 1000 K · (1.5 + 1.5 · flame) where
+# flame > 0.01, else 0. Camera at (2, −3.5, 1.5) looking along +Y (at (2, 2, 1.5)), up +Z,
+# horizontal field of view 40°. The VDB's own transform places it (the Volume object is at
+# the identity), so Blender puts voxel ijk at (ijk + ½) · voxel size.
+#
+#   blender -b --factory-startup -t 1 --python tests/data/cycles/render_frame.py -- \
+#       ../shared/data/mantaflow64/explosion.0012.vdb tests/data/cycles/mantaflow64_0012.exr 64 48 4096
+#
+# Written for Blender 3.4 (Debian's blender 3.4.1); measurement only, never run in CI.
+import math
+import os
+import sys
+
+import bpy
+
+argv = sys.argv[sys.argv.index("--") + 1:]
+vdb_path, exr_path = os.path.abspath(argv[0]), os.path.abspath(argv[1])
+width, height, samples = int(argv[2]), int(argv[3]), int(argv[4])
+step_rate = float(argv[5]) if len(argv) > 5 else 0.25
+
+scene = bpy.context.scene
+for o in list(bpy.data.objects):
+    bpy.data.objects.remove(o, do_unlink=True)
+
+volume = bpy.data.volumes.new("cache")
+volume.filepath = vdb_path
+fire = bpy.data.objects.new("fire", volume)
+scene.collection.objects.link(fire)
+
+mat = bpy.data.materials.new("fire")
+mat.use_nodes = True
+nodes, links = mat.node_tree.nodes, mat.node_tree.links
+nodes.clear()
+out = nodes.new("ShaderNodeOutputMaterial")
+vol = nodes.new("ShaderNodeVolumePrincipled")
+vol.inputs["Color"].default_value = (0.5, 0.5, 0.5, 1.0)
+vol.inputs["Density"].default_value = 1.0
+vol.inputs["Density Attribute"].default_value = "density"
+vol.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+vol.inputs["Emission Strength"].default_value = 0.0
+vol.inputs["Blackbody Intensity"].default_value = 1.0
+vol.inputs["Temperature Attribute"].default_value = ""
+flame = nodes.new("ShaderNodeAttribute")
+flame.attribute_name = "flame"
+burning = nodes.new("ShaderNodeMath")
+burning.operation = "GREATER_THAN"
+burning.inputs[1].default_value = 0.01
+kelvin = nodes.new("ShaderNodeMath")
+kelvin.operation = "MULTIPLY_ADD"  # flame · 1500 + 1500
+kelvin.inputs[1].default_value = 1500.0
+kelvin.inputs[2].default_value = 1500.0
+gated = nodes.new("ShaderNodeMath")
+gated.operation = "MULTIPLY"
+links.new(flame.outputs["Fac"], burning.inputs[0])
+links.new(flame.outputs["Fac"], kelvin.inputs[0])
+links.new(burning.outputs["Value"], gated.inputs[0])
+links.new(kelvin.outputs["Value"], gated.inputs[1])
+links.new(gated.outputs["Value"], vol.inputs["Temperature"])
+links.new(vol.outputs["Volume"], out.inputs["Volume"])
+mat.cycles.volume_interpolation = "LINEAR"
+volume.materials.append(mat)
+
+cam_data = bpy.data.cameras.new("cam")
+cam_data.sensor_fit = "HORIZONTAL"
+cam_data.angle = math.radians(40.0)
+cam = bpy.data.objects.new("cam", cam_data)
+scene.collection.objects.link(cam)
+cam.location = (2.0, -3.5, 1.5)
+cam.rotation_euler = (math.pi / 2.0, 0.0, 0.0)  # looks along +Y, up +Z
+scene.camera = cam
+
+world = bpy.data.worlds.new("black")
+world.use_nodes = True
+world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+scene.world = world
+
+scene.render.engine = "CYCLES"
+scene.cycles.device = "CPU"
+scene.cycles.samples = samples
+scene.cycles.use_adaptive_sampling = False
+scene.cycles.use_denoising = False
+scene.cycles.seed = 0
+scene.cycles.max_bounces = 1
+scene.cycles.volume_bounces = 0
+scene.cycles.diffuse_bounces = 0
+scene.cycles.glossy_bounces = 0
+scene.cycles.transmission_bounces = 0
+scene.cycles.transparent_max_bounces = 8
+scene.cycles.volume_step_rate = step_rate
+scene.cycles.volume_max_steps = 4096
+scene.cycles.sample_clamp_direct = 0.0
+scene.cycles.sample_clamp_indirect = 0.0
+scene.cycles.pixel_filter_type = "BOX"  # not `filter_type`: bpy would accept that silently
+scene.cycles.filter_width = 1.0
+scene.view_settings.view_transform = "Standard"
+scene.view_settings.look = "None"
+scene.view_settings.exposure = 0.0
+scene.view_settings.gamma = 1.0
+scene.render.film_transparent = False
+scene.render.resolution_x = width
+scene.render.resolution_y = height
+scene.render.resolution_percentage = 100
+scene.render.image_settings.file_format = "OPEN_EXR"
+scene.render.image_settings.color_mode = "RGB"
+scene.render.image_settings.color_depth = "32"
+scene.render.image_settings.exr_codec = "ZIP"
+scene.render.filepath = exr_path
+bpy.ops.render.render(write_still=True)
+print(f"render_frame: {vdb_path} -> {exr_path} ({width}x{height}, {samples} samples, step rate {step_rate})")
