@@ -135,6 +135,13 @@ GridMeta describe(const openvdb::GridBase& grid) {
     }
     meta.world_min = to_array(wmin);
     meta.world_max = to_array(wmax);
+    for (int i = 0; i < 16; ++i) meta.world_from_index[i] = (i % 5 == 0) ? 1.0 : 0.0;
+    if (xform.isLinear()) {
+        const openvdb::math::Mat4d m = xform.baseMap()->getAffineMap()->getMat4();
+        for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) meta.world_from_index[r * 4 + c] = m(r, c);
+    }
+    for (auto it = grid.beginMeta(); it != grid.endMeta(); ++it) meta.meta_names.push_back(rust::String(it->first));
     return meta;
 }
 

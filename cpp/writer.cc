@@ -51,6 +51,11 @@ void write_float_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> spec
                                    spec.tile_origins[3 * i + 2]);
             grid->tree().addTile(level, c, spec.tile_values[i], true);
         }
+        const auto& res = spec.base_resolution;
+        if (res[0] != 0 || res[1] != 0 || res[2] != 0) {
+            grid->insertMeta("file_base_resolution", openvdb::Vec3IMetadata(openvdb::Vec3i(res[0], res[1], res[2])));
+            grid->insertMeta("file_voxel_size", openvdb::FloatMetadata(float(spec.voxel_size)));
+        }
         grids.push_back(grid);
     }
     try {

@@ -37,13 +37,14 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> R
     for &f in frames {
         let s = scene.for_shot_frame(f, cache_offset)?;
         let file = s.cache_file();
-        let grids = match FrameGrids::load(&file, &s.volume.grids, &s.volume.emission.roles()) {
-            Ok(g) => g,
-            Err(_) => {
-                unreadable.push(f);
-                continue;
-            }
-        };
+        let grids =
+            match FrameGrids::load_placed(&file, &s.volume.grids, &s.volume.emission.roles(), &s.volume.placement()) {
+                Ok(g) => g,
+                Err(_) => {
+                    unreadable.push(f);
+                    continue;
+                }
+            };
         let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
         let h0 = model.voxel_size().unwrap_or(1.0);
         top = top.max(LightHierarchy::natural_top_level(&emissive_lights(&model), h0));

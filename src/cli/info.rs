@@ -1,6 +1,7 @@
 //! `pyrolight info FILE.vdb… [--json]`: one row per grid with its type, active voxels, voxel
 //! size, world bounds and, for float grids, min / max / mean over the finite active voxels and
-//! the count of NaN / infinite ones. A file without grids says so.
+//! the count of NaN / infinite ones. A file without grids says so. World bounds follow the
+//! voxel placement (`--voxel-centers`, default `auto`: Blender Mantaflow caches are `cell`).
 
 use std::path::PathBuf;
 
@@ -9,6 +10,7 @@ use serde::Serialize;
 
 use crate::error::Error;
 use crate::vdb::{self, CacheFile};
+use crate::volume::{GridPlacement, VolumeTransform, VoxelCenters};
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
@@ -18,6 +20,10 @@ pub struct InfoArgs {
     /// Print JSON (one array of grid rows for all files) instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Where voxel values sit, for the world bounds: auto (cell for Blender Mantaflow caches,
+    /// else index), index or cell.
+    #[arg(long, value_parser = ["auto", "index", "cell"], default_value = "auto")]
+    pub voxel_centers: String,
 }
 
 #[derive(Serialize, Debug)]
@@ -33,6 +39,9 @@ pub struct GridRow {
     pub index_max: [i32; 3],
     pub world_min: [f64; 3],
     pub world_max: [f64; 3],
+    /// `index` or `cell` (the placement the world bounds use) and why.
+    pub voxel_centers: &'static str,
+    pub voxel_centers_reason: &'static str,
     pub saved_as_half: bool,
     pub min: Option<f32>,
     pub max: Option<f32>,
@@ -42,9 +51,11 @@ pub struct GridRow {
     pub non_finite: Option<u64>,
 }
 
-/// Describes the grids of one file: metadata for every grid, plus statistics for float grids.
-pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
+/// Describes the grids of one file: metadata for every grid, plus statistics for float grids;
+/// world bounds with voxels placed by `centers`.
+pub fn describe(file: &CacheFile, centers: VoxelCenters) -> Result<Vec<GridRow>, Error> {
     let metas = vdb::list_grids(file)?;
+    let (placement, reason) = GridPlacement::new(centers, &VolumeTransform::default()).resolve(&metas);
     let float_names: Vec<String> =
         metas.iter().filter(|m| m.value_type == "float" && m.is_linear).map(|m| m.name.clone()).collect();
     let stats = vdb::read_float_grids(file, &float_names)?;
@@ -52,6 +63,12 @@ pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
         .into_iter()
         .map(|m| {
             let s = stats.iter().find(|s| s.name == m.name);
+            // A non-linear grid keeps the shim's bounds (its identity matrix says nothing).
+            let (world_min, world_max) = if m.is_linear {
+                placement.world_bounds(&m).unwrap_or(([0.0; 3], [0.0; 3]))
+            } else {
+                (m.world_min, m.world_max)
+            };
             // Statistics only over finite voxels: none when there are none.
             let finite = s.filter(|s| s.active_voxel_count > s.non_finite_count);
             GridRow {
@@ -68,8 +85,10 @@ pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
                 voxel_size: m.voxel_size,
                 index_min: m.index_min,
                 index_max: m.index_max,
-                world_min: m.world_min,
-                world_max: m.world_max,
+                world_min,
+                world_max,
+                voxel_centers: placement.voxel_centers.as_str(),
+                voxel_centers_reason: reason,
                 saved_as_half: m.saved_as_half,
             }
         })
@@ -77,10 +96,12 @@ pub fn describe(file: &CacheFile) -> Result<Vec<GridRow>, Error> {
 }
 
 pub fn run(args: &InfoArgs) -> Result<(), Error> {
+    let centers: VoxelCenters = serde_json::from_value(serde_json::Value::String(args.voxel_centers.clone()))
+        .map_err(|e| Error::Internal(e.to_string()))?;
     let mut files = Vec::new();
     for path in &args.files {
         let file = CacheFile::new(path);
-        let rows = describe(&file)?;
+        let rows = describe(&file, centers)?;
         files.push((file, rows));
     }
     if args.json {
@@ -95,6 +116,7 @@ pub fn run(args: &InfoArgs) -> Result<(), Error> {
             continue;
         }
         println!("{}{frame}", file.path.display());
+        println!("  voxel centres: {} ({})", rows[0].voxel_centers, rows[0].voxel_centers_reason);
         println!(
             "  {:<14} {:<7} {:>11} {:>9}  {:<44} {:>11} {:>11} {:>11}",
             "grid", "type", "active", "voxel", "world bounds", "min", "max", "mean"

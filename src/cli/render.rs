@@ -276,7 +276,7 @@ fn complete_outputs(scene: &SceneFile) -> Option<String> {
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
     let file = scene.cache_file();
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
+    let grids = FrameGrids::load_placed(&file, &scene.volume.grids, &scene.volume.roles(), &scene.volume.placement())?;
     let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
     let n = emissive_lights(&model).len();
     let cost = estimate_reference_cost(scene, &grids, n);

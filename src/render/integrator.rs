@@ -8,6 +8,7 @@ use glam::Vec3;
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
 use crate::emission::EmissionModel;
+use crate::grid::{GridTransform, IndexPoint};
 use crate::medium::Medium;
 
 /// Where in-scattered light comes from during the march.
@@ -38,6 +39,10 @@ pub struct Integrator<'a> {
     /// March step (world units).
     pub step: f32,
     pub background: Vec3,
+    /// The index space rays are clipped in (the density grid's, else the emission grid's) and
+    /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
+    /// fall along a ray does not depend on how the cache is placed in the world.
+    frame: Option<GridTransform>,
     bounds: (Vec3, Vec3),
 }
 
@@ -54,21 +59,34 @@ impl<'a> Integrator<'a> {
     ) -> Self {
         let mut lo = Vec3::INFINITY;
         let mut hi = Vec3::NEG_INFINITY;
-        for g in [medium.density(), emission.source()].into_iter().flatten() {
-            if let Some((a, b)) = g.world_bounds() {
-                lo = lo.min(a);
-                hi = hi.max(b);
+        let grids: Vec<_> = [medium.density(), emission.source()].into_iter().flatten().collect();
+        let frame = grids.first().map(|g| *g.transform());
+        for (g, f) in grids.iter().zip(std::iter::repeat(frame.as_ref()).flatten()) {
+            let Some((a, b)) = g.voxel_bounds() else { continue };
+            let (a, b) = (a.as_vec3() - 0.5, b.as_vec3() + 0.5);
+            for c in 0..8 {
+                let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b, a);
+                let p = if g.transform() == f {
+                    corner
+                } else {
+                    f.index_from_world(g.transform().world_from_index(IndexPoint(corner))).0
+                };
+                lo = lo.min(p);
+                hi = hi.max(p);
             }
         }
-        Integrator { medium, emission, lighting, step, background, bounds: (lo, hi) }
+        Integrator { medium, emission, lighting, step, background, frame, bounds: (lo, hi) }
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.
     fn clip(&self, o: Vec3, d: Vec3) -> Option<(f32, f32)> {
         let (lo, hi) = self.bounds;
+        let frame = self.frame.as_ref()?;
         if lo.x > hi.x {
             return None;
         }
+        // The ray in the frame's index space has the same parameter t (the map is affine).
+        let (o, d) = (frame.index_from_world(o).0, frame.index_direction(d));
         let inv = d.recip();
         let a = (lo - o) * inv;
         let b = (hi - o) * inv;

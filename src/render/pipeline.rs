@@ -171,7 +171,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let mut timings = StageTimings::default();
     let file = scene.cache_file();
     let t = Instant::now();
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
+    let grids = FrameGrids::load_placed(&file, &scene.volume.grids, &scene.volume.roles(), &scene.volume.placement())?;
     timings.load = t.elapsed().as_secs_f64();
 
     warn_missing_grids(scene, &grids, progress)?;
@@ -205,6 +205,9 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let hs = HierarchySettings {
         top_level: scene.lighting.top_level,
         luminance: scene.volume.emission.color_space.luminance_weights(),
+        // The level lattices are attached to the emitting grid (at its voxel 0), so that moving
+        // the cache (volume.transform, voxel_centers) moves them with it.
+        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(glam::IVec3::ZERO)),
         ..Default::default()
     };
     let lgh_needed = scattering && scene.render.method == Method::Lgh;

@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
-use crate::volume::{GridBinding, GridRole};
+use crate::volume::{GridBinding, GridPlacement, GridRole, VolumeTransform, VoxelCenters};
 
 /// `[camera]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -68,6 +68,11 @@ pub struct VolumeSettings {
     pub path: String,
     /// Which grid plays which role (`[volume.grids]`: density, temperature, flame).
     pub grids: GridBinding,
+    /// Where a voxel's value sits: `auto` (default: `cell` for Blender Mantaflow caches, else
+    /// `index`), `index` (OpenVDB, Houdini) or `cell` (index + ½, Blender).
+    pub voxel_centers: VoxelCenters,
+    /// `[volume.transform]`: the cache's placement in the shot (default none).
+    pub transform: VolumeTransform,
     /// σt = density × `density_scale` (per world unit). Default 1.
     pub density_scale: f32,
     /// Single-scattering albedo per RGB channel. Default 0.5 grey.
@@ -84,6 +89,8 @@ impl Default for VolumeSettings {
         VolumeSettings {
             path: String::new(),
             grids: GridBinding::default(),
+            voxel_centers: VoxelCenters::default(),
+            transform: VolumeTransform::default(),
             density_scale: m.density_scale,
             albedo: m.albedo,
             g: m.g,
@@ -100,6 +107,11 @@ impl VolumeSettings {
         r.sort();
         r.dedup();
         r
+    }
+
+    /// Where the cache's voxels go in the world.
+    pub fn placement(&self) -> GridPlacement {
+        GridPlacement::new(self.voxel_centers, &self.transform)
     }
 
     pub fn medium(&self) -> MediumSettings {

@@ -72,6 +72,7 @@ impl SceneFile {
         })?;
 
         let v = &self.volume;
+        v.transform.validate().map_err(|(key, why)| invalid(&format!("volume.transform.{key}"), why))?;
         check(v.density_scale >= 0.0 && v.density_scale.is_finite(), "volume.density_scale", || {
             format!("{} must be ≥ 0", v.density_scale)
         })?;
@@ -193,6 +194,10 @@ mod tests {
         assert_eq!(bad_key(|s| s.volume.emission.kelvin = linear), "volume.emission.kelvin.scale");
         assert_eq!(bad_key(|s| s.lighting.shadows.step_factor = f32::NAN), "lighting.shadows.step_factor");
         assert_eq!(bad_key(|s| s.lighting.shadows.depth_samples = 1), "lighting.shadows.depth_samples");
+        assert_eq!(
+            bad_key(|s| s.volume.transform.scale = crate::volume::Scale::Uniform(0.0)),
+            "volume.transform.scale"
+        );
     }
 
     #[test]

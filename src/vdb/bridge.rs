@@ -21,6 +21,11 @@ pub(crate) mod ffi {
         world_max: [f64; 3],
         is_linear: bool,
         saved_as_half: bool,
+        /// Row-vector OpenVDB matrix of the grid's linear map flattened row-major (= column-major
+        /// of the column-vector index → world matrix); the identity for a non-linear transform.
+        world_from_index: [f64; 16],
+        /// Names of the grid's metadata entries (`class`, `file_voxel_count`, …), in file order.
+        meta_names: Vec<String>,
     }
 
     /// A float grid copied out of OpenVDB: 8^3 leaf blocks plus active tiles.
@@ -63,6 +68,9 @@ pub(crate) mod ffi {
         tile_origins: Vec<i32>,
         tile_values: Vec<f32>,
         tile_size: i32,
+        /// If not all zero: also write the metadata Blender's Mantaflow writer adds to every
+        /// grid, `file_base_resolution` (this, vec3i) and `file_voxel_size` (float).
+        base_resolution: [i32; 3],
     }
 
     unsafe extern "C++" {

@@ -221,6 +221,9 @@ pub struct FixtureGrid {
     /// Active tiles (origin a multiple of `tile_size`), all of edge `tile_size` (8, 128 or 4096).
     pub tiles: Vec<([i32; 3], f32)>,
     pub tile_size: i32,
+    /// Non-zero: write Blender Mantaflow's per-grid metadata (`file_base_resolution` = this,
+    /// `file_voxel_size`), so the file looks like a Mantaflow cache.
+    pub base_resolution: [i32; 3],
 }
 
 /// Writes float grids to a VDB file (used by tests to make their own fixtures).
@@ -238,6 +241,7 @@ pub fn write_fixture(file: &CacheFile, grids: &[FixtureGrid]) -> Result<(), VdbE
             tile_origins: g.tiles.iter().flat_map(|(c, _)| *c).collect(),
             tile_values: g.tiles.iter().map(|(_, v)| *v).collect(),
             tile_size: if g.tile_size == 0 { 8 } else { g.tile_size },
+            base_resolution: g.base_resolution,
         })
         .collect();
     ffi::write_float_grids(path, &specs).map_err(|e| VdbError::from_shim(file, None, e))

@@ -107,19 +107,7 @@ mod tests {
     use super::*;
 
     fn meta(name: &str, ty: &str) -> GridMeta {
-        GridMeta {
-            name: name.into(),
-            value_type: ty.into(),
-            grid_class: "fog volume".into(),
-            file_voxel_count: 0,
-            voxel_size: [1.0; 3],
-            index_min: [0; 3],
-            index_max: [0; 3],
-            world_min: [0.0; 3],
-            world_max: [0.0; 3],
-            is_linear: true,
-            saved_as_half: false,
-        }
+        crate::volume::voxel_centers::tests::meta(name, ty, "fog volume", &[])
     }
 
     #[test]

@@ -34,6 +34,12 @@ pub fn scratch(name: &str) -> PathBuf {
 /// Writes a small synthetic explosion (a density ball of radius 10 voxels with a flame core,
 /// voxel 0.05) to `path`: cheap enough for full renders in tests.
 pub fn write_small_explosion(path: &Path) {
+    write_small_explosion_as(path, [0; 3]);
+}
+
+/// [`write_small_explosion`], with Blender Mantaflow's grid metadata when `base_resolution` is
+/// not all zero (so `auto` voxel centres place it as `cell`).
+pub fn write_small_explosion_as(path: &Path, base_resolution: [i32; 3]) {
     use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
     let mut density = Vec::new();
     let mut flame = Vec::new();
@@ -53,8 +59,14 @@ pub fn write_small_explosion(path: &Path) {
         }
     }
     let grids = [
-        FixtureGrid { name: "density".into(), voxel_size: 0.05, voxels: density, ..Default::default() },
-        FixtureGrid { name: "flame".into(), voxel_size: 0.05, voxels: flame, ..Default::default() },
+        FixtureGrid {
+            name: "density".into(),
+            voxel_size: 0.05,
+            voxels: density,
+            base_resolution,
+            ..Default::default()
+        },
+        FixtureGrid { name: "flame".into(), voxel_size: 0.05, voxels: flame, base_resolution, ..Default::default() },
     ];
     write_fixture(&CacheFile::new(path), &grids).unwrap();
 }
