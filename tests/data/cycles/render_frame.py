@@ -8,7 +8,9 @@
 # the identity), so Blender puts voxel ijk at (ijk + ½) · voxel size.
 #
 #   blender -b --factory-startup -t 1 --python tests/data/cycles/render_frame.py -- \
-#       ../shared/data/mantaflow64/explosion.0012.vdb tests/data/cycles/mantaflow64_0012.exr 64 48 4096
+#       ../shared/data/mantaflow64/explosion.0012.vdb tests/data/cycles/mantaflow64_0012.exr 64 48 16384
+#   (arguments: cache, output, width, height, samples, [volume step rate 0.25], [seed 0]; the
+#   committed image took 3.5 minutes on one core)
 #
 # Written for Blender 3.4 (Debian's blender 3.4.1); measurement only, never run in CI.
 import math
@@ -21,6 +23,7 @@ argv = sys.argv[sys.argv.index("--") + 1:]
 vdb_path, exr_path = os.path.abspath(argv[0]), os.path.abspath(argv[1])
 width, height, samples = int(argv[2]), int(argv[3]), int(argv[4])
 step_rate = float(argv[5]) if len(argv) > 5 else 0.25
+seed = int(argv[6]) if len(argv) > 6 else 0
 
 scene = bpy.context.scene
 for o in list(bpy.data.objects):
@@ -83,7 +86,7 @@ scene.cycles.device = "CPU"
 scene.cycles.samples = samples
 scene.cycles.use_adaptive_sampling = False
 scene.cycles.use_denoising = False
-scene.cycles.seed = 0
+scene.cycles.seed = seed
 scene.cycles.max_bounces = 1
 scene.cycles.volume_bounces = 0
 scene.cycles.diffuse_bounces = 0
@@ -110,4 +113,4 @@ scene.render.image_settings.color_depth = "32"
 scene.render.image_settings.exr_codec = "ZIP"
 scene.render.filepath = exr_path
 bpy.ops.render.render(write_still=True)
-print(f"render_frame: {vdb_path} -> {exr_path} ({width}x{height}, {samples} samples, step rate {step_rate})")
+print(f"render_frame: {vdb_path} -> {exr_path} ({width}x{height}, {samples} samples, step rate {step_rate}, seed {seed})")
