@@ -148,7 +148,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                 base.volume.path
             )));
         }
-        None => vec![base],
+        None => vec![base.for_single_frame()?],
         Some(spec) => {
             let frames = FrameSpec::parse("--frames", spec).map_err(Error::Usage)?;
             let shot = match &args.shot_frames {

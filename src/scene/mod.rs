@@ -1,13 +1,16 @@
 //! The editable scene: the TOML scene file ([`SceneFile`]) with its defaults, validation (range
 //! errors located at their key's line, [`KeyOrigin`]) and `--set key=value` overrides, paths
-//! resolved against the scene file. Parsing only: loading caches and building render data
+//! resolved against the scene file, and per-frame cameras from a camera file ([`CameraTrack`]).
+//! Parsing only: loading caches and building render data
 //! belong to `render`.
 
+mod camera_track;
 mod frame_pattern;
 mod key_origin;
 mod scene_file;
 mod validation;
 
+pub use camera_track::{CameraKey, CameraTrack};
 pub use frame_pattern::expand_frame_pattern;
 pub use key_origin::KeyOrigin;
 pub use validation::Invalid;

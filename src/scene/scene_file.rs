@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::KeyOrigin;
+use super::{CameraTrack, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
@@ -32,6 +32,9 @@ pub struct CameraSettings {
     pub resolution: [u32; 2],
     /// Pixel width / pixel height. Default 1.
     pub pixel_aspect: f32,
+    /// A per-frame camera file (JSON, relative to the scene file; see [`CameraTrack`]): its
+    /// values for the frame rendered replace these. Default none.
+    pub file: Option<String>,
 }
 
 impl Default for CameraSettings {
@@ -45,6 +48,7 @@ impl Default for CameraSettings {
             aperture: 36.0,
             resolution: [960, 540],
             pixel_aspect: 1.0,
+            file: None,
         }
     }
 }
@@ -278,6 +282,9 @@ pub struct SceneFile {
     /// path and the messages about the cache use it; the output and metadata use `frame`.
     #[serde(skip)]
     pub cache_frame: Option<i64>,
+    /// The camera file's frames (`camera.file`), read and checked with the scene.
+    #[serde(skip)]
+    pub camera_track: Option<std::sync::Arc<CameraTrack>>,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -306,7 +313,52 @@ impl SceneFile {
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
         scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;
+        if let Some(file) = scene.camera.file.clone() {
+            let at = |detail: String| {
+                scene_error(
+                    path,
+                    KeyOrigin::find(text, overrides, "camera.file").locate(format!("camera.file {file}: {detail}")),
+                )
+            };
+            let track = CameraTrack::load(&scene.resolve(&file)).map_err(at)?;
+            for f in track.frames() {
+                let camera = track.camera(f, &scene.camera).map_err(at)?;
+                super::validation::validate_camera(&camera).map_err(|e| at(format!("frame {f}: {e}")))?;
+            }
+            scene.camera_track = Some(std::sync::Arc::new(track));
+        }
         Ok(scene)
+    }
+
+    /// This scene with the camera file's camera for `frame` (unchanged without a camera file).
+    fn with_camera_of(mut self, frame: i64) -> Result<SceneFile, Error> {
+        if let Some(track) = &self.camera_track {
+            self.camera = track.camera(frame, &self.camera).map_err(|e| {
+                scene_error(
+                    &self.source,
+                    format!("camera.file {}: {e}", self.camera.file.as_deref().unwrap_or_default()),
+                )
+            })?;
+        }
+        Ok(self)
+    }
+
+    /// The scene of a single render (no frame range): with a camera file, its camera for the
+    /// frame the cache's name carries.
+    pub fn for_single_frame(&self) -> Result<SceneFile, Error> {
+        if self.camera_track.is_none() {
+            return Ok(self.clone());
+        }
+        let Some(frame) = self.cache_file().frame else {
+            return Err(scene_error(
+                &self.source,
+                format!(
+                    "camera.file: the cache name '{}' carries no frame number to pick the camera with: render with --frames",
+                    self.volume.path
+                ),
+            ));
+        };
+        self.clone().with_camera_of(frame)
     }
 
     /// The scene of one frame of a sequence: frame patterns (`{frame:04}`, `####`) in the cache,
@@ -336,7 +388,7 @@ impl SceneFile {
         if let Some(png) = self.output.png.as_deref().filter(|p| !p.is_empty()) {
             s.output.png = Some(super::expand_frame_pattern(png, frame).ok_or_else(|| fail("output.png"))?);
         }
-        Ok(s)
+        s.with_camera_of(frame)
     }
 
     /// Resolves a path of the scene file against its directory.

@@ -41,36 +41,41 @@ fn finite3(v: [f32; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// The `[camera]` checks (also run on every frame of a camera file).
+pub(super) fn validate_camera(c: &super::CameraSettings) -> Result<(), Invalid> {
+    check(c.resolution.iter().all(|&r| (1..=16384).contains(&r)), "camera.resolution", || {
+        format!("{:?} must be 1…16384 on each axis", c.resolution)
+    })?;
+    check(c.aperture.is_finite() && c.aperture > 0.0, "camera.aperture", || {
+        format!("{} must be > 0 (mm)", c.aperture)
+    })?;
+    if let Some(fl) = c.focal_length {
+        check(fl.is_finite() && fl > 0.0, "camera.focal_length", || format!("{fl} must be > 0 (mm)"))?;
+    }
+    let fov = c.horizontal_fov();
+    let fov_key = if c.fov.is_none() && c.focal_length.is_some() { "camera.focal_length" } else { "camera.fov" };
+    check(fov > 0.0 && fov < 179.0, fov_key, || format!("a field of view of {fov}° must be in (0, 179)"))?;
+    check(c.pixel_aspect.is_finite() && c.pixel_aspect > 0.0, "camera.pixel_aspect", || {
+        format!("{} must be > 0", c.pixel_aspect)
+    })?;
+    for (key, v) in [("camera.position", c.position), ("camera.look_at", c.look_at), ("camera.up", c.up)] {
+        check(finite3(v), key, || format!("{v:?} must be finite"))?;
+    }
+    let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
+    check(fwd.length() > 0.0, "camera.look_at", || "must differ from camera.position".into())?;
+    check(fwd.cross(glam::Vec3::from(c.up)).length() >= 1e-6 * fwd.length(), "camera.up", || {
+        "must not lie along the view direction (look_at − position)".into()
+    })?;
+
+    Ok(())
+}
+
 impl SceneFile {
     /// Checks values serde cannot: ranges, required keys and combinations. The error names the
     /// key (the first bad one, in the order of the README's table).
     pub fn validate(&self) -> Result<(), Invalid> {
-        let c = &self.camera;
         check(!self.volume.path.is_empty(), "volume.path", || "required (the VDB cache to render)".into())?;
-        check(c.resolution.iter().all(|&r| (1..=16384).contains(&r)), "camera.resolution", || {
-            format!("{:?} must be 1…16384 on each axis", c.resolution)
-        })?;
-        check(c.aperture.is_finite() && c.aperture > 0.0, "camera.aperture", || {
-            format!("{} must be > 0 (mm)", c.aperture)
-        })?;
-        if let Some(fl) = c.focal_length {
-            check(fl.is_finite() && fl > 0.0, "camera.focal_length", || format!("{fl} must be > 0 (mm)"))?;
-        }
-        let fov = c.horizontal_fov();
-        let fov_key = if c.fov.is_none() && c.focal_length.is_some() { "camera.focal_length" } else { "camera.fov" };
-        check(fov > 0.0 && fov < 179.0, fov_key, || format!("a field of view of {fov}° must be in (0, 179)"))?;
-        check(c.pixel_aspect.is_finite() && c.pixel_aspect > 0.0, "camera.pixel_aspect", || {
-            format!("{} must be > 0", c.pixel_aspect)
-        })?;
-        for (key, v) in [("camera.position", c.position), ("camera.look_at", c.look_at), ("camera.up", c.up)] {
-            check(finite3(v), key, || format!("{v:?} must be finite"))?;
-        }
-        let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
-        check(fwd.length() > 0.0, "camera.look_at", || "must differ from camera.position".into())?;
-        check(fwd.cross(glam::Vec3::from(c.up)).length() >= 1e-6 * fwd.length(), "camera.up", || {
-            "must not lie along the view direction (look_at − position)".into()
-        })?;
-
+        validate_camera(&self.camera)?;
         let v = &self.volume;
         v.transform.validate().map_err(|(key, why)| invalid(&format!("volume.transform.{key}"), why))?;
         check(v.density_scale >= 0.0 && v.density_scale.is_finite(), "volume.density_scale", || {
