@@ -15,4 +15,4 @@ pub use blackbody::{
 };
 pub use cycles_blackbody::CyclesColour;
 pub use emission_model::{EmissionModel, EmissionSettings, MAX_INTENSITY};
-pub use kelvin_mapping::KelvinMapping;
+pub use kelvin_mapping::{GridRoleName, KelvinMapping};

@@ -143,7 +143,7 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
     let nothing_emits = emission_roles.iter().all(|r| missing.contains(r));
     let looked_for = |r: GridRole| match scene.volume.grids.name_of(r) {
         Some(name) => format!("'{name}'"),
-        None => r.aliases().join(", "),
+        None => scene.volume.grids.aliases_of(r).join(", "),
     };
     if nothing_emits && missing.contains(&GridRole::Density) {
         return Err(Error::Vdb(VdbError::NothingToRender {

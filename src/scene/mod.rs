@@ -6,12 +6,14 @@
 
 mod camera_track;
 mod frame_pattern;
+mod host_preset;
 mod key_origin;
 mod scene_file;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
 pub use frame_pattern::expand_frame_pattern;
+pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
 pub use validation::Invalid;
 

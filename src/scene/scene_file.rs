@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{CameraTrack, KeyOrigin};
+use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
@@ -70,6 +70,9 @@ impl CameraSettings {
 pub struct VolumeSettings {
     /// The VDB cache (relative to the scene file). Required.
     pub path: String,
+    /// The simulation tool's conventions (grid names, Kelvin mapping): `blender_mantaflow`
+    /// (default) or `houdini_pyro`.
+    pub preset: HostPreset,
     /// Which grid plays which role (`[volume.grids]`: density, temperature, flame).
     pub grids: GridBinding,
     /// Where a voxel's value sits: `auto` (default: `cell` for Blender Mantaflow caches, else
@@ -92,6 +95,7 @@ impl Default for VolumeSettings {
         let m = MediumSettings::default();
         VolumeSettings {
             path: String::new(),
+            preset: HostPreset::default(),
             grids: GridBinding::default(),
             voxel_centers: VoxelCenters::default(),
             transform: VolumeTransform::default(),
@@ -308,8 +312,15 @@ impl SceneFile {
         for o in overrides {
             apply_override(&mut table, o).map_err(|e| scene_error(path, format!("--set {o}: {e}")))?;
         }
+        let kelvin_given = table.get("volume").and_then(|v| v.get("emission")).and_then(|e| e.get("kelvin")).is_some();
         let mut scene: SceneFile =
             SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
+        // The preset's defaults, under what the scene and the overrides say.
+        let preset = scene.volume.preset;
+        scene.volume.grids.aliases = Some(preset.aliases());
+        if !kelvin_given {
+            scene.volume.emission.kelvin = preset.kelvin();
+        }
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
         scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;

@@ -37,6 +37,9 @@ impl GridRole {
     }
 }
 
+/// Grid names to look for per role (density, temperature, flame), in order of preference.
+pub type AliasTable = [&'static [&'static str]; 3];
+
 /// Which grid plays each role. `None` (the default) picks by the alias table; `Some(name)`
 /// names the grid explicitly (an error if the file lacks it); `Some("")` leaves the role unbound.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -45,9 +48,22 @@ pub struct GridBinding {
     pub density: Option<String>,
     pub temperature: Option<String>,
     pub flame: Option<String>,
+    /// The alias table used for roles without a name (a host preset's); `None`: [`GridRole::aliases`].
+    #[serde(skip)]
+    pub aliases: Option<AliasTable>,
 }
 
 impl GridBinding {
+    /// The names looked for when `role` has no explicit name.
+    pub fn aliases_of(&self, role: GridRole) -> &'static [&'static str] {
+        match (&self.aliases, role) {
+            (Some(t), GridRole::Density) => t[0],
+            (Some(t), GridRole::Temperature) => t[1],
+            (Some(t), GridRole::Flame) => t[2],
+            (None, r) => r.aliases(),
+        }
+    }
+
     /// The grid name explicitly bound to `role`, if any (`None` for the alias table or unbound).
     pub fn name_of(&self, role: GridRole) -> Option<&str> {
         self.explicit(role).filter(|n| !n.is_empty())
@@ -80,11 +96,11 @@ impl GridBinding {
                 let named = |alias: &&str, float: bool| {
                     grids.iter().find(|g| (g.value_type == "float") == float && g.name.eq_ignore_ascii_case(alias))
                 };
-                if let Some(g) = role.aliases().iter().find_map(|a| named(a, true)) {
+                if let Some(g) = self.aliases_of(role).iter().find_map(|a| named(a, true)) {
                     return Ok(Some(g.name.clone()));
                 }
                 // A grid with the role's name but another type is a mistake, not an absence.
-                match role.aliases().iter().find_map(|a| named(a, false)) {
+                match self.aliases_of(role).iter().find_map(|a| named(a, false)) {
                     Some(g) => Err(VdbError::NotFloat {
                         file: file.clone(),
                         grid: g.name.clone(),
@@ -119,8 +135,12 @@ mod tests {
         assert_eq!(auto.resolve(&f, &grids, GridRole::Temperature).unwrap().as_deref(), Some("heat"));
         // `fire` is not float, so the next alias wins.
         assert_eq!(auto.resolve(&f, &grids, GridRole::Flame).unwrap().as_deref(), Some("flames"));
-        let b =
-            GridBinding { density: Some("heat".into()), temperature: Some(String::new()), flame: Some("nope".into()) };
+        let b = GridBinding {
+            density: Some("heat".into()),
+            temperature: Some(String::new()),
+            flame: Some("nope".into()),
+            aliases: None,
+        };
         assert_eq!(b.resolve(&f, &grids, GridRole::Density).unwrap().as_deref(), Some("heat"));
         assert_eq!(b.resolve(&f, &grids, GridRole::Temperature).unwrap(), None);
         let err = b.resolve(&f, &grids, GridRole::Flame).unwrap_err().to_string();
@@ -130,5 +150,11 @@ mod tests {
         let err = auto.resolve(&f, &vec_only, GridRole::Density).unwrap_err();
         assert!(matches!(err, VdbError::NotFloat { ref grid, .. } if grid == "density"), "{err}");
         assert_eq!(auto.resolve(&f, &vec_only, GridRole::Temperature).unwrap(), None);
+        // A preset's alias table: `heat` is a flame here, not a temperature.
+        let table: AliasTable = [&["density"], &["temperature"], &["flame", "heat"]];
+        let preset = GridBinding { aliases: Some(table), ..Default::default() };
+        assert_eq!(preset.resolve(&f, &grids, GridRole::Flame).unwrap().as_deref(), Some("heat"));
+        assert_eq!(preset.resolve(&f, &grids, GridRole::Temperature).unwrap(), None);
+        assert_eq!(preset.resolve(&f, &grids, GridRole::Density).unwrap(), None);
     }
 }

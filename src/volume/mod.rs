@@ -10,7 +10,7 @@ mod volume_transform;
 pub(crate) mod voxel_centers;
 
 pub use frame_grids::FrameGrids;
-pub use grid_binding::{GridBinding, GridRole};
+pub use grid_binding::{AliasTable, GridBinding, GridRole};
 pub use grid_placement::GridPlacement;
 pub use volume_transform::{Scale, VolumeTransform};
 pub use voxel_centers::{blender_mantaflow_evidence, VoxelCenters};
