@@ -20,16 +20,7 @@ fn pyrolight(args: &[&str], scene: &Path, set: &[String]) -> Output {
 
 /// The beauty RGB of an EXR.
 fn rgb(path: &Path) -> Vec<[f32; 3]> {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .unwrap();
-    image.layer_data.channel_data.pixels.1
+    common::read_exr_rgb(path).2
 }
 
 const CAMERA: &str = r#"{ "frames": [

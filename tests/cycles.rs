@@ -1,7 +1,7 @@
 //! pyrolight against Blender Cycles 3.4 (issue 13): Cycles' blackbody colour per channel on a
 //! ladder of temperatures, and a whole frame rendered by both. The Cycles images were rendered
 //! once with Debian's Blender 3.4.1 by the scripts beside them (`tests/data/cycles/`,
-//! `benches/peers/cycles_swatches.py`); Blender is never run here.
+//! `tests/data/cycles/cycles_swatches.py`); Blender is never run here.
 
 mod common;
 
@@ -13,21 +13,6 @@ use pyrolight::scene::SceneFile;
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/cycles").join(name)
-}
-
-/// The RGB pixels of an EXR (row-major, top row first) and its size.
-fn read_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .unwrap();
-    let size = image.layer_data.size;
-    (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }
 
 fn temperatures(path: &Path) -> Vec<f32> {
@@ -45,7 +30,7 @@ fn temperatures(path: &Path) -> Vec<f32> {
 #[test]
 fn cycles_blackbody_colour_matches_cycles_swatches_per_channel() {
     let temps = temperatures(&data("swatch_temps.csv"));
-    let (w, h, px) = read_rgb(&data("swatches.exr"));
+    let (w, h, px) = common::read_exr_rgb(&data("swatches.exr"));
     assert_eq!(w, temps.len());
     let bb = Blackbody::new(BlackbodyMode::Cycles, ColorSpace::Rec709);
     let (mut worst_rel, mut worst_abs, mut checked) = (0.0f64, 0.0f64, 0);
@@ -84,8 +69,8 @@ fn cycles_blackbody_colour_matches_cycles_swatches_per_channel() {
 /// blackbody colour, on the same camera and material (the data README's). Measured: RGB
 /// relative RMSE 1.9% at 1024 spp (pyrolight's own noise is 1.4% of it: two seeds differ by
 /// 2.0%; Cycles' 0.4%: its 4096-sample image differs from this one by 1.0%), mean luminance
-/// ratio 1.0034, luminance relative RMSE 1.9%, channel means R +0.2%, G +0.6%, B +2.7%; with `index` placement 80% at 64 spp
-/// (against 5.9% for `auto` at 64 spp).
+/// ratio 1.0034, luminance relative RMSE 1.9%, channel means R +0.2%, G +0.6%, B +2.7%; with
+/// `index` placement 80% at 64 spp (against 5.9% for `auto` at 64 spp).
 #[test]
 fn pyrolight_matches_cycles_on_a_real_frame() {
     let Some(shared) = common::shared_data() else { return };
@@ -101,7 +86,7 @@ fn pyrolight_matches_cycles_on_a_real_frame() {
         ),
     )
     .unwrap();
-    let (w, h, cycles) = read_rgb(&data("mantaflow64_0012.exr"));
+    let (w, h, cycles) = common::read_exr_rgb(&data("mantaflow64_0012.exr"));
     assert_eq!((w, h), (64, 48));
     let render = |o: &[&str]| {
         let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();

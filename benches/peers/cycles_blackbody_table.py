@@ -29,7 +29,7 @@ def rgb(c):
 
 
 print("//! Blender Cycles' blackbody colour as measured from Blender 3.4.1's own renders (no code of")
-print("//! Blender's): `benches/peers/cycles_swatches.py` renders one emissive Principled Volume cube")
+print("//! Blender's): `tests/data/cycles/cycles_swatches.py` renders one emissive Principled Volume cube")
 print("//! per temperature; `benches/peers/cycles_blackbody_table.py` wrote this file from the pixels")
 print("//! divided by 5.670373e-8 · 1e-6 / π · T⁴. Linear Rec.709, luminance ≈ 1. Generated: do not edit.")
 print()

@@ -1,5 +1,5 @@
 //! Blender Cycles' blackbody colour as measured from Blender 3.4.1's own renders (no code of
-//! Blender's): `benches/peers/cycles_swatches.py` renders one emissive Principled Volume cube
+//! Blender's): `tests/data/cycles/cycles_swatches.py` renders one emissive Principled Volume cube
 //! per temperature; `benches/peers/cycles_blackbody_table.py` wrote this file from the pixels
 //! divided by 5.670373e-8 · 1e-6 / π · T⁴. Linear Rec.709, luminance ≈ 1. Generated: do not edit.
 

@@ -19,15 +19,16 @@ import sys
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cycles_setup  # noqa: E402
+
 argv = sys.argv[sys.argv.index("--") + 1:]
 vdb_path, exr_path = os.path.abspath(argv[0]), os.path.abspath(argv[1])
 width, height, samples = int(argv[2]), int(argv[3]), int(argv[4])
 step_rate = float(argv[5]) if len(argv) > 5 else 0.25
 seed = int(argv[6]) if len(argv) > 6 else 0
 
-scene = bpy.context.scene
-for o in list(bpy.data.objects):
-    bpy.data.objects.remove(o, do_unlink=True)
+scene = cycles_setup.empty_scene()
 
 volume = bpy.data.volumes.new("cache")
 volume.filepath = vdb_path
@@ -76,41 +77,5 @@ cam.location = (2.0, -3.5, 1.5)
 cam.rotation_euler = (math.pi / 2.0, 0.0, 0.0)  # looks along +Y, up +Z
 scene.camera = cam
 
-world = bpy.data.worlds.new("black")
-world.use_nodes = True
-world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-scene.world = world
-
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = samples
-scene.cycles.use_adaptive_sampling = False
-scene.cycles.use_denoising = False
-scene.cycles.seed = seed
-scene.cycles.max_bounces = 1
-scene.cycles.volume_bounces = 0
-scene.cycles.diffuse_bounces = 0
-scene.cycles.glossy_bounces = 0
-scene.cycles.transmission_bounces = 0
-scene.cycles.transparent_max_bounces = 8
-scene.cycles.volume_step_rate = step_rate
-scene.cycles.volume_max_steps = 4096
-scene.cycles.sample_clamp_direct = 0.0
-scene.cycles.sample_clamp_indirect = 0.0
-scene.cycles.pixel_filter_type = "BOX"  # not `filter_type`: bpy would accept that silently
-scene.cycles.filter_width = 1.0
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.view_settings.exposure = 0.0
-scene.view_settings.gamma = 1.0
-scene.render.film_transparent = False
-scene.render.resolution_x = width
-scene.render.resolution_y = height
-scene.render.resolution_percentage = 100
-scene.render.image_settings.file_format = "OPEN_EXR"
-scene.render.image_settings.color_mode = "RGB"
-scene.render.image_settings.color_depth = "32"
-scene.render.image_settings.exr_codec = "ZIP"
-scene.render.filepath = exr_path
-bpy.ops.render.render(write_still=True)
+cycles_setup.render_exr(scene, exr_path, width, height, samples, seed=seed, step_rate=step_rate, color_mode="RGB")
 print(f"render_frame: {vdb_path} -> {exr_path} ({width}x{height}, {samples} samples, step rate {step_rate}, seed {seed})")

@@ -3,19 +3,24 @@
 # face-on by an orthographic camera, one image column per cube, and writes the pixels. Box
 # filter 1 px (`pixel_filter_type`; the default Blackman-Harris would mix neighbouring cubes).
 #
-#   blender -b --factory-startup --python benches/peers/cycles_swatches.py -- TEMPS.csv OUT.exr [OUT.csv]
+#   blender -b --factory-startup --python tests/data/cycles/cycles_swatches.py -- TEMPS.csv OUT.exr [OUT.csv]
 #
 # TEMPS.csv: one temperature in Kelvin per line (header and # lines skipped). OUT.exr: an N×4
 # float RGBA EXR (4 rows: Blender's smallest height), column i the radiance through cube i
 # (1 m of emitting volume: the emission per metre, Cycles' E = σ·1e-6/π · T⁴ · c(T)).
 # OUT.csv: T, R, G, B, the mean of each column, read back from the EXR.
 #
-# Made benches/peers/cycles_blackbody.csv (from cycles_blackbody_temps.csv; then
-# cycles_blackbody_table.py) and tests/data/cycles/swatches.exr (from swatch_temps.csv). Written for Blender 3.4 (Debian's blender 3.4.1); measurement only, never in CI.
+# Made benches/peers/cycles_blackbody.csv (from benches/peers/cycles_blackbody_temps.csv;
+# then benches/peers/cycles_blackbody_table.py) and swatches.exr beside it (from
+# swatch_temps.csv). Deterministic with the box filter (16 samples suffice). Written for
+# Blender 3.4 (Debian's blender 3.4.1); measurement only, never in CI.
 import os
 import sys
 
 import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cycles_setup  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:]
 # Absolute paths: Blender reads a relative output path against the .blend file's directory.
@@ -33,9 +38,7 @@ for line in open(temps_path):
 n = len(temps)
 DENSITY = float(os.environ.get("SWATCH_DENSITY", "0"))  # 0: emission only
 
-scene = bpy.context.scene
-for o in list(bpy.data.objects):
-    bpy.data.objects.remove(o, do_unlink=True)
+scene = cycles_setup.empty_scene()
 
 for i, t in enumerate(temps):
     bpy.ops.mesh.primitive_cube_add(size=1.0, location=(i, 0.0, 0.0))
@@ -56,7 +59,6 @@ for i, t in enumerate(temps):
     mat.node_tree.links.new(vol.outputs["Volume"], out.inputs["Volume"])
     # Constant temperature: integrate analytically (homogeneous), not by stochastic ray marching.
     mat.cycles.homogeneous_volume = True
-    mat.cycles.volume_step_rate = 0.01
     cube.data.materials.append(mat)
 
 cam_data = bpy.data.cameras.new("cam")
@@ -68,35 +70,8 @@ cam.location = ((n - 1) / 2.0, -10.0, 0.0)
 cam.rotation_euler = (1.5707963267948966, 0.0, 0.0)
 scene.camera = cam
 
-world = bpy.data.worlds.new("black")
-world.use_nodes = True
-world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-scene.world = world
-
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = int(os.environ.get("SWATCH_SAMPLES", "16"))  # deterministic with a box filter
-scene.cycles.use_denoising = False
-scene.cycles.use_adaptive_sampling = False
-scene.cycles.volume_bounces = 0
-scene.cycles.volume_step_rate = 0.01
-scene.cycles.volume_max_steps = 4096
-scene.cycles.pixel_filter_type = "BOX"
-scene.cycles.filter_width = 1.0
-scene.cycles.seed = 0
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.view_settings.exposure = 0.0
-scene.view_settings.gamma = 1.0
-scene.render.film_transparent = False
-scene.render.resolution_x = n
-scene.render.resolution_y = 4
-scene.render.resolution_percentage = 100
-scene.render.image_settings.file_format = "OPEN_EXR"
-scene.render.image_settings.color_depth = "32"
-scene.render.image_settings.exr_codec = "ZIP"
-scene.render.filepath = exr_path
-bpy.ops.render.render(write_still=True)
+# Emission only: the step rate is moot for these constant cubes.
+cycles_setup.render_exr(scene, exr_path, n, 4, int(os.environ.get("SWATCH_SAMPLES", "16")))
 
 if csv_path:
     img = bpy.data.images.load(exr_path)
