@@ -121,6 +121,12 @@ fn camera_file_errors_name_the_file_the_frame_and_the_line() {
     assert_eq!(o.status.code(), Some(4), "{}", common::stderr(&o));
     assert!(common::stderr(&o).contains("has no frame 4"), "{}", common::stderr(&o));
     assert!(common::listing(&dir.join("out")).is_empty());
+    // The shot may be longer than the frames this task renders and the camera file covers.
+    std::fs::copy(dir.join("small.0007.vdb"), dir.join("small.0003.vdb")).unwrap();
+    std::fs::copy(dir.join("small.0007.vdb"), dir.join("small.0004.vdb")).unwrap();
+    let shot = set(&["volume.path=small.####.vdb", "output.path=out/f.####.exr"]);
+    let o = pyrolight(&["--frames", "3", "--shot-frames", "3-4"], &scene, &shot);
+    assert!(o.status.success(), "{}", common::stderr(&o));
     // A misspelt key: the JSON line; a bad value: the frame and the camera key.
     std::fs::write(
         dir.join("bad.json"),

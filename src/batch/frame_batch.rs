@@ -35,7 +35,8 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> R
     let mut top = 0;
     let mut unreadable = Vec::new();
     for &f in frames {
-        let s = scene.for_shot_frame(f, cache_offset)?;
+        // The shot's caches only: a camera file need not cover frames this task does not render.
+        let s = scene.shot_frame_paths(f, cache_offset)?;
         let file = s.cache_file();
         let grids =
             match FrameGrids::load_placed(&file, &s.volume.grids, &s.volume.emission.roles(), &s.volume.placement()) {

@@ -383,6 +383,12 @@ impl SceneFile {
     /// simulation (a simulation started before or after the shot): outputs are named after the
     /// shot frame, the cache after its own.
     pub fn for_shot_frame(&self, frame: i64, cache_offset: i64) -> Result<SceneFile, Error> {
+        self.shot_frame_paths(frame, cache_offset)?.with_camera_of(frame)
+    }
+
+    /// [`for_shot_frame`](Self::for_shot_frame) without the camera file's camera: the paths
+    /// of a shot frame, for work that reads its cache but renders nothing.
+    pub fn shot_frame_paths(&self, frame: i64, cache_offset: i64) -> Result<SceneFile, Error> {
         let fail = |key: &str| Error::Scene {
             path: self.source.display().to_string(),
             detail: format!("{key}: no frame pattern ({{frame:04}} or ####) to render a frame range with"),
@@ -399,7 +405,7 @@ impl SceneFile {
         if let Some(png) = self.output.png.as_deref().filter(|p| !p.is_empty()) {
             s.output.png = Some(super::expand_frame_pattern(png, frame).ok_or_else(|| fail("output.png"))?);
         }
-        s.with_camera_of(frame)
+        Ok(s)
     }
 
     /// Resolves a path of the scene file against its directory.
