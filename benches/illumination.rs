@@ -34,15 +34,13 @@ use rayon::prelude::*;
 /// The levers: a name and the scene overrides that select it.
 const LEVERS: &[(&str, &[&str])] = &[
     ("per voxel, maps ≥ 3 (before)", &["lighting.lattice=0", "lighting.shadows.map_from_level=3"]),
+    ("l_min 1, per voxel, maps ≥ 3", &["lighting.lattice=0", "lighting.l_min=1", "lighting.shadows.map_from_level=3"]),
     ("lattice 0.5, maps ≥ 3, whole shadows", &["lighting.lattice=0.5", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
     ("lattice 1, maps ≥ 3, whole shadows", &["lighting.lattice=1", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
-    ("l_min 1, per voxel, maps ≥ 3", &["lighting.lattice=0", "lighting.l_min=1", "lighting.shadows.map_from_level=3"]),
-    ("lattice 0.5, maps ≥ 3", &["lighting.lattice=0.5", "lighting.shadows.map_from_level=3"]),
     ("lattice 1, maps ≥ 3", &["lighting.lattice=1", "lighting.shadows.map_from_level=3"]),
-    ("lattice 0.5, no maps", &["lighting.lattice=0.5", "lighting.shadows.map_from_level=30"]),
-    ("lattice 1, no maps", &["lighting.lattice=1", "lighting.shadows.map_from_level=30"]),
-    ("lattice 2, no maps", &["lighting.lattice=2", "lighting.shadows.map_from_level=30"]),
-    ("defaults", &[]),
+    ("lattice 2, no maps", &["lighting.lattice=2"]),
+    ("defaults + merged dim lights 0.2", &["lighting.merge_dim=0.2"]),
+    ("defaults (lattice 1, near shadow, no maps)", &[]),
 ];
 
 fn scene_text(path: &Path, res: [u32; 2], spp: u32) -> String {

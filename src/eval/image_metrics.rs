@@ -71,6 +71,21 @@ impl ImageMetrics {
     }
 }
 
+/// Relative RMSE of RGB (metrics.md) of pixel slices.
+pub fn relative_rmse(test: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
+    ImageMetrics::of_rgb(test, reference).rel_rmse_rgb
+}
+
+/// Luminance relative RMSE (metrics.md) of pixel slices.
+pub fn luminance_relative_rmse(test: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
+    ImageMetrics::of_rgb(test, reference).rel_rmse_lum
+}
+
+/// mean(Y_T) / mean(Y_R) of pixel slices.
+pub fn mean_luminance_ratio(test: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
+    ImageMetrics::of_rgb(test, reference).mean_lum_ratio
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,4 +4,4 @@
 
 mod image_metrics;
 
-pub use image_metrics::{luminance, ImageMetrics};
+pub use image_metrics::{luminance, luminance_relative_rmse, mean_luminance_ratio, relative_rmse, ImageMetrics};

@@ -18,7 +18,7 @@ use super::light_source::LightSource;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::lgh::LightHierarchy;
+use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::emissive_lights;
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile};
@@ -144,7 +144,7 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
     let nothing_emits = emission_roles.iter().all(|r| missing.contains(r));
     let looked_for = |r: GridRole| match scene.volume.grids.name_of(r) {
         Some(name) => format!("'{name}'"),
-        None => r.aliases().join(", "),
+        None => scene.volume.grids.aliases_of(r).join(", "),
     };
     if nothing_emits && missing.contains(&GridRole::Density) {
         return Err(Error::Vdb(VdbError::NothingToRender {
@@ -172,7 +172,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let mut timings = StageTimings::default();
     let file = scene.cache_file();
     let t = Instant::now();
-    let grids = FrameGrids::load(&file, &scene.volume.grids, &scene.volume.roles())?;
+    let grids = FrameGrids::load_placed(&file, &scene.volume.grids, &scene.volume.roles(), &scene.volume.placement())?;
     timings.load = t.elapsed().as_secs_f64();
 
     warn_missing_grids(scene, &grids, progress)?;
@@ -203,7 +203,12 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         && ms.albedo.iter().any(|&a| a > 0.0)
         && !lights.is_empty();
     let params = scene.query_params();
-    let hs = scene.hierarchy_settings();
+    let hs = HierarchySettings {
+        // The level lattices are attached to the emitting grid (at its voxel 0), so that moving
+        // the cache (volume.transform, voxel_centers) moves them with it.
+        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(glam::IVec3::ZERO)),
+        ..scene.hierarchy_settings()
+    };
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
     let t = Instant::now();
     let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));

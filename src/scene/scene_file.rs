@@ -4,14 +4,14 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::KeyOrigin;
+use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::lgh::{HierarchySettings, QueryParams};
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
-use crate::volume::{GridBinding, GridRole};
+use crate::volume::{GridBinding, GridPlacement, GridRole, VolumeTransform, VoxelCenters};
 
 /// `[camera]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,6 +33,9 @@ pub struct CameraSettings {
     pub resolution: [u32; 2],
     /// Pixel width / pixel height. Default 1.
     pub pixel_aspect: f32,
+    /// A per-frame camera file (JSON, relative to the scene file; see [`CameraTrack`]): its
+    /// values for the frame rendered replace these. Default none.
+    pub file: Option<String>,
 }
 
 impl Default for CameraSettings {
@@ -46,6 +49,7 @@ impl Default for CameraSettings {
             aperture: 36.0,
             resolution: [960, 540],
             pixel_aspect: 1.0,
+            file: None,
         }
     }
 }
@@ -67,8 +71,16 @@ impl CameraSettings {
 pub struct VolumeSettings {
     /// The VDB cache (relative to the scene file). Required.
     pub path: String,
+    /// The simulation tool's conventions (grid names, Kelvin mapping): `blender_mantaflow`
+    /// (default) or `houdini_pyro`.
+    pub preset: HostPreset,
     /// Which grid plays which role (`[volume.grids]`: density, temperature, flame).
     pub grids: GridBinding,
+    /// Where a voxel's value sits: `auto` (default: `cell` for Blender Mantaflow caches, else
+    /// `index`), `index` (OpenVDB, Houdini) or `cell` (index + ½, Blender).
+    pub voxel_centers: VoxelCenters,
+    /// `[volume.transform]`: the cache's placement in the shot (default none).
+    pub transform: VolumeTransform,
     /// σt = density × `density_scale` (per world unit). Default 1.
     pub density_scale: f32,
     /// Single-scattering albedo per RGB channel. Default 0.5 grey.
@@ -84,7 +96,10 @@ impl Default for VolumeSettings {
         let m = MediumSettings::default();
         VolumeSettings {
             path: String::new(),
+            preset: HostPreset::default(),
             grids: GridBinding::default(),
+            voxel_centers: VoxelCenters::default(),
+            transform: VolumeTransform::default(),
             density_scale: m.density_scale,
             albedo: m.albedo,
             g: m.g,
@@ -101,6 +116,11 @@ impl VolumeSettings {
         r.sort();
         r.dedup();
         r
+    }
+
+    /// Where the cache's voxels go in the world.
+    pub fn placement(&self) -> GridPlacement {
+        GridPlacement::new(self.voxel_centers, &self.transform)
     }
 
     pub fn medium(&self) -> MediumSettings {
@@ -287,6 +307,9 @@ pub struct SceneFile {
     /// path and the messages about the cache use it; the output and metadata use `frame`.
     #[serde(skip)]
     pub cache_frame: Option<i64>,
+    /// The camera file's frames (`camera.file`), read and checked with the scene.
+    #[serde(skip)]
+    pub camera_track: Option<std::sync::Arc<CameraTrack>>,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -326,12 +349,64 @@ impl SceneFile {
         for o in overrides {
             apply_override(&mut table, o).map_err(|e| scene_error(path, format!("--set {o}: {e}")))?;
         }
+        let kelvin_given = table.get("volume").and_then(|v| v.get("emission")).and_then(|e| e.get("kelvin")).is_some();
         let mut scene: SceneFile =
             SceneFile::deserialize(table).map_err(|e| scene_error(path, format!("after --set overrides: {e}")))?;
+        // The preset's defaults, under what the scene and the overrides say.
+        let preset = scene.volume.preset;
+        scene.volume.grids.aliases = Some(preset.aliases());
+        if !kelvin_given {
+            scene.volume.emission.kelvin = preset.kelvin();
+        }
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
         scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;
+        if let Some(file) = scene.camera.file.clone() {
+            let at = |detail: String| {
+                scene_error(
+                    path,
+                    KeyOrigin::find(text, overrides, "camera.file").locate(format!("camera.file {file}: {detail}")),
+                )
+            };
+            let track = CameraTrack::load(&scene.resolve(&file)).map_err(at)?;
+            for f in track.frames() {
+                let camera = track.camera(f, &scene.camera).map_err(at)?;
+                super::validation::validate_camera(&camera).map_err(|e| at(format!("frame {f}: {e}")))?;
+            }
+            scene.camera_track = Some(std::sync::Arc::new(track));
+        }
         Ok(scene)
+    }
+
+    /// This scene with the camera file's camera for `frame` (unchanged without a camera file).
+    fn with_camera_of(mut self, frame: i64) -> Result<SceneFile, Error> {
+        if let Some(track) = &self.camera_track {
+            self.camera = track.camera(frame, &self.camera).map_err(|e| {
+                scene_error(
+                    &self.source,
+                    format!("camera.file {}: {e}", self.camera.file.as_deref().unwrap_or_default()),
+                )
+            })?;
+        }
+        Ok(self)
+    }
+
+    /// The scene of a single render (no frame range): with a camera file, its camera for the
+    /// frame the cache's name carries.
+    pub fn for_single_frame(&self) -> Result<SceneFile, Error> {
+        if self.camera_track.is_none() {
+            return Ok(self.clone());
+        }
+        let Some(frame) = self.cache_file().frame else {
+            return Err(scene_error(
+                &self.source,
+                format!(
+                    "camera.file: the cache name '{}' carries no frame number to pick the camera with: render with --frames",
+                    self.volume.path
+                ),
+            ));
+        };
+        self.clone().with_camera_of(frame)
     }
 
     /// The scene of one frame of a sequence: frame patterns (`{frame:04}`, `####`) in the cache,
@@ -345,6 +420,12 @@ impl SceneFile {
     /// simulation (a simulation started before or after the shot): outputs are named after the
     /// shot frame, the cache after its own.
     pub fn for_shot_frame(&self, frame: i64, cache_offset: i64) -> Result<SceneFile, Error> {
+        self.shot_frame_paths(frame, cache_offset)?.with_camera_of(frame)
+    }
+
+    /// [`for_shot_frame`](Self::for_shot_frame) without the camera file's camera: the paths
+    /// of a shot frame, for work that reads its cache but renders nothing.
+    pub fn shot_frame_paths(&self, frame: i64, cache_offset: i64) -> Result<SceneFile, Error> {
         let fail = |key: &str| Error::Scene {
             path: self.source.display().to_string(),
             detail: format!("{key}: no frame pattern ({{frame:04}} or ####) to render a frame range with"),
