@@ -10,17 +10,13 @@ use pyrolight::emission::EmissionModel;
 use pyrolight::eval::ImageMetrics;
 use pyrolight::lgh::LightHierarchy;
 use pyrolight::lights::emissive_lights;
-use pyrolight::render::{render_frame, FrameImage, Silent};
+use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::FrameGrids;
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| render_frame(scene, &Silent).unwrap().image)
+    common::render_on(scene, threads)
 }
 
 /// res-64 frame 12, dense look, 64×48: every lever's luminance relative RMSE (metrics.md)

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use pyrolight::render::{render_frame, FrameImage, Silent};
+use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
 
@@ -15,11 +15,7 @@ fn pyrolight() -> Command {
 }
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| render_frame(scene, &Silent).unwrap().image)
+    common::render_on(scene, threads)
 }
 
 #[test]

@@ -33,34 +33,50 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
     base.lighting.top_level = Some(shot_top_level(&base, &frames, 0).unwrap().0);
-    let render = |f: i64, reference: bool| {
+    let render = |f: i64, reference: bool, o: &[&str]| {
         let mut s = base.for_frame(f).unwrap();
         if reference {
             s.render.method = pyrolight::scene::Method::Reference;
         }
+        for kv in o {
+            match *kv {
+                "merge" => s.lighting.merge_dim = 0.1,
+                other => panic!("{other}"),
+            }
+        }
         render_frame(&s, &Silent).unwrap().image
     };
-    let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false)).collect();
-    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true)).collect();
-    for k in 0..frames.len() - 1 {
-        let d_lgh = difference(&lgh[k + 1], &lgh[k]);
-        let d_ref = difference(&reference[k + 1], &reference[k]);
-        let flicker: Vec<[f32; 4]> =
-            d_lgh.iter().zip(&d_ref).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2], 0.0]).collect();
-        let ratio = norm(&flicker) / norm(&d_ref);
-        let change = norm(&d_ref) / norm(&reference[k].beauty);
-        eprintln!(
-            "frames {}→{}: reference change {change:.3}, LGH change off by {ratio:.4} of it",
-            frames[k],
-            frames[k + 1]
-        );
-        assert!(change > 0.02, "the shot must move between frames");
-        // Measured: 0.6% (11→12) and 1.0% (12→13) of a 27% / 21% change.
-        assert!(
-            ratio < 0.03,
-            "frames {}→{}: LGH frame-to-frame change differs by {ratio} of the reference's",
-            frames[k],
-            frames[k + 1]
-        );
+    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true, &[])).collect();
+    // Frame-to-frame error of the defaults and with merged dim lights (lgh.md §7: merging must
+    // not raise it above 1.1× the defaults'). Measured: merge_dim 0.1 raises the worst pair
+    // from 1.04% to 1.07% (1.03×); 0.2 to 1.24% (1.2×, too much: merged lights jump between
+    // cells as they cross the threshold).
+    let mut worst = [0.0f64; 2];
+    for (v, o) in [&[][..], &["merge"][..]].into_iter().enumerate() {
+        let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false, o)).collect();
+        for k in 0..frames.len() - 1 {
+            let d_lgh = difference(&lgh[k + 1], &lgh[k]);
+            let d_ref = difference(&reference[k + 1], &reference[k]);
+            let flicker: Vec<[f32; 4]> =
+                d_lgh.iter().zip(&d_ref).map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2], 0.0]).collect();
+            let ratio = norm(&flicker) / norm(&d_ref);
+            let change = norm(&d_ref) / norm(&reference[k].beauty);
+            eprintln!(
+                "{o:?} frames {}→{}: reference change {change:.3}, LGH change off by {ratio:.4} of it",
+                frames[k],
+                frames[k + 1]
+            );
+            assert!(change > 0.02, "the shot must move between frames");
+            // Measured at the defaults (lattice 1): 0.78% (11→12) and 1.04% (12→13); 0.6% and
+            // 1.0% before the lattices. Bound 3%.
+            assert!(
+                ratio < 0.03,
+                "{o:?} frames {}→{}: LGH frame-to-frame change differs by {ratio} of the reference's",
+                frames[k],
+                frames[k + 1]
+            );
+            worst[v] = worst[v].max(ratio);
+        }
     }
+    assert!(worst[1] <= 1.1 * worst[0], "merged dim lights: {} against {} at the defaults", worst[1], worst[0]);
 }

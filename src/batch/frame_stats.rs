@@ -19,6 +19,9 @@ pub struct SettingsSummary {
     pub method: String,
     pub placement: String,
     pub alpha: f32,
+    pub l_min: usize,
+    /// `lighting.lattice` (0 = every level at every voxel).
+    pub lattice: f32,
     pub spp: u32,
     pub resolution: [u32; 2],
     pub top_level: Option<usize>,
@@ -30,6 +33,8 @@ impl SettingsSummary {
             method: format!("{:?}", scene.render.method).to_lowercase(),
             placement: format!("{:?}", scene.lighting.placement).to_lowercase(),
             alpha: scene.lighting.alpha,
+            l_min: scene.lighting.l_min,
+            lattice: scene.lighting.lattice,
             spp: scene.render.spp,
             resolution: scene.camera.resolution,
             top_level: scene.lighting.top_level,

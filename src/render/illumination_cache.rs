@@ -97,12 +97,12 @@ impl IlluminationCache {
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                     n += 1;
                     let ijk = *origin + local_coord(i);
-                    if let Some(levels) = &fine {
-                        store(&mut planes, i, light.fluence_moments_levels(t.voxel_centre(ijk), levels.clone()));
-                    }
                     let taus = near.map(|sigma_t_per_density| {
                         near_optical_depths(density, t.voxel_centre(ijk), h, sigma_t_per_density)
                     });
+                    if let Some(levels) = &fine {
+                        store(&mut planes, i, light.fluence_moments_levels(t.voxel_centre(ijk), levels.clone()));
+                    }
                     for (s, near_voxels, field) in &coarse_grids {
                         let mut acc = [0.0f32; 6 * 12];
                         let acc = &mut acc[..field.planes];
@@ -176,7 +176,7 @@ impl IlluminationCache {
 /// most this). Measured on res-128 frame 16 (dense, lattice 1, the voxel subsample against the
 /// exact twin): half the spacing 2.24%, the whole spacing 3.22%, twice 6.8%, a quarter 2.44%
 /// luminance relative RMSE: the six direction bins err more the longer the stretch.
-const NEAR_VOXELS: usize = 4;
+const NEAR_VOXELS: usize = 8;
 
 /// Optical depth from `x` toward each of the six axis directions (±x, ±y, ±z, the bins of
 /// `LightSource::far_field_binned`) over 1…[`NEAR_VOXELS`] voxels of size `h`, through the

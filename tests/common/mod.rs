@@ -115,3 +115,12 @@ pub fn read_exr_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
     let size = image.layer_data.size;
     (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }
+
+/// Renders a scene's frame on a pool of `threads` threads.
+pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameImage {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| pyrolight::render::render_frame(scene, &pyrolight::render::Silent).unwrap().image)
+}
