@@ -5,7 +5,8 @@
 //! `volume` (bound, validated grids of a frame) → `medium` and `emission` (optics) → `lights`
 //! (one light per emissive voxel) → `lgh` (the hierarchy and its twin) → `shadow` (filtered
 //! density, shadow maps, exact twin) → `render` (camera, integrator, illumination cache) →
-//! `output` (EXR, PNG) → `batch` (frames of a shot) → `cli` (commands). `scene` parses scene
+//! `output` (EXR, PNG) → `batch` (frames of a shot) → `cli` (commands); `eval` (image metrics)
+//! sits beside `batch`. `scene` parses scene
 //! files; `error` holds the crate error and the exit codes.
 
 // Negated comparisons (`!(x >= 0.0)`) are deliberate: they also reject NaN.
