@@ -4,11 +4,13 @@
 //! what the values mean.
 
 mod block_index;
+mod dense_brick;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
 
 pub use block_index::BlockIndex;
+pub use dense_brick::DenseBrick;
 pub use sparse_grid::{
     block_exit, box_exit, floor_ivec3, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
 };

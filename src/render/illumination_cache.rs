@@ -12,7 +12,7 @@ use rustc_hash::FxHashMap;
 
 use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
-use crate::grid::{local_coord, local_index, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
+use crate::grid::{local_coord, local_index, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
 
 pub struct IlluminationCache {
     f0: [SparseGrid; 3],
@@ -89,9 +89,14 @@ impl IlluminationCache {
             .collect();
 
         let fine = plan.groups.iter().find(|g| g.spacing == 1).map(|g| g.levels.clone());
+        // The first level's marches stay within `apron` voxels of their receivers: one dense
+        // copy of the density around each block serves them all.
+        let apron = plan.brick_apron;
         let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
             .map(|(origin, mask)| {
+                let brick = (apron > 0 && fine.is_some())
+                    .then(|| DenseBrick::new(density, *origin - IVec3::splat(apron), 8 + 2 * apron));
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 let mut n = 0;
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
@@ -101,7 +106,8 @@ impl IlluminationCache {
                         near_optical_depths(density, t.voxel_centre(ijk), h, sigma_t_per_density)
                     });
                     if let Some(levels) = &fine {
-                        store(&mut planes, i, light.fluence_moments_levels(t.voxel_centre(ijk), levels.clone()));
+                        let x = t.voxel_centre(ijk);
+                        store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), brick.as_ref()));
                     }
                     for (s, near_voxels, field) in &coarse_grids {
                         let mut acc = [0.0f32; 6 * 12];

@@ -5,6 +5,7 @@ use std::ops::RangeInclusive;
 
 use glam::Vec3;
 
+use crate::grid::DenseBrick;
 use crate::lgh::MAX_TOP_LEVEL;
 use crate::medium::henyey_greenstein;
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
@@ -21,9 +22,15 @@ impl LightSource<'_> {
     /// `levels` restricts the hierarchy to some of its levels; the reference has none and
     /// hands out every light for any range that contains level 0.
     #[inline]
-    fn for_each(&self, x: Vec3, levels: RangeInclusive<usize>, mut f: impl FnMut(Vec3, Vec3)) {
+    fn for_each(
+        &self,
+        x: Vec3,
+        levels: RangeInclusive<usize>,
+        brick: Option<&DenseBrick>,
+        mut f: impl FnMut(Vec3, Vec3),
+    ) {
         match self {
-            LightSource::Lgh(sl) => sl.query_levels(x, levels, |v, t| {
+            LightSource::Lgh(sl) => sl.query_levels_in(x, levels, brick, |v, t| {
                 f(v.light.position, v.light.intensity * (v.weight * v.falloff * t))
             }),
             LightSource::Reference(_) if *levels.start() > 0 => {}
@@ -36,7 +43,7 @@ impl LightSource<'_> {
     #[inline]
     pub fn in_scattered(&self, x: Vec3, wo: Vec3, g: f32) -> Vec3 {
         let mut sum = Vec3::ZERO;
-        self.for_each(x, 0..=MAX_TOP_LEVEL, |p, fl| {
+        self.for_each(x, 0..=MAX_TOP_LEVEL, None, |p, fl| {
             let d = x - p;
             let len = d.length();
             let cos = if len > 0.0 { d.dot(wo) / len } else { 0.0 };
@@ -55,9 +62,21 @@ impl LightSource<'_> {
     /// [`fluence_moments`](Self::fluence_moments) of the hierarchy levels in `levels` only.
     #[inline]
     pub fn fluence_moments_levels(&self, x: Vec3, levels: RangeInclusive<usize>) -> (Vec3, [Vec3; 3]) {
+        self.fluence_moments_in(x, levels, None)
+    }
+
+    /// [`fluence_moments_levels`](Self::fluence_moments_levels) with the hierarchy's level-0
+    /// shadows read from `brick`, a dense copy of the density around `x` (same values).
+    #[inline]
+    pub fn fluence_moments_in(
+        &self,
+        x: Vec3,
+        levels: RangeInclusive<usize>,
+        brick: Option<&DenseBrick>,
+    ) -> (Vec3, [Vec3; 3]) {
         let mut f0 = Vec3::ZERO;
         let mut f1 = [Vec3::ZERO; 3];
-        self.for_each(x, levels, |p, fl| {
+        self.for_each(x, levels, brick, |p, fl| {
             f0 += fl;
             let d = x - p;
             let len = d.length();

@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use super::filtered_density::FilteredDensity;
-use crate::grid::IndexPoint;
+use crate::grid::{DenseBrick, IndexPoint};
 
 /// Filter width at distance `t` from the light on a shadow ray of length `d`:
 /// δ(t) = h0 + (h_ℓ − h0)·(1 − t/d).
@@ -17,6 +17,45 @@ use crate::grid::IndexPoint;
 #[inline]
 pub fn cone_width(t: f32, d: f32, h_level: f32, h0: f32) -> f32 {
     h0 + (h_level - h0) * (1.0 - t / d).max(0.0)
+}
+
+/// Σ ρ·dt along the index-space ray `o + dv·t`, t ∈ [0, d], midpoint rule with steps of at
+/// most `step_factor·h0` (the level-0 march: δ = h0 all along). `sample` reads ρ.
+#[inline]
+fn level0_march(sample: impl Fn(IndexPoint) -> f32, o: Vec3, dv: Vec3, d: f32, h0: f32, step_factor: f32) -> f32 {
+    let n = (d / (step_factor * h0)).ceil().max(1.0) as usize;
+    let dt = d / n as f32;
+    let mut sum = 0.0;
+    for k in 0..n {
+        sum += sample(IndexPoint(o + dv * ((k as f32 + 0.5) * dt)));
+    }
+    sum * dt
+}
+
+/// The level-0 march of [`cone_optical_depth`] through a dense copy of the unfiltered density
+/// around the receiver (bit-identical; no block look-ups). `None` when `h_level` is not level
+/// 0's width.
+#[inline]
+pub fn level0_optical_depth(
+    brick: &DenseBrick,
+    h0: f32,
+    density_scale: f32,
+    light: Vec3,
+    x: Vec3,
+    h_level: f32,
+    step_factor: f32,
+) -> Option<f32> {
+    if h_level > h0 * 1.0001 {
+        return None;
+    }
+    let v = x - light;
+    let d = v.length();
+    if d <= 0.0 {
+        return Some(0.0);
+    }
+    let t = brick.grid().transform();
+    let (o, dv) = (t.index_from_world(light).0, t.index_direction(v / d));
+    Some(level0_march(|p| brick.sample_index(p), o, dv, d, h0, step_factor) * density_scale)
 }
 
 /// Optical depth from `light` to `x` through the filtered density (times `density_scale`),
@@ -49,13 +88,7 @@ pub fn cone_optical_depth(
         // Level 0: δ = h0 all along.
         let grid = fd.level_grid(0);
         let (o, dv) = ray(0);
-        let n = (d / (step_factor * h0)).ceil().max(1.0) as usize;
-        let dt = d / n as f32;
-        let mut sum = 0.0;
-        for k in 0..n {
-            sum += grid.sample_index(IndexPoint(o + dv * ((k as f32 + 0.5) * dt)));
-        }
-        return sum * dt * density_scale;
+        return level0_march(|p| grid.sample_index(p), o, dv, d, h0, step_factor) * density_scale;
     }
     // Current level pair (l, l+1) with h_l ≤ δ < h_l+1, starting from δ(0) = h_level.
     let mut l = ((h_level / h0).log2().floor() as usize).min(top);

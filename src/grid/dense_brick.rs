@@ -1,0 +1,90 @@
+//! [`DenseBrick`]: a dense copy of a box of a sparse grid, read once per block of receivers so
+//! that the short marches of many receivers sample it without block look-ups (block-ordered
+//! traversal). Samples are bit-identical to the grid's own trilinear interpolation.
+
+use glam::{IVec3, Vec3};
+
+use super::sparse_grid::{floor_ivec3, SparseGrid};
+use super::transform::IndexPoint;
+
+pub struct DenseBrick<'g> {
+    grid: &'g SparseGrid,
+    /// Index of element 0 and the box edge (voxels).
+    origin: IVec3,
+    dim: i32,
+    values: Vec<f32>,
+}
+
+impl<'g> DenseBrick<'g> {
+    /// Copies the voxels `origin .. origin + dim` (per axis) of `grid`.
+    pub fn new(grid: &'g SparseGrid, origin: IVec3, dim: i32) -> Self {
+        let mut values = Vec::with_capacity((dim * dim * dim) as usize);
+        for x in 0..dim {
+            for y in 0..dim {
+                for z in 0..dim {
+                    values.push(grid.value(origin + IVec3::new(x, y, z)));
+                }
+            }
+        }
+        DenseBrick { grid, origin, dim, values }
+    }
+
+    pub fn grid(&self) -> &'g SparseGrid {
+        self.grid
+    }
+
+    /// Trilinear interpolation in the grid's index space, as [`SparseGrid::sample_index`]
+    /// (the grid itself answers outside the box).
+    #[inline]
+    pub fn sample_index(&self, p: IndexPoint) -> f32 {
+        let i = floor_ivec3(p.0);
+        let l = i - self.origin;
+        if l.min_element() < 0 || l.max_element() >= self.dim - 1 {
+            return self.grid.sample_index(p);
+        }
+        let f = p.0 - i.as_vec3();
+        let (d, dd) = (self.dim as usize, (self.dim * self.dim) as usize);
+        let base = l.x as usize * dd + l.y as usize * d + l.z as usize;
+        let mut c = [0.0f32; 8];
+        for (n, cn) in c.iter_mut().enumerate() {
+            let (dx, dy, dz) = (n >> 2, (n >> 1) & 1, n & 1);
+            *cn = self.values[base + dx * dd + dy * d + dz];
+        }
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let x00 = lerp(c[0], c[4], f.x);
+        let x01 = lerp(c[1], c[5], f.x);
+        let x10 = lerp(c[2], c[6], f.x);
+        let x11 = lerp(c[3], c[7], f.x);
+        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+    }
+
+    /// The index-space point of world point `p` (the grid's transform).
+    #[inline]
+    pub fn index_from_world(&self, p: Vec3) -> IndexPoint {
+        self.grid.transform().index_from_world(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::GridTransform;
+
+    #[test]
+    fn samples_are_the_grids_own_inside_and_outside_the_box() {
+        let blocks: Vec<(IVec3, Vec<f32>)> = (0..8)
+            .map(|b| {
+                let o = IVec3::new(b & 1, (b >> 1) & 1, b >> 2) * 8;
+                (o, (0..512).map(|i| ((i * 37 + b * 11) % 101) as f32 * 0.01).collect())
+            })
+            .collect();
+        let g = SparseGrid::from_blocks("d", 0.0, GridTransform::uniform(0.1), blocks);
+        let brick = DenseBrick::new(&g, IVec3::new(2, 3, 1), 10);
+        for n in 0..2000 {
+            let p = Vec3::new((n as f32 * 0.37).sin(), (n as f32 * 0.11).cos(), (n as f32 * 0.05).sin()) * 9.0
+                + Vec3::splat(7.0);
+            let p = IndexPoint(p);
+            assert_eq!(brick.sample_index(p).to_bits(), g.sample_index(p).to_bits(), "{:?}", p.0);
+        }
+    }
+}
