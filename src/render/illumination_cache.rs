@@ -2,6 +2,13 @@
 //! placement (b)) and interpolated by the march. Stores the fluence F0 per RGB channel and, for
 //! anisotropic phase functions, its first moment F1 = Σ F_j ω_j, so that
 //! Ls(ωo) ≈ (F0 + 3g·F1·ωo) / 4π — Henyey–Greenstein to first order in spherical harmonics.
+//!
+//! Each level is evaluated where it varies (`LatticePlan`): the fine levels at every voxel
+//! (their level-0 shadow marches reading a dense copy of the density around each block), the
+//! coarse levels on lattices of a few voxels' spacing, interpolated to the voxels. With the
+//! near shadow, a coarse light's shadow stops short of its lattice point and each voxel adds
+//! the last stretch through its own density, per direction bin, so self-shadowing finer than
+//! the lattice survives. Owns the evaluation and storage; knows nothing of cameras.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
