@@ -9,24 +9,45 @@ use super::transform::IndexPoint;
 
 pub struct DenseBrick<'g> {
     grid: &'g SparseGrid,
-    /// Index of element 0 and the box edge (voxels).
+    /// Index of element 0 and the box's voxels per axis.
     origin: IVec3,
-    dim: i32,
+    dim: IVec3,
     values: Vec<f32>,
 }
 
 impl<'g> DenseBrick<'g> {
     /// Copies the voxels `origin .. origin + dim` (per axis) of `grid`.
-    pub fn new(grid: &'g SparseGrid, origin: IVec3, dim: i32) -> Self {
-        let mut values = Vec::with_capacity((dim * dim * dim) as usize);
-        for x in 0..dim {
-            for y in 0..dim {
-                for z in 0..dim {
+    pub fn new(grid: &'g SparseGrid, origin: IVec3, dim: IVec3) -> Self {
+        let mut values = Vec::with_capacity((dim.x * dim.y * dim.z).max(0) as usize);
+        for x in 0..dim.x {
+            for y in 0..dim.y {
+                for z in 0..dim.z {
                     values.push(grid.value(origin + IVec3::new(x, y, z)));
                 }
             }
         }
         DenseBrick { grid, origin, dim, values }
+    }
+
+    /// The brick holding every trilinear corner of `grid` at world points in [`lo`, `hi`], or
+    /// `None` when it would hold more than `max_voxels` values.
+    pub fn covering(grid: &'g SparseGrid, lo: Vec3, hi: Vec3, max_voxels: usize) -> Option<Self> {
+        let t = grid.transform();
+        let (mut a, mut b) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        for n in 0..8 {
+            let c = Vec3::new(
+                if n & 4 != 0 { hi.x } else { lo.x },
+                if n & 2 != 0 { hi.y } else { lo.y },
+                if n & 1 != 0 { hi.z } else { lo.z },
+            );
+            let p = t.index_from_world(c).0;
+            a = a.min(p);
+            b = b.max(p);
+        }
+        let origin = a.floor().as_ivec3() - IVec3::ONE;
+        let dim = b.ceil().as_ivec3() + IVec3::splat(2) - origin;
+        let n = dim.x as i64 * dim.y as i64 * dim.z as i64;
+        (dim.min_element() > 0 && n <= max_voxels as i64).then(|| Self::new(grid, origin, dim))
     }
 
     pub fn grid(&self) -> &'g SparseGrid {
@@ -39,11 +60,11 @@ impl<'g> DenseBrick<'g> {
     pub fn sample_index(&self, p: IndexPoint) -> f32 {
         let i = floor_ivec3(p.0);
         let l = i - self.origin;
-        if l.min_element() < 0 || l.max_element() >= self.dim - 1 {
+        if l.min_element() < 0 || (l - self.dim + IVec3::ONE).max_element() >= 0 {
             return self.grid.sample_index(p);
         }
         let f = p.0 - i.as_vec3();
-        let (d, dd) = (self.dim as usize, (self.dim * self.dim) as usize);
+        let (d, dd) = (self.dim.z as usize, (self.dim.y * self.dim.z) as usize);
         let base = l.x as usize * dd + l.y as usize * d + l.z as usize;
         let mut c = [0.0f32; 8];
         for (n, cn) in c.iter_mut().enumerate() {
@@ -58,11 +79,6 @@ impl<'g> DenseBrick<'g> {
         lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
     }
 
-    /// The index-space point of world point `p` (the grid's transform).
-    #[inline]
-    pub fn index_from_world(&self, p: Vec3) -> IndexPoint {
-        self.grid.transform().index_from_world(p)
-    }
 }
 
 #[cfg(test)]
@@ -79,12 +95,15 @@ mod tests {
             })
             .collect();
         let g = SparseGrid::from_blocks("d", 0.0, GridTransform::uniform(0.1), blocks);
-        let brick = DenseBrick::new(&g, IVec3::new(2, 3, 1), 10);
+        let brick = DenseBrick::new(&g, IVec3::new(2, 3, 1), IVec3::new(10, 7, 12));
         for n in 0..2000 {
             let p = Vec3::new((n as f32 * 0.37).sin(), (n as f32 * 0.11).cos(), (n as f32 * 0.05).sin()) * 9.0
                 + Vec3::splat(7.0);
             let p = IndexPoint(p);
             assert_eq!(brick.sample_index(p).to_bits(), g.sample_index(p).to_bits(), "{:?}", p.0);
         }
+        let around = DenseBrick::covering(&g, Vec3::splat(0.3), Vec3::splat(0.9), 1000).unwrap();
+        assert_eq!((around.origin, around.dim), (IVec3::splat(2), IVec3::splat(9)));
+        assert!(DenseBrick::covering(&g, Vec3::splat(0.3), Vec3::splat(0.9), 100).is_none());
     }
 }

@@ -72,19 +72,22 @@ impl IlluminationCache {
                 let ct = t.coarsened(g.spacing as f32);
                 let near_voxels = near.map_or(0, |_| (g.spacing as usize / 2).clamp(1, NEAR_VOXELS));
                 let bins = if near_voxels > 0 { 6 } else { 1 };
+                let first = *g.levels.start();
+                let (grids, reach) = (light.marched_grids(first), light.reach(first));
                 let evaluated: Vec<(IVec3, Planes)> = blocks
                     .par_iter()
                     .map(|(origin, mask)| {
+                        let bricks = bricks_around(&grids, block_world_box(&ct, *origin), reach);
                         let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins];
                         for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                             let x = ct.voxel_centre(*origin + local_coord(i));
                             if near_voxels > 0 {
-                                let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h);
+                                let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h, &bricks);
                                 for (b, m) in far.into_iter().enumerate() {
                                     store(&mut planes[b * channels..(b + 1) * channels], i, m);
                                 }
                             } else {
-                                store(&mut planes, i, light.fluence_moments_levels(x, g.levels.clone()));
+                                store(&mut planes, i, light.fluence_moments_in(x, g.levels.clone(), &bricks));
                             }
                         }
                         tick();
@@ -96,14 +99,16 @@ impl IlluminationCache {
             .collect();
 
         let fine = plan.groups.iter().find(|g| g.spacing == 1).map(|g| g.levels.clone());
-        // The first level's marches stay within `apron` voxels of their receivers: one dense
-        // copy of the density around each block serves them all.
-        let apron = plan.brick_apron;
+        // The fine levels' marches stay within their reach of the receivers: one dense copy of
+        // the grids they read around each block serves them all.
+        let (fine_grids, fine_reach) = match &fine {
+            Some(l) => (light.marched_grids(*l.start()), light.reach(*l.start())),
+            None => (Vec::new(), f32::INFINITY),
+        };
         let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
             .map(|(origin, mask)| {
-                let brick = (apron > 0 && fine.is_some())
-                    .then(|| DenseBrick::new(density, *origin - IVec3::splat(apron), 8 + 2 * apron));
+                let bricks = bricks_around(&fine_grids, block_world_box(&t, *origin), fine_reach);
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 let mut n = 0;
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
@@ -114,7 +119,7 @@ impl IlluminationCache {
                     });
                     if let Some(levels) = &fine {
                         let x = t.voxel_centre(ijk);
-                        store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), brick.as_ref()));
+                        store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
                     }
                     for (s, near_voxels, field) in &coarse_grids {
                         let mut acc = [0.0f32; 6 * 12];
@@ -182,6 +187,30 @@ impl IlluminationCache {
         }
         l.max(Vec3::ZERO) / (4.0 * std::f32::consts::PI)
     }
+}
+
+/// Largest dense copy of a grid around a block (values): 1 MiB.
+const MAX_BRICK_VOXELS: usize = 1 << 18;
+
+/// World bounds of the block of 8³ points at `origin` of a grid with transform `t`.
+fn block_world_box(t: &GridTransform, origin: IVec3) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for n in 0..8 {
+        let c = origin + IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1) * 7;
+        let p = t.voxel_centre(c);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+/// Dense copies of `grids` (filtered levels 0, 1, …) over a block's box grown by the reach of
+/// its lights; none when the reach is unbounded, `None` entries when a copy would be too big.
+fn bricks_around<'g>(grids: &[&'g SparseGrid], (lo, hi): (Vec3, Vec3), reach: f32) -> Vec<Option<DenseBrick<'g>>> {
+    if !reach.is_finite() {
+        return Vec::new();
+    }
+    grids.iter().map(|g| DenseBrick::covering(g, lo - Vec3::splat(reach), hi + Vec3::splat(reach), MAX_BRICK_VOXELS)).collect()
 }
 
 /// Longest near-shadow stretch, in voxels: the receiver's last stretch of every coarse-lattice

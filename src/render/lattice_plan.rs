@@ -22,10 +22,6 @@ pub struct LatticePlan {
     /// σt per unit density when the coarse lattices leave the receiver's last stretch of
     /// each shadow to the voxels (`lighting.near_shadow`); `None` interpolates whole shadows.
     pub near_shadow: Option<f32>,
-    /// Voxels around each block of receivers that the per-voxel levels' level-0 shadow
-    /// marches can reach (2·r_0 plus the trilinear corner), copied densely per block; 0 =
-    /// no copy (the first level is not level 0).
-    pub brick_apron: i32,
 }
 
 /// Coarsest lattice spacing, in voxels: beyond it the lattice saves nothing measurable.
@@ -51,7 +47,7 @@ pub fn lattice_spacing(h_level: f32, h_voxel: f32, fraction: f32) -> i32 {
 impl LatticePlan {
     /// Every level at every voxel (the reference, or `fraction` 0).
     pub fn per_voxel(levels: RangeInclusive<usize>) -> Self {
-        LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None, brick_apron: 0 }
+        LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None }
     }
 
     /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing.
@@ -74,15 +70,7 @@ impl LatticePlan {
                 _ => groups.push(LatticeGroup { spacing, levels: level..=level }),
             }
         }
-        LatticePlan { groups, near_shadow, brick_apron: 0 }
-    }
-
-    /// Copies the density densely around each block for level-0 marches reaching `reach`
-    /// world units from their receivers (voxel size `h_voxel`), when level 0 is used.
-    pub fn with_level0_reach(mut self, reach: f32, h_voxel: f32) -> Self {
-        let first = self.groups.first().map_or(1, |g| *g.levels.start());
-        self.brick_apron = if first == 0 && reach.is_finite() { (reach / h_voxel).ceil() as i32 + 1 } else { 0 };
-        self
+        LatticePlan { groups, near_shadow }
     }
 }
 
@@ -121,10 +109,6 @@ mod tests {
             ]
         );
         assert_eq!(p.near_shadow, None);
-        // Level-0 marches within 2·r_0 = 4 voxels: a 5-voxel apron (the trilinear corner).
-        assert_eq!(p.clone().with_level0_reach(4.0 * h, h).brick_apron, 5);
-        assert_eq!(LatticePlan::new(1..=5, h, h, 1.0, None).with_level0_reach(4.0 * h, h).brick_apron, 0);
-        assert_eq!(p.with_level0_reach(f32::INFINITY, h).brick_apron, 0);
         assert_eq!(LatticePlan::new(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
     }
 }

@@ -5,8 +5,8 @@ use std::ops::RangeInclusive;
 
 use glam::Vec3;
 
-use crate::grid::DenseBrick;
-use crate::lgh::MAX_TOP_LEVEL;
+use crate::grid::{DenseBrick, SparseGrid};
+use crate::lgh::{blend, MAX_TOP_LEVEL};
 use crate::medium::henyey_greenstein;
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 
@@ -19,6 +19,29 @@ pub enum LightSource<'a> {
 impl LightSource<'_> {
     /// Calls `f(light position, fluence)` for every contributing light: fluence = I·falloff·V
     /// (times the blend weight for the hierarchy), per RGB channel.
+    /// The filtered grids whose dense copies serve the shadow marches of `level`'s lights
+    /// (none for the reference or mapped levels).
+    pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
+        match self {
+            LightSource::Lgh(sl) => sl.marched_grids(level),
+            LightSource::Reference(_) => Vec::new(),
+        }
+    }
+
+    /// Reach of `level`'s lights from a receiver (2·r_ℓ below the top; ∞ for the reference).
+    pub fn reach(&self, level: usize) -> f32 {
+        match self {
+            LightSource::Lgh(sl) => {
+                let h = sl.hierarchy();
+                let top = h.top_level();
+                let l = level.min(top);
+                let r = sl.params().alpha * h.levels()[l].spacing();
+                blend::support(l, sl.params().l_min.min(top), top, r).1
+            }
+            LightSource::Reference(_) => f32::INFINITY,
+        }
+    }
+
     /// `levels` restricts the hierarchy to some of its levels; the reference has none and
     /// hands out every light for any range that contains level 0.
     #[inline]
@@ -26,11 +49,11 @@ impl LightSource<'_> {
         &self,
         x: Vec3,
         levels: RangeInclusive<usize>,
-        brick: Option<&DenseBrick>,
+        bricks: &[Option<DenseBrick>],
         mut f: impl FnMut(Vec3, Vec3),
     ) {
         match self {
-            LightSource::Lgh(sl) => sl.query_levels_in(x, levels, brick, |v, t| {
+            LightSource::Lgh(sl) => sl.query_levels_in(x, levels, bricks, |v, t| {
                 f(v.light.position, v.light.intensity * (v.weight * v.falloff * t))
             }),
             LightSource::Reference(_) if *levels.start() > 0 => {}
@@ -43,7 +66,7 @@ impl LightSource<'_> {
     #[inline]
     pub fn in_scattered(&self, x: Vec3, wo: Vec3, g: f32) -> Vec3 {
         let mut sum = Vec3::ZERO;
-        self.for_each(x, 0..=MAX_TOP_LEVEL, None, |p, fl| {
+        self.for_each(x, 0..=MAX_TOP_LEVEL, &[], |p, fl| {
             let d = x - p;
             let len = d.length();
             let cos = if len > 0.0 { d.dot(wo) / len } else { 0.0 };
@@ -62,21 +85,21 @@ impl LightSource<'_> {
     /// [`fluence_moments`](Self::fluence_moments) of the hierarchy levels in `levels` only.
     #[inline]
     pub fn fluence_moments_levels(&self, x: Vec3, levels: RangeInclusive<usize>) -> (Vec3, [Vec3; 3]) {
-        self.fluence_moments_in(x, levels, None)
+        self.fluence_moments_in(x, levels, &[])
     }
 
-    /// [`fluence_moments_levels`](Self::fluence_moments_levels) with the hierarchy's level-0
-    /// shadows read from `brick`, a dense copy of the density around `x` (same values).
+    /// [`fluence_moments_levels`](Self::fluence_moments_levels) with the hierarchy's shadow
+    /// marches reading filtered level ℓ from `bricks[ℓ]`, dense copies around `x` (same values).
     #[inline]
     pub fn fluence_moments_in(
         &self,
         x: Vec3,
         levels: RangeInclusive<usize>,
-        brick: Option<&DenseBrick>,
+        bricks: &[Option<DenseBrick>],
     ) -> (Vec3, [Vec3; 3]) {
         let mut f0 = Vec3::ZERO;
         let mut f1 = [Vec3::ZERO; 3];
-        self.for_each(x, levels, brick, |p, fl| {
+        self.for_each(x, levels, bricks, |p, fl| {
             f0 += fl;
             let d = x - p;
             let len = d.length();
@@ -97,7 +120,13 @@ impl LightSource<'_> {
     /// `q` toward the light): the receiver's own last stretch is applied per voxel by the
     /// cache, through the unfiltered density, where it varies. Per bin: fluence and its first
     /// moment, as [`fluence_moments`](Self::fluence_moments).
-    pub fn far_field_binned(&self, q: Vec3, levels: RangeInclusive<usize>, near: f32) -> [(Vec3, [Vec3; 3]); 6] {
+    pub fn far_field_binned(
+        &self,
+        q: Vec3,
+        levels: RangeInclusive<usize>,
+        near: f32,
+        bricks: &[Option<DenseBrick>],
+    ) -> [(Vec3, [Vec3; 3]); 6] {
         let mut bins = [(Vec3::ZERO, [Vec3::ZERO; 3]); 6];
         let LightSource::Lgh(sl) = self else {
             return bins;
@@ -110,7 +139,7 @@ impl LightSource<'_> {
             }
             let u = to_light / d;
             let y = if d > near { q + u * near } else { q };
-            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, y));
+            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance_in(&v, y, bricks));
             let w = -u; // travel direction of the light at q
             for axis in 0..3 {
                 let share = u[axis] * u[axis];

@@ -18,7 +18,7 @@ use super::light_source::LightSource;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::lgh::{blend, HierarchySettings, LightHierarchy};
+use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::emissive_lights;
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile};
@@ -256,10 +256,6 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
                     medium.voxel_size(),
                     scene.lighting.lattice,
                     scene.lighting.near_shadow.then_some(ms.density_scale),
-                )
-                .with_level0_reach(
-                    blend::support(0, params.l_min.min(h.top_level()), h.top_level(), params.alpha * h0).1,
-                    density.transform().voxel_size().min_element(),
                 ),
                 None => LatticePlan::per_voxel(0..=0),
             };

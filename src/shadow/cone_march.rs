@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use super::filtered_density::FilteredDensity;
-use crate::grid::{DenseBrick, IndexPoint};
+use crate::grid::{DenseBrick, IndexPoint, SparseGrid};
 
 /// Filter width at distance `t` from the light on a shadow ray of length `d`:
 /// δ(t) = h0 + (h_ℓ − h0)·(1 − t/d).
@@ -17,6 +17,23 @@ use crate::grid::{DenseBrick, IndexPoint};
 #[inline]
 pub fn cone_width(t: f32, d: f32, h_level: f32, h0: f32) -> f32 {
     h0 + (h_level - h0) * (1.0 - t / d).max(0.0)
+}
+
+/// A level's density: a dense copy or the sparse grid (the same values).
+#[derive(Clone, Copy)]
+enum Source<'a, 'g> {
+    Brick(&'a DenseBrick<'g>),
+    Grid(&'a SparseGrid),
+}
+
+impl Source<'_, '_> {
+    #[inline]
+    fn sample(&self, p: IndexPoint) -> f32 {
+        match self {
+            Source::Brick(b) => b.sample_index(p),
+            Source::Grid(g) => g.sample_index(p),
+        }
+    }
 }
 
 /// Σ ρ·dt along the index-space ray `o + dv·t`, t ∈ [0, d], midpoint rule with steps of at
@@ -32,32 +49,6 @@ fn level0_march(sample: impl Fn(IndexPoint) -> f32, o: Vec3, dv: Vec3, d: f32, h
     sum * dt
 }
 
-/// The level-0 march of [`cone_optical_depth`] through a dense copy of the unfiltered density
-/// around the receiver (bit-identical; no block look-ups). `None` when `h_level` is not level
-/// 0's width.
-#[inline]
-pub fn level0_optical_depth(
-    brick: &DenseBrick,
-    h0: f32,
-    density_scale: f32,
-    light: Vec3,
-    x: Vec3,
-    h_level: f32,
-    step_factor: f32,
-) -> Option<f32> {
-    if h_level > h0 * 1.0001 {
-        return None;
-    }
-    let v = x - light;
-    let d = v.length();
-    if d <= 0.0 {
-        return Some(0.0);
-    }
-    let t = brick.grid().transform();
-    let (o, dv) = (t.index_from_world(light).0, t.index_direction(v / d));
-    Some(level0_march(|p| brick.sample_index(p), o, dv, d, h0, step_factor) * density_scale)
-}
-
 /// Optical depth from `light` to `x` through the filtered density (times `density_scale`),
 /// midpoint rule with step `step_factor · δ`. The number of steps grows with the logarithm of
 /// h_ℓ/h0, so coarse lights far away cost a few tens of samples. Marches each level's grid in
@@ -71,6 +62,27 @@ pub fn cone_optical_depth(
     h_level: f32,
     step_factor: f32,
 ) -> f32 {
+    cone_optical_depth_in(fd, &[], density_scale, light, x, h_level, step_factor)
+}
+
+/// [`cone_optical_depth`] reading level ℓ's filtered density from `bricks[ℓ]` where given (a
+/// dense copy of that level's grid around the receivers; the same values, no block look-ups).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn cone_optical_depth_in(
+    fd: &FilteredDensity,
+    bricks: &[Option<DenseBrick>],
+    density_scale: f32,
+    light: Vec3,
+    x: Vec3,
+    h_level: f32,
+    step_factor: f32,
+) -> f32 {
+    // Where level l's density is read: its dense copy, else its grid (resolved once per level).
+    let source = |l: usize| match bricks.get(l) {
+        Some(Some(b)) => Source::Brick(b),
+        _ => Source::Grid(fd.level_grid(l)),
+    };
     let v = x - light;
     let d = v.length();
     if d <= 0.0 {
@@ -86,14 +98,15 @@ pub fn cone_optical_depth(
     };
     if h_level <= h0 * 1.0001 {
         // Level 0: δ = h0 all along.
-        let grid = fd.level_grid(0);
         let (o, dv) = ray(0);
-        return level0_march(|p| grid.sample_index(p), o, dv, d, h0, step_factor) * density_scale;
+        let src = source(0);
+        return level0_march(|p| src.sample(p), o, dv, d, h0, step_factor) * density_scale;
     }
     // Current level pair (l, l+1) with h_l ≤ δ < h_l+1, starting from δ(0) = h_level.
     let mut l = ((h_level / h0).log2().floor() as usize).min(top);
     let mut lo = ray(l);
     let mut hi = if l < top { Some(ray(l + 1)) } else { None };
+    let (mut src_lo, mut src_hi) = (source(l), source((l + 1).min(top)));
     let mut t = 0.0f32;
     let mut sum = 0.0f32;
     while t < d {
@@ -107,12 +120,14 @@ pub fn cone_optical_depth(
             hl *= 0.5;
             hi = Some(lo);
             lo = ray(l);
+            src_hi = src_lo;
+            src_lo = source(l);
         }
-        let a = fd.level_grid(l).sample_index(IndexPoint(lo.0 + lo.1 * tm));
+        let a = src_lo.sample(IndexPoint(lo.0 + lo.1 * tm));
         let f = ((dm - hl) / hl).min(1.0);
         let rho = match hi {
             Some(h) if f > 0.0 && l < top => {
-                a + (fd.level_grid(l + 1).sample_index(IndexPoint(h.0 + h.1 * tm)) - a) * f
+                a + (src_hi.sample(IndexPoint(h.0 + h.1 * tm)) - a) * f
             }
             _ => a,
         };

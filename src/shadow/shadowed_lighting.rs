@@ -10,10 +10,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::cone_march::{cone_optical_depth, level0_optical_depth};
+use super::cone_march::cone_optical_depth_in;
 use super::cube_shadow_map::CubeShadowMap;
 use super::filtered_density::{FilterResolution, FilteredDensity};
-use crate::grid::DenseBrick;
+use crate::grid::{DenseBrick, SparseGrid};
 use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
 use crate::medium::Medium;
 
@@ -180,25 +180,34 @@ impl<'a> ShadowedLighting<'a> {
     /// Transmittance V_ℓ from a visited light to `x`.
     #[inline]
     pub fn transmittance(&self, visit: &LightVisit<'_>, x: Vec3) -> f32 {
-        self.transmittance_in(visit, x, None)
+        self.transmittance_in(visit, x, &[])
     }
 
-    /// [`transmittance`](Self::transmittance), the level-0 marches read from `brick` (a dense
-    /// copy of the density around `x`; same values) when given.
+    /// [`transmittance`](Self::transmittance), the marches reading filtered level ℓ from
+    /// `bricks[ℓ]` where given (dense copies around `x`; the same values).
     #[inline]
-    pub fn transmittance_in(&self, visit: &LightVisit<'_>, x: Vec3, brick: Option<&DenseBrick>) -> f32 {
+    pub fn transmittance_in(&self, visit: &LightVisit<'_>, x: Vec3, bricks: &[Option<DenseBrick>]) -> f32 {
         let Some(fd) = &self.filtered else { return 1.0 };
         let tau = match self.maps[visit.level].get(visit.index) {
             Some(map) => map.optical_depth(x),
             None => {
                 let h = self.hierarchy.levels()[visit.level].spacing();
                 let (p, sf) = (visit.light.position, self.settings.step_factor);
-                brick
-                    .and_then(|b| level0_optical_depth(b, fd.h0(), self.density_scale, p, x, h, sf))
-                    .unwrap_or_else(|| cone_optical_depth(fd, self.density_scale, p, x, h, sf))
+                cone_optical_depth_in(fd, bricks, self.density_scale, p, x, h, sf)
             }
         };
         (-tau).exp()
+    }
+
+    /// Whether shadows are marched (not mapped) at `level` and through which filtered grids
+    /// (levels 0…): the grids worth copying densely around receivers.
+    pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
+        match &self.filtered {
+            Some(fd) if level < self.settings.map_from_level => {
+                (0..=level.min(1).min(fd.top_level())).map(|l| fd.level_grid(l)).collect()
+            }
+            _ => Vec::new(),
+        }
     }
 
     /// Hands every contributing light, its blend weight and its transmittance to `f`.
@@ -210,20 +219,20 @@ impl<'a> ShadowedLighting<'a> {
     /// [`query`](Self::query) over the levels in `levels` only.
     #[inline]
     pub fn query_levels(&self, x: Vec3, levels: RangeInclusive<usize>, f: impl FnMut(&LightVisit<'_>, f32)) {
-        self.query_levels_in(x, levels, None, f)
+        self.query_levels_in(x, levels, &[], f)
     }
 
-    /// [`query_levels`](Self::query_levels) with the level-0 shadows read from `brick`.
+    /// [`query_levels`](Self::query_levels) with the marches reading `bricks`.
     #[inline]
     pub fn query_levels_in(
         &self,
         x: Vec3,
         levels: RangeInclusive<usize>,
-        brick: Option<&DenseBrick>,
+        bricks: &[Option<DenseBrick>],
         mut f: impl FnMut(&LightVisit<'_>, f32),
     ) {
         self.hierarchy.query_levels(&self.params, x, levels, |v| {
-            let t = self.transmittance_in(&v, x, brick);
+            let t = self.transmittance_in(&v, x, bricks);
             f(&v, t)
         });
     }
