@@ -94,7 +94,12 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
         width: img.width as usize,
         height: img.height as usize,
         beauty: &img.beauty,
-        aovs: scene.output.aovs.then_some((&img.emission[..], &img.scattering[..], &img.depth[..])),
+        aovs: scene.output.aovs.then_some((
+            &img.emission[..],
+            &img.scattering[..],
+            &img.multiple_scattering[..],
+            &img.depth[..],
+        )),
     };
     // Both files are complete before either replaces its target.
     let exr_file = AtomicFile::new(&exr)?;

@@ -1,14 +1,16 @@
 //! Rust-owned sparse grids: the render-ready form of a VDB grid. Owns storage (8³ blocks found
-//! through a sparse two-level index), the index↔world transform and lookups (point, trilinear,
-//! block maxima, empty cells). Knows nothing of OpenVDB (it consumes `vdb::RawFloatGrid`) nor of
-//! what the values mean.
+//! through a sparse two-level index), the index↔world transform, lookups (point, trilinear,
+//! block maxima, empty cells) and the per-block majorants that tracking walks. Knows nothing of
+//! OpenVDB (it consumes `vdb::RawFloatGrid`) nor of what the values mean.
 
 mod block_index;
+mod majorant_grid;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
 
 pub use block_index::BlockIndex;
+pub use majorant_grid::{MajorantGrid, MajorantSource};
 pub use sparse_grid::{
     block_exit, box_exit, floor_ivec3, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
 };

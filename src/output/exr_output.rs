@@ -1,5 +1,5 @@
 //! The production EXR: one part with channels R, G, B, A (beauty, half by default), the AOVs
-//! `emission.{R,G,B}`, `scattering.{R,G,B}` (same precision) and `Z` (float, camera distance at
+//! `emission.{R,G,B}`, `scattering.{R,G,B}` (single), `multiple_scattering.{R,G,B}` (same precision) and `Z` (float, camera distance at
 //! which the transmittance falls below ½; +∞ where it never does), plus metadata attributes
 //! and `chromaticities`. Writes the file it is given: callers stage it through an
 //! [`AtomicFile`](super::AtomicFile).
@@ -37,8 +37,8 @@ pub struct ExrMetadata {
     pub text: Vec<(String, String)>,
 }
 
-/// AOV planes: emission RGB, scattering RGB, depth.
-pub type AovPlanes<'a> = (&'a [[f32; 3]], &'a [[f32; 3]], &'a [f32]);
+/// AOV planes: emission RGB, single scattering RGB, multiple scattering RGB, depth.
+pub type AovPlanes<'a> = (&'a [[f32; 3]], &'a [[f32; 3]], &'a [[f32; 3]], &'a [f32]);
 
 /// The planes of an image to write (row-major, top row first).
 pub struct ExrPlanes<'a> {
@@ -67,10 +67,11 @@ pub fn write_exr(
     let b = planes.beauty;
     let mut channels: Vec<AnyChannel<FlatSamples>> =
         vec![plane("R", &|i| b[i][0]), plane("G", &|i| b[i][1]), plane("B", &|i| b[i][2]), plane("A", &|i| b[i][3])];
-    if let Some((emission, scattering, depth)) = planes.aovs {
+    if let Some((emission, scattering, multiple, depth)) = planes.aovs {
         for (k, c) in ["R", "G", "B"].iter().enumerate() {
             channels.push(plane(&format!("emission.{c}"), &|i| emission[i][k]));
             channels.push(plane(&format!("scattering.{c}"), &|i| scattering[i][k]));
+            channels.push(plane(&format!("multiple_scattering.{c}"), &|i| multiple[i][k]));
         }
         channels.push(AnyChannel::new("Z", FlatSamples::F32(depth.to_vec())));
     }

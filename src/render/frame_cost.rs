@@ -196,6 +196,14 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                 }
             }
         }
+        Method::Pathtrace => {
+            // Each scattering adds a segment of about a camera ray's tentative collisions (two
+            // look-ups each); the expected orders are at most 1/(1 − albedo).
+            let albedo = scene.volume.albedo.iter().fold(0.0f32, |m, &a| m.max(a)) as f64;
+            let orders = (scene.render.max_bounces as f64 + 1.0).min(1.0 / (1.0 - albedo).max(1e-3));
+            seconds
+                .push(("scattering", pixels * spp * steps_per_ray * orders * 2.0 * SECONDS_PER_MARCH_STEP / threads));
+        }
         Method::Reference => {
             if scene.lighting.placement == Placement::Cache {
                 let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };

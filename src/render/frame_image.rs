@@ -12,6 +12,8 @@ pub struct FrameImage {
     pub emission: Vec<[f32; 3]>,
     /// Single scattering reaching the camera (AOV).
     pub scattering: Vec<[f32; 3]>,
+    /// Multiple scattering (orders ≥ 2) reaching the camera (AOV).
+    pub multiple_scattering: Vec<[f32; 3]>,
     /// Distance at which the transmittance falls below ½ (+∞ where it never does).
     pub depth: Vec<f32>,
 }
@@ -25,6 +27,7 @@ impl FrameImage {
             beauty: vec![[0.0; 4]; n],
             emission: vec![[0.0; 3]; n],
             scattering: vec![[0.0; 3]; n],
+            multiple_scattering: vec![[0.0; 3]; n],
             depth: vec![f32::INFINITY; n],
         }
     }

@@ -28,7 +28,10 @@ pub struct RaySample {
     pub radiance: Vec3,
     pub alpha: f32,
     pub emission: Vec3,
+    /// Single scattering (order 1).
     pub scattering: Vec3,
+    /// Scattering orders ≥ 2.
+    pub multiple: Vec3,
     pub depth: f32,
 }
 

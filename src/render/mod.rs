@@ -1,4 +1,5 @@
-//! Rendering a frame: the camera, the ray marcher with emission and single scattering, the two
+//! Rendering a frame: the camera, the ray marcher with emission and single scattering, the
+//! unbiased path tracer (any number of scattering orders), the two
 //! placements of lighting (per march sample, or the per-voxel illumination cache of lgh.md §9),
 //! the image buffers and the pipeline that turns a scene file into an image with per-stage
 //! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
@@ -10,6 +11,7 @@ mod illumination_cache;
 mod integrator;
 mod lattice_plan;
 mod light_source;
+mod path_tracer;
 mod pipeline;
 mod pixel_rng;
 
@@ -23,5 +25,6 @@ pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::LightSource;
+pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
 pub use pipeline::{render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
 pub use pixel_rng::PixelRng;

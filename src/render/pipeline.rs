@@ -1,5 +1,6 @@
 //! The frame pipeline: scene file → loaded grids → lights → hierarchy → filtered density and
-//! shadows → illumination → image, with the time of every stage.
+//! shadows → illumination → image, with the time of every stage; or, for `pathtrace`, grids →
+//! path tracer → image.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -15,6 +16,7 @@ use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
+use super::path_tracer::PathTracer;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::error::Error;
@@ -100,10 +102,11 @@ const HALF_MAX: f32 = 65504.0;
 /// colour plane (Z is +∞ by design where the volume never becomes opaque).
 fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result<(), Error> {
     let limit = if scene.output.half { HALF_MAX } else { f32::MAX };
-    let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 3] = [
+    let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 4] = [
         ("beauty", Box::new(image.beauty.iter().flatten().copied())),
         ("emission", Box::new(image.emission.iter().flatten().copied())),
         ("scattering", Box::new(image.scattering.iter().flatten().copied())),
+        ("multiple_scattering", Box::new(image.multiple_scattering.iter().flatten().copied())),
     ];
     for (name, values) in planes {
         let channels = if name == "beauty" { 4 } else { 3 };
@@ -198,10 +201,18 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
 
-    let scattering = scene.lighting.scattering
-        && grids.density().is_some()
-        && ms.albedo.iter().any(|&a| a > 0.0)
-        && !lights.is_empty();
+    let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
+    if scene.render.method == Method::Pathtrace {
+        // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
+        let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
+        let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
+        let t = Instant::now();
+        let image = render_image(scene, &|o, d, rng| tracer.trace(o, d, rng), progress);
+        timings.render = t.elapsed().as_secs_f64();
+        check_finite(scene, &what, &image)?;
+        return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
+    }
+    let scattering = scatters && !lights.is_empty();
     let params = scene.query_params();
     let hs = HierarchySettings {
         // The level lattices are attached to the emitting grid (at its voxel 0), so that moving
@@ -275,7 +286,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let step = scene.render.step * medium.voxel_size();
     let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
-    let image = render_image(scene, &integrator, progress);
+    let image = render_image(scene, &|o, d, rng| integrator.trace(o, d, rng.next_f32()), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender {
@@ -287,9 +298,13 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     })
 }
 
+/// What renders one camera sample: origin, unit direction and the sample's generator (after the
+/// two numbers of the pixel jitter).
+type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, &mut PixelRng) -> RaySample + Sync);
+
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
 /// seeded generator, so the image does not depend on the number of threads.
-fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progress<'_>) -> FrameImage {
+fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
     let camera = Camera::new(&scene.camera);
     let (w, h) = (camera.width, camera.height);
     let tiles_x = w.div_ceil(TILE);
@@ -305,13 +320,14 @@ fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progre
                     let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
                     for s in 0..spp {
                         let mut rng = PixelRng::new(scene.render.seed, x, y, s);
-                        let (jx, jy, jm) = (rng.next_f32(), rng.next_f32(), rng.next_f32());
+                        let (jx, jy) = (rng.next_f32(), rng.next_f32());
                         let d = camera.direction(x as f32 + jx, y as f32 + jy);
-                        let r = integrator.trace(camera.origin, d, jm);
+                        let r = trace(camera.origin, d, &mut rng);
                         acc.radiance += r.radiance;
                         acc.alpha += r.alpha;
                         acc.emission += r.emission;
                         acc.scattering += r.scattering;
+                        acc.multiple += r.multiple;
                         acc.depth = acc.depth.min(r.depth);
                     }
                     let inv = 1.0 / spp as f32;
@@ -319,6 +335,7 @@ fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progre
                     acc.alpha *= inv;
                     acc.emission *= inv;
                     acc.scattering *= inv;
+                    acc.multiple *= inv;
                     out.push((x, y, acc));
                 }
             }
@@ -332,6 +349,7 @@ fn render_image(scene: &SceneFile, integrator: &Integrator<'_>, progress: Progre
         image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
         image.emission[i] = s.emission.to_array();
         image.scattering[i] = s.scattering.to_array();
+        image.multiple_scattering[i] = s.multiple.to_array();
         image.depth[i] = s.depth;
     }
     image

@@ -199,14 +199,21 @@ pub enum Method {
     Lgh,
     /// Every level-0 light with exact transmittance (slow; the reference).
     Reference,
+    /// Unbiased volumetric path tracing, any number of scattering orders (`render.max_bounces`).
+    Pathtrace,
 }
 
 /// `[render]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
-    /// `lgh` (default) or `reference`.
+    /// `lgh` (default), `reference` or `pathtrace`.
     pub method: Method,
+    /// `pathtrace` only: N renders N + 1 scattering orders of the emission (a path ends at its
+    /// next real collision after N + 1 scatterings), as Blender Cycles' "volume bounces N"
+    /// (measured, ../shared/design/cycles-notes.md §1): 0 is single scattering; emission
+    /// alone is `lighting.scattering = false`. Default 16, at most 1024.
+    pub max_bounces: u32,
     /// Camera ray-march step (voxels of the density grid). Default 0.5.
     pub step: f32,
     /// Samples per pixel (jittered). Default 4.
@@ -242,6 +249,7 @@ impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
             method: Method::Lgh,
+            max_bounces: 16,
             step: 0.5,
             spp: 4,
             seed: 0,

@@ -23,6 +23,9 @@ impl fmt::Display for Invalid {
 
 impl std::error::Error for Invalid {}
 
+/// The largest `render.max_bounces`.
+pub const MAX_BOUNCES: u32 = 1024;
+
 /// `key: why`.
 fn invalid(key: &str, why: impl fmt::Display) -> Invalid {
     Invalid { key: key.to_string(), message: format!("{key}: {why}") }
@@ -116,6 +119,9 @@ impl SceneFile {
         let r = &self.render;
         check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", r.step))?;
         check(r.spp >= 1, "render.spp", || format!("{} must be ≥ 1", r.spp))?;
+        check(r.max_bounces <= MAX_BOUNCES, "render.max_bounces", || {
+            format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", r.max_bounces)
+        })?;
         check(finite3(r.background) && r.background.iter().all(|&b| b >= 0.0), "render.background", || {
             format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
         })?;
@@ -162,6 +168,7 @@ mod tests {
         s.lighting.top_level = Some(MAX_TOP_LEVEL);
         s.lighting.l_min = MAX_TOP_LEVEL;
         s.render.background = [0.0, 0.5, 2.0];
+        s.render.max_bounces = MAX_BOUNCES;
         s.output.exposure = -3.0;
         s.camera.focal_length = Some(50.0);
         assert_eq!(s.validate(), Ok(()));
@@ -195,6 +202,7 @@ mod tests {
         assert_eq!(bad_key(|s| s.render.memory_limit = Some(-1.0)), "render.memory_limit");
         assert_eq!(bad_key(|s| s.render.time_limit = f32::NAN), "render.time_limit");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NAN), "output.exposure");
+        assert_eq!(bad_key(|s| s.render.max_bounces = MAX_BOUNCES + 1), "render.max_bounces");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
         assert_eq!(

@@ -1,0 +1,131 @@
+//! [`PathTracer`]: the unbiased volumetric path tracer of lgh.md §0 — the same medium, emission
+//! model, camera and pixel seeding as the [`Integrator`](super::Integrator), with light that
+//! scatters any number of times. It is the reference of multiple scattering and the method a
+//! user would otherwise reach for.
+//!
+//! Free paths are sampled by delta tracking against the per-block majorants σ̄ of
+//! [`MajorantGrid`] (σ̄ ≥ σt everywhere, and ≥ [`EMISSION_SAMPLES_PER_VOXEL`]/h where the
+//! emission grid is non-zero). Along every segment, each tentative collision x adds β·ε(x)/σ̄:
+//! tentative collisions occur at rate σ̄·T(t) along the ray, so their sum estimates ∫ T ε dt
+//! without bias. A tentative collision is real with probability σt/σ̄; there the path scatters
+//! (β ×= albedo = σs/σt, a new direction sampled exactly from Henyey–Greenstein, so the phase
+//! function cancels its density) until the order limit. Russian roulette from the third
+//! scattering on keeps the path with probability max(β) and divides β by it.
+//!
+//! **Orders**: a path collects the emission of its camera segment (order 0, the `emission`
+//! AOV), of the segment after its first scattering (order 1, `scattering`), and so on (orders
+//! ≥ 2, `multiple_scattering`); it ends at the next real collision once it has scattered
+//! `orders` times. The background is seen by camera rays only (as in lgh.md §0: in-scattered
+//! light comes from emission). Alpha is the fraction of camera rays that collide (an unbiased
+//! estimate of 1 − T); Z is the nearest first collision among a pixel's samples, not the
+//! T = ½ distance of the march.
+
+use glam::Vec3;
+
+use super::integrator::RaySample;
+use super::pixel_rng::PixelRng;
+use crate::emission::EmissionModel;
+use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
+use crate::medium::{direction_about, sample_henyey_greenstein, Medium};
+
+/// Tentative collisions per voxel of the emission grid where it is non-zero (the floor of σ̄
+/// there): emission in smoke-free fire is sampled at least this densely. Measured on the small
+/// explosion at 32×24 (one order, 1024 spp): 4 instead of 1 lowers the emission's noise from
+/// 10.2% to 7.0% and the image's from 8.2% to 6.7% for 4× the time — 1 is cheaper per error.
+pub const EMISSION_SAMPLES_PER_VOXEL: f32 = 1.0;
+
+/// Russian roulette starts before this scattering (1 = the first).
+const ROULETTE_FROM_SCATTERING: u32 = 3;
+
+pub struct PathTracer<'a> {
+    medium: Medium<'a>,
+    emission: &'a EmissionModel<'a>,
+    majorants: MajorantGrid,
+    /// Most scattering events on a path (0: emission only).
+    orders: u32,
+    background: Vec3,
+}
+
+impl<'a> PathTracer<'a> {
+    /// A tracer rendering scattering orders 0…`orders`.
+    pub fn new(medium: Medium<'a>, emission: &'a EmissionModel<'a>, orders: u32, background: Vec3) -> Self {
+        let mut sources = Vec::new();
+        if let Some(d) = medium.density() {
+            sources.push(MajorantSource { grid: d, scale: medium.settings.density_scale, floor: 0.0 });
+        }
+        if let Some(s) = emission.source() {
+            let floor = EMISSION_SAMPLES_PER_VOXEL / s.transform().voxel_size().min_element();
+            sources.push(MajorantSource { grid: s, scale: 0.0, floor });
+        }
+        let transform = medium.density().or(emission.source()).map_or(GridTransform::uniform(1.0), |g| *g.transform());
+        let majorants = MajorantGrid::build(transform, &sources);
+        PathTracer { medium, emission, majorants, orders, background }
+    }
+
+    /// One path from `o` along unit `d`; `depth` is the distance of the camera ray's first
+    /// real collision (+∞ if none) and `alpha` 1 if it had one, so that their means over
+    /// samples estimate 1 − T.
+    pub fn trace(&self, o: Vec3, d: Vec3, rng: &mut PixelRng) -> RaySample {
+        let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
+        let albedo = self.medium.albedo();
+        let g = self.medium.settings.g;
+        let (mut x, mut dir) = (o, d);
+        let mut beta = Vec3::ONE;
+        let mut order = 0u32;
+        loop {
+            let mut hit = None;
+            let mut collected = Vec3::ZERO;
+            self.majorants.walk(x, dir, f32::INFINITY, |t0, t1, sigma_bar| {
+                let mut t = t0;
+                loop {
+                    t -= (1.0 - rng.next_f32()).ln() / sigma_bar;
+                    if t >= t1 {
+                        return true;
+                    }
+                    let p = x + dir * t;
+                    collected += self.emission.emission(p) / sigma_bar;
+                    if rng.next_f32() * sigma_bar < self.medium.sigma_t(p) {
+                        hit = Some(t);
+                        return false;
+                    }
+                }
+            });
+            let c = beta * collected;
+            match order {
+                0 => out.emission += c,
+                1 => out.scattering += c,
+                _ => out.multiple += c,
+            }
+            let Some(t) = hit else {
+                if order == 0 {
+                    out.radiance = self.background;
+                }
+                break;
+            };
+            if order == 0 {
+                out.alpha = 1.0;
+                out.depth = t;
+            }
+            if order >= self.orders {
+                break;
+            }
+            beta *= albedo;
+            if beta.max_element() <= 0.0 {
+                break;
+            }
+            if order + 1 >= ROULETTE_FROM_SCATTERING {
+                let q = beta.max_element().min(1.0);
+                if rng.next_f32() >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            x += dir * t;
+            let cos = sample_henyey_greenstein(g, rng.next_f32());
+            dir = direction_about(dir, cos, 2.0 * std::f32::consts::PI * rng.next_f32());
+            order += 1;
+        }
+        out.radiance += out.emission + out.scattering + out.multiple;
+        out
+    }
+}
