@@ -1,5 +1,6 @@
-//! [`Integrator`]: marches a camera ray through the medium, accumulating emission and single
-//! scattering σs·Ls with transmittance to the camera (lgh.md §0), skipping empty blocks.
+//! [`Integrator`]: marches a camera ray through the medium, accumulating emission, single
+//! scattering σs·Ls and, with the hierarchy's passes, multiple scattering, with transmittance to
+//! the camera (lgh.md §0), skipping empty blocks.
 //! Within a step of length dt with constant coefficients the contribution is exact:
 //! T · (ε + σs·Ls) · (1 − e^(−σt·dt)) / σt.
 
@@ -7,6 +8,7 @@ use glam::Vec3;
 
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
+use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, IndexPoint};
 use crate::medium::Medium;
@@ -42,6 +44,8 @@ pub struct Integrator<'a> {
     /// March step (world units).
     pub step: f32,
     pub background: Vec3,
+    /// The hierarchy's multiple-scattering passes, read where the cache is (placement b).
+    pub multiple: Option<&'a MultipleScattering>,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
@@ -78,7 +82,7 @@ impl<'a> Integrator<'a> {
                 hi = hi.max(p);
             }
         }
-        Integrator { medium, emission, lighting, step, background, frame, bounds: (lo, hi) }
+        Integrator { medium, emission, lighting, step, background, multiple: None, frame, bounds: (lo, hi) }
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.
@@ -149,25 +153,31 @@ impl<'a> Integrator<'a> {
             };
             let e = self.emission.emission(x);
             let sigma_s = albedo * sigma_t;
-            let ls = if sigma_s.max_element() > 0.0 {
-                match self.lighting {
+            let (ls, ms) = if sigma_s.max_element() > 0.0 {
+                let ls = match self.lighting {
                     Lighting::None => Vec3::ZERO,
                     Lighting::PerSample(src) => src.in_scattered(x, wo, g),
                     Lighting::Cache(cache) => cache.in_scattered(idx.unwrap(), wo, g),
-                }
+                };
+                let ms = match (self.multiple, idx) {
+                    (Some(m), Some(p)) => m.in_scattered(p),
+                    _ => Vec3::ZERO,
+                };
+                (ls, ms)
             } else {
-                Vec3::ZERO
+                (Vec3::ZERO, Vec3::ZERO)
             };
             let w = if sigma_t > 1e-8 { (1.0 - (-sigma_t * dt).exp()) / sigma_t } else { dt };
             let scatter = sigma_s * ls;
             out.emission += transmittance * w * e;
             out.scattering += transmittance * w * scatter;
+            out.multiple += transmittance * w * (sigma_s * ms);
             transmittance *= (-sigma_t * dt).exp();
             if transmittance < 0.5 && out.depth.is_infinite() {
                 out.depth = t;
             }
         }
-        out.radiance = out.emission + out.scattering + transmittance * self.background;
+        out.radiance = out.emission + out.scattering + out.multiple + transmittance * self.background;
         out.alpha = 1.0 - transmittance;
         out
     }

@@ -16,6 +16,7 @@ use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
+use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::path_tracer::PathTracer;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
@@ -37,12 +38,16 @@ pub struct StageTimings {
     pub filtered_density: f64,
     pub shadows: f64,
     pub illumination: f64,
+    /// All multiple-scattering passes (secondary lights, their hierarchy, shadows and cache).
+    pub multiple_scattering: f64,
+    /// Seconds of each multiple-scattering pass, first bounce first.
+    pub bounces: Vec<f64>,
     pub render: f64,
     pub write: f64,
 }
 
 impl StageTimings {
-    pub fn rows(&self) -> [(&'static str, f64); 8] {
+    pub fn rows(&self) -> [(&'static str, f64); 9] {
         [
             ("load", self.load),
             ("lights", self.lights),
@@ -50,6 +55,7 @@ impl StageTimings {
             ("filtered density", self.filtered_density),
             ("shadows", self.shadows),
             ("illumination", self.illumination),
+            ("multiple scattering", self.multiple_scattering),
             ("render", self.render),
             ("write", self.write),
         ]
@@ -277,6 +283,35 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         _ => None,
     };
     timings.illumination = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let multiple = match (&cache, grids.density()) {
+        (Some(single), Some(density)) if scene.lighting.bounces > 0 && scene.render.method == Method::Lgh => {
+            let settings = MultipleScatteringSettings {
+                bounces: scene.lighting.bounces,
+                l_min_ms: scene.lighting.l_min_ms,
+                alpha: scene.lighting.alpha,
+                top_level: scene.lighting.top_level,
+                luminance: hs.luminance,
+                lattice: scene.lighting.lattice,
+                near_shadow: scene.lighting.near_shadow.then_some(ms.density_scale),
+                shadows: scene.lighting.shadows,
+            };
+            let passes = MultipleScattering::build(density, &medium, single, &settings, &|b, d, n| {
+                progress.progress(&format!("multiple scattering {b}"), d, n)
+            });
+            timings.bounces = passes.passes().iter().map(|p| p.seconds).collect();
+            Some(passes)
+        }
+        _ => None,
+    };
+    if scene.lighting.bounces > 0 && scattering && multiple.is_none() {
+        progress.warning(&format!(
+            "{what}: lighting.bounces needs render.method = \"lgh\" with lighting.placement = \"cache\"; \
+             rendered with single scattering (render.method = \"pathtrace\" renders any number of orders)"
+        ));
+    }
+    timings.multiple_scattering = t.elapsed().as_secs_f64();
     let lighting = match (&cache, source) {
         (Some(c), _) => Lighting::Cache(c),
         (None, Some(src)) => Lighting::PerSample(src),
@@ -285,7 +320,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 
     let t = Instant::now();
     let step = scene.render.step * medium.voxel_size();
-    let integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
+    let mut integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
+    integrator.multiple = multiple.as_ref();
     let image = render_image(scene, &|o, d, rng| integrator.trace(o, d, rng.next_f32()), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;

@@ -169,6 +169,17 @@ pub struct LightingSettings {
     pub merge_levels: usize,
     /// Single scattering on (default) or off (emission only).
     pub scattering: bool,
+    /// `lgh` with placement `cache`: passes of multiple scattering after single scattering
+    /// (lgh.md §5), so N renders N + 1 scattering orders, as `render.max_bounces`. No pass
+    /// runs when the albedo is 0. Default 0 (single scattering, what `reference` and the Cycles
+    /// comparisons compute); measured on the dense res-128 frame 16 against the converged path
+    /// tracer, 8 passes bring the mean luminance within 0.2% (4 leave −0.8%, 2 −4.4%).
+    pub bounces: usize,
+    /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
+    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice). Default 1:
+    /// measured (dense res-128 frame 16, 8 passes, against the path tracer, luminance relative
+    /// RMSE) 0: 3.6%, 4.0 s a pass; 1: 3.3%, 1.25 s; 2: 5.4%, 0.37 s.
+    pub l_min_ms: usize,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
 }
@@ -185,6 +196,8 @@ impl Default for LightingSettings {
             merge_dim: 0.0,
             merge_levels: 2,
             scattering: true,
+            bounces: 0,
+            l_min_ms: 1,
             shadows: ShadowSettings::default(),
         }
     }

@@ -1,0 +1,138 @@
+//! Multiple scattering through the hierarchy (issue 11): no pass at albedo 0; more bounces
+//! never darken a pixel; each bounce adds less than the one before on the dense frame; LGH
+//! with multiple scattering against the converged path tracer.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use pyrolight::eval::{luminance, ImageMetrics};
+use pyrolight::render::{render_frame, FrameImage, FrameRender, Silent};
+use pyrolight::scene::SceneFile;
+
+fn render_with(path: &Path, o: &[&str], threads: usize) -> FrameRender {
+    let scene = SceneFile::load(path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| render_frame(&scene, &Silent).unwrap())
+}
+
+fn bits(im: &FrameImage) -> Vec<u32> {
+    im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).chain(im.depth.iter().map(|d| d.to_bits())).collect()
+}
+
+fn mean_lum(px: &[[f32; 3]]) -> f64 {
+    px.iter().map(|p| luminance(*p)).sum::<f64>() / px.len() as f64
+}
+
+/// The bundled res-128 frame 16, dense look (density ×8, albedo 0.8), at 32×24.
+fn dense_frame(dir: &Path) -> PathBuf {
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\n\
+             albedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 4\n",
+            common::bundled_frame().display()
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn albedo_zero_runs_no_pass_and_changes_no_bit() {
+    let dir = common::scratch("ms_albedo0");
+    let path = common::small_scene(&dir, "");
+    let none = render_with(&path, &["volume.albedo=[0.0, 0.0, 0.0]"], 2);
+    let three = render_with(&path, &["volume.albedo=[0.0, 0.0, 0.0]", "lighting.bounces=3"], 2);
+    assert_eq!(bits(&none.image), bits(&three.image));
+    assert!(three.timings.bounces.is_empty(), "{:?}", three.timings.bounces);
+    // With albedo the same scene runs three passes.
+    let lit = render_with(&path, &["lighting.bounces=3"], 2);
+    assert_eq!(lit.timings.bounces.len(), 3);
+    assert!(lit.image.multiple_scattering.iter().any(|p| p[1] > 0.0));
+}
+
+#[test]
+fn more_bounces_never_decrease_a_pixel_and_are_bit_identical_on_two_threads() {
+    let dir = common::scratch("ms_monotone");
+    let path = common::small_scene(&dir, "");
+    let images: Vec<FrameImage> =
+        (0..4).map(|b| render_with(&path, &[&format!("lighting.bounces={b}")], 2).image).collect();
+    for b in 1..images.len() {
+        let (lo, hi) = (&images[b - 1], &images[b]);
+        for (i, (p, q)) in lo.beauty.iter().zip(&hi.beauty).enumerate() {
+            assert!((0..3).all(|c| q[c] >= p[c]), "bounce {b}, pixel {i}: {q:?} < {p:?}");
+        }
+        assert!(mean_lum(&hi.rgb()) > mean_lum(&lo.rgb()), "bounce {b} added nothing");
+    }
+    let one = render_with(&path, &["lighting.bounces=2"], 1).image;
+    assert_eq!(bits(&one), bits(&images[2]));
+}
+
+/// Dense frame: the light each pass adds (mean luminance of the image) shrinks pass by pass,
+/// and the first pass adds less than single scattering.
+#[test]
+fn each_bounce_adds_less_than_the_one_before_on_the_dense_frame() {
+    let dir = common::scratch("ms_decreasing");
+    let path = dense_frame(&dir);
+    let mut added = Vec::new();
+    let mut last = mean_lum(&render_with(&path, &["lighting.scattering=false"], 2).image.rgb());
+    for b in 0..=4 {
+        let m =
+            mean_lum(&render_with(&path, &[&format!("lighting.bounces={b}"), "lighting.l_min_ms=2"], 2).image.rgb());
+        added.push(m - last);
+        last = m;
+    }
+    eprintln!("mean luminance added by single scattering, then each pass: {added:.5?}");
+    for b in 1..added.len() {
+        assert!(added[b] > 0.0 && added[b] < added[b - 1], "pass {b}: {added:?}");
+    }
+}
+
+/// LGH with multiple scattering against the path tracer (2 seeds × 4096 spp, all orders) on the
+/// dense frame at 32×24; the LGH at 256 spp so that its pixel jitter is converged too.
+#[test]
+fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
+    let dir = common::scratch("ms_vs_pathtrace");
+    let path = dense_frame(&dir);
+    let t = std::time::Instant::now();
+    let pt = |seed: &str| render_with(&path, &["render.method=pathtrace", "render.spp=4096", seed], 2).image;
+    let (a, b) = (pt("render.seed=1"), pt("render.seed=2"));
+    let t_pt = t.elapsed().as_secs_f64();
+    let noise = ImageMetrics::of(&a, &b).rel_rmse_lum / 2f64.sqrt();
+    let mut traced = a.clone();
+    for (p, q) in traced.beauty.iter_mut().zip(&b.beauty) {
+        for c in 0..4 {
+            p[c] = 0.5 * (p[c] + q[c]);
+        }
+    }
+    eprintln!(
+        "path tracer 2×4096 spp: {t_pt:.1} s, noise of one image {noise:.4} (of the average {:.4})",
+        noise / 2f64.sqrt()
+    );
+    let single = render_with(&path, &["render.spp=256"], 2).image;
+    let m_single = ImageMetrics::of(&single, &traced);
+    eprintln!(
+        "single scattering: luminance relative RMSE {:.4}, mean {:.4}",
+        m_single.rel_rmse_lum, m_single.mean_lum_ratio
+    );
+    // Measured (luminance relative RMSE against the average of the two path-traced images, whose
+    // own noise is 2.2%): l_min_ms 1 3.29% (mean 0.998), l_min_ms 2 5.42% (mean 0.986); single
+    // scattering alone 62.5% (mean 0.806). Bounds with about a third of headroom.
+    for (l_min_ms, bound) in [("1", 0.045), ("2", 0.07)] {
+        let r =
+            render_with(&path, &["render.spp=256", "lighting.bounces=8", &format!("lighting.l_min_ms={l_min_ms}")], 2);
+        let m = ImageMetrics::of(&r.image, &traced);
+        eprintln!(
+            "l_min_ms {l_min_ms}, 8 bounces: passes {:.2} s ({:.2?}), illumination {:.2} s; luminance relative RMSE {:.4}, mean {:.4}",
+            r.timings.multiple_scattering, r.timings.bounces, r.timings.illumination, m.rel_rmse_lum, m.mean_lum_ratio
+        );
+        assert!(m.rel_rmse_lum < bound, "l_min_ms {l_min_ms}: {m:?}");
+        assert!((m.mean_lum_ratio - 1.0).abs() < 0.03, "l_min_ms {l_min_ms}: {m:?}");
+        assert!(m.rel_rmse_lum < 0.2 * m_single.rel_rmse_lum);
+    }
+}
