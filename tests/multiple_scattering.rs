@@ -7,16 +7,11 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use pyrolight::eval::{luminance, ImageMetrics};
-use pyrolight::render::{render_frame, FrameImage, FrameRender, Silent};
+use pyrolight::render::{FrameImage, FrameRender};
 use pyrolight::scene::SceneFile;
 
 fn render_with(path: &Path, o: &[&str], threads: usize) -> FrameRender {
-    let scene = SceneFile::load(path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| render_frame(&scene, &Silent).unwrap())
+    common::render_on(&SceneFile::load(path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap(), threads)
 }
 
 fn bits(im: &FrameImage) -> Vec<u32> {
@@ -65,7 +60,9 @@ fn more_bounces_never_decrease_a_pixel_and_are_bit_identical_on_two_threads() {
     for b in 1..images.len() {
         let (lo, hi) = (&images[b - 1], &images[b]);
         for (i, (p, q)) in lo.beauty.iter().zip(&hi.beauty).enumerate() {
-            assert!((0..3).all(|c| q[c] >= p[c]), "bounce {b}, pixel {i}: {q:?} < {p:?}");
+            // Exact in real arithmetic; the trilinear look-up of the summed field may round a
+            // larger sum an ulp lower.
+            assert!((0..3).all(|c| q[c] >= p[c] * (1.0 - 1e-6)), "bounce {b}, pixel {i}: {q:?} < {p:?}");
         }
         assert!(mean_lum(&hi.rgb()) > mean_lum(&lo.rgb()), "bounce {b} added nothing");
     }

@@ -7,16 +7,12 @@ mod common;
 use std::path::Path;
 
 use pyrolight::eval::{luminance, ImageMetrics};
-use pyrolight::render::{render_frame, FrameImage, Silent};
+use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| render_frame(scene, &Silent).unwrap().image)
+    common::render_on(scene, threads).image
 }
 
 fn load(path: &Path, o: &[&str]) -> SceneFile {

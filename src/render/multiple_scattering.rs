@@ -3,7 +3,9 @@
 //! (`lights::scattered_lights`: σs · F/(4π) · ΔV); those lights get their own hierarchy and
 //! shadows, exactly as the fire's lights (`LightHierarchy`, `ShadowedLighting`), and their
 //! fluence at every voxel is the next illumination cache; each pass starts from the one before.
-//! The march adds the passes' in-scattered light as the `multiple_scattering` AOV.
+//! The passes' fluences are summed per voxel into one field, so the march reads multiple
+//! scattering with one look-up per channel however many passes ran, and adds it as the
+//! `multiple_scattering` AOV.
 //!
 //! **First level** (`lighting.l_min_ms`): the secondary lights' hierarchy is queried from
 //! level ℓmin_ms, with the Eq. 3 blend there (r_0 replaced by r_ℓmin_ms); the secondary light is
@@ -21,11 +23,12 @@ use std::ops::RangeInclusive;
 use std::time::Instant;
 
 use glam::{IVec3, Vec3};
+use rayon::prelude::*;
 
 use super::illumination_cache::IlluminationCache;
 use super::lattice_plan::{lattice_spacing, LatticePlan};
 use super::light_source::LightSource;
-use crate::grid::{IndexPoint, SparseGrid};
+use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use crate::lights::scattered_lights;
 use crate::medium::Medium;
@@ -49,14 +52,16 @@ pub struct MultipleScatteringSettings {
     pub shadows: ShadowSettings,
 }
 
-/// One pass: its illumination, its secondary lights and its time.
+/// One pass: its secondary lights and its time.
+#[derive(Debug, Clone, Copy)]
 pub struct ScatteringPass {
-    pub cache: IlluminationCache,
     pub lights: usize,
     pub seconds: f64,
 }
 
 pub struct MultipleScattering {
+    /// Σ over passes of the fluence per RGB channel, on the density grid's voxels.
+    fluence: Option<[SparseGrid; 3]>,
     passes: Vec<ScatteringPass>,
 }
 
@@ -96,9 +101,10 @@ impl MultipleScattering {
             ..Default::default()
         };
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
+        let mut caches: Vec<IlluminationCache> = Vec::with_capacity(s.bounces);
         for bounce in 1..=s.bounces {
             let t = Instant::now();
-            let previous = passes.last().map_or(single, |p| &p.cache);
+            let previous = caches.last().unwrap_or(single);
             let lights = scattered_lights(density, sigma_s_per_density, |ijk| previous.fluence(ijk));
             if lights.is_empty() {
                 break;
@@ -112,25 +118,61 @@ impl MultipleScattering {
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, &|d, n| {
                 progress(bounce, d, n)
             });
-            passes.push(ScatteringPass { cache, lights: count, seconds: t.elapsed().as_secs_f64() });
+            caches.push(cache);
+            passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64() });
         }
-        MultipleScattering { passes }
+        MultipleScattering { fluence: sum_fluence(density, &caches), passes }
     }
 
     pub fn passes(&self) -> &[ScatteringPass] {
         &self.passes
     }
 
-    /// In-scattered radiance per unit σs of every pass at index point `p` of the density grid
-    /// (isotropic: see the module docs).
+    /// In-scattered radiance per unit σs of every pass at index point `p` of the density grid:
+    /// F/(4π), isotropic (see the module docs).
     #[inline]
     pub fn in_scattered(&self, p: IndexPoint) -> Vec3 {
-        let mut sum = Vec3::ZERO;
-        for pass in &self.passes {
-            sum += pass.cache.in_scattered(p, Vec3::Z, 0.0);
+        match &self.fluence {
+            Some(f) => {
+                Vec3::new(f[0].sample_index(p), f[1].sample_index(p), f[2].sample_index(p))
+                    * (1.0 / (4.0 * std::f32::consts::PI))
+            }
+            None => Vec3::ZERO,
         }
-        sum
     }
+}
+
+/// Σ of the caches' fluence at every voxel of `density`'s blocks, in pass order (so that one
+/// more pass never lowers a voxel), as three grids on its index space; `None` without passes.
+fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache]) -> Option<[SparseGrid; 3]> {
+    if caches.is_empty() {
+        return None;
+    }
+    let mut origins = Vec::new();
+    density.for_each_block(|o, _| origins.push(o));
+    let blocks: Vec<(IVec3, [Vec<f32>; 3])> = origins
+        .par_iter()
+        .map(|&o| {
+            let mut planes = [vec![0.0f32; BLOCK_VOXELS], vec![0.0f32; BLOCK_VOXELS], vec![0.0f32; BLOCK_VOXELS]];
+            for i in 0..BLOCK_VOXELS {
+                let ijk = o + local_coord(i);
+                let mut f = Vec3::ZERO;
+                for c in caches {
+                    f += c.fluence(ijk);
+                }
+                for k in 0..3 {
+                    planes[k][i] = f[k];
+                }
+            }
+            (o, planes)
+        })
+        .collect();
+    let t = *density.transform();
+    let grid = |k: usize| {
+        let bl = blocks.iter().map(|(o, p)| (*o, p[k].clone())).collect();
+        SparseGrid::from_blocks(format!("multiple_scattering_{k}"), 0.0, t, bl)
+    };
+    Some([grid(0), grid(1), grid(2)])
 }
 
 #[cfg(test)]

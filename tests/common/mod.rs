@@ -88,6 +88,15 @@ pub fn small_scene(dir: &Path, extra: &str) -> PathBuf {
     scene
 }
 
+/// Renders `scene` on a pool of `threads` threads (the image must not depend on it).
+pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameRender {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| pyrolight::render::render_frame(scene, &pyrolight::render::Silent).unwrap())
+}
+
 /// A finished command's stderr as text.
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
