@@ -17,7 +17,9 @@
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
 //! light is seen as isotropic — the first moment kept for single scattering is dropped from
-//! the second order on.
+//! the second order on. Measured on the dense bundled frame at 32×24 (8 passes, l_min_ms 1,
+//! against the path tracer with the same g): g = 0 3.3%, g = 0.5 4.8% luminance relative RMSE
+//! (mean +0.8%), single scattering alone at g = 0.5 3.7% against one path-traced order.
 
 use std::ops::RangeInclusive;
 use std::time::Instant;
