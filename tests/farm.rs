@@ -203,7 +203,7 @@ fn chunks_of_a_shot_light_the_same_as_the_whole_shot() {
     for f in 10..=14 {
         let name = format!("e.{f:04}.exr");
         let (a, b) = (pixel_bits(&dir.join("whole").join(&name)), pixel_bits(&dir.join("chunks").join(&name)));
-        assert_eq!(a.len(), 11, "R G B A, 6 AOVs and Z");
+        assert_eq!(a.len(), 14, "R G B A, 9 AOV channels (emission, scattering, multiple_scattering) and Z");
         assert!(a == b, "frame {f}: chunked pixels differ from the whole shot's");
     }
 }
