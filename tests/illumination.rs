@@ -16,7 +16,7 @@ use pyrolight::vdb::CacheFile;
 use pyrolight::volume::FrameGrids;
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
-    common::render_on(scene, threads)
+    common::render_on(scene, threads).image
 }
 
 /// res-64 frame 12, dense look, 64×48: every lever's luminance relative RMSE (metrics.md)

@@ -15,7 +15,7 @@ fn pyrolight() -> Command {
 }
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
-    common::render_on(scene, threads)
+    common::render_on(scene, threads).image
 }
 
 #[test]

@@ -189,12 +189,27 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                     // about a sixth of the per-voxel time).
                     let lattice = if scene.lighting.lattice >= 1.0 { 1.0 / 6.0 } else if scene.lighting.lattice > 0.0 { 0.5 } else { 1.0 };
                     seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
+                    if scene.lighting.bounces > 0 {
+                        // Per pass every scattering voxel is a light; measured on res-128 frame 16
+                        // (l_min_ms 0, 1, 2): 1.5, 0.5, 0.15 × the single-scattering illumination.
+                        let per_pass = [1.5, 0.5, 0.15][scene.lighting.l_min_ms.min(2)];
+                        let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
+                        seconds.push(("multiple scattering", single * per_pass * scene.lighting.bounces as f64));
+                    }
                 }
                 Placement::Sample => {
                     let queries = pixels * spp * steps_per_ray * 0.5;
                     seconds.push(("illumination", queries * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
                 }
             }
+        }
+        Method::Pathtrace => {
+            // Each scattering adds a segment of about a camera ray's tentative collisions (two
+            // look-ups each); the expected orders are at most 1/(1 − albedo).
+            let albedo = scene.volume.albedo.iter().fold(0.0f32, |m, &a| m.max(a)) as f64;
+            let orders = (scene.render.max_bounces as f64 + 1.0).min(1.0 / (1.0 - albedo).max(1e-3));
+            seconds
+                .push(("scattering", pixels * spp * steps_per_ray * orders * 2.0 * SECONDS_PER_MARCH_STEP / threads));
         }
         Method::Reference => {
             if scene.lighting.placement == Placement::Cache {

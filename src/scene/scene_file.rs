@@ -171,6 +171,17 @@ pub struct LightingSettings {
     pub merge_levels: usize,
     /// Single scattering on (default) or off (emission only).
     pub scattering: bool,
+    /// `lgh` with placement `cache`: passes of multiple scattering after single scattering
+    /// (lgh.md §5), so N renders N + 1 scattering orders, as `render.max_bounces`. No pass
+    /// runs when the albedo is 0. Default 0 (single scattering, what `reference` and the Cycles
+    /// comparisons compute); measured on the dense res-128 frame 16 against the converged path
+    /// tracer, 8 passes bring the mean luminance within 0.2% (4 leave −0.8%, 2 −4.4%).
+    pub bounces: usize,
+    /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
+    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice). Default 1:
+    /// measured (dense res-128 frame 16, 8 passes, against the path tracer, luminance relative
+    /// RMSE) 0: 3.6%, 4.0 s a pass; 1: 3.3%, 1.25 s; 2: 5.4%, 0.37 s.
+    pub l_min_ms: usize,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
 }
@@ -187,6 +198,8 @@ impl Default for LightingSettings {
             merge_dim: 0.0,
             merge_levels: 2,
             scattering: true,
+            bounces: 0,
+            l_min_ms: 1,
             shadows: ShadowSettings::default(),
         }
     }
@@ -201,14 +214,21 @@ pub enum Method {
     Lgh,
     /// Every level-0 light with exact transmittance (slow; the reference).
     Reference,
+    /// Unbiased volumetric path tracing, any number of scattering orders (`render.max_bounces`).
+    Pathtrace,
 }
 
 /// `[render]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
-    /// `lgh` (default) or `reference`.
+    /// `lgh` (default), `reference` or `pathtrace`.
     pub method: Method,
+    /// `pathtrace` only: N renders N + 1 scattering orders of the emission (a path ends at its
+    /// next real collision after N + 1 scatterings), as Blender Cycles' "volume bounces N"
+    /// (measured, ../shared/design/cycles-notes.md §1): 0 is single scattering; emission
+    /// alone is `lighting.scattering = false`. Default 16, at most 1024.
+    pub max_bounces: u32,
     /// Camera ray-march step (voxels of the density grid). Default 0.5.
     pub step: f32,
     /// Samples per pixel (jittered). Default 4.
@@ -244,6 +264,7 @@ impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
             method: Method::Lgh,
+            max_bounces: 16,
             step: 0.5,
             spp: 4,
             seed: 0,

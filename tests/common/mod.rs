@@ -88,6 +88,15 @@ pub fn small_scene(dir: &Path, extra: &str) -> PathBuf {
     scene
 }
 
+/// Renders `scene` on a pool of `threads` threads (the image must not depend on it).
+pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameRender {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| pyrolight::render::render_frame(scene, &pyrolight::render::Silent).unwrap())
+}
+
 /// A finished command's stderr as text.
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -114,13 +123,4 @@ pub fn read_exr_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
     .unwrap();
     let size = image.layer_data.size;
     (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
-}
-
-/// Renders a scene's frame on a pool of `threads` threads.
-pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameImage {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(|| pyrolight::render::render_frame(scene, &pyrolight::render::Silent).unwrap().image)
 }
