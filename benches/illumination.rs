@@ -80,7 +80,7 @@ fn run_process(dir: &Path, cache: &Path, overrides: &[&str]) -> Run {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let line: serde_json::Value = serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
     let stages = line["timings"].clone();
-    let total = stages.as_object().unwrap().values().map(|v| v.as_f64().unwrap()).sum();
+    let total = stages.as_object().unwrap().values().filter_map(|v| v.as_f64()).sum(); // per-pass lists are in the totals
     Run { stages, total, peak_mib: line["peak_memory_bytes"].as_f64().unwrap() / (1024.0 * 1024.0) }
 }
 

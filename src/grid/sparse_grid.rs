@@ -339,6 +339,22 @@ impl SparseGrid {
         }
     }
 
+    /// The slot of a stored dense block (its place in the grid's block data), if any. Grids
+    /// built by [`from_blocks`](Self::from_blocks) from the same origins in the same order
+    /// share slots, so one look-up serves all of them.
+    #[inline(always)]
+    pub fn dense_slot(&self, block: IVec3) -> Option<usize> {
+        let entry = self.index.get(block);
+        let i = entry & INDEX_MASK;
+        (i != NO_BLOCK && entry & CONSTANT == 0).then_some(i as usize)
+    }
+
+    /// The 512 values of the dense block in `slot`.
+    #[inline(always)]
+    pub fn dense_values(&self, slot: usize) -> &[f32] {
+        &self.values[slot * BLOCK_VOXELS..(slot + 1) * BLOCK_VOXELS]
+    }
+
     /// Largest value of a block (the background where none is stored), for empty-space skipping.
     #[inline(always)]
     pub fn block_max(&self, block: IVec3) -> f32 {

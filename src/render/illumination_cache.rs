@@ -19,13 +19,15 @@ use rustc_hash::FxHashMap;
 
 use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
-use crate::grid::{local_coord, local_index, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
+use crate::grid::{floor_ivec3, local_coord, local_index, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
 
 pub struct IlluminationCache {
     f0: [SparseGrid; 3],
     /// F1 per axis and channel (x.R, x.G, x.B, y.R, …) when g ≠ 0.
     f1: Option<Vec<SparseGrid>>,
     voxels: usize,
+    /// The three F0 planes store each block in the same slot (checked at build).
+    shared_slots: bool,
 }
 
 /// Values per lattice point: F0 (RGB), then F1 per axis and channel when anisotropic.
@@ -151,7 +153,38 @@ impl IlluminationCache {
         let mut grids = planes_to_grids(t, &evaluated, channels).into_iter();
         let f0 = [grids.next().unwrap(), grids.next().unwrap(), grids.next().unwrap()];
         let f1 = anisotropic.then(|| grids.collect());
-        IlluminationCache { f0, f1, voxels }
+        let shared_slots = evaluated.iter().all(|(o, _)| {
+            let s = f0[0].dense_slot(*o >> 3);
+            s.is_some() && f0[1].dense_slot(*o >> 3) == s && f0[2].dense_slot(*o >> 3) == s
+        });
+        IlluminationCache { f0, f1, voxels, shared_slots }
+    }
+
+    /// Trilinear F0 at `p`: the three planes share their block slots (built from the same
+    /// blocks in the same order), so one block look-up serves the three channels where the
+    /// eight corners share a block; the same values as three `sample_index` calls.
+    #[inline]
+    fn sample_f0(&self, p: IndexPoint) -> Vec3 {
+        let i = floor_ivec3(p.0);
+        if self.shared_slots && (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
+            if let Some(slot) = self.f0[0].dense_slot(i >> 3) {
+                let f = p.0 - i.as_vec3();
+                let l = local_index(i);
+                let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+                let mut out = [0.0f32; 3];
+                for (c, o) in out.iter_mut().enumerate() {
+                    let v = self.f0[c].dense_values(slot);
+                    let corner = |n: usize| v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)];
+                    let x00 = lerp(corner(0), corner(4), f.x);
+                    let x01 = lerp(corner(1), corner(5), f.x);
+                    let x10 = lerp(corner(2), corner(6), f.x);
+                    let x11 = lerp(corner(3), corner(7), f.x);
+                    *o = lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z);
+                }
+                return Vec3::from_array(out);
+            }
+        }
+        Vec3::new(self.f0[0].sample_index(p), self.f0[1].sample_index(p), self.f0[2].sample_index(p))
     }
 
     /// The cached fluence F0 (per RGB channel) at voxel `ijk` of the density grid.
@@ -171,7 +204,7 @@ impl IlluminationCache {
     /// In-scattered radiance per unit σs toward `wo` at index point `p` of the density grid.
     #[inline]
     pub fn in_scattered(&self, p: IndexPoint, wo: Vec3, g: f32) -> Vec3 {
-        let f0 = Vec3::new(self.f0[0].sample_index(p), self.f0[1].sample_index(p), self.f0[2].sample_index(p));
+        let f0 = self.sample_f0(p);
         let mut l = f0;
         if let Some(f1) = &self.f1 {
             let mut dot = Vec3::ZERO;
