@@ -35,8 +35,14 @@ use rayon::prelude::*;
 const LEVERS: &[(&str, &[&str])] = &[
     ("per voxel, maps ≥ 3 (before)", &["lighting.lattice=0", "lighting.shadows.map_from_level=3"]),
     ("l_min 1, per voxel, maps ≥ 3", &["lighting.lattice=0", "lighting.l_min=1", "lighting.shadows.map_from_level=3"]),
-    ("lattice 0.5, maps ≥ 3, whole shadows", &["lighting.lattice=0.5", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
-    ("lattice 1, maps ≥ 3, whole shadows", &["lighting.lattice=1", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"]),
+    (
+        "lattice 0.5, maps ≥ 3, whole shadows",
+        &["lighting.lattice=0.5", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"],
+    ),
+    (
+        "lattice 1, maps ≥ 3, whole shadows",
+        &["lighting.lattice=1", "lighting.near_shadow=false", "lighting.shadows.map_from_level=3"],
+    ),
     ("lattice 1, maps ≥ 3", &["lighting.lattice=1", "lighting.shadows.map_from_level=3"]),
     ("lattice 2, no maps", &["lighting.lattice=2"]),
     ("defaults + merged dim lights 0.2", &["lighting.merge_dim=0.2"]),
@@ -72,13 +78,21 @@ fn run_process(dir: &Path, cache: &Path, overrides: &[&str]) -> Run {
     let stats = dir.join("stats.jsonl");
     let _ = std::fs::remove_file(&stats);
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_pyrolight"));
-    cmd.arg("render").arg(&scene).arg("-q").arg("--force").arg("-o").arg(dir.join("out.exr")).arg("--stats").arg(&stats);
+    cmd.arg("render")
+        .arg(&scene)
+        .arg("-q")
+        .arg("--force")
+        .arg("-o")
+        .arg(dir.join("out.exr"))
+        .arg("--stats")
+        .arg(&stats);
     for o in overrides {
         cmd.arg("--set").arg(o);
     }
     let out = cmd.output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let line: serde_json::Value = serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
+    let line: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
     let stages = line["timings"].clone();
     let total = stages.as_object().unwrap().values().filter_map(|v| v.as_f64()).sum(); // per-pass lists are in the totals
     Run { stages, total, peak_mib: line["peak_memory_bytes"].as_f64().unwrap() / (1024.0 * 1024.0) }
@@ -135,7 +149,13 @@ fn cache_fluence(s: &SceneFile, cache: &Path, points: &[IVec3]) -> Vec<Vec3> {
     let params = s.query_params();
     let h = LightHierarchy::build(lights, h0, &s.hierarchy_settings());
     let sl = ShadowedLighting::build(&h, &medium, params, s.lighting.shadows, &|_, _| {});
-    let plan = LatticePlan::new(params.l_min.min(h.top_level())..=h.top_level(), h0, medium.voxel_size(), s.lighting.lattice, s.lighting.near_shadow.then_some(ms.density_scale));
+    let plan = LatticePlan::new(
+        params.l_min.min(h.top_level())..=h.top_level(),
+        h0,
+        medium.voxel_size(),
+        s.lighting.lattice,
+        s.lighting.near_shadow.then_some(ms.density_scale),
+    );
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
 }
@@ -174,7 +194,11 @@ fn main() {
         );
         let with_error = name.starts_with("res-128");
         r += "| lever | shadows s | illumination s | render s | total s | × emission-only | peak MiB |";
-        r += if with_error { " lum. rel. RMSE, res-128 voxels | lum. rel. RMSE, res-64 image |\n|---|---|---|---|---|---|---|---|---|\n" } else { "\n|---|---|---|---|---|---|---|\n" };
+        r += if with_error {
+            " lum. rel. RMSE, res-128 voxels | lum. rel. RMSE, res-64 image |\n|---|---|---|---|---|---|---|---|---|\n"
+        } else {
+            "\n|---|---|---|---|---|---|---|\n"
+        };
         // `LEVERS=a,b` runs only the levers whose names contain a or b; `FRAMES=128` only res-128.
         let only = std::env::var("LEVERS").ok();
         if std::env::var("FRAMES").is_ok_and(|f| !name.contains(&f)) {
@@ -195,7 +219,8 @@ fn main() {
                 run.peak_mib
             );
             if with_error {
-                let e128 = lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &f128, &points), &ref128);
+                let e128 =
+                    lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &f128, &points), &ref128);
                 let img = render_frame(&scene(&f64_, [160, 90], 1, overrides), &Silent).unwrap().image;
                 let e64 = ImageMetrics::of(&img, &ref64).rel_rmse_lum;
                 r += &format!(" {:.2}% | {:.2}% |", 100.0 * e128, 100.0 * e64);

@@ -89,7 +89,8 @@ fn merging_dim_lights_keeps_every_level_total() {
     let b = LightHierarchy::build(lights, h0, &merging.hierarchy_settings());
     assert_eq!(a.top_level(), b.top_level());
     for (la, lb) in a.levels().iter().zip(b.levels()) {
-        let total = |l: &pyrolight::lgh::LightLevel| l.lights().iter().fold(DVec3::ZERO, |s, p| s + p.intensity.as_dvec3());
+        let total =
+            |l: &pyrolight::lgh::LightLevel| l.lights().iter().fold(DVec3::ZERO, |s, p| s + p.intensity.as_dvec3());
         let (ta, tb) = (total(la), total(lb));
         let rel = ((ta - tb).abs() / ta).max_element();
         eprintln!("level {}: {} → {} lights, total off by {rel:.2e}", la.level(), la.lights().len(), lb.lights().len());

@@ -4,7 +4,7 @@
 
 use glam::{IVec3, Vec3};
 
-use super::sparse_grid::{floor_ivec3, SparseGrid};
+use super::sparse_grid::{floor_ivec3, trilinear, SparseGrid};
 use super::transform::IndexPoint;
 
 pub struct DenseBrick<'g> {
@@ -71,14 +71,8 @@ impl<'g> DenseBrick<'g> {
             let (dx, dy, dz) = (n >> 2, (n >> 1) & 1, n & 1);
             *cn = self.values[base + dx * dd + dy * d + dz];
         }
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let x00 = lerp(c[0], c[4], f.x);
-        let x01 = lerp(c[1], c[5], f.x);
-        let x10 = lerp(c[2], c[6], f.x);
-        let x11 = lerp(c[3], c[7], f.x);
-        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+        trilinear(&c, f)
     }
-
 }
 
 #[cfg(test)]

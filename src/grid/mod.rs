@@ -14,7 +14,7 @@ pub use block_index::BlockIndex;
 pub use dense_brick::DenseBrick;
 pub use majorant_grid::{MajorantGrid, MajorantSource};
 pub use sparse_grid::{
-    block_exit, box_exit, floor_ivec3, local_coord, local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
+    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
 };
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};

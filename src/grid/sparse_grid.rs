@@ -87,6 +87,18 @@ pub fn floor_ivec3(p: Vec3) -> IVec3 {
     i - IVec3::new((p.x < i.x as f32) as i32, (p.y < i.y as f32) as i32, (p.z < i.z as f32) as i32)
 }
 
+/// Trilinear interpolation of the 8 corner values `c` (index bits dx dy dz, as `local_index`
+/// offsets) at fractions `f`: the one formula every sampler of the grids uses.
+#[inline(always)]
+pub fn trilinear(c: &[f32; 8], f: Vec3) -> f32 {
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let x00 = lerp(c[0], c[4], f.x);
+    let x01 = lerp(c[1], c[5], f.x);
+    let x10 = lerp(c[2], c[6], f.x);
+    let x11 = lerp(c[3], c[7], f.x);
+    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+}
+
 /// The local coordinate of a local index.
 #[inline]
 pub fn local_coord(i: usize) -> IVec3 {
@@ -403,12 +415,7 @@ impl SparseGrid {
                 *cn = self.value(i + d);
             }
         }
-        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-        let x00 = lerp(c[0], c[4], f.x);
-        let x01 = lerp(c[1], c[5], f.x);
-        let x10 = lerp(c[2], c[6], f.x);
-        let x11 = lerp(c[3], c[7], f.x);
-        lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+        trilinear(&c, f)
     }
 
     /// Trilinear interpolation at a world-space point.

@@ -254,11 +254,8 @@ impl LightHierarchy {
         for level in 1..=top {
             let t = Instant::now();
             let h = h0 * (1u64 << level) as f32;
-            sums = if level == 1 {
-                splat_lights(&level0, settings.origin, h, settings.luminance)
-            } else {
-                coarsen(&sums)
-            };
+            sums =
+                if level == 1 { splat_lights(&level0, settings.origin, h, settings.luminance) } else { coarsen(&sums) };
             let mut lights = lights_of(&sums, settings.origin, h);
             if let Some(m) = merged(level, &lights) {
                 lights = m;

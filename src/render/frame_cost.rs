@@ -187,8 +187,15 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                     memory.push(("illumination cache", blocks * 2048.0 * channels));
                     // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
                     // about a sixth of the per-voxel time).
-                    let lattice = if scene.lighting.lattice >= 1.0 { 1.0 / 6.0 } else if scene.lighting.lattice > 0.0 { 0.5 } else { 1.0 };
-                    seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
+                    let lattice = if scene.lighting.lattice >= 1.0 {
+                        1.0 / 6.0
+                    } else if scene.lighting.lattice > 0.0 {
+                        0.5
+                    } else {
+                        1.0
+                    };
+                    seconds
+                        .push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
                     if scene.lighting.bounces > 0 {
                         // Per pass every scattering voxel is a light; measured on res-128 frame 16
                         // (l_min_ms 0, 1, 2): 1.5, 0.5, 0.15 × the single-scattering illumination.

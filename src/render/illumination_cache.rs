@@ -19,7 +19,9 @@ use rustc_hash::FxHashMap;
 
 use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
-use crate::grid::{floor_ivec3, local_coord, local_index, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS};
+use crate::grid::{
+    floor_ivec3, local_coord, local_index, trilinear, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS,
+};
 
 pub struct IlluminationCache {
     f0: [SparseGrid; 3],
@@ -55,12 +57,8 @@ impl IlluminationCache {
         let masks: Vec<BlockMask> = origins.par_iter().map(|&o| (o, needed_voxels(density, o))).collect();
 
         // Coarse lattices first: the points whose cells hold a needed voxel.
-        let coarse: Vec<(&LatticeGroup, Vec<(IVec3, Box<[bool; BLOCK_VOXELS]>)>)> = plan
-            .groups
-            .iter()
-            .filter(|g| g.spacing > 1)
-            .map(|g| (g, lattice_points(&masks, g.spacing)))
-            .collect();
+        let coarse: Vec<(&LatticeGroup, Vec<(IVec3, Box<[bool; BLOCK_VOXELS]>)>)> =
+            plan.groups.iter().filter(|g| g.spacing > 1).map(|g| (g, lattice_points(&masks, g.spacing))).collect();
         let total = masks.len() + coarse.iter().map(|(_, b)| b.len()).sum::<usize>();
         let done = AtomicUsize::new(0);
         let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -170,16 +168,12 @@ impl IlluminationCache {
             if let Some(slot) = self.f0[0].dense_slot(i >> 3) {
                 let f = p.0 - i.as_vec3();
                 let l = local_index(i);
-                let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
                 let mut out = [0.0f32; 3];
                 for (c, o) in out.iter_mut().enumerate() {
                     let v = self.f0[c].dense_values(slot);
-                    let corner = |n: usize| v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)];
-                    let x00 = lerp(corner(0), corner(4), f.x);
-                    let x01 = lerp(corner(1), corner(5), f.x);
-                    let x10 = lerp(corner(2), corner(6), f.x);
-                    let x11 = lerp(corner(3), corner(7), f.x);
-                    *o = lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z);
+                    let corners: [f32; 8] =
+                        std::array::from_fn(|n| v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)]);
+                    *o = trilinear(&corners, f);
                 }
                 return Vec3::from_array(out);
             }
@@ -243,7 +237,10 @@ fn bricks_around<'g>(grids: &[&'g SparseGrid], (lo, hi): (Vec3, Vec3), reach: f3
     if !reach.is_finite() {
         return Vec::new();
     }
-    grids.iter().map(|g| DenseBrick::covering(g, lo - Vec3::splat(reach), hi + Vec3::splat(reach), MAX_BRICK_VOXELS)).collect()
+    grids
+        .iter()
+        .map(|g| DenseBrick::covering(g, lo - Vec3::splat(reach), hi + Vec3::splat(reach), MAX_BRICK_VOXELS))
+        .collect()
 }
 
 /// Longest near-shadow stretch, in voxels: the receiver's last stretch of every coarse-lattice

@@ -51,13 +51,7 @@ impl LatticePlan {
     }
 
     /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing.
-    pub fn new(
-        levels: RangeInclusive<usize>,
-        h0: f32,
-        h_voxel: f32,
-        fraction: f32,
-        near_shadow: Option<f32>,
-    ) -> Self {
+    pub fn new(levels: RangeInclusive<usize>, h0: f32, h_voxel: f32, fraction: f32, near_shadow: Option<f32>) -> Self {
         let mut groups: Vec<LatticeGroup> = Vec::new();
         let first = *levels.start();
         for level in levels {

@@ -126,9 +126,7 @@ pub fn cone_optical_depth_in(
         let a = src_lo.sample(IndexPoint(lo.0 + lo.1 * tm));
         let f = ((dm - hl) / hl).min(1.0);
         let rho = match hi {
-            Some(h) if f > 0.0 && l < top => {
-                a + (src_hi.sample(IndexPoint(h.0 + h.1 * tm)) - a) * f
-            }
+            Some(h) if f > 0.0 && l < top => a + (src_hi.sample(IndexPoint(h.0 + h.1 * tm)) - a) * f,
             _ => a,
         };
         sum += rho * dt;
