@@ -24,7 +24,7 @@ use pyrolight::grid::local_coord;
 use pyrolight::lgh::LightHierarchy;
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::Medium;
-use pyrolight::render::{render_frame, IlluminationCache, LatticePlan, LightSource, Silent};
+use pyrolight::render::{hierarchy_settings, lattice_plan, render_frame, IlluminationCache, LightSource, Silent};
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
 use pyrolight::vdb::CacheFile;
@@ -138,24 +138,21 @@ fn lum_rel_rmse(test: &[Vec3], reference: &[Vec3]) -> f64 {
     (se / reference.len() as f64).sqrt() / mean
 }
 
-/// The illumination cache a scene builds (the pipeline's own steps), for the subsample error.
+/// The frame's grids placed as the pipeline places them.
+fn load(s: &SceneFile, cache: &Path) -> FrameGrids {
+    FrameGrids::load_placed(&CacheFile::new(cache), &s.volume.grids, &s.volume.roles(), &s.volume.placement()).unwrap()
+}
+
+/// The illumination cache a scene builds (the pipeline's own settings), for the subsample error.
 fn cache_fluence(s: &SceneFile, cache: &Path, points: &[IVec3]) -> Vec<Vec3> {
-    let grids = FrameGrids::load(&CacheFile::new(cache), &s.volume.grids, &s.volume.roles()).unwrap();
+    let grids = load(s, cache);
     let ms = s.volume.medium();
     let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
-    let h0 = model.voxel_size().unwrap();
-    let params = s.query_params();
-    let h = LightHierarchy::build(lights, h0, &s.hierarchy_settings());
-    let sl = ShadowedLighting::build(&h, &medium, params, s.lighting.shadows, &|_, _| {});
-    let plan = LatticePlan::new(
-        params.l_min.min(h.top_level())..=h.top_level(),
-        h0,
-        medium.voxel_size(),
-        s.lighting.lattice,
-        s.lighting.near_shadow.then_some(ms.density_scale),
-    );
+    let h = LightHierarchy::build(lights, model.voxel_size().unwrap(), &hierarchy_settings(s, &model));
+    let sl = ShadowedLighting::build(&h, &medium, s.query_params(), s.lighting.shadows, &|_, _| {});
+    let plan = lattice_plan(s, &h, &medium);
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
 }
@@ -170,7 +167,7 @@ fn main() {
 
     // Error references.
     let s128 = scene(&f128, [320, 240], 16, &[]);
-    let grids = FrameGrids::load(&CacheFile::new(&f128), &s128.volume.grids, &s128.volume.roles()).unwrap();
+    let grids = load(&s128, &f128);
     let points = subsample(grids.density().unwrap());
     let ref128 = reference_fluence("res128_f16_dense_every27.f32", || {
         let ms = s128.volume.medium();

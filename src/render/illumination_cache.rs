@@ -105,6 +105,8 @@ impl IlluminationCache {
             Some(l) => (light.marched_grids(*l.start()), light.reach(*l.start())),
             None => (Vec::new(), f32::INFINITY),
         };
+        // The near shadows are marched per voxel only when a coarse lattice leaves them.
+        let near_used = near.filter(|_| coarse_grids.iter().any(|(_, n, _)| *n > 0));
         let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
             .map(|(origin, mask)| {
@@ -114,11 +116,10 @@ impl IlluminationCache {
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                     n += 1;
                     let ijk = *origin + local_coord(i);
-                    let taus = near.map(|sigma_t_per_density| {
-                        near_optical_depths(density, t.voxel_centre(ijk), h, sigma_t_per_density)
-                    });
+                    let x = t.voxel_centre(ijk);
+                    let taus =
+                        near_used.map(|sigma_t_per_density| near_optical_depths(density, x, h, sigma_t_per_density));
                     if let Some(levels) = &fine {
-                        let x = t.voxel_centre(ijk);
                         store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
                     }
                     for (s, near_voxels, field) in &coarse_grids {

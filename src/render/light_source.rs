@@ -17,8 +17,6 @@ pub enum LightSource<'a> {
 }
 
 impl LightSource<'_> {
-    /// Calls `f(light position, fluence)` for every contributing light: fluence = I·falloff·V
-    /// (times the blend weight for the hierarchy), per RGB channel.
     /// The filtered grids whose dense copies serve the shadow marches of `level`'s lights
     /// (none for the reference or mapped levels).
     pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
@@ -42,6 +40,9 @@ impl LightSource<'_> {
         }
     }
 
+    /// Calls `f(light position, fluence)` for every contributing light: fluence = I·falloff·V
+    /// (times the blend weight for the hierarchy), per RGB channel.
+    ///
     /// `levels` restricts the hierarchy to some of its levels; the reference has none and
     /// hands out every light for any range that contains level 0.
     #[inline]
@@ -53,7 +54,7 @@ impl LightSource<'_> {
         mut f: impl FnMut(Vec3, Vec3),
     ) {
         match self {
-            LightSource::Lgh(sl) => sl.query_levels_in(x, levels, bricks, |v, t| {
+            LightSource::Lgh(sl) => sl.query_levels(x, levels, bricks, |v, t| {
                 f(v.light.position, v.light.intensity * (v.weight * v.falloff * t))
             }),
             LightSource::Reference(_) if *levels.start() > 0 => {}
@@ -79,17 +80,11 @@ impl LightSource<'_> {
     /// per RGB channel — what the illumination cache stores.
     #[inline]
     pub fn fluence_moments(&self, x: Vec3) -> (Vec3, [Vec3; 3]) {
-        self.fluence_moments_levels(x, 0..=MAX_TOP_LEVEL)
+        self.fluence_moments_in(x, 0..=MAX_TOP_LEVEL, &[])
     }
 
-    /// [`fluence_moments`](Self::fluence_moments) of the hierarchy levels in `levels` only.
-    #[inline]
-    pub fn fluence_moments_levels(&self, x: Vec3, levels: RangeInclusive<usize>) -> (Vec3, [Vec3; 3]) {
-        self.fluence_moments_in(x, levels, &[])
-    }
-
-    /// [`fluence_moments_levels`](Self::fluence_moments_levels) with the hierarchy's shadow
-    /// marches reading filtered level ℓ from `bricks[ℓ]`, dense copies around `x` (same values).
+    /// [`fluence_moments`](Self::fluence_moments) of the hierarchy levels in `levels` only, the
+    /// shadow marches reading filtered level ℓ from `bricks[ℓ]` (dense copies around `x`).
     #[inline]
     pub fn fluence_moments_in(
         &self,
@@ -139,7 +134,7 @@ impl LightSource<'_> {
             }
             let u = to_light / d;
             let y = if d > near { q + u * near } else { q };
-            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance_in(&v, y, bricks));
+            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, y, bricks));
             let w = -u; // travel direction of the light at q
             for axis in 0..3 {
                 let share = u[axis] * u[axis];

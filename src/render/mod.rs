@@ -28,5 +28,7 @@ pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_S
 pub use light_source::LightSource;
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use pipeline::{render_frame, FrameRender, Observer, Progress, Silent, StageTimings};
+pub use pipeline::{
+    hierarchy_settings, lattice_plan, render_frame, FrameRender, Observer, Progress, Silent, StageTimings,
+};
 pub use pixel_rng::PixelRng;

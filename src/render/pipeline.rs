@@ -176,6 +176,28 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
     Ok(())
 }
 
+/// The hierarchy layout of a frame: the scene's, with the level lattices attached to the
+/// emitting grid (at its voxel 0), so that moving the cache (volume.transform, voxel_centers)
+/// moves them with it.
+pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> HierarchySettings {
+    HierarchySettings {
+        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(glam::IVec3::ZERO)),
+        ..scene.hierarchy_settings()
+    }
+}
+
+/// Where the illumination cache evaluates each level of `hierarchy` (lgh.md §9, `LatticePlan`).
+pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medium<'_>) -> LatticePlan {
+    let top = hierarchy.top_level();
+    LatticePlan::new(
+        scene.lighting.l_min.min(top)..=top,
+        hierarchy.h0(),
+        medium.voxel_size(),
+        scene.lighting.lattice,
+        scene.lighting.near_shadow.then_some(medium.settings.density_scale),
+    )
+}
+
 /// Renders the frame a scene describes.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
@@ -220,12 +242,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     }
     let scattering = scatters && !lights.is_empty();
     let params = scene.query_params();
-    let hs = HierarchySettings {
-        // The level lattices are attached to the emitting grid (at its voxel 0), so that moving
-        // the cache (volume.transform, voxel_centers) moves them with it.
-        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(glam::IVec3::ZERO)),
-        ..scene.hierarchy_settings()
-    };
+    let hs = hierarchy_settings(scene, &model);
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
     let t = Instant::now();
     let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));
@@ -267,13 +284,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let cache = match (source, scene.lighting.placement, grids.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
             let plan = match &hierarchy {
-                Some(h) => LatticePlan::new(
-                    params.l_min.min(h.top_level())..=h.top_level(),
-                    h0,
-                    medium.voxel_size(),
-                    scene.lighting.lattice,
-                    scene.lighting.near_shadow.then_some(ms.density_scale),
-                ),
+                Some(h) => lattice_plan(scene, h, &medium),
                 None => LatticePlan::per_voxel(0..=0),
             };
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, &|d, n| {

@@ -54,22 +54,12 @@ fn level0_march(sample: impl Fn(IndexPoint) -> f32, o: Vec3, dv: Vec3, d: f32, h
 /// h_ℓ/h0, so coarse lights far away cost a few tens of samples. Marches each level's grid in
 /// its own index space, and the filter width only shrinks along the ray, so the Eq. 7 level
 /// pair is found by stepping down, not by a logarithm per sample.
-pub fn cone_optical_depth(
-    fd: &FilteredDensity,
-    density_scale: f32,
-    light: Vec3,
-    x: Vec3,
-    h_level: f32,
-    step_factor: f32,
-) -> f32 {
-    cone_optical_depth_in(fd, &[], density_scale, light, x, h_level, step_factor)
-}
-
-/// [`cone_optical_depth`] reading level ℓ's filtered density from `bricks[ℓ]` where given (a
-/// dense copy of that level's grid around the receivers; the same values, no block look-ups).
+///
+/// Level ℓ's filtered density is read from `bricks[ℓ]` where given (a dense copy of that
+/// level's grid around the receivers; the same values, no block look-ups), else from `fd`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn cone_optical_depth_in(
+pub fn cone_optical_depth(
     fd: &FilteredDensity,
     bricks: &[Option<DenseBrick>],
     density_scale: f32,

@@ -10,7 +10,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::cone_march::cone_optical_depth_in;
+use super::cone_march::cone_optical_depth;
 use super::cube_shadow_map::CubeShadowMap;
 use super::filtered_density::{FilterResolution, FilteredDensity};
 use crate::grid::{DenseBrick, SparseGrid};
@@ -177,23 +177,17 @@ impl<'a> ShadowedLighting<'a> {
         self.stats.iter().map(|s| s.filtered_density_bytes + s.shadow_map_bytes).sum()
     }
 
-    /// Transmittance V_ℓ from a visited light to `x`.
+    /// Transmittance V_ℓ from a visited light to `x`, the marches reading filtered level ℓ
+    /// from `bricks[ℓ]` where given (dense copies around `x`; the same values).
     #[inline]
-    pub fn transmittance(&self, visit: &LightVisit<'_>, x: Vec3) -> f32 {
-        self.transmittance_in(visit, x, &[])
-    }
-
-    /// [`transmittance`](Self::transmittance), the marches reading filtered level ℓ from
-    /// `bricks[ℓ]` where given (dense copies around `x`; the same values).
-    #[inline]
-    pub fn transmittance_in(&self, visit: &LightVisit<'_>, x: Vec3, bricks: &[Option<DenseBrick>]) -> f32 {
+    pub fn transmittance(&self, visit: &LightVisit<'_>, x: Vec3, bricks: &[Option<DenseBrick>]) -> f32 {
         let Some(fd) = &self.filtered else { return 1.0 };
         let tau = match self.maps[visit.level].get(visit.index) {
             Some(map) => map.optical_depth(x),
             None => {
                 let h = self.hierarchy.levels()[visit.level].spacing();
                 let (p, sf) = (visit.light.position, self.settings.step_factor);
-                cone_optical_depth_in(fd, bricks, self.density_scale, p, x, h, sf)
+                cone_optical_depth(fd, bricks, self.density_scale, p, x, h, sf)
             }
         };
         (-tau).exp()
@@ -213,18 +207,12 @@ impl<'a> ShadowedLighting<'a> {
     /// Hands every contributing light, its blend weight and its transmittance to `f`.
     #[inline]
     pub fn query(&self, x: Vec3, f: impl FnMut(&LightVisit<'_>, f32)) {
-        self.query_levels(x, 0..=MAX_TOP_LEVEL, f)
+        self.query_levels(x, 0..=MAX_TOP_LEVEL, &[], f)
     }
 
-    /// [`query`](Self::query) over the levels in `levels` only.
+    /// [`query`](Self::query) over the levels in `levels` only, the marches reading `bricks`.
     #[inline]
-    pub fn query_levels(&self, x: Vec3, levels: RangeInclusive<usize>, f: impl FnMut(&LightVisit<'_>, f32)) {
-        self.query_levels_in(x, levels, &[], f)
-    }
-
-    /// [`query_levels`](Self::query_levels) with the marches reading `bricks`.
-    #[inline]
-    pub fn query_levels_in(
+    pub fn query_levels(
         &self,
         x: Vec3,
         levels: RangeInclusive<usize>,
@@ -232,7 +220,7 @@ impl<'a> ShadowedLighting<'a> {
         mut f: impl FnMut(&LightVisit<'_>, f32),
     ) {
         self.hierarchy.query_levels(&self.params, x, levels, |v| {
-            let t = self.transmittance_in(&v, x, bricks);
+            let t = self.transmittance(&v, x, bricks);
             f(&v, t)
         });
     }
