@@ -182,6 +182,10 @@ fn main() {
 
     let mut r = String::from("# illumination benchmark (2 threads)\n\n");
     for (name, cache) in [("res-128 frame 16", &f128), ("res-256 frame 16", &f256)] {
+        // `LEVERS=a,b` runs only the levers whose names contain a or b; `FRAMES=128` only res-128.
+        if std::env::var("FRAMES").is_ok_and(|f| !name.contains(&f)) {
+            continue;
+        }
         let floor = run_process(&dir, cache, &["lighting.scattering=false"]);
         r += &format!(
             "## {name}, dense look, 320×240, 16 spp\n\nEmission-only frame: {:.2} s (render {:.2} s), peak {:.0} MiB.\n\n",
@@ -196,11 +200,7 @@ fn main() {
         } else {
             "\n|---|---|---|---|---|---|---|\n"
         };
-        // `LEVERS=a,b` runs only the levers whose names contain a or b; `FRAMES=128` only res-128.
         let only = std::env::var("LEVERS").ok();
-        if std::env::var("FRAMES").is_ok_and(|f| !name.contains(&f)) {
-            continue;
-        }
         for (lever, overrides) in LEVERS {
             if only.as_ref().is_some_and(|o| !o.split(',').any(|w| lever.contains(w))) {
                 continue;
