@@ -33,27 +33,22 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
     base.lighting.top_level = Some(shot_top_level(&base, &frames, 0).unwrap().0);
-    let render = |f: i64, reference: bool, o: &[&str]| {
+    let render = |f: i64, reference: bool, merge_dim: f32| {
         let mut s = base.for_frame(f).unwrap();
         if reference {
             s.render.method = pyrolight::scene::Method::Reference;
         }
-        for kv in o {
-            match *kv {
-                "merge" => s.lighting.merge_dim = 0.1,
-                other => panic!("{other}"),
-            }
-        }
+        s.lighting.merge_dim = merge_dim;
         render_frame(&s, &Silent).unwrap().image
     };
-    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true, &[])).collect();
+    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true, 0.0)).collect();
     // Frame-to-frame error of the defaults and with merged dim lights (lgh.md §7: merging must
     // not raise it above 1.1× the defaults'). Measured: merge_dim 0.1 raises the worst pair
     // from 1.04% to 1.07% (1.03×); 0.2 to 1.24% (1.2×, too much: merged lights jump between
     // cells as they cross the threshold).
     let mut worst = [0.0f64; 2];
-    for (v, o) in [&[][..], &["merge"][..]].into_iter().enumerate() {
-        let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false, o)).collect();
+    for (v, merge_dim) in [0.0, 0.1].into_iter().enumerate() {
+        let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false, merge_dim)).collect();
         for k in 0..frames.len() - 1 {
             let d_lgh = difference(&lgh[k + 1], &lgh[k]);
             let d_ref = difference(&reference[k + 1], &reference[k]);
@@ -62,7 +57,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
             let ratio = norm(&flicker) / norm(&d_ref);
             let change = norm(&d_ref) / norm(&reference[k].beauty);
             eprintln!(
-                "{o:?} frames {}→{}: reference change {change:.3}, LGH change off by {ratio:.4} of it",
+                "merge_dim {merge_dim}: frames {}→{}: reference change {change:.3}, LGH change off by {ratio:.4} of it",
                 frames[k],
                 frames[k + 1]
             );
@@ -71,7 +66,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
             // 1.0% before the lattices. Bound 3%.
             assert!(
                 ratio < 0.03,
-                "{o:?} frames {}→{}: LGH frame-to-frame change differs by {ratio} of the reference's",
+                "merge_dim {merge_dim}: frames {}→{}: LGH frame-to-frame change differs by {ratio} of the reference's",
                 frames[k],
                 frames[k + 1]
             );
