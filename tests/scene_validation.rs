@@ -43,6 +43,8 @@ fn bad_values_name_the_key_and_its_line() {
         ("[volume.emission]\nintensity = 1e30\n", "line 4: volume.emission.intensity", "1e12"),
         ("[lighting]\ntop_level = 64\n", "line 4: lighting.top_level", "64 is above the limit of 30"),
         ("[lighting]\nl_min = 6\ntop_level = 4\n", "line 4: lighting.l_min", "6 is above lighting.top_level (4)"),
+        ("[lighting]\nlattice = -1\n", "line 4: lighting.lattice", "must be ≥ 0"),
+        ("[lighting]\nmerge_dim = 1.5\n", "line 4: lighting.merge_dim", "must be ≥ 0 and < 1"),
         ("[camera]\nfocal_length = 0\n", "line 4: camera.focal_length", "must be > 0 (mm)"),
         ("[camera]\nfocal_length = 50\naperture = -36\n", "line 5: camera.aperture", "must be > 0 (mm)"),
         ("[camera]\npixel_aspect = 0\n", "line 4: camera.pixel_aspect", "must be > 0"),
