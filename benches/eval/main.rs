@@ -1,0 +1,629 @@
+//! The evaluation harness (issue 9): speed against accuracy for every method on one frame, the
+//! peers, temporal stability and the cases where approximations fail — one command that
+//! rewrites the committed report in `docs/eval/` (Markdown, CSV of every point, SVG and PNG
+//! charts):
+//!
+//!     cargo bench --bench eval
+//!
+//! Every point is a `pyrolight render` process (runner.rs): stage times and peak memory from its
+//! `--stats` line, its float EXR compared with the target by `pyrolight::eval` (metrics.md).
+//! Targets — the `reference` method for single scattering, the converged path tracer for
+//! multiple scattering, Cycles' ladder — are kept in `target/eval-cache/`, so a rerun costs only
+//! the measured points (the first run takes about an hour on 2 cores; Cycles adds ~15 minutes
+//! when `blender` is installed). Environment:
+//! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
+//! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
+//! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~1 h once);
+//! - `EVAL_SAMPLE_PLACEMENT=1` adds LGH with `lighting.placement = "sample"` (a query per march
+//!   sample: several minutes a frame at 320×240 even at 1 spp).
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod chart;
+mod cycles;
+mod runner;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use pyrolight::eval::{flicker_index, pareto_front, temporal_error, time_to_error, EqualError, ImageMetrics};
+
+use chart::{ErrorTimeChart, Series, COLOURS};
+use runner::{scene_text, Look, Run, Runner, LOOKS};
+
+const RES: [u32; 2] = [320, 240];
+/// Samples per pixel of the stochastic ladders.
+const LADDER: [u32; 6] = [1, 4, 16, 64, 256, 1024];
+
+/// One measured point of the chart.
+struct Point {
+    section: String,
+    method: String,
+    label: String,
+    spp: u32,
+    run: Run,
+    metrics: ImageMetrics,
+    /// The time the point is charted at: the run's stages (or Cycles' render call).
+    seconds: f64,
+}
+
+struct Eval {
+    root: PathBuf,
+    data: PathBuf,
+    runner: Runner,
+    points: Vec<Point>,
+    report: String,
+    headline: String,
+    headline_ms: String,
+    /// (section, method, flicker index) of the temporal sections.
+    flicker: Vec<(String, String, f64)>,
+    cases: String,
+    max_seconds: f64,
+}
+
+fn main() {
+    let data = support::shared_data().canonicalize().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let parts = std::env::var("EVAL_PARTS").unwrap_or_else(|_| "frame,ms,temporal,cases".into());
+    let max_seconds = std::env::var("EVAL_MAX_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(150.0);
+    chart::register_font();
+    let docs = root.join("docs/eval");
+    std::fs::create_dir_all(&docs).unwrap();
+    let mut e = Eval {
+        runner: Runner::new(&root),
+        root,
+        data,
+        points: Vec::new(),
+        report: String::new(),
+        headline: String::new(),
+        headline_ms: String::new(),
+        flicker: Vec::new(),
+        cases: String::new(),
+        max_seconds,
+    };
+    if parts.contains("frame") {
+        for look in LOOKS {
+            e.frame_section(look, &docs);
+        }
+    }
+    if parts.contains("ms") {
+        e.multiple_scattering_section(&docs);
+    }
+    if parts.contains("temporal") {
+        e.temporal_section(&docs, "seq64", "mantaflow64", (1, 48), [160, 120]);
+        if std::env::var("EVAL_SEQ128").is_ok() {
+            e.temporal_section(&docs, "seq128", "mantaflow128", (8, 20), RES);
+        }
+    }
+    if parts.contains("cases") {
+        e.cases_section();
+    }
+    e.write(&docs);
+}
+
+impl Eval {
+    fn frame(&self, set: &str, frame: u32) -> PathBuf {
+        self.data.join(set).join(format!("explosion.{frame:04}.vdb"))
+    }
+
+    /// Measures `text` + `overrides` against `target` and records the point.
+    fn measure(
+        &mut self,
+        section: &str,
+        method: &str,
+        label: &str,
+        spp: u32,
+        text: &str,
+        overrides: &[String],
+        target: &[[f32; 3]],
+    ) -> usize {
+        let run = self.runner.render(text, overrides);
+        let metrics = ImageMetrics::of_rgb(&run.image, target);
+        let seconds = run.seconds();
+        eprintln!(
+            "eval: {section} {method} {label}: {seconds:.2} s, lum. rel. RMSE {:.2}%",
+            100.0 * metrics.rel_rmse_lum
+        );
+        self.points.push(Point {
+            section: section.into(),
+            method: method.into(),
+            label: label.into(),
+            spp,
+            run,
+            metrics,
+            seconds,
+        });
+        self.points.len() - 1
+    }
+
+    /// A Monte Carlo ladder over [`LADDER`], stopped before a rung would exceed the time cap.
+    fn ladder(
+        &mut self,
+        section: &str,
+        method: &str,
+        text_at: &dyn Fn(u32) -> String,
+        overrides: &[String],
+        target: &[[f32; 3]],
+    ) {
+        for spp in LADDER {
+            let i = self.measure(section, method, &format!("{spp} spp"), spp, &text_at(spp), overrides, target);
+            if self.points[i].seconds * 4.0 > self.max_seconds {
+                break;
+            }
+        }
+    }
+
+    fn series_points(&self, section: &str, method: &str) -> Vec<(f64, f64)> {
+        self.points
+            .iter()
+            .filter(|p| p.section == section && p.method == method)
+            .map(|p| (p.seconds, p.metrics.rel_rmse_lum))
+            .collect()
+    }
+
+    fn point(&self, section: &str, method: &str, label: &str) -> &Point {
+        self.points.iter().find(|p| p.section == section && p.method == method && p.label == label).unwrap()
+    }
+
+    /// Res-128 frame 16 at 320×240 in one look: the target, LGH over its knobs, the stochastic
+    /// ladders and Cycles; a table, a chart and the headline ratios.
+    fn frame_section(&mut self, look: Look, docs: &Path) {
+        let cache = self.frame("mantaflow128", 16);
+        let section = format!("res-128 frame 16, {} look", look.name);
+        let target = self.runner.target(
+            &format!("res128_f16_{}_reference", look.name),
+            &scene_text(&cache, look, RES, 256, "reference"),
+            &[],
+        );
+        let reference_seconds = target.seconds();
+        let t = target.image.clone();
+        let s = |spp: u32, m: &str| scene_text(&cache, look, RES, spp, m);
+        // Single scattering, as the target: the defaults with `lighting.bounces = 0`.
+        let o = |v: &[&str]| {
+            std::iter::once("lighting.bounces=0").chain(v.iter().copied()).map(String::from).collect::<Vec<String>>()
+        };
+        let knobs: Vec<(&str, u32, Vec<String>)> = vec![
+            ("defaults", 16, vec![]),
+            ("4 spp", 4, vec![]),
+            ("64 spp", 64, vec![]),
+            ("α 1", 16, o(&["lighting.alpha=1"])),
+            ("α 4", 16, o(&["lighting.alpha=4"])),
+            ("ℓmin 1", 16, o(&["lighting.l_min=1"])),
+            ("ℓmin 2", 16, o(&["lighting.l_min=2"])),
+            ("every level per voxel (lattice 0)", 16, o(&["lighting.lattice=0"])),
+            ("coarse lattices ×2", 16, o(&["lighting.lattice=2"])),
+            ("no near shadow", 16, o(&["lighting.near_shadow=false"])),
+            ("shadow maps from level 3", 16, o(&["lighting.shadows.map_from_level=3"])),
+            ("dim lights merged (0.2)", 16, o(&["lighting.merge_dim=0.2"])),
+        ];
+        let mut knobs = knobs;
+        if std::env::var("EVAL_SAMPLE_PLACEMENT").is_ok() {
+            knobs.push(("placement sample, 1 spp", 1, o(&["lighting.placement=sample"])));
+        }
+        for (label, spp, ov) in &knobs {
+            self.measure(&section, "LGH", label, *spp, &s(*spp, "lgh"), ov, &t);
+        }
+        self.ladder(&section, "many-light MC", &|n| s(n, "manylight"), &[], &t);
+        self.ladder(&section, "path tracer (1 order)", &|n| s(n, "pathtrace"), &["render.max_bounces=0".into()], &t);
+        // The LGH defaults at 1920×1080 (time only: the stochastic methods' time per pixel
+        // and error per pixel do not depend on the resolution, so theirs scale by the pixels).
+        let hd = self.runner.render(&scene_text(&cache, look, [1920, 1080], 16, "lgh"), &o(&[]));
+
+        // Cycles against its own converged image (its colour and placement conventions differ
+        // from pyrolight's, so its error against pyrolight's target is not only noise).
+        let mut cycles_line = String::new();
+        let mut cycles_points = Vec::new();
+        let cycles_name = format!("cycles_res128_f16_{}", look.name);
+        let converged = cycles::ladder(&self.root, &format!("{cycles_name}_converged"), &cache, look, RES, 0, &[4096]);
+        let ladder = cycles::ladder(&self.root, &cycles_name, &cache, look, RES, 0, &LADDER);
+        if let (Some(c), Some(conv)) = (ladder, converged) {
+            let converged = &conv.rungs[0].2;
+            let vs_target = ImageMetrics::of_rgb(converged, &t);
+            for (spp, secs, img) in &c.rungs {
+                let m = ImageMetrics::of_rgb(img, converged);
+                cycles_points.push((*secs, m.rel_rmse_lum));
+                let empty = Run { image: Vec::new(), stages: vec![("cycles render".into(), *secs)], peak_mib: 0.0 };
+                self.points.push(Point {
+                    section: section.clone(),
+                    method: "Cycles (vs its 4096 spp)".into(),
+                    label: format!("{spp} spp"),
+                    spp: *spp,
+                    run: empty,
+                    metrics: m,
+                    seconds: *secs,
+                });
+            }
+            cycles_line = format!(
+                "Cycles (Blender {}) at 4096 spp against pyrolight's target: luminance {:.2}%, RGB {:.2}%, mean luminance ratio {:.4} (its own blackbody fit and volume sampling; the Cycles series is charted against its own 4096-spp image).\n\n",
+                c.version,
+                100.0 * vs_target.rel_rmse_lum,
+                100.0 * vs_target.rel_rmse_rgb,
+                vs_target.mean_lum_ratio
+            );
+        }
+
+        // The chart: LGH knobs as points, the ladders as lines, the Pareto front of pyrolight's points ringed.
+        let lgh: Vec<(f64, f64)> = self.series_points(&section, "LGH");
+        let ml = self.series_points(&section, "many-light MC");
+        let pt = self.series_points(&section, "path tracer (1 order)");
+        let ours: Vec<(f64, f64)> = lgh.iter().chain(&ml).chain(&pt).copied().collect();
+        let on = pareto_front(&ours);
+        let front: Vec<(f64, f64)> = ours.iter().zip(&on).filter(|(_, f)| **f).map(|(p, _)| *p).collect();
+        let defaults = self.point(&section, "LGH", "defaults");
+        let (dt, de) = (defaults.seconds, defaults.metrics.rel_rmse_lum);
+        let mut series = vec![
+            Series { name: "LGH (settings)".into(), points: lgh.clone(), joined: false, colour: COLOURS[0] },
+            Series { name: "many-light MC".into(), points: ml.clone(), joined: true, colour: COLOURS[1] },
+            Series { name: "path tracer, 1 order".into(), points: pt.clone(), joined: true, colour: COLOURS[2] },
+        ];
+        if !cycles_points.is_empty() {
+            series.push(Series {
+                name: "Cycles 3.4 (vs its 4096 spp)".into(),
+                points: cycles_points.clone(),
+                joined: true,
+                colour: COLOURS[3],
+            });
+        }
+        let stem = format!("error_time_{}", look.name);
+        chart::error_time(
+            &docs.join(&stem),
+            &ErrorTimeChart {
+                title: format!("{section}, 320×240, single scattering"),
+                y_label: "luminance relative RMSE vs reference".into(),
+                series: &series,
+                front,
+                highlight: Some(((dt, de), "LGH defaults".into())),
+                markers: vec![(reference_seconds, format!("reference method ({:.0} s)", reference_seconds))],
+            },
+        );
+
+        // Table of every point of this section.
+        let mut r = format!("## {section}, 320×240\n\n");
+        r += &format!(
+            "Target: the `reference` method (every voxel light, exact shadows) at 256 spp: {:.1} s, peak {:.0} MiB.\n\n",
+            reference_seconds, target.peak_mib
+        );
+        r += &format!("![error against time]({stem}.svg)\n\n");
+        r += &cycles_line;
+        r += "| method | setting | spp | load+lights+hierarchy s | shadows s | illumination s | render s | total s | peak MiB | lum. rel. RMSE | RGB rel. RMSE | mean lum. ratio | mean rel. err (bright) | p99 rel. err (bright) | Pareto |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        let mut k = 0;
+        for p in self.points.iter().filter(|p| p.section == section) {
+            let front = if p.method.starts_with("Cycles") {
+                ""
+            } else {
+                k += 1;
+                if on[k - 1] {
+                    "●"
+                } else {
+                    ""
+                }
+            };
+            let r0 = &p.run;
+            writeln!(
+                r,
+                "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.2}% | {:.2}% | {:.4} | {:.2}% | {:.2}% | {front} |",
+                p.method,
+                p.label,
+                p.spp,
+                r0.stage("load") + r0.stage("lights") + r0.stage("hierarchy"),
+                r0.stage("filtered_density") + r0.stage("shadows"),
+                r0.stage("illumination") + r0.stage("multiple_scattering"),
+                r0.stage("render") + r0.stage("cycles render"),
+                p.seconds,
+                r0.peak_mib,
+                100.0 * p.metrics.rel_rmse_lum,
+                100.0 * p.metrics.rel_rmse_rgb,
+                p.metrics.mean_lum_ratio,
+                100.0 * p.metrics.mean_rel_bright,
+                100.0 * p.metrics.p99_rel_bright
+            )
+            .unwrap();
+        }
+        // Headline ratios at the defaults' error.
+        let ratio = |ladder: &[(f64, f64)]| fmt_ratio(time_to_error(ladder, de), dt);
+        let pixels = (1920.0 * 1080.0) / (RES[0] as f64 * RES[1] as f64);
+        let ratio_hd = |ladder: &[(f64, f64)]| match time_to_error(ladder, de) {
+            Some(eq) => format!(
+                "{:.0}×{}",
+                eq.seconds * pixels / hd.seconds(),
+                if eq.extrapolated { " (extrapolated)" } else { "" }
+            ),
+            None => "—".into(),
+        };
+        let cy = if cycles_points.is_empty() { "— (Blender not installed)".into() } else { ratio(&cycles_points) };
+        let cy_hd = if cycles_points.is_empty() { "—".into() } else { ratio_hd(&cycles_points) };
+        writeln!(
+            self.headline,
+            "| {} | {:.2}% | {:.2}% | {:.2} s | {:.0}× | {} | {} | {} | {:.1} s | {} | {} | {} |",
+            look.name,
+            100.0 * de,
+            100.0 * defaults.metrics.rel_rmse_rgb,
+            dt,
+            reference_seconds / dt,
+            ratio(&ml),
+            ratio(&pt),
+            cy,
+            hd.seconds(),
+            ratio_hd(&ml),
+            ratio_hd(&pt),
+            cy_hd,
+        )
+        .unwrap();
+        r += "\n";
+        self.report += &r;
+    }
+
+    /// Multiple scattering on the dense look against the converged path tracer (all orders).
+    /// Errors are measured at 64×48, where a converged path-traced image is affordable; times are
+    /// those of the 320×240 frame: LGH's measured there (its precompute does not depend on the
+    /// image size), the path tracer's scaled from 64×48 by the pixel count (25×) — generous to
+    /// the path tracer, whose per-pixel noise at equal spp only grows as pixels shrink.
+    fn multiple_scattering_section(&mut self, docs: &Path) {
+        let look = LOOKS[1];
+        let cache = self.frame("mantaflow128", 16);
+        let small = [64, 48];
+        let scale = (RES[0] * RES[1]) as f64 / (small[0] * small[1]) as f64;
+        let section = "res-128 frame 16, dense look, multiple scattering".to_string();
+        let target_spp = 32768;
+        let runs: Vec<Run> = (0..2)
+            .map(|seed| {
+                self.runner.target(
+                    &format!("res128_f16_dense_pathtrace_64x48_seed{seed}"),
+                    &scene_text(&cache, look, small, target_spp, "pathtrace"),
+                    &[format!("render.seed={seed}")],
+                )
+            })
+            .collect();
+        let t = Run::mean_image(&runs);
+        // metrics.md noise floor: two seeds differ by √2 σ; their mean has σ/√2.
+        let floor = ImageMetrics::of_rgb(&runs[0].image, &runs[1].image).rel_rmse_lum / 2.0;
+        let target_seconds: f64 = runs.iter().map(Run::seconds).sum();
+        let o = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<String>>();
+        let knobs = [
+            ("defaults", o(&[])),
+            ("single scattering only", o(&["lighting.bounces=0"])),
+            ("8 bounces, no tail", o(&["lighting.bounces=8", "lighting.tail_ms=false"])),
+            ("4 bounces + tail", o(&["lighting.bounces=4"])),
+            ("1 bounce + tail", o(&["lighting.bounces=1"])),
+            ("ℓmin_ms 0", o(&["lighting.l_min_ms=0"])),
+            ("ℓmin_ms 2", o(&["lighting.l_min_ms=2"])),
+            ("per-voxel passes (lattice_ms 1)", o(&["lighting.lattice_ms=1"])),
+        ];
+        let mut single_frame = 0.0;
+        for (label, ov) in &knobs {
+            let i = self.measure(&section, "LGH", label, 16, &scene_text(&cache, look, small, 16, "lgh"), ov, &t);
+            // The same settings' 320×240 frame gives the time.
+            let full = self.runner.render(&scene_text(&cache, look, RES, 16, "lgh"), ov);
+            self.points[i].seconds = full.seconds();
+            self.points[i].run = full;
+            if *label == "single scattering only" {
+                single_frame = self.points[i].seconds;
+            }
+        }
+        self.ladder(
+            &section,
+            "path tracer (all orders)",
+            &|n| scene_text(&cache, look, small, n, "pathtrace"),
+            &[],
+            &t,
+        );
+        for p in self.points.iter_mut().filter(|p| p.section == section && p.method != "LGH") {
+            p.seconds *= scale;
+        }
+        let lgh = self.series_points(&section, "LGH");
+        let pt = self.series_points(&section, "path tracer (all orders)");
+        let ours: Vec<(f64, f64)> = lgh.iter().chain(&pt).copied().collect();
+        let on = pareto_front(&ours);
+        let front = ours.iter().zip(&on).filter(|(_, f)| **f).map(|(p, _)| *p).collect();
+        let best = self.point(&section, "LGH", "defaults");
+        let (bt, be) = (best.seconds, best.metrics.rel_rmse_lum);
+        chart::error_time(
+            &docs.join("error_time_multiple_scattering"),
+            &ErrorTimeChart {
+                title: "Multiple scattering, dense look: error at 64×48, time at 320×240".into(),
+                y_label: "luminance relative RMSE vs converged path tracer".into(),
+                series: &[
+                    Series { name: "LGH (settings)".into(), points: lgh, joined: false, colour: COLOURS[0] },
+                    Series {
+                        name: "path tracer, all orders (time ×25)".into(),
+                        points: pt.clone(),
+                        joined: true,
+                        colour: COLOURS[2],
+                    },
+                ],
+                front,
+                highlight: Some(((bt, be), "LGH defaults".into())),
+                markers: vec![(single_frame, "LGH single-scattered frame".into())],
+            },
+        );
+        let mut r = format!("## {section}\n\n");
+        r += &format!(
+            "Target: the path tracer (`render.max_bounces` 16 = 17 orders) at 64×48, 2 × {target_spp} spp (seeds 0 and 1, {:.0} s); its noise floor (metrics.md: half the luminance relative RMSE between the two seeds) is {:.2}%. Errors are measured at 64×48; LGH's times are its 320×240 frames (stages below), the path tracer's its 64×48 times × {scale:.0} (the pixel count; generous to it, since its per-pixel noise at equal spp grows as pixels shrink).\n\n",
+            target_seconds,
+            100.0 * floor
+        );
+        r += "![error against time](error_time_multiple_scattering.svg)\n\n| method | setting | spp | illumination s | multiple scattering s (passes) | render s | total s (320×240) | ÷ single-scattered frame | peak MiB | lum. rel. RMSE (64×48) | mean lum. ratio | Pareto |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        for (k, p) in self.points.iter().filter(|p| p.section == section).enumerate() {
+            let lgh = p.method == "LGH";
+            let cell = |v: f64| if lgh { format!("{v:.2}") } else { "—".into() };
+            writeln!(
+                r,
+                "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.0} | {:.2}% | {:.4} | {} |",
+                p.method,
+                p.label,
+                p.spp,
+                cell(p.run.stage("illumination")),
+                cell(p.run.stage("multiple_scattering")),
+                cell(p.run.stage("render")),
+                p.seconds,
+                p.seconds / single_frame,
+                p.run.peak_mib,
+                100.0 * p.metrics.rel_rmse_lum,
+                p.metrics.mean_lum_ratio,
+                if on[k] { "●" } else { "" }
+            )
+            .unwrap();
+        }
+        let eq = fmt_ratio(time_to_error(&pt, be), bt);
+        writeln!(
+            r,
+            "\nLGH defaults: {:.2}% in {:.2} s at 320×240 ({:.2}× the single-scattered frame); the path tracer needs {eq} that time to reach the same error (the companion paper's anchor: 39×).\n",
+            100.0 * be,
+            bt,
+            bt / single_frame
+        )
+        .unwrap();
+        writeln!(
+            self.headline_ms,
+            "| dense, multiple scattering | {:.2}% (vs converged path tracer, 64×48; floor {:.2}%) | {bt:.2} s | {:.2}× | {eq} |",
+            100.0 * be,
+            100.0 * floor,
+            bt / single_frame
+        )
+        .unwrap();
+        self.report += &r;
+    }
+
+    /// Frame-to-frame stability on a sequence, dense look: per method the temporal error of each
+    /// change against the reference's own change, and the flicker index (metrics.md). The
+    /// stochastic methods get the LGH defaults' time per frame (their spp calibrated on the
+    /// middle frame); every method renders with seed 0 in every frame, as farms usually do.
+    fn temporal_section(&mut self, docs: &Path, name: &str, set: &str, frames: (i32, i32), res: [u32; 2]) {
+        let look = LOOKS[1];
+        let pattern = self.data.join(set).join("explosion.{frame:04}.vdb");
+        let section = format!("{set} frames {}–{}, dense look, {}×{}", frames.0, frames.1, res[0], res[1]);
+        let reference = self.runner.sequence(
+            &format!("{name}_dense_reference"),
+            &scene_text(&pattern, look, res, 64, "reference"),
+            &[],
+            frames,
+            true,
+        );
+        // Single scattering, as the reference.
+        let lgh = self.runner.sequence(
+            &format!("{name}_lgh"),
+            &scene_text(&pattern, look, res, 16, "lgh"),
+            &["lighting.bounces=0".to_string()],
+            frames,
+            false,
+        );
+        let lgh_seconds = lgh.iter().map(Run::seconds).sum::<f64>() / lgh.len() as f64;
+        // Equal time: calibrate each stochastic method's seconds per spp on the middle frame.
+        let middle = self.data.join(set).join(format!("explosion.{:04}.vdb", (frames.0 + frames.1) / 2));
+        let mut methods: Vec<(String, Vec<Run>, u32)> = vec![("LGH defaults, 16 spp".into(), lgh, 16)];
+        for (label, method, ov) in [
+            ("many-light MC", "manylight", vec![]),
+            ("path tracer, 1 order", "pathtrace", vec!["render.max_bounces=0".to_string()]),
+        ] {
+            let probe = self.runner.render(&scene_text(&middle, look, res, 16, method), &ov);
+            let per_spp = (probe.seconds() - probe.stage("load")).max(1e-6) / 16.0;
+            let spp = ((lgh_seconds / per_spp).floor() as u32).max(1);
+            let runs = self.runner.sequence(
+                &format!("{name}_{method}"),
+                &scene_text(&pattern, look, res, spp, method),
+                &ov,
+                frames,
+                false,
+            );
+            methods.push((format!("{label}, {spp} spp (equal time)"), runs, spp));
+        }
+        let mut series = Vec::new();
+        let mut r = format!("## Temporal stability: {section}\n\n");
+        r += "Each change f → f+1 of a method against the reference's own change (metrics.md temporal error); the flicker index is its mean over the sequence. Per-frame error: luminance relative RMSE of each frame against its reference frame.\n\n";
+        r += "| method | seconds per frame | flicker index | largest temporal error | mean per-frame lum. rel. RMSE |\n|---|---|---|---|---|\n";
+        for (i, (label, runs, _)) in methods.iter().enumerate() {
+            let te: Vec<f64> = (0..runs.len() - 1)
+                .map(|f| {
+                    temporal_error((&runs[f].image, &runs[f + 1].image), (&reference[f].image, &reference[f + 1].image))
+                })
+                .collect();
+            let per_frame: Vec<f64> = runs
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| ImageMetrics::of_rgb(&a.image, &b.image).rel_rmse_lum)
+                .collect();
+            let secs = runs.iter().map(Run::seconds).sum::<f64>() / runs.len() as f64;
+            writeln!(
+                r,
+                "| {label} | {secs:.2} | {:.2}% | {:.2}% | {:.2}% |",
+                100.0 * flicker_index(&te),
+                100.0 * te.iter().cloned().fold(0.0, f64::max),
+                100.0 * per_frame.iter().sum::<f64>() / per_frame.len() as f64
+            )
+            .unwrap();
+            series.push(Series {
+                name: label.clone(),
+                points: te.iter().enumerate().map(|(f, e)| ((frames.0 + f as i32) as f64, *e)).collect(),
+                joined: true,
+                colour: COLOURS[i],
+            });
+            self.flicker.push((section.clone(), label.clone(), flicker_index(&te)));
+        }
+        chart::per_frame(
+            &docs.join(format!("temporal_{name}")),
+            &format!("Temporal error per frame: {section}"),
+            "temporal error",
+            &series,
+        );
+        r += &format!("\n![temporal error per frame](temporal_{name}.svg)\n\n");
+        self.report += &r;
+    }
+
+    fn cases_section(&mut self) {}
+
+    /// `docs/eval/README.md` (headline, sections, cases) and `docs/eval/points.csv`.
+    fn write(&self, docs: &Path) {
+        let commit = std::process::Command::new("git")
+            .args(["rev-parse", "--short", "HEAD"])
+            .current_dir(&self.root)
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+            .unwrap_or_default();
+        let mut r = String::from("# pyrolight evaluation: speed against accuracy\n\n");
+        r += &format!(
+            "Written by `cargo bench --bench eval` (benches/eval/main.rs) at commit {commit} on 2 cores; every point is one `pyrolight render` process, its error against the target in the conventions of `../shared/design/metrics.md` (relative RMSE over the mean of the target, background included). Targets are kept in `target/eval-cache/`, so a rerun re-measures only the points. All times of one table come from one run; the machine is noisy, so compare ratios.\n\n"
+        );
+        if !self.headline.is_empty() {
+            r += "## Headline (res-128 frame 16, 320×240)\n\nLGH at its defaults (16 spp) against the `reference` method; the other columns are how much longer each method takes than the LGH defaults to reach the same luminance error (equal-error time ratio, interpolated on its ladder; \"extrapolated\" beyond its last rung with the Monte Carlo slope ½). At 1920×1080 the LGH defaults were timed at that resolution and the stochastic methods' times scaled by the pixel count (their cost and error per pixel do not depend on the resolution).\n\n";
+            r += "| look | LGH lum. rel. RMSE | LGH RGB rel. RMSE | LGH s | reference ÷ LGH | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH | LGH s at 1080p | many-light ÷ LGH, 1080p | path tracer ÷ LGH, 1080p | Cycles ÷ LGH, 1080p |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            r += &self.headline;
+            r += "\n";
+        }
+        if !self.headline_ms.is_empty() {
+            r += "Multiple scattering (the defaults' passes) against the converged path tracer:\n\n| look | LGH defaults lum. rel. RMSE | LGH s (320×240) | ÷ single-scattered frame | path tracer ÷ LGH at equal error |\n|---|---|---|---|---|\n";
+            r += &self.headline_ms;
+            r += "\n";
+        }
+        if !self.flicker.is_empty() {
+            r += "Flicker index (metrics.md: mean temporal error of the frame-to-frame changes against the reference's), stochastic methods at the LGH defaults' time per frame:\n\n| sequence | method | flicker index |\n|---|---|---|\n";
+            for (s, m, f) in &self.flicker {
+                writeln!(r, "| {s} | {m} | {:.2}% |", 100.0 * f).unwrap();
+            }
+            r += "\n";
+        }
+        r += &self.report;
+        r += &self.cases;
+        std::fs::write(docs.join("README.md"), &r).unwrap();
+        let mut csv = String::from("section,method,setting,spp,seconds,load,lights,hierarchy,filtered_density,shadows,illumination,multiple_scattering,render,peak_mib,rel_rmse_rgb,rel_rmse_lum,mean_lum_ratio,mean_rel_bright,p99_rel_bright\n");
+        for p in &self.points {
+            let st = |k: &str| p.run.stage(k);
+            writeln!(
+                csv,
+                "\"{}\",\"{}\",\"{}\",{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.1},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                p.section, p.method, p.label, p.spp, p.seconds, st("load"), st("lights"), st("hierarchy"), st("filtered_density"), st("shadows"), st("illumination"), st("multiple_scattering"), st("render") + st("cycles render"), p.run.peak_mib, p.metrics.rel_rmse_rgb, p.metrics.rel_rmse_lum, p.metrics.mean_lum_ratio, p.metrics.mean_rel_bright, p.metrics.p99_rel_bright
+            )
+            .unwrap();
+        }
+        std::fs::write(docs.join("points.csv"), csv).unwrap();
+        support::write_report("eval", &r);
+    }
+}
+
+/// "N×" for an equal-error time against `seconds` ("(extrapolated)" when beyond the ladder).
+fn fmt_ratio(eq: Option<EqualError>, seconds: f64) -> String {
+    match eq {
+        Some(e) => format!("{:.1}×{}", e.seconds / seconds, if e.extrapolated { " (extrapolated)" } else { "" }),
+        None => "—".into(),
+    }
+}
