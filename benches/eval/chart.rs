@@ -76,7 +76,7 @@ fn draw_error_time<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &ErrorTi
     let xs = bounds(all().map(|p| p.0).chain(c.markers.iter().map(|m| m.0)));
     let ys = bounds(all().map(|p| p.1));
     let mut chart = ChartBuilder::on(&root)
-        .caption(&c.title, ("sans-serif", 20))
+        .caption(&c.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(44)
         .y_label_area_size(64)
@@ -141,7 +141,7 @@ fn draw_per_frame<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str,
     let (x0, x1) = all().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
     let ys = bounds(all().map(|p| p.1));
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(64)
