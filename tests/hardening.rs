@@ -314,3 +314,52 @@ fn a_signal_during_the_write_leaves_no_temporary_file() {
     }
     assert!(interrupted >= 1, "no run was interrupted during its write");
 }
+
+/// A render whose stderr reader has gone away (a pipe into `head`, a wrapper that exited) still
+/// stops on SIGTERM with 143: the handler's message cannot be written, and that must not keep
+/// the process running (it used to: the message's panic killed the signal thread).
+#[test]
+fn a_signal_stops_a_render_whose_stderr_is_closed() {
+    let dir = common::scratch("hardening_signal_closed_stderr");
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        format!("[volume]\npath = \"{}\"\n\n[render]\nmethod = \"reference\"\n", common::bundled_frame().display()),
+    )
+    .unwrap();
+    let mut child = pyrolight()
+        .arg("render")
+        .arg(&scene)
+        .args(["--res", "32x24", "-o"])
+        .arg(dir.join("out.exr"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read the first line (the reference's estimate), then close the reading end, as
+    // `pyrolight render … 2>&1 | head -1` does: every later write to stderr fails.
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut err, &mut first).unwrap();
+    assert!(first.starts_with("reference:"), "{first}");
+    drop(err);
+    // The reference of the bundled frame takes minutes: it is running when the signal arrives.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert!(child.try_wait().unwrap().is_none(), "the render ended before the signal");
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let t = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if t.elapsed().as_secs() > 20 {
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    if status.is_none() {
+        let _ = child.kill();
+    }
+    assert_eq!(status.and_then(|s| s.code()), Some(143), "still running 20 s after SIGTERM");
+    assert!(!dir.join("out.exr").exists());
+}

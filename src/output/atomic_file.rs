@@ -37,7 +37,10 @@ pub fn remove_temporaries_on_signals() -> Result<(), Error> {
                 for p in pending.iter() {
                     let _ = std::fs::remove_file(p);
                 }
-                eprintln!("pyrolight: interrupted (signal {sig}); no partial output left");
+                // Never `eprintln!`: with stderr closed (a pipe whose reader exited) it panics,
+                // the thread dies, and the process would ignore the signal and run on.
+                use std::io::Write as _;
+                let _ = writeln!(std::io::stderr(), "pyrolight: interrupted (signal {sig}); no partial output left");
                 // `_exit`: no atexit handlers or static destructors (OpenVDB's, TBB's) run while
                 // the render threads are still working, which could crash the exit itself.
                 signal_hook::low_level::exit(128 + sig);
