@@ -82,7 +82,7 @@ fn pyrolight_matches_cycles_on_a_real_frame() {
         format!(
             "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 40.0\nresolution = [64, 48]\n\n\
              [volume]\npath = \"{}\"\nalbedo = [0.5, 0.5, 0.5]\nvoxel_centers = \"auto\"\n\n\
-             [volume.emission]\nblackbody = \"cycles\"\n\n[render]\nspp = 1024\n",
+             [volume.emission]\nblackbody = \"cycles\"\n\n[lighting]\nbounces = 0\n\n[render]\nspp = 1024\n",
             shared.join("mantaflow64/explosion.0012.vdb").display()
         ),
     )

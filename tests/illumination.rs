@@ -31,7 +31,7 @@ fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
         format!(
             "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
              resolution = [64, 48]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-             [render]\nspp = 2\n",
+             [lighting]\nbounces = 0\n\n[render]\nspp = 2\n",
             data.join("mantaflow64/explosion.0012.vdb").display()
         ),
     )

@@ -55,8 +55,9 @@ fn albedo_zero_runs_no_pass_and_changes_no_bit() {
 fn more_bounces_never_decrease_a_pixel_and_are_bit_identical_on_two_threads() {
     let dir = common::scratch("ms_monotone");
     let path = common::small_scene(&dir, "");
-    let images: Vec<FrameImage> =
-        (0..4).map(|b| render_with(&path, &[&format!("lighting.bounces={b}")], 2).image).collect();
+    let images: Vec<FrameImage> = (0..4)
+        .map(|b| render_with(&path, &[&format!("lighting.bounces={b}"), "lighting.tail_ms=false"], 2).image)
+        .collect();
     for b in 1..images.len() {
         let (lo, hi) = (&images[b - 1], &images[b]);
         for (i, (p, q)) in lo.beauty.iter().zip(&hi.beauty).enumerate() {
@@ -66,7 +67,7 @@ fn more_bounces_never_decrease_a_pixel_and_are_bit_identical_on_two_threads() {
         }
         assert!(mean_lum(&hi.rgb()) > mean_lum(&lo.rgb()), "bounce {b} added nothing");
     }
-    let one = render_with(&path, &["lighting.bounces=2"], 1).image;
+    let one = render_with(&path, &["lighting.bounces=2", "lighting.tail_ms=false"], 1).image;
     assert_eq!(bits(&one), bits(&images[2]));
 }
 
@@ -79,8 +80,15 @@ fn each_bounce_adds_less_than_the_one_before_on_the_dense_frame() {
     let mut added = Vec::new();
     let mut last = mean_lum(&render_with(&path, &["lighting.scattering=false"], 2).image.rgb());
     for b in 0..=4 {
-        let m =
-            mean_lum(&render_with(&path, &[&format!("lighting.bounces={b}"), "lighting.l_min_ms=2"], 2).image.rgb());
+        let m = mean_lum(
+            &render_with(
+                &path,
+                &[&format!("lighting.bounces={b}"), "lighting.l_min_ms=2", "lighting.tail_ms=false"],
+                2,
+            )
+            .image
+            .rgb(),
+        );
         added.push(m - last);
         last = m;
     }
@@ -90,8 +98,9 @@ fn each_bounce_adds_less_than_the_one_before_on_the_dense_frame() {
     }
 }
 
-/// LGH with multiple scattering against the path tracer (2 seeds × 4096 spp, all orders) on the
-/// dense frame at 32×24; the LGH at 256 spp so that its pixel jitter is converged too.
+/// LGH with multiple scattering (the defaults: 2 passes and the geometric tail) against the path
+/// tracer (2 seeds × 4096 spp, all orders) on the dense frame at 32×24; the LGH at 256 spp so
+/// that its pixel jitter is converged too.
 #[test]
 fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
     let dir = common::scratch("ms_vs_pathtrace");
@@ -111,25 +120,40 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
         "path tracer 2×4096 spp: {t_pt:.1} s, noise of one image {noise:.4} (of the average {:.4})",
         noise / 2f64.sqrt()
     );
-    let single = render_with(&path, &["render.spp=256"], 2).image;
+    let single = render_with(&path, &["render.spp=256", "lighting.bounces=0"], 2).image;
     let m_single = ImageMetrics::of(&single, &traced);
     eprintln!(
         "single scattering: luminance relative RMSE {:.4}, mean {:.4}",
         m_single.rel_rmse_lum, m_single.mean_lum_ratio
     );
     // Measured (luminance relative RMSE against the average of the two path-traced images, whose
-    // own noise is 2.2%): l_min_ms 1 3.29% (mean 0.998), l_min_ms 2 5.42% (mean 0.986); single
-    // scattering alone 62.5% (mean 0.806). Bounds with about a third of headroom.
-    for (l_min_ms, bound) in [("1", 0.045), ("2", 0.07)] {
-        let r =
-            render_with(&path, &["render.spp=256", "lighting.bounces=8", &format!("lighting.l_min_ms={l_min_ms}")], 2);
+    // own noise is 1.6%; `benches/multiple_scattering.rs` measures against 2 × 16 384 spp): the
+    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 3.3% (mean 1.00, 2.9%
+    // with the reference's noise taken out); l_min_ms 2 5.6%; single scattering alone 62.5%
+    // (mean 0.806). Bounds with about a third of headroom.
+    let mut defaults = None;
+    for (l_min_ms, bound) in [("1", 0.045), ("2", 0.075)] {
+        let r = render_with(&path, &["render.spp=256", &format!("lighting.l_min_ms={l_min_ms}")], 2);
         let m = ImageMetrics::of(&r.image, &traced);
         eprintln!(
-            "l_min_ms {l_min_ms}, 8 bounces: passes {:.2} s ({:.2?}), illumination {:.2} s; luminance relative RMSE {:.4}, mean {:.4}",
-            r.timings.multiple_scattering, r.timings.bounces, r.timings.illumination, m.rel_rmse_lum, m.mean_lum_ratio
+            "l_min_ms {l_min_ms}, defaults: passes {:.2} s ({:.2?}), illumination {:.2} s; luminance relative RMSE {:.4} \
+             ({:.4} without the reference's noise), mean {:.4}",
+            r.timings.multiple_scattering,
+            r.timings.bounces,
+            r.timings.illumination,
+            m.rel_rmse_lum,
+            (m.rel_rmse_lum.powi(2) - (noise / 2f64.sqrt()).powi(2)).max(0.0).sqrt(),
+            m.mean_lum_ratio
         );
         assert!(m.rel_rmse_lum < bound, "l_min_ms {l_min_ms}: {m:?}");
         assert!((m.mean_lum_ratio - 1.0).abs() < 0.03, "l_min_ms {l_min_ms}: {m:?}");
         assert!(m.rel_rmse_lum < 0.2 * m_single.rel_rmse_lum);
+        defaults.get_or_insert(r.image);
     }
+    // The geometric tail against 8 explicit passes (the same settings otherwise). Measured 0.5%
+    // luminance relative RMSE, mean −0.3%.
+    let explicit = render_with(&path, &["render.spp=256", "lighting.bounces=8", "lighting.tail_ms=false"], 2).image;
+    let m_tail = ImageMetrics::of(defaults.as_ref().unwrap(), &explicit);
+    eprintln!("2 passes + tail against 8 passes: {m_tail:?}");
+    assert!(m_tail.rel_rmse_lum < 0.015 && (m_tail.mean_lum_ratio - 1.0).abs() < 0.01, "{m_tail:?}");
 }

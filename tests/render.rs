@@ -120,7 +120,7 @@ fn lgh_matches_the_reference_on_a_real_frame() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("lgh_vs_reference");
     let scene_text = format!(
-        "[camera]\nresolution = [64, 48]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 2\n",
+        "[camera]\nresolution = [64, 48]\n\n[volume]\npath = \"{}\"\n\n[lighting]\nbounces = 0\n\n[render]\nspp = 2\n",
         data.join("mantaflow64/explosion.0012.vdb").display()
     );
     let path = dir.join("scene.toml");

@@ -45,6 +45,7 @@ fn bad_values_name_the_key_and_its_line() {
         ("[lighting]\nl_min = 6\ntop_level = 4\n", "line 4: lighting.l_min", "6 is above lighting.top_level (4)"),
         ("[lighting]\nlattice = -1\n", "line 4: lighting.lattice", "must be ≥ 0"),
         ("[lighting]\nmerge_dim = 1.5\n", "line 4: lighting.merge_dim", "must be ≥ 0 and < 1"),
+        ("[lighting]\nlattice_ms = -2\n", "line 4: lighting.lattice_ms", "must be ≥ 0"),
         ("[camera]\nfocal_length = 0\n", "line 4: camera.focal_length", "must be > 0 (mm)"),
         ("[camera]\nfocal_length = 50\naperture = -36\n", "line 5: camera.aperture", "must be > 0 (mm)"),
         ("[camera]\npixel_aspect = 0\n", "line 4: camera.pixel_aspect", "must be > 0"),

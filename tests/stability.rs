@@ -39,6 +39,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
             s.render.method = pyrolight::scene::Method::Reference;
         }
         s.lighting.merge_dim = merge_dim;
+        s.lighting.bounces = 0; // single scattering, as the reference
         render_frame(&s, &Silent).unwrap().image
     };
     let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true, 0.0)).collect();

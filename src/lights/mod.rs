@@ -9,4 +9,4 @@ mod scattered_lights;
 
 pub use emissive_lights::emissive_lights;
 pub use point_light::{ball_falloff, ball_radius, inverse_square, PointLight};
-pub use scattered_lights::{scattered_intensity, scattered_lights};
+pub use scattered_lights::{scattered_intensity, scattered_lights, scattered_vertex_lights};

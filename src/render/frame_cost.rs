@@ -198,8 +198,18 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                         .push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
                     if scene.lighting.bounces > 0 {
                         // Per pass every scattering voxel is a light; measured on res-128 frame 16
-                        // (l_min_ms 0, 1, 2): 1.5, 0.5, 0.15 × the single-scattering illumination.
-                        let per_pass = [1.5, 0.5, 0.15][scene.lighting.l_min_ms.min(2)];
+                        // (l_min_ms 0, 1, 2, lattice_ms 1 with the near shadow): 1.5, 0.5, 0.15 ×
+                        // the single-scattering illumination; lattice_ms 2 without the near shadow
+                        // about a fifth of that, every voxel (0) about 3×.
+                        let l = &scene.lighting;
+                        let lattice_ms = match (l.lattice_ms, l.near_shadow_ms) {
+                            (x, _) if x <= 0.0 => 3.0,
+                            (x, false) if x >= 2.0 => 0.2,
+                            (x, true) if x >= 2.0 => 0.35,
+                            (_, false) => 0.6,
+                            _ => 1.0,
+                        };
+                        let per_pass = [1.5, 0.5, 0.15][scene.lighting.l_min_ms.min(2)] * lattice_ms;
                         let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
                         seconds.push(("multiple scattering", single * per_pass * scene.lighting.bounces as f64));
                     }

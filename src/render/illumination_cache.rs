@@ -152,11 +152,18 @@ impl IlluminationCache {
         let mut grids = planes_to_grids(t, &evaluated, channels).into_iter();
         let f0 = [grids.next().unwrap(), grids.next().unwrap(), grids.next().unwrap()];
         let f1 = anisotropic.then(|| grids.collect());
-        let shared_slots = evaluated.iter().all(|(o, _)| {
-            let s = f0[0].dense_slot(*o >> 3);
-            s.is_some() && f0[1].dense_slot(*o >> 3) == s && f0[2].dense_slot(*o >> 3) == s
-        });
+        let shared_slots = shares_slots(&f0, &evaluated);
         IlluminationCache { f0, f1, voxels, shared_slots }
+    }
+
+    /// A cache holding given fluence values (F0 per RGB channel, isotropic) on blocks of the
+    /// index space of `t`, each block's three planes in channel order; blocks in a fixed order.
+    pub fn from_fluence(t: GridTransform, blocks: Vec<(IVec3, Vec<Vec<f32>>)>) -> Self {
+        let voxels = blocks.len() * BLOCK_VOXELS;
+        let mut grids = planes_to_grids(t, &blocks, 3).into_iter();
+        let f0 = [grids.next().unwrap(), grids.next().unwrap(), grids.next().unwrap()];
+        let shared_slots = shares_slots(&f0, &blocks);
+        IlluminationCache { f0, f1: None, voxels, shared_slots }
     }
 
     /// Trilinear F0 at `p`: the three planes share their block slots (built from the same
@@ -373,6 +380,14 @@ fn store(planes: &mut [Vec<f32>], i: usize, (f0, f1): (Vec3, [Vec3; 3])) {
             }
         }
     }
+}
+
+/// Whether the three F0 planes store every block of `blocks` in the same slot.
+fn shares_slots(f0: &[SparseGrid; 3], blocks: &[(IVec3, Planes)]) -> bool {
+    blocks.iter().all(|(o, _)| {
+        let s = f0[0].dense_slot(*o >> 3);
+        s.is_some() && f0[1].dense_slot(*o >> 3) == s && f0[2].dense_slot(*o >> 3) == s
+    })
 }
 
 fn planes_to_grids(t: GridTransform, blocks: &[(IVec3, Planes)], channels: usize) -> Vec<SparseGrid> {

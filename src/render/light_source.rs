@@ -114,7 +114,8 @@ impl LightSource<'_> {
     /// shadow stops `near` short of `q` (the transmittance is taken at the point `near` from
     /// `q` toward the light): the receiver's own last stretch is applied per voxel by the
     /// cache, through the unfiltered density, where it varies. Per bin: fluence and its first
-    /// moment, as [`fluence_moments`](Self::fluence_moments).
+    /// moment, as [`fluence_moments`](Self::fluence_moments); a light at `q` itself counts
+    /// ⅙ in every bin.
     pub fn far_field_binned(
         &self,
         q: Vec3,
@@ -130,6 +131,12 @@ impl LightSource<'_> {
             let to_light = v.light.position - q;
             let d = v.distance;
             if !(d > 0.0) {
+                // A light at the lattice point itself (a vertex light, a lone voxel's light)
+                // comes from no direction: its fluence goes to the six bins equally.
+                let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, q, bricks));
+                for bin in bins.iter_mut() {
+                    bin.0 += fl / 6.0;
+                }
                 return;
             }
             let u = to_light / d;

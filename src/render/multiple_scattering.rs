@@ -8,11 +8,27 @@
 //! `multiple_scattering` AOV.
 //!
 //! **First level** (`lighting.l_min_ms`): the secondary lights' hierarchy is queried from
-//! level ℓmin_ms, with the Eq. 3 blend there (r_0 replaced by r_ℓmin_ms); the secondary light is
-//! smooth, so every level, the first included, is evaluated on the lattice of its spacing and
-//! interpolated (`lighting.lattice`), which is where the time goes. Unlike the companion notes,
-//! the secondary lights are still made per voxel (the cache holds every voxel's fluence) and
-//! stay a hierarchy of their own rather than merging their coarse levels with the fire's.
+//! level ℓmin_ms, with the Eq. 3 blend there (r_0 replaced by r_ℓmin_ms). The secondary light
+//! is smooth, so every level, the first included, is evaluated on the lattice of its spacing
+//! (`lighting.lattice_ms`, default 2: half the density of the fire's lattices) and
+//! interpolated, without the near shadow (`lighting.near_shadow_ms`: measured, it costs more
+//! and errs more there). With `lighting.lights_ms = "vertices"` (default; the companion notes'
+//! rule) the secondary lights sit at the vertices of level ℓmin_ms, from the density filtered
+//! to that level there (one [`FilteredDensity`] for all passes) and the fluence at the vertex;
+//! levels ℓmin … ℓmin_ms of their hierarchy then hold the same lights, so the query from
+//! ℓmin_ms sees exactly that set with its own blend. `voxels` makes one light per scattering
+//! voxel and lets the hierarchy sum them up to ℓmin_ms. The notes also merge the coarser levels
+//! of both light sets (the fire's and the secondary ones) into one hierarchy: that saves a
+//! query where both are evaluated at the same points (per camera sample); here each pass is
+//! its own cache of one order, summed per voxel, so a merged set would re-evaluate the fire's
+//! coarse levels in every pass and mix orders into the `multiple_scattering` AOV — the passes
+//! keep their own hierarchy.
+//!
+//! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken
+//! as a geometric series, F_last · r/(1 − r) per voxel, r the ratio of the light the last
+//! pass's fluence scatters to the light the pass before scattered (measured on the dense
+//! frame: 2 passes + tail err as 8 passes without; `benches/multiple_scattering.rs`). Without
+//! it, N passes are exactly orders 2 … N + 1 and one more pass never lowers a voxel.
 //!
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
@@ -31,10 +47,10 @@ use super::illumination_cache::IlluminationCache;
 use super::lattice_plan::{lattice_spacing, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
-use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
-use crate::lights::scattered_lights;
+use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
+use crate::lights::{scattered_lights, scattered_vertex_lights};
 use crate::medium::Medium;
-use crate::shadow::{ShadowSettings, ShadowedLighting};
+use crate::shadow::{FilteredDensity, ShadowSettings, ShadowedLighting};
 
 /// How the passes are made (from `[lighting]`).
 #[derive(Debug, Clone, Copy)]
@@ -46,11 +62,15 @@ pub struct MultipleScatteringSettings {
     pub alpha: f32,
     pub top_level: Option<usize>,
     pub luminance: Vec3,
-    /// `lighting.lattice`.
+    /// `lighting.lattice_ms`.
     pub lattice: f32,
     /// σt per unit density when coarse lattices leave the last stretch of each shadow to the
-    /// voxels (`lighting.near_shadow`).
+    /// voxels (`lighting.near_shadow_ms`).
     pub near_shadow: Option<f32>,
+    /// After the last pass, the remaining orders as a geometric series (`tail_factor`).
+    pub tail: bool,
+    /// Secondary lights at the vertices of level ℓmin_ms (`lighting.lights_ms = "vertices"`).
+    pub vertex_lights: bool,
     pub shadows: ShadowSettings,
 }
 
@@ -62,9 +82,10 @@ pub struct ScatteringPass {
 }
 
 pub struct MultipleScattering {
-    /// Σ over passes of the fluence per RGB channel, on the density grid's voxels.
-    fluence: Option<[SparseGrid; 3]>,
+    /// Σ over passes of the fluence per RGB channel (and the tail), on the density grid's voxels.
+    fluence: Option<IlluminationCache>,
     passes: Vec<ScatteringPass>,
+    tail: f32,
 }
 
 /// Every level in `levels` on the lattice of its own spacing, the first included (the plan of
@@ -102,12 +123,26 @@ impl MultipleScattering {
             luminance: s.luminance,
             ..Default::default()
         };
+        // The vertices' filtered density, shared by every pass.
+        let vertex_level = s.l_min_ms.min(MAX_TOP_LEVEL);
+        let filtered = (s.vertex_lights && vertex_level > 0)
+            .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
         let mut caches: Vec<IlluminationCache> = Vec::with_capacity(s.bounces);
         for bounce in 1..=s.bounces {
             let t = Instant::now();
             let previous = caches.last().unwrap_or(single);
-            let lights = scattered_lights(density, sigma_s_per_density, |ijk| previous.fluence(ijk));
+            let fluence = |ijk| previous.fluence(ijk);
+            let lights = match &filtered {
+                Some(fd) => scattered_vertex_lights(
+                    density,
+                    fd.level_grid(vertex_level),
+                    vertex_level as u32,
+                    sigma_s_per_density,
+                    fluence,
+                ),
+                None => scattered_lights(density, sigma_s_per_density, fluence),
+            };
             if lights.is_empty() {
                 break;
             }
@@ -123,11 +158,23 @@ impl MultipleScattering {
             caches.push(cache);
             passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64() });
         }
-        MultipleScattering { fluence: sum_fluence(density, &caches), passes }
+        let tail = match (s.tail, caches.len()) {
+            (true, n) if n > 0 => {
+                let before = if n > 1 { &caches[n - 2] } else { single };
+                tail_factor(density, s.luminance, before, &caches[n - 1])
+            }
+            _ => 0.0,
+        };
+        MultipleScattering { fluence: sum_fluence(density, &caches, tail), passes, tail }
     }
 
     pub fn passes(&self) -> &[ScatteringPass] {
         &self.passes
+    }
+
+    /// r/(1 − r): the remaining orders' fluence as a multiple of the last pass's (0: no tail).
+    pub fn tail(&self) -> f32 {
+        self.tail
     }
 
     /// In-scattered radiance per unit σs of every pass at index point `p` of the density grid:
@@ -135,32 +182,62 @@ impl MultipleScattering {
     #[inline]
     pub fn in_scattered(&self, p: IndexPoint) -> Vec3 {
         match &self.fluence {
-            Some(f) => {
-                Vec3::new(f[0].sample_index(p), f[1].sample_index(p), f[2].sample_index(p))
-                    * (1.0 / (4.0 * std::f32::consts::PI))
-            }
+            Some(f) => f.in_scattered(p, Vec3::ZERO, 0.0),
             None => Vec3::ZERO,
         }
     }
 }
 
-/// Σ of the caches' fluence at every voxel of `density`'s blocks, in pass order (so that one
-/// more pass never lowers a voxel), as three grids on its index space; `None` without passes.
-fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache]) -> Option<[SparseGrid; 3]> {
-    if caches.is_empty() {
-        return None;
-    }
+/// Largest per-pass energy ratio the tail extrapolates with (r/(1 − r) ≤ 9).
+const MAX_TAIL_RATIO: f64 = 0.9;
+
+/// The geometric tail of the orders after the last pass: with r the ratio of the light the last
+/// pass's fluence scatters to the light the one before scattered (Σ over voxels of ρ·lum(F),
+/// ρ the density), the orders left sum to F_last · r/(1 − r). Returns r/(1 − r).
+fn tail_factor(density: &SparseGrid, luminance: Vec3, before: &IlluminationCache, last: &IlluminationCache) -> f32 {
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
-    let blocks: Vec<(IVec3, [Vec<f32>; 3])> = origins
+    let (p_before, p_last) = origins
         .par_iter()
         .map(|&o| {
-            let mut planes = [vec![0.0f32; BLOCK_VOXELS], vec![0.0f32; BLOCK_VOXELS], vec![0.0f32; BLOCK_VOXELS]];
+            let (mut a, mut b) = (0.0f64, 0.0f64);
+            for i in 0..BLOCK_VOXELS {
+                let ijk = o + local_coord(i);
+                let rho = density.value(ijk) as f64;
+                if rho > 0.0 {
+                    a += rho * before.fluence(ijk).dot(luminance) as f64;
+                    b += rho * last.fluence(ijk).dot(luminance) as f64;
+                }
+            }
+            (a, b)
+        })
+        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
+    if !(p_before > 0.0) {
+        return 0.0;
+    }
+    let r = (p_last / p_before).clamp(0.0, MAX_TAIL_RATIO);
+    (r / (1.0 - r)) as f32
+}
+
+/// Σ of the caches' fluence at every voxel of `density`'s blocks, in pass order (so that one
+/// more pass never lowers a voxel), plus `tail` × the last pass's, as one isotropic cache on
+/// its index space; `None` without passes.
+fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: f32) -> Option<IlluminationCache> {
+    let last = caches.last()?;
+    let mut origins = Vec::new();
+    density.for_each_block(|o, _| origins.push(o));
+    let blocks: Vec<(IVec3, Vec<Vec<f32>>)> = origins
+        .par_iter()
+        .map(|&o| {
+            let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; 3];
             for i in 0..BLOCK_VOXELS {
                 let ijk = o + local_coord(i);
                 let mut f = Vec3::ZERO;
                 for c in caches {
                     f += c.fluence(ijk);
+                }
+                if tail > 0.0 {
+                    f += last.fluence(ijk) * tail;
                 }
                 for k in 0..3 {
                     planes[k][i] = f[k];
@@ -169,17 +246,13 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache]) -> Option<[Sp
             (o, planes)
         })
         .collect();
-    let t = *density.transform();
-    let grid = |k: usize| {
-        let bl = blocks.iter().map(|(o, p)| (*o, p[k].clone())).collect();
-        SparseGrid::from_blocks(format!("multiple_scattering_{k}"), 0.0, t, bl)
-    };
-    Some([grid(0), grid(1), grid(2)])
+    Some(IlluminationCache::from_fluence(*density.transform(), blocks))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::GridTransform;
 
     #[test]
     fn the_first_level_goes_on_its_lattice_too() {
@@ -192,5 +265,25 @@ mod tests {
         assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
         // Merged with the next group when their spacings agree (lattice 0: every voxel).
         assert_eq!(smooth_plan(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
+    }
+
+    fn uniform_cache(t: GridTransform, f: f32) -> IlluminationCache {
+        IlluminationCache::from_fluence(t, vec![(IVec3::ZERO, vec![vec![f; BLOCK_VOXELS]; 3])])
+    }
+
+    /// A pass scattering half the light of the one before leaves orders summing to as much as
+    /// the last pass (r/(1 − r) = 1); density weights the ratio; the ratio is capped at 0.9.
+    #[test]
+    fn the_tail_is_the_geometric_series_of_the_last_ratio() {
+        let t = GridTransform::uniform(0.1);
+        let density = SparseGrid::from_blocks("density", 0.0, t, vec![(IVec3::ZERO, vec![2.0; BLOCK_VOXELS])]);
+        let lum = Vec3::new(0.2, 0.7, 0.1);
+        let (one, half) = (uniform_cache(t, 1.0), uniform_cache(t, 0.5));
+        assert!((tail_factor(&density, lum, &one, &half) - 1.0).abs() < 1e-6);
+        assert!((tail_factor(&density, lum, &one, &uniform_cache(t, 0.2)) - 0.25).abs() < 1e-6);
+        assert!((tail_factor(&density, lum, &half, &one) - 9.0).abs() < 1e-4, "capped at r = 0.9");
+        assert_eq!(tail_factor(&density, lum, &uniform_cache(t, 0.0), &one), 0.0);
+        let summed = sum_fluence(&density, &[uniform_cache(t, 1.0), uniform_cache(t, 0.5)], 1.0).unwrap();
+        assert!((summed.fluence(IVec3::new(3, 4, 5)).x - 2.0).abs() < 1e-6);
     }
 }

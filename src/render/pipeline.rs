@@ -24,7 +24,7 @@ use crate::error::Error;
 use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::emissive_lights;
 use crate::medium::Medium;
-use crate::scene::{Method, Placement, SceneFile};
+use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 use crate::vdb::{CacheFile, VdbError};
 use crate::volume::{FrameGrids, GridRole};
@@ -304,8 +304,10 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
                 alpha: scene.lighting.alpha,
                 top_level: scene.lighting.top_level,
                 luminance: hs.luminance,
-                lattice: scene.lighting.lattice,
-                near_shadow: scene.lighting.near_shadow.then_some(ms.density_scale),
+                lattice: scene.lighting.lattice_ms,
+                near_shadow: scene.lighting.near_shadow_ms.then_some(ms.density_scale),
+                tail: scene.lighting.tail_ms,
+                vertex_lights: scene.lighting.lights_ms == SecondaryLights::Vertices,
                 shadows: scene.lighting.shadows,
             };
             let passes = MultipleScattering::build(density, &medium, single, &settings, &|b, d, n| {

@@ -18,5 +18,6 @@ pub use key_origin::KeyOrigin;
 pub use validation::Invalid;
 
 pub use scene_file::{
-    CameraSettings, LightingSettings, Method, OutputSettings, Placement, RenderSettings, SceneFile, VolumeSettings,
+    CameraSettings, LightingSettings, Method, OutputSettings, Placement, RenderSettings, SceneFile, SecondaryLights,
+    VolumeSettings,
 };

@@ -139,6 +139,18 @@ pub enum Placement {
     Sample,
 }
 
+/// Where the multiple-scattering passes put their secondary lights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SecondaryLights {
+    /// One per scattering voxel; the hierarchy sums them up to level ℓmin_ms.
+    Voxels,
+    /// One per vertex of level ℓmin_ms, from the density filtered to that level there (the
+    /// companion notes' rule; default).
+    #[default]
+    Vertices,
+}
+
 /// `[lighting]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -172,16 +184,34 @@ pub struct LightingSettings {
     /// Single scattering on (default) or off (emission only).
     pub scattering: bool,
     /// `lgh` with placement `cache`: passes of multiple scattering after single scattering
-    /// (lgh.md §5), so N renders N + 1 scattering orders, as `render.max_bounces`. No pass
-    /// runs when the albedo is 0. Default 0 (single scattering, what `reference` and the Cycles
-    /// comparisons compute); measured on the dense res-128 frame 16 against the converged path
-    /// tracer, 8 passes bring the mean luminance within 0.2% (4 leave −0.8%, 2 −4.4%).
+    /// (lgh.md §5), so N renders N + 1 scattering orders, as `render.max_bounces` — and, with
+    /// `tail_ms` (default), the orders after those as a geometric tail. No pass runs when the
+    /// albedo is 0. Default 2: measured on res-128 frame 16 against the converged path tracer
+    /// (all orders; `benches/multiple_scattering.rs`), the dense look (density ×8, albedo 0.8)
+    /// goes from 62.5% (single scattering, mean −19%) to 3.0% luminance relative RMSE for 1.2×
+    /// the single-scattered frame; the default look (density ×1, albedo 0.5) from 3.4% to 2.9%.
+    /// 0 renders single scattering, what `reference` and the Cycles comparisons compute.
     pub bounces: usize,
     /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
-    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice). Default 1:
-    /// measured (dense res-128 frame 16, 8 passes, against the path tracer, luminance relative
-    /// RMSE) 0: 3.6%, 4.0 s a pass; 1: 3.3%, 1.25 s; 2: 5.4%, 0.37 s.
+    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice). Default 1
+    /// (measured in `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs
+    /// twice as much).
     pub l_min_ms: usize,
+    /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
+    /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ). Unitless, ≥ 0;
+    /// default 2 (measured: 1 is 5× the time for no gain, 4 errs 18%).
+    pub lattice_ms: f32,
+    /// `lighting.near_shadow` of the multiple-scattering passes. Default false (measured: at
+    /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass).
+    pub near_shadow_ms: bool,
+    /// After the last pass, the remaining scattering orders as a geometric series: the last
+    /// pass's fluence × r/(1 − r), r the ratio of the light its fluence scatters to the light
+    /// the one before scattered (at most 0.9). Default true (measured: 2 passes with the tail
+    /// err as 8 without).
+    pub tail_ms: bool,
+    /// `voxels` or `vertices` (see [`SecondaryLights`]); default `vertices` (measured: 3.0%
+    /// against 3.1% at ℓmin_ms 1, the same time).
+    pub lights_ms: SecondaryLights,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
 }
@@ -198,8 +228,12 @@ impl Default for LightingSettings {
             merge_dim: 0.0,
             merge_levels: 2,
             scattering: true,
-            bounces: 0,
+            bounces: 2,
             l_min_ms: 1,
+            lattice_ms: 2.0,
+            near_shadow_ms: false,
+            tail_ms: true,
+            lights_ms: SecondaryLights::Vertices,
             shadows: ShadowSettings::default(),
         }
     }

@@ -98,6 +98,9 @@ impl SceneFile {
         check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
             format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", l.lattice)
         })?;
+        check(l.lattice_ms >= 0.0 && l.lattice_ms.is_finite(), "lighting.lattice_ms", || {
+            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", l.lattice_ms)
+        })?;
         check(l.bounces <= MAX_BOUNCES as usize, "lighting.bounces", || {
             format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", l.bounces)
         })?;
@@ -211,6 +214,7 @@ mod tests {
         assert_eq!(bad_key(|s| s.render.max_bounces = MAX_BOUNCES + 1), "render.max_bounces");
         assert_eq!(bad_key(|s| s.lighting.bounces = MAX_BOUNCES as usize + 1), "lighting.bounces");
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
+        assert_eq!(bad_key(|s| s.lighting.lattice_ms = -1.0), "lighting.lattice_ms");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
         assert_eq!(
