@@ -15,7 +15,6 @@
 mod support;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use glam::{IVec3, Vec3};
 use pyrolight::emission::EmissionModel;
@@ -49,20 +48,11 @@ const LEVERS: &[(&str, &[&str])] = &[
     ("defaults (lattice 1, near shadow, no maps)", &[]),
 ];
 
-fn scene_text(path: &Path, res: [u32; 2], spp: u32) -> String {
-    format!(
-        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-         [render]\nspp = {spp}\n",
-        res[0],
-        res[1],
-        path.display()
-    )
-}
+/// Single scattering (the levers' subject, what `reference` computes): `lighting.bounces = 0`.
+const SINGLE: &str = "lighting.bounces=0";
 
 fn scene(path: &Path, res: [u32; 2], spp: u32, extra: &[&str]) -> SceneFile {
-    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    SceneFile::parse(&scene_text(path, res, spp), Path::new("bench.toml"), &o).unwrap()
+    support::dense_scene(path, res, spp, &[extra, &[SINGLE]].concat())
 }
 
 /// Timings and peak memory of one `pyrolight render` process.
@@ -73,26 +63,8 @@ struct Run {
 }
 
 fn run_process(dir: &Path, cache: &Path, overrides: &[&str]) -> Run {
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, scene_text(cache, [320, 240], 16)).unwrap();
-    let stats = dir.join("stats.jsonl");
-    let _ = std::fs::remove_file(&stats);
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_pyrolight"));
-    cmd.arg("render")
-        .arg(&scene)
-        .arg("-q")
-        .arg("--force")
-        .arg("-o")
-        .arg(dir.join("out.exr"))
-        .arg("--stats")
-        .arg(&stats);
-    for o in overrides {
-        cmd.arg("--set").arg(o);
-    }
-    let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let line: serde_json::Value =
-        serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
+    let overrides = [overrides, &[SINGLE]].concat();
+    let line = support::render_process(dir, &support::dense_scene_text(cache, [320, 240], 16), &overrides);
     let stages = line["timings"].clone();
     let total = stages.as_object().unwrap().values().filter_map(|v| v.as_f64()).sum(); // per-pass lists are in the totals
     Run { stages, total, peak_mib: line["peak_memory_bytes"].as_f64().unwrap() / (1024.0 * 1024.0) }

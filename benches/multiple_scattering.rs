@@ -12,6 +12,7 @@
 //!   tracer's seconds per spp at 320×240 (measured; per-pixel noise at a given spp taken as
 //!   independent of the resolution) — and that time over the row's whole frame, beside the
 //!   companion paper's anchor (20 min against 13 h: 39×).
+//!
 //! Run: `cargo bench --bench multiple_scattering` (about 15 minutes on 2 cores the first time);
 //! `ROWS='a|b'` runs only the rows whose names contain a or b.
 
@@ -19,7 +20,6 @@
 mod support;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use pyrolight::eval::ImageMetrics;
 use pyrolight::render::{render_frame, FrameImage, Silent};
@@ -226,45 +226,13 @@ const REFERENCE_SPP: u32 = 16384;
 /// tracer needed 13 h.
 const PAPER_RATIO: f64 = 13.0 * 60.0 / 20.0;
 
-fn scene_text(path: &Path, res: [u32; 2], spp: u32) -> String {
-    format!(
-        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-         [render]\nspp = {spp}\n",
-        res[0],
-        res[1],
-        path.display()
-    )
-}
-
 fn scene(path: &Path, res: [u32; 2], spp: u32, extra: &[&str]) -> SceneFile {
-    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
-    SceneFile::parse(&scene_text(path, res, spp), Path::new("bench.toml"), &o).unwrap()
+    support::dense_scene(path, res, spp, extra)
 }
 
 /// The stage timings of one `pyrolight render` process at 320×240, `spp` samples.
 fn run_process(dir: &Path, cache: &Path, spp: u32, overrides: &[&str]) -> serde_json::Value {
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, scene_text(cache, [320, 240], spp)).unwrap();
-    let stats = dir.join("stats.jsonl");
-    let _ = std::fs::remove_file(&stats);
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_pyrolight"));
-    cmd.arg("render")
-        .arg(&scene)
-        .arg("-q")
-        .arg("--force")
-        .arg("-o")
-        .arg(dir.join("out.exr"))
-        .arg("--stats")
-        .arg(&stats);
-    for o in overrides {
-        cmd.arg("--set").arg(o);
-    }
-    let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let line: serde_json::Value =
-        serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap();
-    line["timings"].clone()
+    support::render_process(dir, &support::dense_scene_text(cache, [320, 240], spp), overrides)["timings"].clone()
 }
 
 /// Sum of the numeric stage timings (the per-pass list is in `multiple_scattering`).

@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 fn scene(path: &std::path::Path, res: [u32; 2], extra: &[&str]) -> SceneFile {
     let text = format!(
-        "[camera]\nresolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 1\n",
+        "[camera]\nresolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nbounces = 0\n\n[render]\nspp = 1\n",
         res[0],
         res[1],
         path.display()

@@ -127,10 +127,10 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
         m_single.rel_rmse_lum, m_single.mean_lum_ratio
     );
     // Measured (luminance relative RMSE against the average of the two path-traced images, whose
-    // own noise is 1.6%; `benches/multiple_scattering.rs` measures against 2 × 16 384 spp): the
-    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 3.3% (mean 1.00, 2.9%
-    // with the reference's noise taken out); l_min_ms 2 5.6%; single scattering alone 62.5%
-    // (mean 0.806). Bounds with about a third of headroom.
+    // own noise is 2.2%; `benches/multiple_scattering.rs` measures against 2 × 16 384 spp): the
+    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 3.5% (mean 1.000; 2.8%
+    // with the reference's noise taken out); l_min_ms 2 5.9% (mean 0.985); single scattering
+    // alone 62.7% (mean 0.805). Bounds with about a third of headroom.
     let mut defaults = None;
     for (l_min_ms, bound) in [("1", 0.045), ("2", 0.075)] {
         let r = render_with(&path, &["render.spp=256", &format!("lighting.l_min_ms={l_min_ms}")], 2);
@@ -150,8 +150,8 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
         assert!(m.rel_rmse_lum < 0.2 * m_single.rel_rmse_lum);
         defaults.get_or_insert(r.image);
     }
-    // The geometric tail against 8 explicit passes (the same settings otherwise). Measured 0.5%
-    // luminance relative RMSE, mean −0.3%.
+    // The geometric tail against 8 explicit passes (the same settings otherwise). Measured 0.63%
+    // luminance relative RMSE, mean −0.01%.
     let explicit = render_with(&path, &["render.spp=256", "lighting.bounces=8", "lighting.tail_ms=false"], 2).image;
     let m_tail = ImageMetrics::of(defaults.as_ref().unwrap(), &explicit);
     eprintln!("2 passes + tail against 8 passes: {m_tail:?}");

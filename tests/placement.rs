@@ -156,13 +156,18 @@ fn transformed_cache_renders_like_the_moved_camera() {
         format!("volume.density_scale={}", 4.0 / s),
         format!("volume.emission.intensity={}", 1.0 / s),
     ]);
-    // (method, bound). Measured: 2.4e-6 for the reference (float rounding); the LGH 2.0e-3 with
-    // the rotation alone, 1.5e-6 with translation or scale alone (its lattices follow the grid).
-    for (method, bound) in [("reference", 1e-4), ("lgh", 1e-2)] {
-        let m = format!("render.method={method}");
-        let base = render(&SceneFile::load(&scene, &[m.clone()]).unwrap());
+    // (method, bound). Measured: 2.4e-6 for the reference (float rounding); the LGH with single
+    // scattering 6.0e-3 with the rotation alone, 1.5e-6 with translation or scale alone (its
+    // lattices follow the grid); with the default multiple scattering 1.2e-2 (its passes' coarser
+    // lattices rotate with the world, not the grid).
+    for (method, bound) in [("reference", 1e-4), ("lgh single", 1e-2), ("lgh", 2e-2)] {
+        let mut m = vec![format!("render.method={}", method.split(' ').next().unwrap())];
+        if method.ends_with("single") {
+            m.push("lighting.bounces=0".into());
+        }
+        let base = render(&SceneFile::load(&scene, &m).unwrap());
         let mut o = moved.clone();
-        o.push(m);
+        o.extend(m);
         let placed = render(&SceneFile::load(&scene, &o).unwrap());
         let e = relative_rmse(&placed.rgb(), &base.rgb());
         let mean: f32 = base.beauty.iter().map(|p| p[0] + p[1] + p[2]).sum();

@@ -48,3 +48,46 @@ pub fn write_report(name: &str, text: &str) {
 pub fn mib(b: u64) -> f64 {
     b as f64 / (1024.0 * 1024.0)
 }
+
+/// The benches' scene: the camera of the illumination benchmarks on `cache`, dense look
+/// (density ×8, albedo 0.8), at `res` and `spp`.
+pub fn dense_scene_text(cache: &Path, res: [u32; 2], spp: u32) -> String {
+    format!(
+        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+         [render]\nspp = {spp}\n",
+        res[0],
+        res[1],
+        cache.display()
+    )
+}
+
+/// [`dense_scene_text`] parsed with the `extra` overrides.
+pub fn dense_scene(cache: &Path, res: [u32; 2], spp: u32, extra: &[&str]) -> pyrolight::scene::SceneFile {
+    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    pyrolight::scene::SceneFile::parse(&dense_scene_text(cache, res, spp), Path::new("bench.toml"), &o).unwrap()
+}
+
+/// Renders `scene_text` (written to `dir`) with a `pyrolight render` process and its `--set`
+/// `overrides`; returns the frame's `--stats` line.
+pub fn render_process(dir: &Path, scene_text: &str, overrides: &[&str]) -> serde_json::Value {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text).unwrap();
+    let stats = dir.join("stats.jsonl");
+    let _ = std::fs::remove_file(&stats);
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"));
+    cmd.arg("render")
+        .arg(&scene)
+        .arg("-q")
+        .arg("--force")
+        .arg("-o")
+        .arg(dir.join("out.exr"))
+        .arg("--stats")
+        .arg(&stats);
+    for o in overrides {
+        cmd.arg("--set").arg(o);
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap()
+}

@@ -118,7 +118,6 @@ impl MultipleScattering {
         let sigma_s_per_density = medium.albedo() * medium.settings.density_scale;
         let h = medium.voxel_size();
         let hs = HierarchySettings {
-            top_level: s.top_level,
             origin: density.transform().voxel_centre(IVec3::ZERO),
             luminance: s.luminance,
             ..Default::default()
@@ -147,6 +146,11 @@ impl MultipleScattering {
                 break;
             }
             let count = lights.len();
+            // At least the lights' own top level: a shot's fixed top level (the fire's, from
+            // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
+            // frame and the same frame alone agree.
+            let natural = LightHierarchy::natural_top_level(&lights, h);
+            let hs = HierarchySettings { top_level: Some(s.top_level.map_or(natural, |t| t.max(natural))), ..hs };
             let hierarchy = LightHierarchy::build(lights, h, &hs);
             let top = hierarchy.top_level();
             let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };

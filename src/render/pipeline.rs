@@ -318,10 +318,12 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         }
         _ => None,
     };
-    if scene.lighting.bounces > 0 && scattering && multiple.is_none() {
+    // `reference` is single scattering by definition (its twin); an `lgh` render that asked for
+    // passes but cannot run them says so.
+    if scene.lighting.bounces > 0 && scattering && multiple.is_none() && scene.render.method == Method::Lgh {
         progress.warning(&format!(
-            "{what}: lighting.bounces needs render.method = \"lgh\" with lighting.placement = \"cache\"; \
-             rendered with single scattering (render.method = \"pathtrace\" renders any number of orders)"
+            "{what}: lighting.bounces needs lighting.placement = \"cache\"; rendered with single scattering \
+             (render.method = \"pathtrace\" renders any number of orders)"
         ));
     }
     timings.multiple_scattering = t.elapsed().as_secs_f64();
