@@ -9,6 +9,7 @@
 //!   are kept in `target/bench-cache/` so reruns are cheap);
 //! - res-64 frame 12 at 160×90, 1 spp: luminance relative RMSE of the whole image against the
 //!   `reference` method's image.
+//!
 //! Run: `cargo bench --bench illumination` (about 15 minutes on 2 cores the first time).
 
 #[path = "support/mod.rs"]

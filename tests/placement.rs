@@ -120,7 +120,7 @@ fn cell_placement_renders_like_index_placement_from_a_shifted_camera() {
     common::write_small_explosion_as(&dir.join("small.0007.vdb"), [80, 80, 60]);
     for placement in ["cache", "sample"] {
         let p = format!("lighting.placement={placement}");
-        let cell = render(&SceneFile::load(&scene, &[p.clone()]).unwrap());
+        let cell = render(&SceneFile::load(&scene, std::slice::from_ref(&p)).unwrap());
         let mut o = camera_moved(|x| x - DVec3::splat(H as f64 / 2.0), |u| u);
         o.extend([p.clone(), "volume.voxel_centers=index".into()]);
         let index = render(&SceneFile::load(&scene, &o).unwrap());
