@@ -1,5 +1,5 @@
 //! `pyrolight render SCENE.toml [--set key=value]… [--output F] [--res WxH] [--spp N]
-//! [--threads N] [--method lgh|reference|pathtrace] [--placement cache|sample] [--frames SPEC
+//! [--threads N] [--method lgh|reference|pathtrace|manylight] [--placement cache|sample] [--frames SPEC
 //! [--shot-frames SPEC] [--frame-offset N] [--skip-existing] [--stats F.jsonl]] [--progress P]`:
 //! renders a frame (or a batch, each frame isolated from the others' failures) to EXR (half
 //! RGBA beauty, AOVs, metadata) and a PNG preview; prints per-stage timings.
@@ -37,8 +37,8 @@ pub struct RenderArgs {
     /// Worker threads (0 = all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// `lgh`, `reference` or `pathtrace`.
-    #[arg(long, value_parser = ["lgh", "reference", "pathtrace"])]
+    /// `lgh`, `reference`, `pathtrace` or `manylight`.
+    #[arg(long, value_parser = ["lgh", "reference", "pathtrace", "manylight"])]
     pub method: Option<String>,
     /// `cache` or `sample`.
     #[arg(long, value_parser = ["cache", "sample"])]

@@ -8,4 +8,4 @@ mod medium;
 mod phase;
 
 pub use medium::{Medium, MediumSettings};
-pub use phase::{direction_about, henyey_greenstein, sample_henyey_greenstein};
+pub use phase::{direction_about, henyey_greenstein, henyey_greenstein_from, sample_henyey_greenstein};

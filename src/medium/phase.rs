@@ -10,6 +10,17 @@ pub fn henyey_greenstein(cos_theta: f32, g: f32) -> f32 {
     (1.0 - g * g) / (4.0 * std::f32::consts::PI * denom * denom.sqrt())
 }
 
+/// [`henyey_greenstein`] for light from a point light at `light` scattered at `x` toward unit
+/// `wo` (pointing back to the viewer): θ between the light's travel direction x − light and
+/// `wo` (cos θ = 0 when `x` is the light's own position).
+#[inline]
+pub fn henyey_greenstein_from(light: Vec3, x: Vec3, wo: Vec3, g: f32) -> f32 {
+    let d = x - light;
+    let len = d.length();
+    let cos = if len > 0.0 { d.dot(wo) / len } else { 0.0 };
+    henyey_greenstein(cos, g)
+}
+
 /// cos θ distributed as [`henyey_greenstein`] for a uniform `u` in [0, 1): the inverse of its
 /// CDF, cos θ = (1 + g² − ((1 − g²) / (1 − g + 2g·u))²) / (2g), and 2u − 1 for g ≈ 0 (θ from
 /// the incident travel direction, as in [`henyey_greenstein`]).

@@ -218,6 +218,12 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
             seconds
                 .push(("scattering", pixels * spp * steps_per_ray * orders * 2.0 * SECONDS_PER_MARCH_STEP / threads));
         }
+        Method::Manylight => {
+            // One exact shadow ray per camera sample (the march itself is counted above).
+            memory.push(("lights", lights * 40.0));
+            let samples = pixels * spp * shadow_ray_samples(density);
+            seconds.push(("scattering", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+        }
         Method::Reference => {
             if scene.lighting.placement == Placement::Cache {
                 let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
@@ -238,7 +244,7 @@ pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: us
     let h = density.transform().voxel_size().max_element();
     let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
     let diag = (hi - lo).length();
-    let steps_per_shadow_ray = (diag / 3.0) / (0.5 * h) * 0.5; // half of it skipped as empty
+    let steps_per_shadow_ray = shadow_ray_samples(density);
     let points = match scene.lighting.placement {
         Placement::Cache => density.active_voxels() as f64 * 1.5,
         Placement::Sample => {
@@ -246,7 +252,15 @@ pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: us
             w as f64 * hgt as f64 * scene.render.spp as f64 * (diag / (scene.render.step * h)) as f64 * 0.3
         }
     };
-    points * lights as f64 * steps_per_shadow_ray as f64
+    points * lights as f64 * steps_per_shadow_ray
+}
+
+/// Samples of one exact shadow ray: a third of the density's diagonal at half-voxel steps, half
+/// of them skipped as empty.
+fn shadow_ray_samples(density: &crate::grid::SparseGrid) -> f64 {
+    let h = density.transform().voxel_size().max_element();
+    let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+    ((hi - lo).length() / 3.0 / (0.5 * h) * 0.5) as f64
 }
 
 /// An upper bound of a frame's level-0 lights: the active voxels of the largest grid its

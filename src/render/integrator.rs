@@ -37,6 +37,18 @@ pub struct RaySample {
     pub depth: f32,
 }
 
+/// One sample of the camera march, as [`Integrator::trace_visiting`] hands it out: the point,
+/// the transmittance from the camera to it, σt there and the step's weight
+/// w = (1 − e^(−σt·dt))/σt, so that the step's in-scattered contribution is
+/// `transmittance · w · σs · Ls`.
+#[derive(Debug, Clone, Copy)]
+pub struct MarchStep {
+    pub x: Vec3,
+    pub transmittance: f32,
+    pub sigma_t: f32,
+    pub weight: f32,
+}
+
 pub struct Integrator<'a> {
     pub medium: Medium<'a>,
     pub emission: &'a EmissionModel<'a>,
@@ -121,6 +133,13 @@ impl<'a> Integrator<'a> {
 
     /// Marches the ray `o + t·d` (unit `d`); samples sit at t0 + (k + jitter)·step.
     pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32) -> RaySample {
+        self.trace_visiting(o, d, jitter, |_| {})
+    }
+
+    /// [`trace`](Self::trace), handing every non-empty march sample to `visit` as well (the
+    /// many-light method picks its scattering point among them).
+    #[inline]
+    pub fn trace_visiting(&self, o: Vec3, d: Vec3, jitter: f32, mut visit: impl FnMut(&MarchStep)) -> RaySample {
         let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
         let Some((t0, t1)) = self.clip(o, d) else {
             out.radiance = self.background;
@@ -168,6 +187,7 @@ impl<'a> Integrator<'a> {
                 (Vec3::ZERO, Vec3::ZERO)
             };
             let w = if sigma_t > 1e-8 { (1.0 - (-sigma_t * dt).exp()) / sigma_t } else { dt };
+            visit(&MarchStep { x, transmittance, sigma_t, weight: w });
             let scatter = sigma_s * ls;
             out.emission += transmittance * w * e;
             out.scattering += transmittance * w * scatter;

@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use crate::grid::{DenseBrick, SparseGrid};
 use crate::lgh::{blend, MAX_TOP_LEVEL};
-use crate::medium::henyey_greenstein;
+use crate::medium::henyey_greenstein_from;
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 
 #[derive(Clone, Copy)]
@@ -67,12 +67,7 @@ impl LightSource<'_> {
     #[inline]
     pub fn in_scattered(&self, x: Vec3, wo: Vec3, g: f32) -> Vec3 {
         let mut sum = Vec3::ZERO;
-        self.for_each(x, 0..=MAX_TOP_LEVEL, &[], |p, fl| {
-            let d = x - p;
-            let len = d.length();
-            let cos = if len > 0.0 { d.dot(wo) / len } else { 0.0 };
-            sum += fl * henyey_greenstein(cos, g);
-        });
+        self.for_each(x, 0..=MAX_TOP_LEVEL, &[], |p, fl| sum += fl * henyey_greenstein_from(p, x, wo, g));
         sum
     }
 

@@ -1,5 +1,5 @@
 //! Rendering a frame: the camera, the ray marcher with emission and single scattering, the
-//! unbiased path tracer (any number of scattering orders), the two
+//! unbiased path tracer (any number of scattering orders), many-light Monte Carlo, the two
 //! placements of lighting (per march sample, or the per-voxel illumination cache of lgh.md §9),
 //! the image buffers and the pipeline that turns a scene file into an image with per-stage
 //! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
@@ -11,6 +11,7 @@ mod illumination_cache;
 mod integrator;
 mod lattice_plan;
 mod light_source;
+mod many_light;
 mod multiple_scattering;
 mod path_tracer;
 mod pipeline;
@@ -23,9 +24,10 @@ pub use frame_cost::{
 };
 pub use frame_image::FrameImage;
 pub use illumination_cache::IlluminationCache;
-pub use integrator::{Integrator, Lighting, RaySample};
+pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::LightSource;
+pub use many_light::ManyLight;
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
 pub use pipeline::{

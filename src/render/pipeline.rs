@@ -1,6 +1,6 @@
 //! The frame pipeline: scene file → loaded grids → lights → hierarchy → filtered density and
 //! shadows → illumination → image, with the time of every stage; or, for `pathtrace`, grids →
-//! path tracer → image.
+//! path tracer → image; or, for `manylight`, grids → lights sampled by power → image.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -16,6 +16,7 @@ use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
+use super::many_light::ManyLight;
 use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::path_tracer::PathTracer;
 use super::pixel_rng::PixelRng;
@@ -241,6 +242,25 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
     }
     let scattering = scatters && !lights.is_empty();
+    if scene.render.method == Method::Manylight {
+        if scene.lighting.bounces > 0 && scattering {
+            progress.warning(&format!(
+                "{what}: render.method = \"manylight\" renders single scattering; lighting.bounces is ignored"
+            ));
+        }
+        let no_lights = [];
+        let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
+        let step = scene.render.step * medium.voxel_size();
+        let background = Vec3::from(scene.render.background);
+        let t = Instant::now();
+        let many = ManyLight::new(Integrator::new(medium, &model, Lighting::None, step, background), twin);
+        timings.lights += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let image = render_image(scene, &|o, d, rng| many.trace(o, d, rng), progress);
+        timings.render = t.elapsed().as_secs_f64();
+        check_finite(scene, &what, &image)?;
+        return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
+    }
     let params = scene.query_params();
     let hs = hierarchy_settings(scene, &model);
     let lgh_needed = scattering && scene.render.method == Method::Lgh;

@@ -216,13 +216,16 @@ pub enum Method {
     Reference,
     /// Unbiased volumetric path tracing, any number of scattering orders (`render.max_bounces`).
     Pathtrace,
+    /// Many-light Monte Carlo: the `reference`'s single scattering with one light (chosen by
+    /// power) and one exact shadow ray per camera sample.
+    Manylight,
 }
 
 /// `[render]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
-    /// `lgh` (default), `reference` or `pathtrace`.
+    /// `lgh` (default), `reference`, `pathtrace` or `manylight`.
     pub method: Method,
     /// `pathtrace` only: N renders N + 1 scattering orders of the emission (a path ends at its
     /// next real collision after N + 1 scatterings), as Blender Cycles' "volume bounces N"

@@ -18,12 +18,23 @@ impl<'a> ExactShadowedTwin<'a> {
         ExactShadowedTwin { lights, medium, radius: ball_radius(h0) }
     }
 
+    /// The lights, in the order [`query`](Self::query) hands them out.
+    pub fn lights(&self) -> &'a [PointLight] {
+        self.lights
+    }
+
+    /// One light's fall-off at `x` (the near-field rule) and its exact transmittance to `x`.
+    #[inline]
+    pub fn falloff_and_transmittance(&self, light: &PointLight, x: Vec3) -> (f32, f32) {
+        let d = (light.position - x).length();
+        (ball_falloff(d, self.radius), self.medium.transmittance(light.position, x))
+    }
+
     /// Hands every light with its fall-off and exact transmittance to `f`.
     pub fn query(&self, x: Vec3, mut f: impl FnMut(&PointLight, f32, f32)) {
         for l in self.lights {
-            let d = (l.position - x).length();
-            let t = self.medium.transmittance(l.position, x);
-            f(l, ball_falloff(d, self.radius), t);
+            let (falloff, t) = self.falloff_and_transmittance(l, x);
+            f(l, falloff, t);
         }
     }
 
