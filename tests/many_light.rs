@@ -65,25 +65,14 @@ fn albedo_zero_is_the_emission_only_image() {
     assert!(ml.scattering.iter().all(|p| *p == [0.0; 3]));
 }
 
-/// Pixel-wise mean of two images' beauty.
-fn average(a: &FrameImage, b: &FrameImage) -> FrameImage {
-    let mut avg = a.clone();
-    for (p, q) in avg.beauty.iter_mut().zip(&b.beauty) {
-        for c in 0..4 {
-            p[c] = 0.5 * (p[c] + q[c]);
-        }
-    }
-    avg
-}
-
 /// Against the `reference` method (every emissive voxel a light, exact shadows, its default
 /// per-voxel cache) on the small explosion at 32×24, forward scattering g = 0.3. Both are
 /// rendered with two seeds; each pair's difference measures its Monte Carlo noise (the
 /// reference's comes from the pixel jitter alone), and the averaged many-light image must lie
 /// from the averaged reference within 1.3× the noise of the two averages combined,
-/// sqrt((σ_ml² + σ_ref²)/2). Measured: reference 2×64 spp noise 0.0054, many-light 2×256 spp
-/// noise 0.0227 (luminance relative RMSE of one image), averages 0.0167 apart against 0.0165
-/// expected (1.01×), mean luminance ratio 0.9995.
+/// sqrt((σ_ml² + σ_ref²)/2). Measured (2 threads): reference 2×64 spp noise 0.0362 (49 s for
+/// both), many-light 2×256 spp noise 0.1831 (luminance relative RMSE of one image; 5 s for
+/// both), averages 0.1357 apart against 0.1320 expected (1.03×), mean luminance ratio 0.9960.
 #[test]
 fn manylight_converges_to_the_reference() {
     let dir = common::scratch("manylight_vs_reference");
@@ -101,7 +90,7 @@ fn manylight_converges_to_the_reference() {
     let noise_ref = ImageMetrics::of(&ra, &rb).rel_rmse_lum / 2f64.sqrt();
     let noise_ml = ImageMetrics::of(&ma, &mb).rel_rmse_lum / 2f64.sqrt();
     let expected = ((noise_ml * noise_ml + noise_ref * noise_ref) / 2.0).sqrt();
-    let m = ImageMetrics::of(&average(&ma, &mb), &average(&ra, &rb));
+    let m = ImageMetrics::of(&common::average(&ma, &mb), &common::average(&ra, &rb));
     let share = |im: &FrameImage| {
         im.scattering.iter().map(|p| pyrolight::eval::luminance(*p)).sum::<f64>()
             / im.rgb().iter().map(|p| pyrolight::eval::luminance(*p)).sum::<f64>()
@@ -118,4 +107,29 @@ fn manylight_converges_to_the_reference() {
     assert!(share(&ra) > 0.2, "single scattering must matter here");
     assert!(m.rel_rmse_lum < 1.3 * expected, "{m:?} against {expected} from noise");
     assert!((m.mean_lum_ratio - 1.0).abs() < 3.0 * expected / (768f64).sqrt() + 0.005, "{m:?}");
+}
+
+/// The sample ladder of the report: the bundled frame at 64×48 at 1, 4, 16, 64 spp. Its error
+/// against the reference is estimated from two seeds, RMSE(a − b)/√2 (the method is unbiased:
+/// the convergence test above finds the error against the reference 1.03× that noise);
+/// `cargo test --test many_light -- --ignored --nocapture` (not run by default).
+#[test]
+#[ignore]
+fn spp_ladder() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/example.toml");
+    for spp in [1u32, 4, 16, 64] {
+        let s = format!("render.spp={spp}");
+        let o = ["render.method=manylight", "camera.resolution=[64, 48]", &s];
+        let t = std::time::Instant::now();
+        let a = render(&load(&path, &[o[0], o[1], o[2], "render.seed=1"]), 2);
+        let secs = t.elapsed().as_secs_f64();
+        let b = render(&load(&path, &[o[0], o[1], o[2], "render.seed=2"]), 2);
+        let m = ImageMetrics::of(&a, &b);
+        eprintln!(
+            "{spp} spp: luminance relative RMSE {:.4}, RGB {:.4} (two seeds / √2); {secs:.2} s ({:.3} s per spp, 2 threads)",
+            m.rel_rmse_lum / 2f64.sqrt(),
+            m.rel_rmse_rgb / 2f64.sqrt(),
+            secs / spp as f64
+        );
+    }
 }

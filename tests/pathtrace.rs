@@ -66,17 +66,6 @@ fn albedo_zero_bounces_add_nothing() {
     assert!(emission_only.scattering.iter().chain(&emission_only.multiple_scattering).all(|p| *p == [0.0; 3]));
 }
 
-/// Pixel-wise mean of two images' beauty.
-fn average(a: &FrameImage, b: &FrameImage) -> FrameImage {
-    let mut avg = a.clone();
-    for (p, q) in avg.beauty.iter_mut().zip(&b.beauty) {
-        for c in 0..4 {
-            p[c] = 0.5 * (p[c] + q[c]);
-        }
-    }
-    avg
-}
-
 /// One scattering order (`max_bounces = 0`) against the `reference` method (every emissive
 /// voxel a light, exact shadows, the per-voxel cache) on the small explosion at 32×24. The
 /// emission is Le(3000 K) × flame, linear in the trilinear flame, so that the voxels-as-lights
@@ -107,7 +96,7 @@ fn one_order_converges_to_the_reference() {
     let noise_ref = ImageMetrics::of(&ra, &rb).rel_rmse_lum / 2f64.sqrt();
     let noise_pt = ImageMetrics::of(&pa, &pb).rel_rmse_lum / 2f64.sqrt();
     let expected = ((noise_pt * noise_pt + noise_ref * noise_ref) / 2.0).sqrt();
-    let (reference, traced) = (average(&ra, &rb), average(&pa, &pb));
+    let (reference, traced) = (common::average(&ra, &rb), common::average(&pa, &pb));
     let m = ImageMetrics::of(&traced, &reference);
     eprintln!(
         "reference 2×256 spp {t_ref:.1} s, noise {noise_ref:.4}; pathtrace 2×2048 spp {t_pt:.1} s, noise {noise_pt:.4}; \

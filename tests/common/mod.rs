@@ -124,3 +124,14 @@ pub fn read_exr_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
     let size = image.layer_data.size;
     (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }
+
+/// Pixel-wise mean of two images' beauty (two seeds' renders averaged).
+pub fn average(a: &pyrolight::render::FrameImage, b: &pyrolight::render::FrameImage) -> pyrolight::render::FrameImage {
+    let mut avg = a.clone();
+    for (p, q) in avg.beauty.iter_mut().zip(&b.beauty) {
+        for c in 0..4 {
+            p[c] = 0.5 * (p[c] + q[c]);
+        }
+    }
+    avg
+}
