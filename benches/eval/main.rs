@@ -176,7 +176,20 @@ impl Eval {
             &scene_text(&cache, look, RES, 256, "reference"),
             &[],
         );
-        let reference_seconds = target.seconds();
+        // The reference's time: its wall time, or — when it was rendered on a shared machine and
+        // its CPU time was recorded — that CPU time over the 2 threads it ran on.
+        let (reference_seconds, reference_timing) =
+            match self.runner.target_cpu_seconds(&format!("res128_f16_{}_reference", look.name)) {
+                Some(cpu) => (
+                    cpu / 2.0,
+                    format!(
+                        "{:.0} s of CPU over 2 threads (it was rendered once while the machine was shared: {:.0} s wall then)",
+                        cpu,
+                        target.seconds()
+                    ),
+                ),
+                None => (target.seconds(), "wall time".to_string()),
+            };
         let t = target.image.clone();
         let s = |spp: u32, m: &str| scene_text(&cache, look, RES, spp, m);
         // Single scattering, as the target: the defaults with `lighting.bounces = 0`.
@@ -281,7 +294,7 @@ impl Eval {
         // Table of every point of this section.
         let mut r = format!("## {section}, 320×240\n\n");
         r += &format!(
-            "Target: the `reference` method (every voxel light, exact shadows) at 256 spp: {:.1} s, peak {:.0} MiB.\n\n",
+            "Target: the `reference` method (every voxel light, exact shadows) at 256 spp: {:.0} s ({reference_timing}), peak {:.0} MiB. LGH rows are single scattering (`lighting.bounces = 0`, as the target); \"defaults\" are every other setting at its default.\n\n",
             reference_seconds, target.peak_mib
         );
         r += &format!("![error against time]({stem}.svg)\n\n");
@@ -585,7 +598,7 @@ impl Eval {
             "Written by `cargo bench --bench eval` (benches/eval/main.rs) at commit {commit} on 2 cores; every point is one `pyrolight render` process, its error against the target in the conventions of `../shared/design/metrics.md` (relative RMSE over the mean of the target, background included). Targets are kept in `target/eval-cache/`, so a rerun re-measures only the points. All times of one table come from one run; the machine is noisy, so compare ratios.\n\n"
         );
         if !self.headline.is_empty() {
-            r += "## Headline (res-128 frame 16, 320×240)\n\nLGH at its defaults (16 spp) against the `reference` method; the other columns are how much longer each method takes than the LGH defaults to reach the same luminance error (equal-error time ratio, interpolated on its ladder; \"extrapolated\" beyond its last rung with the Monte Carlo slope ½). At 1920×1080 the LGH defaults were timed at that resolution and the stochastic methods' times scaled by the pixel count (their cost and error per pixel do not depend on the resolution).\n\n";
+            r += "## Headline (res-128 frame 16, 320×240)\n\nSingle scattering: LGH at its defaults (16 spp) with `lighting.bounces = 0` against the `reference` method; the other columns are how much longer each method takes than the LGH defaults to reach the same luminance error (equal-error time ratio, interpolated on its ladder; \"extrapolated\" beyond its last rung with the Monte Carlo slope ½). At 1920×1080 the LGH defaults were timed at that resolution and the stochastic methods' times scaled by the pixel count (their cost and error per pixel do not depend on the resolution).\n\n";
             r += "| look | LGH lum. rel. RMSE | LGH RGB rel. RMSE | LGH s | reference ÷ LGH | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH | LGH s at 1080p | many-light ÷ LGH, 1080p | path tracer ÷ LGH, 1080p | Cycles ÷ LGH, 1080p |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             r += &self.headline;
             r += "\n";

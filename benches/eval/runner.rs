@@ -99,6 +99,12 @@ impl Runner {
         run
     }
 
+    /// The CPU seconds a kept target took, when recorded beside it (`NAME.cpu_seconds`, written
+    /// by whoever rendered it while the machine was shared: its wall time then says little).
+    pub fn target_cpu_seconds(&self, name: &str) -> Option<f64> {
+        std::fs::read_to_string(self.cache.join(format!("{name}.cpu_seconds"))).ok()?.trim().parse().ok()
+    }
+
     /// Renders a frame range (`--frames`) of a scene whose cache path has a frame pattern;
     /// with `keep` the images stay in the cache under `NAME/` and are reused while the scene
     /// is unchanged. Returns one run per frame (stage times per frame).
