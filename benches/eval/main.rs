@@ -14,6 +14,8 @@
 //! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
 //! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~1 h once);
+//! - `EVAL_CASES_FULL=1` runs the failure cases at full size (100 000 dim voxels, …) instead of
+//!   the tests' sizes;
 //! - `EVAL_SAMPLE_PLACEMENT=1` adds LGH with `lighting.placement = "sample"` (a query per march
 //!   sample: several minutes a frame at 320×240 even at 1 spp).
 
@@ -583,7 +585,33 @@ impl Eval {
         self.report += &r;
     }
 
-    fn cases_section(&mut self) {}
+    /// The small synthetic scenes where approximations break (`pyrolight::eval::failure_cases`,
+    /// the same code `tests/failure_cases.rs` asserts), LGH defaults against the `reference`.
+    fn cases_section(&mut self) {
+        let full = std::env::var("EVAL_CASES_FULL").is_ok();
+        let t = std::time::Instant::now();
+        let cases = pyrolight::eval::failure_cases(!full).unwrap();
+        let mut r = String::from("## Where methods fail\n\n");
+        r += &format!(
+            "Small synthetic caches (`src/eval/failure_cases.rs`; {} sizes, {:.0} s), LGH at its defaults with single scattering against the `reference` method; `tests/failure_cases.rs` asserts each bound. Where the issue gives no bound, the bound is the measured value plus about 25%: it catches regressions, it does not say LGH is right there.\n\n| case | measured | value | bound | within |\n|---|---|---|---|---|\n",
+            if full { "full (`EVAL_CASES_FULL=1`)" } else { "the tests'" },
+            t.elapsed().as_secs_f64()
+        );
+        for c in &cases {
+            writeln!(
+                r,
+                "| {} | {} | {:.4} | {:.4} | {} |",
+                c.name,
+                c.what_is_measured,
+                c.value,
+                c.bound,
+                if c.passed { "yes" } else { "**no**" }
+            )
+            .unwrap();
+        }
+        r += "\n";
+        self.cases = r;
+    }
 
     /// `docs/eval/README.md` (headline, sections, cases) and `docs/eval/points.csv`.
     fn write(&self, docs: &Path) {
