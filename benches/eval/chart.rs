@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 /// One series: a method's points (seconds, error) in ladder order, drawn as a line when
@@ -116,14 +116,7 @@ fn draw_error_time<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &ErrorTi
             .draw_series([Text::new(label.clone(), (p.0 * 1.15, p.1 * 1.15), ("sans-serif", 15).into_font())])
             .unwrap();
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .unwrap();
+    legend(&mut chart);
     root.present().unwrap();
 }
 
@@ -163,6 +156,12 @@ fn draw_per_frame<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str,
             .label(s.name.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2)));
     }
+    legend(&mut chart);
+    root.present().unwrap();
+}
+
+/// The series' legend, top right.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>) {
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
@@ -171,7 +170,6 @@ fn draw_per_frame<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str,
         .label_font(("sans-serif", 14))
         .draw()
         .unwrap();
-    root.present().unwrap();
 }
 
 /// A tick label without trailing zeros.

@@ -12,6 +12,7 @@
 //! the measured points (the first run takes about an hour on 2 cores; Cycles adds ~15 minutes
 //! when `blender` is installed). Environment:
 //! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
+//! - `EVAL_LOOKS=default,dense` (default both) selects the looks of the frame section;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
 //! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~1 h once);
 //! - `EVAL_CASES_FULL=1` runs the failure cases at full size (100 000 dim voxels, …) instead of
@@ -85,7 +86,8 @@ fn main() {
         max_seconds,
     };
     if parts.contains("frame") {
-        for look in LOOKS {
+        let looks = std::env::var("EVAL_LOOKS").unwrap_or_else(|_| "default,dense".into());
+        for look in LOOKS.into_iter().filter(|l| looks.contains(l.name)) {
             e.frame_section(look, &docs);
         }
     }

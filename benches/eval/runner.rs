@@ -7,6 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+pub use crate::support::exr_rgb::read_exr_rgb;
+
 /// A look of the frame: σt per unit density and albedo.
 #[derive(Clone, Copy)]
 pub struct Look {
@@ -174,19 +176,4 @@ fn parse_stats(line: &str) -> (Vec<(String, f64)>, f64) {
     let stages =
         v["timings"].as_object().unwrap().iter().filter_map(|(k, s)| s.as_f64().map(|s| (k.clone(), s))).collect();
     (stages, v["peak_memory_bytes"].as_f64().unwrap_or(0.0) / (1024.0 * 1024.0))
-}
-
-/// The RGB pixels of an EXR's first RGBA layer (row-major, top row first) and its size.
-pub fn read_exr_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let size = image.layer_data.size;
-    (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }

@@ -1,6 +1,8 @@
 //! Helpers shared by the bench binaries: timing, memory, the shared data path, reports.
 #![allow(dead_code)]
 
+pub mod exr_rgb;
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

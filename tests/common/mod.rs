@@ -110,20 +110,9 @@ pub fn listing(dir: &Path) -> Vec<String> {
     v
 }
 
-/// The RGB pixels of an EXR's first RGBA layer (row-major, top row first) and its size.
-pub fn read_exr_rgb(path: &Path) -> (usize, usize, Vec<[f32; 3]>) {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res, _| (res.width(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * *w + pos.x()] = [r, g, b];
-        },
-    )
-    .unwrap();
-    let size = image.layer_data.size;
-    (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
-}
+#[path = "../../benches/support/exr_rgb.rs"]
+mod exr_rgb;
+pub use exr_rgb::read_exr_rgb;
 
 /// Pixel-wise mean of two images' beauty (two seeds' renders averaged).
 pub fn average(a: &pyrolight::render::FrameImage, b: &pyrolight::render::FrameImage) -> pyrolight::render::FrameImage {
