@@ -603,8 +603,8 @@ impl Eval {
             writeln!(
                 r,
                 "| {} | {} | {:.4} | {:.4} | {} |",
-                c.name,
-                c.what_is_measured,
+                c.name.replace('|', "\\|"),
+                c.what_is_measured.replace('|', "\\|"),
                 c.value,
                 c.bound,
                 if c.passed { "yes" } else { "**no**" }
