@@ -12,6 +12,7 @@
 //! the measured points (the first run takes about an hour on 2 cores; Cycles adds ~15 minutes
 //! when `blender` is installed). Environment:
 //! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
+//! - `EVAL_REPORT=NAME` writes `docs/eval/NAME.md` and `points_NAME.csv` instead of the README;
 //! - `EVAL_LOOKS=default,dense` (default both) selects the looks of the frame section;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
 //! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~1 h once);
@@ -647,7 +648,11 @@ impl Eval {
         }
         r += &self.report;
         r += &self.cases;
-        std::fs::write(docs.join("README.md"), &r).unwrap();
+        // `EVAL_REPORT=NAME` writes NAME.md and points_NAME.csv instead (a partial run beside
+        // the full report).
+        let name = std::env::var("EVAL_REPORT").ok();
+        let md = name.as_ref().map_or("README.md".to_string(), |n| format!("{n}.md"));
+        std::fs::write(docs.join(md), &r).unwrap();
         let mut csv = String::from("section,method,setting,spp,seconds,load,lights,hierarchy,filtered_density,shadows,illumination,multiple_scattering,render,peak_mib,rel_rmse_rgb,rel_rmse_lum,mean_lum_ratio,mean_rel_bright,p99_rel_bright\n");
         for p in &self.points {
             let st = |k: &str| p.run.stage(k);
@@ -658,7 +663,8 @@ impl Eval {
             )
             .unwrap();
         }
-        std::fs::write(docs.join("points.csv"), csv).unwrap();
+        let csv_name = name.as_ref().map_or("points.csv".to_string(), |n| format!("points_{n}.csv"));
+        std::fs::write(docs.join(csv_name), csv).unwrap();
         support::write_report("eval", &r);
     }
 }
