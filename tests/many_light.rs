@@ -87,10 +87,8 @@ fn manylight_converges_to_the_reference() {
     let ml = |seed: &str| render(&load(&path, &[size, g, "render.method=manylight", "render.spp=256", seed]), 2);
     let (ma, mb) = (ml("render.seed=1"), ml("render.seed=2"));
     let t_ml = t.elapsed().as_secs_f64();
-    let noise_ref = ImageMetrics::of(&ra, &rb).rel_rmse_lum / 2f64.sqrt();
-    let noise_ml = ImageMetrics::of(&ma, &mb).rel_rmse_lum / 2f64.sqrt();
-    let expected = ((noise_ml * noise_ml + noise_ref * noise_ref) / 2.0).sqrt();
-    let m = ImageMetrics::of(&common::average(&ma, &mb), &common::average(&ra, &rb));
+    let common::SeedPairs { metrics: m, noise_test: noise_ml, noise_reference: noise_ref, expected } =
+        common::compare_seed_pairs((&ma, &mb), (&ra, &rb));
     let share = |im: &FrameImage| {
         im.scattering.iter().map(|p| pyrolight::eval::luminance(*p)).sum::<f64>()
             / im.rgb().iter().map(|p| pyrolight::eval::luminance(*p)).sum::<f64>()

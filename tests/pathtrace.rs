@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use pyrolight::eval::{luminance, ImageMetrics};
+use pyrolight::eval::luminance;
 use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
@@ -93,11 +93,8 @@ fn one_order_converges_to_the_reference() {
     };
     let (pa, pb) = (pt("render.seed=1"), pt("render.seed=2"));
     let t_pt = t.elapsed().as_secs_f64();
-    let noise_ref = ImageMetrics::of(&ra, &rb).rel_rmse_lum / 2f64.sqrt();
-    let noise_pt = ImageMetrics::of(&pa, &pb).rel_rmse_lum / 2f64.sqrt();
-    let expected = ((noise_pt * noise_pt + noise_ref * noise_ref) / 2.0).sqrt();
-    let (reference, traced) = (common::average(&ra, &rb), common::average(&pa, &pb));
-    let m = ImageMetrics::of(&traced, &reference);
+    let common::SeedPairs { metrics: m, noise_test: noise_pt, noise_reference: noise_ref, expected } =
+        common::compare_seed_pairs((&pa, &pb), (&ra, &rb));
     eprintln!(
         "reference 2×256 spp {t_ref:.1} s, noise {noise_ref:.4}; pathtrace 2×2048 spp {t_pt:.1} s, noise {noise_pt:.4}; \
          averages: luminance relative RMSE {:.4} against {expected:.4} expected from noise ({:.2}×), mean ratio {:.4}; \

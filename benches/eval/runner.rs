@@ -83,7 +83,8 @@ impl Runner {
 
     /// Renders `text` with `overrides` (`--set` values) in a fresh process.
     pub fn render(&self, text: &str, overrides: &[String]) -> Run {
-        render_into(&self.work, "run", text, overrides, &[])
+        render_into(&self.work, "run", text, overrides, &[]);
+        read_run(&self.work.join("run.exr"), &self.work.join("run.stats.jsonl"))
     }
 
     /// A target kept as `target/eval-cache/NAME.*`: rendered only when missing or when its
@@ -96,9 +97,9 @@ impl Runner {
             return read_run(&exr, &stats);
         }
         eprintln!("eval: rendering target {name} (kept in {})", self.cache.display());
-        let run = render_into(&self.cache, name, text, overrides, &[]);
+        render_into(&self.cache, name, text, overrides, &[]);
         std::fs::write(&toml, key).unwrap();
-        run
+        read_run(&exr, &stats)
     }
 
     /// The CPU seconds a kept target took, when recorded beside it (`NAME.cpu_seconds`, written
@@ -141,9 +142,9 @@ impl Runner {
     }
 }
 
-/// Runs `pyrolight render` on `text` (written as `DIR/NAME.toml` unless a sequence) with its EXR
+/// Runs `pyrolight render` on `text` (written as `DIR/scene-in.toml`) with its EXR
 /// at `DIR/NAME.exr` and stats at `DIR/NAME.stats.jsonl` (or `DIR/stats.jsonl` with `extra`).
-fn render_into(dir: &Path, name: &str, text: &str, overrides: &[String], extra: &[&str]) -> Run {
+fn render_into(dir: &Path, name: &str, text: &str, overrides: &[String], extra: &[&str]) {
     let scene = dir.join("scene-in.toml");
     std::fs::write(&scene, text).unwrap();
     let exr = dir.join(format!("{name}.exr"));
@@ -157,10 +158,6 @@ fn render_into(dir: &Path, name: &str, text: &str, overrides: &[String], extra: 
     }
     let out = cmd.output().unwrap();
     assert!(out.status.success(), "pyrolight render {overrides:?}: {}", String::from_utf8_lossy(&out.stderr));
-    if !extra.is_empty() {
-        return Run { image: Vec::new(), stages: Vec::new(), peak_mib: 0.0 };
-    }
-    read_run(&exr, &stats)
 }
 
 fn read_run(exr: &Path, stats: &Path) -> Run {

@@ -112,6 +112,7 @@ pub fn listing(dir: &Path) -> Vec<String> {
 
 #[path = "../../benches/support/exr_rgb.rs"]
 mod exr_rgb;
+#[allow(unused_imports)] // not every test binary reads EXRs back
 pub use exr_rgb::read_exr_rgb;
 
 /// Pixel-wise mean of two images' beauty (two seeds' renders averaged).
@@ -123,4 +124,27 @@ pub fn average(a: &pyrolight::render::FrameImage, b: &pyrolight::render::FrameIm
         }
     }
     avg
+}
+
+/// A Monte Carlo method against a noisy reference, each rendered with two seeds (metrics.md
+/// noise floor): the metrics of the test pair's average against the reference pair's, each
+/// image's noise (luminance relative RMSE between its two seeds over √2), and the RMSE the
+/// two averages would show from noise alone, sqrt((σ_test² + σ_ref²)/2).
+pub struct SeedPairs {
+    pub metrics: pyrolight::eval::ImageMetrics,
+    pub noise_test: f64,
+    pub noise_reference: f64,
+    pub expected: f64,
+}
+
+pub fn compare_seed_pairs(
+    test: (&pyrolight::render::FrameImage, &pyrolight::render::FrameImage),
+    reference: (&pyrolight::render::FrameImage, &pyrolight::render::FrameImage),
+) -> SeedPairs {
+    use pyrolight::eval::ImageMetrics;
+    let noise = |(a, b): (&pyrolight::render::FrameImage, _)| ImageMetrics::of(a, b).rel_rmse_lum / 2f64.sqrt();
+    let (noise_test, noise_reference) = (noise(test), noise(reference));
+    let metrics = ImageMetrics::of(&average(test.0, test.1), &average(reference.0, reference.1));
+    let expected = ((noise_test * noise_test + noise_reference * noise_reference) / 2.0).sqrt();
+    SeedPairs { metrics, noise_test, noise_reference, expected }
 }
