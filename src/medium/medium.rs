@@ -1,9 +1,9 @@
 //! [`Medium`]: σt, σs, σa and the phase function of a frame, and exact transmittance.
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{box_exit, floor_ivec3, SparseGrid};
+use crate::grid::{box_exit, floor_ivec3, DenseBrick, IndexPoint, SparseGrid};
 
 /// Optical settings of the volume (scene file `[volume]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,6 +67,13 @@ impl<'a> Medium<'a> {
     /// `step_voxels` voxels, skipping blocks whose trilinear samples are all zero (the skipped
     /// samples are exactly zero, so the sum equals the plain march).
     pub fn optical_depth(&self, a: Vec3, b: Vec3) -> f32 {
+        self.optical_depth_through(a, b, None)
+    }
+
+    /// [`optical_depth`](Self::optical_depth), reading the density from `brick` (a dense copy
+    /// of it) where the brick holds the samples: the same samples and sum, bit for bit, without
+    /// a block look-up per sample. Emptiness is looked up once per block the ray enters.
+    pub fn optical_depth_through(&self, a: Vec3, b: Vec3, brick: Option<&DenseBrick>) -> f32 {
         let Some(grid) = self.density else { return 0.0 };
         let len = (b - a).length();
         if len <= 0.0 {
@@ -81,18 +88,26 @@ impl<'a> Medium<'a> {
         let dir = (ib - ia) / len; // index units per world unit
         let mut sum = 0.0f32;
         let mut k = 0usize;
+        // The last block found not empty: its samples need no look-up.
+        let mut occupied = IVec3::MAX;
         while k < n {
             let s = (k as f32 + 0.5) * dt;
             let p = ia + dir * s;
             let block = floor_ivec3(p + Vec3::splat(0.5)) >> 3;
-            if let Some((origin, edge)) = grid.empty_cell(block) {
-                // Jump to the first sample past this empty block (or region).
-                let exit = box_exit(p, dir, origin, edge);
-                let next = ((s + exit) / dt - 0.5).ceil().max(k as f32 + 1.0);
-                k = next as usize;
-                continue;
+            if block != occupied {
+                if let Some((origin, edge)) = grid.empty_cell(block) {
+                    // Jump to the first sample past this empty block (or region).
+                    let exit = box_exit(p, dir, origin, edge);
+                    let next = ((s + exit) / dt - 0.5).ceil().max(k as f32 + 1.0);
+                    k = next as usize;
+                    continue;
+                }
+                occupied = block;
             }
-            sum += grid.sample_index(crate::grid::IndexPoint(p));
+            sum += match brick {
+                Some(brick) => brick.sample_index(IndexPoint(p)),
+                None => grid.sample_index(IndexPoint(p)),
+            };
             k += 1;
         }
         sum * dt * self.settings.density_scale

@@ -10,7 +10,7 @@ use glam::Vec3;
 use crate::emission::EmissionSettings;
 use crate::lgh::LightHierarchy;
 use crate::scene::{Method, Placement, SceneFile};
-use crate::shadow::ShadowSettings;
+use crate::shadow::{ExactShadowedTwin, ShadowSettings};
 use crate::volume::FrameGrids;
 
 /// Bytes per pixel at the render's peak: the image planes (beauty, AOVs, depth: 44 bytes) and
@@ -231,6 +231,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         Method::Manylight => {
             // One exact shadow ray per camera sample (the march itself is counted above).
             memory.push(("lights", lights * 40.0));
+            memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(Some(density)) as f64));
             let samples = pixels * spp * shadow_ray_samples(density);
             seconds.push(("scattering", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
         }
@@ -240,6 +241,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                 memory.push(("illumination cache", blocks * 2048.0 * channels));
             }
             memory.push(("lights", lights * 24.0));
+            memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(grids.density()) as f64));
             let samples = estimate_reference_cost(scene, grids, lights as usize);
             seconds.push(("illumination", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
         }
