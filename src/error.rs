@@ -11,7 +11,8 @@ pub mod exit_code {
     /// Bad command line (clap's own code).
     pub const USAGE: i32 = 2;
     /// An input cache could not be used: missing, not a VDB, truncated or corrupt, a grid
-    /// missing or of the wrong type, a non-linear transform, NaN or negative values.
+    /// missing or of the wrong type, a non-linear transform, NaN or negative values; or an
+    /// image `pyrolight compare` cannot read or compare.
     pub const INPUT: i32 = 3;
     /// The scene file (or a `--set` override) is invalid.
     pub const SCENE: i32 = 4;
@@ -33,6 +34,9 @@ pub enum Error {
     Vdb(#[from] VdbError),
     #[error("scene {path}: {detail}")]
     Scene { path: String, detail: String },
+    /// An image (`pyrolight compare`) could not be read or used.
+    #[error("image {path}: {detail}")]
+    Image { path: String, detail: String },
     #[error("cannot write {path}: {detail}")]
     Output { path: String, detail: String },
     #[error("{0}")]
@@ -53,6 +57,7 @@ impl Error {
             Error::Vdb(VdbError::Write { .. }) => exit_code::OUTPUT,
             Error::Vdb(_) => exit_code::INPUT,
             Error::Scene { .. } => exit_code::SCENE,
+            Error::Image { .. } => exit_code::INPUT,
             Error::Output { .. } => exit_code::OUTPUT,
             Error::Usage(_) => exit_code::USAGE,
             Error::Refused(_) => exit_code::REFUSED,

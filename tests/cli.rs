@@ -1,4 +1,4 @@
-//! `pyrolight info`: table and JSON output, exit codes.
+//! `pyrolight info`, `lights` and `compare`: table and JSON output, exit codes.
 
 mod common;
 
@@ -117,4 +117,48 @@ fn info_says_when_a_file_has_no_grids() {
     assert!(out.status.success());
     let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(rows, serde_json::json!([]));
+}
+
+/// Writes a float RGBA EXR of `w`×`h` pixels whose pixel (x, y) is `f(x, y)` (grey).
+fn write_grey_exr(path: &std::path::Path, w: usize, h: usize, f: impl Fn(usize, usize) -> f32 + Sync) {
+    exr::prelude::write_rgba_file(path, w, h, |x, y| {
+        let v = f(x, y);
+        (v, v, v, 1.0f32)
+    })
+    .unwrap();
+}
+
+#[test]
+fn compare_measures_against_a_reference_box_averaged_to_the_image_and_names_bad_inputs() {
+    let dir = common::scratch("compare");
+    let (reference, image, odd) = (dir.join("ref.exr"), dir.join("img.exr"), dir.join("odd.exr"));
+    // Reference 4×2: each 2×2 block averages to 1 (left) and 3 (right); the image 2×1 is (1, 4).
+    write_grey_exr(&reference, 4, 2, |x, y| if x < 2 { [0.5, 1.5][(x + y) % 2] } else { [2.0, 4.0][(x + y) % 2] });
+    write_grey_exr(&image, 2, 1, |x, _| [1.0, 4.0][x]);
+    write_grey_exr(&odd, 3, 1, |_, _| 1.0);
+    let out = pyrolight().args(["compare", "--json"]).arg(&reference).arg(&image).output().unwrap();
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = &rows[0];
+    assert_eq!(row["size"], serde_json::json!([2, 1]));
+    // metrics.md: RMSE sqrt((0² + 1²)/2) over the reference's mean 2; grey, so luminance alike.
+    let expected = (0.5f64).sqrt() / 2.0;
+    for key in ["rel_rmse_lum", "rel_rmse_rgb"] {
+        assert!((row[key].as_f64().unwrap() - expected).abs() < 1e-6, "{key}: {row}");
+    }
+    assert!((row["mean_lum_ratio"].as_f64().unwrap() - 1.25).abs() < 1e-6);
+    // The table names the image.
+    let out = pyrolight().arg("compare").arg(&reference).arg(&image).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("img.exr"));
+    // Sizes with no integer factor, and a missing file: input errors naming the file.
+    let out = pyrolight().arg("compare").arg(&reference).arg(&odd).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(
+        common::stderr(&out).contains("odd.exr") && common::stderr(&out).contains("3×1"),
+        "{}",
+        common::stderr(&out)
+    );
+    let out = pyrolight().arg("compare").arg(&reference).arg(dir.join("missing.exr")).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(common::stderr(&out).contains("missing.exr"));
 }

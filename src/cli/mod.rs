@@ -2,6 +2,7 @@
 //! printed and the exit code; the work itself lives in the library modules.
 
 mod batch_observer;
+mod compare;
 mod info;
 mod lights;
 mod render;
@@ -25,6 +26,8 @@ pub enum Command {
     Lights(lights::LightsArgs),
     /// Render one frame of a scene file to EXR and a PNG preview.
     Render(render::RenderArgs),
+    /// Measure EXRs against a reference EXR (relative RMSE of luminance and RGB, metrics.md).
+    Compare(compare::CompareArgs),
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -44,6 +47,7 @@ pub fn main() -> i32 {
         Command::Info(args) => info::run(&args),
         Command::Lights(args) => lights::run(&args),
         Command::Render(args) => render::run(&args),
+        Command::Compare(args) => compare::run(&args),
     };
     match result {
         Ok(()) => exit_code::OK,

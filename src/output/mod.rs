@@ -1,4 +1,4 @@
-//! Writing images: the production EXR (half RGBA beauty, AOV channels, metadata) and the 8-bit
+//! Writing images — and reading one back ([`RgbImage`]): the production EXR (half RGBA beauty, AOV channels, metadata) and the 8-bit
 //! sRGB PNG preview, and the rules every output obeys ([`AtomicFile`]): written under a
 //! temporary name beside the target and renamed into place, so a failed or interrupted write
 //! never leaves a partial file; only ever a regular file; never one of the inputs
@@ -6,12 +6,14 @@
 
 mod atomic_file;
 mod complete_exr;
+mod exr_input;
 mod exr_output;
 mod output_paths;
 mod png_preview;
 
 pub use atomic_file::{check_output_target, remove_temporaries_on_signals, write_atomically, AtomicFile};
 pub use complete_exr::check_complete_exr;
+pub use exr_input::RgbImage;
 pub use exr_output::{compression_by_name, write_exr, ExrMetadata, ExrPlanes};
 pub use output_paths::{check_outputs, OutputTarget};
 pub use png_preview::{srgb_encode, write_png};
