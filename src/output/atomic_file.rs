@@ -168,7 +168,8 @@ mod tests {
         assert_eq!(std::fs::read(&target).unwrap(), b"ok");
         let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).collect();
         assert_eq!(leftovers.len(), 2, "only sub.exr and a.exr");
-        assert!(IN_FLIGHT.lock().unwrap().is_empty());
+        // Other tests of the crate may have writes in flight; none of this test's remain.
+        assert!(!IN_FLIGHT.lock().unwrap().iter().any(|p| p.starts_with(&dir)));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -40,10 +40,9 @@ impl<'a> ManyLight<'a> {
         ManyLight { integrator, twin, sampler }
     }
 
-    /// One camera sample from `o` along unit `d`: the march jitter is `rng`'s next number (as
-    /// for the other methods), then the scattering point and the light.
-    pub fn trace(&self, o: Vec3, d: Vec3, rng: &mut PixelRng) -> RaySample {
-        let jitter = rng.next_f32();
+    /// One camera sample from `o` along unit `d` with march offset `jitter` (in [0, 1), as for
+    /// the ray marcher); `rng` picks the scattering point and the light.
+    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32, rng: &mut PixelRng) -> RaySample {
         let mut total = 0.0f32;
         let mut chosen = None;
         let mut out = self.integrator.trace_visiting(o, d, jitter, |s| {

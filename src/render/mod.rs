@@ -16,6 +16,7 @@ mod multiple_scattering;
 mod path_tracer;
 mod pipeline;
 mod pixel_rng;
+mod pixel_samples;
 
 pub use camera::Camera;
 pub use frame_cost::{
@@ -34,3 +35,4 @@ pub use pipeline::{
     hierarchy_settings, lattice_plan, render_frame, FrameRender, Observer, Progress, Silent, StageTimings,
 };
 pub use pixel_rng::PixelRng;
+pub use pixel_samples::PixelSamples;

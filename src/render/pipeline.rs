@@ -20,6 +20,7 @@ use super::many_light::ManyLight;
 use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::path_tracer::PathTracer;
 use super::pixel_rng::PixelRng;
+use super::pixel_samples::PixelSamples;
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lgh::{HierarchySettings, LightHierarchy};
@@ -236,7 +237,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
         let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
         let t = Instant::now();
-        let image = render_image(scene, &|o, d, rng| tracer.trace(o, d, rng), progress);
+        let image = render_image(scene, &|o, d, _, rng| tracer.trace(o, d, rng), progress);
         timings.render = t.elapsed().as_secs_f64();
         check_finite(scene, &what, &image)?;
         return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
@@ -256,7 +257,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         let many = ManyLight::new(Integrator::new(medium, &model, Lighting::None, step, background), twin);
         timings.lights += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let image = render_image(scene, &|o, d, rng| many.trace(o, d, rng), progress);
+        let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
         timings.render = t.elapsed().as_secs_f64();
         check_finite(scene, &what, &image)?;
         return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
@@ -357,7 +358,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let step = scene.render.step * medium.voxel_size();
     let mut integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
     integrator.multiple = multiple.as_ref();
-    let image = render_image(scene, &|o, d, rng| integrator.trace(o, d, rng.next_f32()), progress);
+    let image = render_image(scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender {
@@ -371,7 +372,9 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 
 /// What renders one camera sample: origin, unit direction and the sample's generator (after the
 /// two numbers of the pixel jitter).
-type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, &mut PixelRng) -> RaySample + Sync);
+/// One camera sample: origin, unit direction, the march offset in [0, 1) (stratified over the
+/// pixel's samples) and the sample's own generator for everything else.
+type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
 /// seeded generator, so the image does not depend on the number of threads.
@@ -389,11 +392,12 @@ fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'
             for y in ty * TILE..((ty + 1) * TILE).min(h) {
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
                     let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
+                    let samples = PixelSamples::new(scene.render.seed, x, y, spp);
                     for s in 0..spp {
                         let mut rng = PixelRng::new(scene.render.seed, x, y, s);
-                        let (jx, jy) = (rng.next_f32(), rng.next_f32());
+                        let [jx, jy, jitter] = samples.get(s);
                         let d = camera.direction(x as f32 + jx, y as f32 + jy);
-                        let r = trace(camera.origin, d, &mut rng);
+                        let r = trace(camera.origin, d, jitter, &mut rng);
                         acc.radiance += r.radiance;
                         acc.alpha += r.alpha;
                         acc.emission += r.emission;
