@@ -32,6 +32,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use pyrolight::eval::{flicker_index, pareto_front, temporal_error, time_to_error, EqualError, ImageMetrics};
+use pyrolight::output::RgbImage;
 
 use chart::{ErrorTimeChart, Series, COLOURS};
 use runner::{scene_text, Look, Run, Runner, LOOKS};
@@ -409,15 +410,32 @@ impl Eval {
             ("per-voxel passes (lattice_ms 1)", o(&["lighting.lattice_ms=1"])),
         ];
         let mut single_frame = 0.0;
+        let factor = (RES[0] / small[0]) as usize;
         for (label, ov) in &knobs {
-            let i = self.measure(&section, "LGH", label, 16, &scene_text(&cache, look, small, 16, "lgh"), ov, &t);
-            // The same settings' 320×240 frame gives the time.
+            // One 320×240 frame gives both the time and, box-averaged to 64×48 (the pixels the
+            // target has), the error.
             let full = self.runner.render(&scene_text(&cache, look, RES, 16, "lgh"), ov);
-            self.points[i].seconds = full.seconds();
-            self.points[i].run = full;
+            let coarse = RgbImage { width: RES[0] as usize, height: RES[1] as usize, pixels: full.image.clone() }
+                .box_downsampled(factor)
+                .expect("320×240 is 5 × 64×48");
+            let metrics = ImageMetrics::of_rgb(&coarse.pixels, &t);
+            let seconds = full.seconds();
+            eprintln!(
+                "eval: {section} LGH {label}: {seconds:.2} s, lum. rel. RMSE {:.2}%",
+                100.0 * metrics.rel_rmse_lum
+            );
             if *label == "single scattering only" {
-                single_frame = self.points[i].seconds;
+                single_frame = seconds;
             }
+            self.points.push(Point {
+                section: section.clone(),
+                method: "LGH".into(),
+                label: label.to_string(),
+                spp: 16,
+                run: full,
+                metrics,
+                seconds,
+            });
         }
         self.ladder(
             &section,
@@ -457,7 +475,7 @@ impl Eval {
         );
         let mut r = format!("## {section}\n\n");
         r += &format!(
-            "Target: the path tracer (`render.max_bounces` 16 = 17 orders) at 64×48, 2 × {target_spp} spp (seeds 0 and 1, {:.0} s); its noise floor (metrics.md: half the luminance relative RMSE between the two seeds) is {:.2}%. Errors are measured at 64×48; LGH's times are its 320×240 frames (stages below), the path tracer's its 64×48 times × {scale:.0} (the pixel count; generous to it, since its per-pixel noise at equal spp grows as pixels shrink).\n\n",
+            "Target: the path tracer (`render.max_bounces` 16 = 17 orders) at 64×48, 2 × {target_spp} spp (seeds 0 and 1, {:.0} s); its noise floor (metrics.md: half the luminance relative RMSE between the two seeds) is {:.2}%. LGH renders 320×240 frames (stages and times below), box-averaged to 64×48 for their error; the path tracer renders 64×48 and its times are × {scale:.0} (the pixel count: n spp at 64×48 are what a 320×240 frame at n spp box-averaged to 64×48 holds).\n\n",
             target_seconds,
             100.0 * floor
         );
