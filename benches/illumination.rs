@@ -46,6 +46,7 @@ const LEVERS: &[(&str, &[&str])] = &[
     ("lattice 1, maps ≥ 3", &["lighting.lattice=1", "lighting.shadows.map_from_level=3"]),
     ("lattice 2, no maps", &["lighting.lattice=2"]),
     ("defaults + merged dim lights 0.2", &["lighting.merge_dim=0.2"]),
+    ("defaults + merged dim lights 0.5", &["lighting.merge_dim=0.5"]),
     ("defaults (lattice 1, near shadow, no maps)", &[]),
 ];
 

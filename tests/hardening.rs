@@ -363,3 +363,22 @@ fn a_signal_stops_a_render_whose_stderr_is_closed() {
     assert_eq!(status.and_then(|s| s.code()), Some(143), "still running 20 s after SIGTERM");
     assert!(!dir.join("out.exr").exists());
 }
+
+/// `pyrolight info … | head -1`: a reader that has gone ends the process quietly with 141
+/// (128 + SIGPIPE), not with a panic's backtrace.
+#[test]
+fn a_closed_stdout_pipe_ends_a_command_quietly_with_141() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .arg("info")
+        .arg(common::bundled_frame())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the command has read the cache and printed anything.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -73,17 +73,22 @@ pub fn run(args: &CompareArgs) -> Result<(), Error> {
         });
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
+        out!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
-    println!("reference: {}", args.reference.display());
-    println!(
+    out!("reference: {}", args.reference.display());
+    out!(
         "{:>9} {:>13} {:>13} {:>10} {:>11} {:>10}  image",
-        "size", "lum rel RMSE", "RGB rel RMSE", "mean lum", "bright rel", "bright p99"
+        "size",
+        "lum rel RMSE",
+        "RGB rel RMSE",
+        "mean lum",
+        "bright rel",
+        "bright p99"
     );
     for row in &rows {
         let m = &row.metrics;
-        println!(
+        out!(
             "{:>9} {:>12.3}% {:>12.3}% {:>10.4} {:>10.3}% {:>9.3}%  {}",
             format!("{}×{}", row.size[0], row.size[1]),
             100.0 * m.rel_rmse_lum,

@@ -106,20 +106,27 @@ pub fn run(args: &InfoArgs) -> Result<(), Error> {
     }
     if args.json {
         let rows: Vec<&GridRow> = files.iter().flat_map(|(_, rows)| rows).collect();
-        println!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
+        out!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
     for (file, rows) in &files {
         let frame = file.frame.map(|f| format!("  (frame {f})")).unwrap_or_default();
         if rows.is_empty() {
-            println!("{}{frame}  (no grids)", file.path.display());
+            out!("{}{frame}  (no grids)", file.path.display());
             continue;
         }
-        println!("{}{frame}", file.path.display());
-        println!("  voxel centres: {} ({})", rows[0].voxel_centers, rows[0].voxel_centers_reason);
-        println!(
+        out!("{}{frame}", file.path.display());
+        out!("  voxel centres: {} ({})", rows[0].voxel_centers, rows[0].voxel_centers_reason);
+        out!(
             "  {:<14} {:<7} {:>11} {:>9}  {:<44} {:>11} {:>11} {:>11}",
-            "grid", "type", "active", "voxel", "world bounds", "min", "max", "mean"
+            "grid",
+            "type",
+            "active",
+            "voxel",
+            "world bounds",
+            "min",
+            "max",
+            "mean"
         );
         for r in rows {
             print_row(r);
@@ -131,7 +138,7 @@ pub fn run(args: &InfoArgs) -> Result<(), Error> {
 fn print_row(r: &GridRow) {
     let fmt3 = |v: [f64; 3]| format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2]);
     let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4e}"));
-    println!(
+    out!(
         "  {:<14} {:<7} {:>11} {:>9.5}  {:<44} {:>11} {:>11} {:>11}",
         r.name,
         r.value_type,
@@ -143,6 +150,6 @@ fn print_row(r: &GridRow) {
         num(r.mean),
     );
     if let Some(n) = r.non_finite.filter(|&n| n > 0) {
-        println!("  {:<14} NaN/inf: {n} voxels (not in min / max / mean)", "");
+        out!("  {:<14} NaN/inf: {n} voxels (not in min / max / mean)", "");
     }
 }

@@ -165,24 +165,30 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         shadows,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
+        out!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
-    println!(
+    out!(
         "{file}: α = {}, load {:.1} ms, lights {:.1} ms, hierarchy {:.1} ms",
         params.alpha,
         load_seconds * 1e3,
         lights_seconds * 1e3,
         hierarchy_seconds * 1e3
     );
-    println!(
+    out!(
         "  {:>5} {:>9} {:>9} {:>9}  {:<36} {:>10} {:>9}",
-        "level", "spacing", "radius", "lights", "total intensity (RGB, W/sr)", "memory KB", "build ms"
+        "level",
+        "spacing",
+        "radius",
+        "lights",
+        "total intensity (RGB, W/sr)",
+        "memory KB",
+        "build ms"
     );
     for r in &report.levels {
         let s = &r.stats;
         let ti = s.total_intensity;
-        println!(
+        out!(
             "  {:>5} {:>9.5} {:>9.5} {:>9}  {:<36} {:>10.1} {:>9.2}",
             s.level,
             s.spacing,
@@ -194,18 +200,22 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         );
     }
     if let Some(sh) = &report.shadows {
-        println!(
+        out!(
             "shadows (density ×{}): {:.1} ms, {:.1} MiB",
             sh.density_scale,
             sh.seconds * 1e3,
             sh.memory_bytes as f64 / (1024.0 * 1024.0)
         );
-        println!(
+        out!(
             "  {:>5} {:>7} {:>18} {:>15} {:>15}",
-            "level", "method", "filtered ρ_ℓ KB", "shadow maps KB", "precompute ms"
+            "level",
+            "method",
+            "filtered ρ_ℓ KB",
+            "shadow maps KB",
+            "precompute ms"
         );
         for s in &sh.levels {
-            println!(
+            out!(
                 "  {:>5} {:>7} {:>18.1} {:>15.1} {:>15.2}",
                 s.level,
                 s.method,

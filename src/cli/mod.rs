@@ -1,11 +1,26 @@
 //! The command line: argument parsing and dispatch to one file per command. Owns what is
 //! printed and the exit code; the work itself lives in the library modules.
 
+/// `println!` that survives a reader who has gone: when stdout is a closed pipe
+/// (`pyrolight info … | head -3`) the process ends quietly with exit code 141 (128 + SIGPIPE,
+/// what a shell reports for a command ended by a closed pipe) instead of panicking; any other
+/// failure to write stdout ends it with the output error code.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            $crate::cli::stdout_failed(e);
+        }
+    }};
+}
+
 mod batch_observer;
 mod compare;
 mod info;
 mod lights;
 mod render;
+
+use std::io::Write as _;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +43,19 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Measure EXRs against a reference EXR (relative RMSE of luminance and RGB, metrics.md).
     Compare(compare::CompareArgs),
+}
+
+/// Exit code when stdout's reader has gone (a closed pipe).
+pub const CLOSED_PIPE: i32 = 141;
+
+/// Ends the process after a failed write to stdout (see `out!`). Output files are complete by
+/// the time anything is printed, so there is nothing to clean up.
+pub fn stdout_failed(e: std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(CLOSED_PIPE);
+    }
+    let _ = writeln!(std::io::stderr(), "pyrolight: error: cannot write to stdout: {e}");
+    std::process::exit(exit_code::OUTPUT);
 }
 
 /// Runs the CLI and returns the process exit code.
