@@ -382,3 +382,15 @@ fn a_closed_stdout_pipe_ends_a_command_quietly_with_141() {
     assert_eq!(out.status.code(), Some(141), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// An error message to a closed stderr is dropped; the exit code still says what happened.
+#[test]
+fn a_closed_stderr_keeps_the_exit_code() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .args(["info", "/no/such/file.0001.vdb"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    assert_eq!(child.wait().unwrap().code(), Some(3));
+}

@@ -54,7 +54,7 @@ impl ProgressDialect {
 }
 
 fn warn(message: &str) {
-    eprintln!("pyrolight: warning: {message}");
+    err!("pyrolight: warning: {message}");
 }
 
 fn frame_prefix(frame: Option<i64>) -> String {
@@ -139,7 +139,7 @@ impl Observer for PlainProgress {
         let mut s = self.state.lock().unwrap();
         let tenth = done * 10 / total.max(1);
         if s.0 != stage || tenth > s.1 {
-            eprintln!("{}{stage}: {done}/{total}", frame_prefix(s.2));
+            err!("{}{stage}: {done}/{total}", frame_prefix(s.2));
             s.0 = stage.to_string();
             s.1 = tenth;
         }

@@ -141,7 +141,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         let progress = |done: usize, total: usize| {
             let tenth = done * 10 / total.max(1);
             if step.fetch_max(tenth, Ordering::Relaxed) < tenth && !args.json {
-                eprintln!("shadow maps: {done}/{total}");
+                err!("shadow maps: {done}/{total}");
             }
         };
         let sl = ShadowedLighting::build(&lgh, &medium, params, ss, &progress);

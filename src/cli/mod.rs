@@ -14,13 +14,20 @@ macro_rules! out {
     }};
 }
 
+/// `eprintln!` that never panics: with stderr closed (its reader gone) the message is dropped
+/// and the command goes on to its exit code.
+macro_rules! err {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod batch_observer;
 mod compare;
 mod info;
 mod lights;
 mod render;
-
-use std::io::Write as _;
 
 use clap::{Parser, Subcommand};
 
@@ -54,7 +61,7 @@ pub fn stdout_failed(e: std::io::Error) -> ! {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
         std::process::exit(CLOSED_PIPE);
     }
-    let _ = writeln!(std::io::stderr(), "pyrolight: error: cannot write to stdout: {e}");
+    err!("pyrolight: error: cannot write to stdout: {e}");
     std::process::exit(exit_code::OUTPUT);
 }
 
@@ -69,7 +76,7 @@ pub fn main() -> i32 {
         }
     };
     if let Err(e) = crate::output::remove_temporaries_on_signals() {
-        eprintln!("pyrolight: warning: {e}");
+        err!("pyrolight: warning: {e}");
     }
     let result: Result<(), Error> = match cli.command {
         Command::Info(args) => info::run(&args),
@@ -80,7 +87,7 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => exit_code::OK,
         Err(e) => {
-            eprintln!("pyrolight: error: {e}");
+            err!("pyrolight: error: {e}");
             e.exit_code()
         }
     }

@@ -169,10 +169,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                     } else {
                         format!(" (unreadable, left out: {})", join(&unreadable))
                     };
-                    eprintln!(
-                        "shot: {} frames, hierarchy top level {top} for all of them{left_out}",
-                        shot.frames().len()
-                    );
+                    err!("shot: {} frames, hierarchy top level {top} for all of them{left_out}", shot.frames().len());
                 }
                 base.lighting.top_level = Some(top);
             }
@@ -193,7 +190,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         if args.skip_existing {
             if let Some(why) = complete_outputs(scene) {
                 observer.end_frame("skipped");
-                eprintln!("{frame}skipped: {why}");
+                err!("{frame}skipped: {why}");
                 if let Some(s) = &mut stats {
                     s.push(&FrameStats::new(scene, "skipped"))?;
                 }
@@ -206,7 +203,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
             Ok(o) => o,
             Err(e) if args.frames.is_none() => return Err(e),
             Err(e) => {
-                eprintln!("pyrolight: error: {frame}{e}");
+                err!("pyrolight: error: {frame}{e}");
                 if let Some(s) = &mut stats {
                     let mut line = FrameStats::new(scene, "failed");
                     line.error = Some(e.to_string());
@@ -220,13 +217,13 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         let t = &outcome.timings;
         let total: f64 = t.rows().iter().map(|r| r.1).sum();
         let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
-        eprintln!(
+        err!(
             "{frame}wrote {}{}",
             outcome.exr.display(),
             outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
         );
         let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
-        eprintln!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
+        err!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
         if let Some(s) = &mut stats {
             let mut l = FrameStats::new(scene, "ok");
             l.timings = Some(outcome.timings.clone());
@@ -265,7 +262,7 @@ fn complete_outputs(scene: &SceneFile) -> Option<String> {
         return None;
     }
     if let Err(why) = output::check_complete_exr(&exr) {
-        eprintln!("{}: {why}; rendering it again", exr.display());
+        err!("{}: {why}; rendering it again", exr.display());
         return None;
     }
     if scene.png_path().is_some_and(|p| !p.is_file()) {
@@ -280,7 +277,7 @@ fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Err
     let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
     let n = emissive_lights(&model).len();
     let cost = estimate_reference_cost(scene, &grids, n);
-    eprintln!(
+    err!(
         "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
         cost * 1e-8 / threads as f64,
     );
