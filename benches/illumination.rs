@@ -6,7 +6,8 @@
 //!   and the peak memory);
 //! - res-128 frame 16: luminance relative RMSE (metrics.md) of the cached fluence against the
 //!   exact twin at every 27th voxel with density (every third on each axis; the twin's values
-//!   are kept in `target/bench-cache/` so reruns are cheap);
+//!   are kept in `target/bench-cache/` so reruns are cheap); res-256 frame 16 the same at
+//!   every 216th (every sixth on each axis: the same spacing in world units);
 //! - res-64 frame 12 at 160×90, 1 spp: luminance relative RMSE of the whole image against the
 //!   `reference` method's image.
 //!
@@ -47,6 +48,7 @@ const LEVERS: &[(&str, &[&str])] = &[
     ("lattice 2, no maps", &["lighting.lattice=2"]),
     ("defaults + merged dim lights 0.2", &["lighting.merge_dim=0.2"]),
     ("defaults + merged dim lights 0.5", &["lighting.merge_dim=0.5"]),
+    ("l_min 1, first level on its lattice", &["lighting.l_min=1", "lighting.first_on_lattice=true"]),
     ("defaults (lattice 1, near shadow, no maps)", &[]),
 ];
 
@@ -77,12 +79,12 @@ fn stage(r: &Run, k: &str) -> f64 {
 }
 
 /// Every 27th voxel with density (every third on each axis).
-fn subsample(density: &pyrolight::grid::SparseGrid) -> Vec<IVec3> {
+fn subsample(density: &pyrolight::grid::SparseGrid, every: i32) -> Vec<IVec3> {
     let mut v = Vec::new();
     density.for_each_block(|o, _| {
         for i in 0..512 {
             let ijk = o + local_coord(i);
-            if ijk.x % 3 == 0 && ijk.y % 3 == 0 && ijk.z % 3 == 0 && density.value(ijk) > 0.0 {
+            if ijk.x % every == 0 && ijk.y % every == 0 && ijk.z % every == 0 && density.value(ijk) > 0.0 {
                 v.push(ijk);
             }
         }
@@ -125,7 +127,7 @@ fn cache_fluence(s: &SceneFile, cache: &Path, points: &[IVec3]) -> Vec<Vec3> {
     let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
     let h = LightHierarchy::build(lights, model.voxel_size().unwrap(), &hierarchy_settings(s, &model));
-    let sl = ShadowedLighting::build(&h, &medium, s.query_params(), s.lighting.shadows, &|_, _| {});
+    let sl = ShadowedLighting::build(&h, &medium, s.query_params(h.top_level()), s.lighting.shadows, &|_, _| {});
     let plan = lattice_plan(s, &h, &medium);
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
@@ -142,16 +144,22 @@ fn main() {
     // Error references.
     let s128 = scene(&f128, [320, 240], 16, &[]);
     let grids = load(&s128, &f128);
-    let points = subsample(grids.density().unwrap());
-    let ref128 = reference_fluence("res128_f16_dense_every27.f32", || {
-        let ms = s128.volume.medium();
+    let points = subsample(grids.density().unwrap(), 3);
+    let twin_fluence = |s: &SceneFile, grids: &FrameGrids, points: &[IVec3]| -> Vec<Vec3> {
+        let ms = s.volume.medium();
         let medium = Medium::new(grids.density(), ms);
-        let model = EmissionModel::new(&s128.volume.emission, &grids, ms.sigma_a_per_density());
+        let model = EmissionModel::new(&s.volume.emission, grids, ms.sigma_a_per_density());
         let lights = emissive_lights(&model);
         let twin = ExactShadowedTwin::new(&lights, &medium, model.voxel_size().unwrap());
         let t = grids.density().unwrap().transform();
         points.par_iter().map(|&p| LightSource::Reference(&twin).fluence_moments(t.voxel_centre(p)).0).collect()
-    });
+    };
+    let ref128 = reference_fluence("res128_f16_dense_every27.f32", || twin_fluence(&s128, &grids, &points));
+    // res-256: every 6th voxel per axis (the same spacing in world units as res-128's every 3rd).
+    let s256 = scene(&f256, [320, 240], 16, &[]);
+    let grids256 = load(&s256, &f256);
+    let points256 = subsample(grids256.density().unwrap(), 6);
+    let ref256 = reference_fluence("res256_f16_dense_every216.f32", || twin_fluence(&s256, &grids256, &points256));
     let ref64 = render_frame(&scene(&f64_, [160, 90], 1, &["render.method=reference"]), &Silent).unwrap().image;
 
     let mut r = String::from("# illumination benchmark (2 threads)\n\n");
@@ -167,12 +175,12 @@ fn main() {
             stage(&floor, "render"),
             floor.peak_mib
         );
-        let with_error = name.starts_with("res-128");
+        let res128 = name.starts_with("res-128");
         r += "| lever | shadows s | illumination s | render s | total s | × emission-only | peak MiB |";
-        r += if with_error {
+        r += if res128 {
             " lum. rel. RMSE, res-128 voxels | lum. rel. RMSE, res-64 image |\n|---|---|---|---|---|---|---|---|---|\n"
         } else {
-            "\n|---|---|---|---|---|---|---|\n"
+            " lum. rel. RMSE, res-256 voxels |\n|---|---|---|---|---|---|---|---|\n"
         };
         let only = std::env::var("LEVERS").ok();
         for (lever, overrides) in LEVERS {
@@ -189,7 +197,11 @@ fn main() {
                 run.total / floor.total,
                 run.peak_mib
             );
-            if with_error {
+            if !res128 {
+                let e256 =
+                    lum_rel_rmse(&cache_fluence(&scene(cache, [320, 240], 16, overrides), cache, &points256), &ref256);
+                r += &format!(" {:.2}% |", 100.0 * e256);
+            } else {
                 let e128 =
                     lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &f128, &points), &ref128);
                 let img = render_frame(&scene(&f64_, [160, 90], 1, overrides), &Silent).unwrap().image;
@@ -201,6 +213,10 @@ fn main() {
         }
         r += "\n";
     }
-    r += &format!("Voxel subsample: {} voxels of res-128 frame 16.\n", points.len());
+    r += &format!(
+        "Voxel subsamples: {} voxels of res-128 frame 16 (every 3rd per axis), {} of res-256 frame 16 (every 6th).\n",
+        points.len(),
+        points256.len()
+    );
     support::write_report("illumination", &r);
 }

@@ -66,6 +66,31 @@ impl LatticePlan {
         }
         LatticePlan { groups, near_shadow }
     }
+
+    /// [`new`](Self::new) with the first level on the lattice of its own spacing too — what
+    /// the multiple-scattering passes use (their light is smooth), and the fire's lights with
+    /// `lighting.first_on_lattice`. It differs from `new` only when the first level's spacing
+    /// rounds to two voxels or more (`l_min` ≥ 1, or emission coarser than the density).
+    pub fn smooth(
+        levels: RangeInclusive<usize>,
+        h0: f32,
+        h_voxel: f32,
+        fraction: f32,
+        near_shadow: Option<f32>,
+    ) -> Self {
+        let first = *levels.start();
+        let mut plan = LatticePlan::new(levels, h0, h_voxel, fraction, near_shadow);
+        let s = lattice_spacing(h0 * (1u64 << first) as f32, h_voxel, fraction);
+        if s > 1 {
+            // A first level of spacing > 1 sits alone in the first group (the next is coarser).
+            plan.groups[0].spacing = s;
+            if plan.groups.len() > 1 && plan.groups[1].spacing == s {
+                let next = plan.groups.remove(1);
+                plan.groups[0].levels = first..=*next.levels.end();
+            }
+        }
+        plan
+    }
 }
 
 #[cfg(test)]
@@ -104,5 +129,20 @@ mod tests {
         );
         assert_eq!(p.near_shadow, None);
         assert_eq!(LatticePlan::new(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
+    }
+
+    #[test]
+    fn the_smooth_plan_puts_the_first_level_on_its_lattice_too() {
+        let h = 0.03125;
+        // Level 0 stays at the voxels at lattice 1 (spacing 1 rounds to 1).
+        assert_eq!(LatticePlan::smooth(0..=4, h, h, 1.0, None), LatticePlan::new(0..=4, h, h, 1.0, None));
+        let p = LatticePlan::smooth(2..=5, h, h, 1.0, None);
+        let spacings: Vec<(i32, RangeInclusive<usize>)> =
+            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
+        // Level 1 first (l_min 1 on a grid whose level 0 is one voxel): a lattice of 2 voxels.
+        assert_eq!(LatticePlan::smooth(1..=3, h, h, 1.0, None).groups[0], LatticeGroup { spacing: 2, levels: 1..=1 });
+        // Merged with the next group when their spacings agree (lattice 0: every voxel).
+        assert_eq!(LatticePlan::smooth(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
     }
 }

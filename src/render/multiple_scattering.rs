@@ -37,14 +37,13 @@
 //! against the path tracer with the same g): g = 0 3.3%, g = 0.5 4.8% luminance relative RMSE
 //! (mean +0.8%), single scattering alone at g = 0.5 3.7% against one path-traced order.
 
-use std::ops::RangeInclusive;
 use std::time::Instant;
 
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::illumination_cache::IlluminationCache;
-use super::lattice_plan::{lattice_spacing, LatticePlan};
+use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
 use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
@@ -86,23 +85,6 @@ pub struct MultipleScattering {
     fluence: Option<IlluminationCache>,
     passes: Vec<ScatteringPass>,
     tail: f32,
-}
-
-/// Every level in `levels` on the lattice of its own spacing, the first included (the plan of
-/// the fire's lights keeps its first level at the voxels, where its near field varies).
-fn smooth_plan(levels: RangeInclusive<usize>, h0: f32, h_voxel: f32, lattice: f32, near: Option<f32>) -> LatticePlan {
-    let first = *levels.start();
-    let mut plan = LatticePlan::new(levels, h0, h_voxel, lattice, near);
-    let s = lattice_spacing(h0 * (1u64 << first) as f32, h_voxel, lattice);
-    if s > 1 {
-        // A first level of spacing > 1 sits alone in the first group (the next is coarser).
-        plan.groups[0].spacing = s;
-        if plan.groups.len() > 1 && plan.groups[1].spacing == s {
-            let next = plan.groups.remove(1);
-            plan.groups[0].levels = first..=*next.levels.end();
-        }
-    }
-    plan
 }
 
 impl MultipleScattering {
@@ -155,7 +137,7 @@ impl MultipleScattering {
             let top = hierarchy.top_level();
             let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
             let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
-            let plan = smooth_plan(params.l_min..=top, h, h, s.lattice, s.near_shadow);
+            let plan = LatticePlan::smooth(params.l_min..=top, h, h, s.lattice, s.near_shadow);
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, &|d, n| {
                 progress(bounce, d, n)
             });
@@ -257,19 +239,6 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: f32) ->
 mod tests {
     use super::*;
     use crate::grid::GridTransform;
-
-    #[test]
-    fn the_first_level_goes_on_its_lattice_too() {
-        let h = 0.03125;
-        // Level 0 stays at the voxels at lattice 1 (spacing 1 rounds to 1).
-        assert_eq!(smooth_plan(0..=4, h, h, 1.0, None), LatticePlan::new(0..=4, h, h, 1.0, None));
-        let p = smooth_plan(2..=5, h, h, 1.0, None);
-        let spacings: Vec<(i32, RangeInclusive<usize>)> =
-            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
-        assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
-        // Merged with the next group when their spacings agree (lattice 0: every voxel).
-        assert_eq!(smooth_plan(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
-    }
 
     fn uniform_cache(t: GridTransform, f: f32) -> IlluminationCache {
         IlluminationCache::from_fluence(t, vec![(IVec3::ZERO, vec![vec![f; BLOCK_VOXELS]; 3])])

@@ -191,8 +191,9 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
 /// Where the illumination cache evaluates each level of `hierarchy` (lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    LatticePlan::new(
-        scene.lighting.l_min.min(top)..=top,
+    let plan = if scene.lighting.first_on_lattice { LatticePlan::smooth } else { LatticePlan::new };
+    plan(
+        scene.lighting.first_level(top)..=top,
         hierarchy.h0(),
         medium.voxel_size(),
         scene.lighting.lattice,
@@ -262,7 +263,6 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         check_finite(scene, &what, &image)?;
         return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
     }
-    let params = scene.query_params();
     let hs = hierarchy_settings(scene, &model);
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
     let t = Instant::now();
@@ -285,6 +285,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 
     let t = Instant::now();
     let shadowed = hierarchy.as_ref().map(|h| {
+        let params = scene.query_params(h.top_level());
         ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress.progress("shadows", d, n))
     });
     let shadow_seconds = t.elapsed().as_secs_f64();

@@ -157,8 +157,18 @@ pub enum SecondaryLights {
 pub struct LightingSettings {
     /// Accuracy knob α ≥ 1 (r_ℓ = α·h_ℓ). Default 2.
     pub alpha: f32,
-    /// First hierarchy level used. Default 0.
+    /// First hierarchy level used. Default 0; raised by `levels`.
     pub l_min: usize,
+    /// At most this many levels, the top's and those below it, light the medium: the first
+    /// level used is max(`l_min`, top − `levels` + 1), and with `first_on_lattice` it is
+    /// evaluated on its lattice. The top level follows the fire's extent, so a finer
+    /// simulation of the same fire gets lights and lighting as fine as the default's and no
+    /// finer: the lighting's cost follows the fire, not the simulation's resolution. Default
+    /// 6 (the res-64 and res-128 caches keep level 0; res-256 starts at level 1). Measured on
+    /// res-256 frame 16 (dense, 320×240, 16 spp, single scattering): illumination 2.3 s and
+    /// 2.42% luminance relative RMSE of the cached fluence against the exact twin (every 216th
+    /// voxel), against 6.6 s and 2.26% from level 0 (`benches/illumination.rs`).
+    pub levels: usize,
     /// Top level ℓmax; default from the emissive extent. Fix it for a whole shot.
     pub top_level: Option<usize>,
     /// `cache` (default) or `sample`.
@@ -173,6 +183,12 @@ pub struct LightingSettings {
     /// through the unfiltered density, per direction the light comes from (six axis bins), so
     /// self-shadowing finer than the lattice is kept. Default true.
     pub near_shadow: bool,
+    /// With `lattice`: the first used level on its lattice as well, instead of at every voxel.
+    /// Changes the plan only when that level's spacing is two voxels or more (a first level
+    /// above 0): lighting at that level's resolution while the density keeps its own. Default
+    /// true. Measured on res-256 frame 16 from level 1: illumination 2.3 s and 2.42% (see
+    /// `levels`) against 33.5 s and 1.88% at every voxel (with shadow maps from level 3).
+    pub first_on_lattice: bool,
     /// Lights of the `merge_levels` finest levels dimmer than `merge_dim` times their level's
     /// brightest merge, per cell of the next level, into one light of their summed intensity
     /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off): measured on res-128
@@ -216,15 +232,25 @@ pub struct LightingSettings {
     pub shadows: ShadowSettings,
 }
 
+impl LightingSettings {
+    /// The first level used on a hierarchy whose top level is `top`: `l_min`, raised so that
+    /// at most `levels` levels are used (never above `top`).
+    pub fn first_level(&self, top: usize) -> usize {
+        self.l_min.max((top + 1).saturating_sub(self.levels.max(1))).min(top)
+    }
+}
+
 impl Default for LightingSettings {
     fn default() -> Self {
         LightingSettings {
             alpha: 2.0,
             l_min: 0,
+            levels: 6,
             top_level: None,
             placement: Placement::Cache,
             lattice: 1.0,
             near_shadow: true,
+            first_on_lattice: true,
             merge_dim: 0.0,
             merge_levels: 2,
             scattering: true,
@@ -388,9 +414,9 @@ impl SceneFile {
         }
     }
 
-    /// The hierarchy query this scene asks for.
-    pub fn query_params(&self) -> QueryParams {
-        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.l_min }
+    /// The hierarchy query this scene asks for on a hierarchy whose top level is `top`.
+    pub fn query_params(&self, top: usize) -> QueryParams {
+        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.first_level(top) }
     }
 
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
@@ -635,5 +661,16 @@ mod tests {
         let text = format!("[lighting]\ntop_level = 2\nl_min = 4\n{MINIMAL}");
         let e = SceneFile::parse(&text, Path::new("s.toml"), &[]).unwrap_err().to_string();
         assert!(e.contains("line 3: lighting.l_min: 4 is above lighting.top_level (2)"), "{e}");
+    }
+
+    #[test]
+    fn levels_raise_the_first_level_only_on_deep_hierarchies() {
+        let mut l = LightingSettings::default();
+        // The defaults' 6 levels: res-64 (top 4) and res-128 (top 5) keep level 0, res-256 (top 6) starts at 1.
+        assert_eq!((l.first_level(4), l.first_level(5), l.first_level(6), l.first_level(8)), (0, 0, 1, 3));
+        l.l_min = 2;
+        assert_eq!((l.first_level(5), l.first_level(8), l.first_level(1)), (2, 3, 1));
+        l.levels = 0;
+        assert_eq!(l.first_level(3), 3, "at least the top level");
     }
 }

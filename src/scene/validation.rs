@@ -104,6 +104,7 @@ impl SceneFile {
         check(l.bounces <= MAX_BOUNCES as usize, "lighting.bounces", || {
             format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", l.bounces)
         })?;
+        check(l.levels >= 1, "lighting.levels", || format!("{} must be ≥ 1 (levels that light the medium)", l.levels))?;
         check(l.l_min_ms <= MAX_TOP_LEVEL, "lighting.l_min_ms", || {
             format!("{} is above the limit of {MAX_TOP_LEVEL} levels", l.l_min_ms)
         })?;
@@ -214,6 +215,7 @@ mod tests {
         assert_eq!(bad_key(|s| s.render.max_bounces = MAX_BOUNCES + 1), "render.max_bounces");
         assert_eq!(bad_key(|s| s.lighting.bounces = MAX_BOUNCES as usize + 1), "lighting.bounces");
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
+        assert_eq!(bad_key(|s| s.lighting.levels = 0), "lighting.levels");
         assert_eq!(bad_key(|s| s.lighting.lattice_ms = -1.0), "lighting.lattice_ms");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
