@@ -18,19 +18,12 @@ mod support;
 
 use std::path::{Path, PathBuf};
 
-use glam::{IVec3, Vec3};
-use pyrolight::emission::EmissionModel;
-use pyrolight::eval::{luminance, ImageMetrics};
-use pyrolight::grid::local_coord;
-use pyrolight::lgh::LightHierarchy;
-use pyrolight::lights::emissive_lights;
-use pyrolight::medium::Medium;
-use pyrolight::render::{hierarchy_settings, lattice_plan, render_frame, IlluminationCache, LightSource, Silent};
+use glam::Vec3;
+use pyrolight::eval::ImageMetrics;
+use pyrolight::render::{render_frame, Silent};
 use pyrolight::scene::SceneFile;
-use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
-use pyrolight::vdb::CacheFile;
-use pyrolight::volume::FrameGrids;
-use rayon::prelude::*;
+
+use support::voxel_fluence::{cache_fluence, load, lum_rel_rmse, subsample, twin_fluence};
 
 /// The levers: a name and the scene overrides that select it.
 const LEVERS: &[(&str, &[&str])] = &[
@@ -78,20 +71,6 @@ fn stage(r: &Run, k: &str) -> f64 {
     r.stages[k].as_f64().unwrap_or(0.0)
 }
 
-/// Every 27th voxel with density (every third on each axis).
-fn subsample(density: &pyrolight::grid::SparseGrid, every: i32) -> Vec<IVec3> {
-    let mut v = Vec::new();
-    density.for_each_block(|o, _| {
-        for i in 0..512 {
-            let ijk = o + local_coord(i);
-            if ijk.x % every == 0 && ijk.y % every == 0 && ijk.z % every == 0 && density.value(ijk) > 0.0 {
-                v.push(ijk);
-            }
-        }
-    });
-    v
-}
-
 /// The exact twin's fluence at `points`, cached in `target/bench-cache/NAME`.
 fn reference_fluence(name: &str, compute: impl FnOnce() -> Vec<Vec3>) -> Vec<Vec3> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-cache").join(name);
@@ -106,33 +85,6 @@ fn reference_fluence(name: &str, compute: impl FnOnce() -> Vec<Vec3>) -> Vec<Vec
     v
 }
 
-/// Luminance relative RMSE (metrics.md) of `test` against `reference` values.
-fn lum_rel_rmse(test: &[Vec3], reference: &[Vec3]) -> f64 {
-    let y = |v: &Vec3| luminance(v.to_array());
-    let se: f64 = test.iter().zip(reference).map(|(a, b)| (y(a) - y(b)).powi(2)).sum();
-    let mean: f64 = reference.iter().map(y).sum::<f64>() / reference.len() as f64;
-    (se / reference.len() as f64).sqrt() / mean
-}
-
-/// The frame's grids placed as the pipeline places them.
-fn load(s: &SceneFile, cache: &Path) -> FrameGrids {
-    FrameGrids::load_placed(&CacheFile::new(cache), &s.volume.grids, &s.volume.roles(), &s.volume.placement()).unwrap()
-}
-
-/// The illumination cache a scene builds (the pipeline's own settings), for the subsample error.
-fn cache_fluence(s: &SceneFile, cache: &Path, points: &[IVec3]) -> Vec<Vec3> {
-    let grids = load(s, cache);
-    let ms = s.volume.medium();
-    let medium = Medium::new(grids.density(), ms);
-    let model = EmissionModel::new(&s.volume.emission, &grids, ms.sigma_a_per_density());
-    let lights = emissive_lights(&model);
-    let h = LightHierarchy::build(lights, model.voxel_size().unwrap(), &hierarchy_settings(s, &model));
-    let sl = ShadowedLighting::build(&h, &medium, s.query_params(h.top_level()), s.lighting.shadows, &|_, _| {});
-    let plan = lattice_plan(s, &h, &medium);
-    let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
-    points.iter().map(|&p| c.fluence(p)).collect()
-}
-
 fn main() {
     let data = support::shared_data();
     let f128 = data.join("mantaflow128/explosion.0016.vdb");
@@ -145,15 +97,6 @@ fn main() {
     let s128 = scene(&f128, [320, 240], 16, &[]);
     let grids = load(&s128, &f128);
     let points = subsample(grids.density().unwrap(), 3);
-    let twin_fluence = |s: &SceneFile, grids: &FrameGrids, points: &[IVec3]| -> Vec<Vec3> {
-        let ms = s.volume.medium();
-        let medium = Medium::new(grids.density(), ms);
-        let model = EmissionModel::new(&s.volume.emission, grids, ms.sigma_a_per_density());
-        let lights = emissive_lights(&model);
-        let twin = ExactShadowedTwin::new(&lights, &medium, model.voxel_size().unwrap());
-        let t = grids.density().unwrap().transform();
-        points.par_iter().map(|&p| LightSource::Reference(&twin).fluence_moments(t.voxel_centre(p)).0).collect()
-    };
     let ref128 = reference_fluence("res128_f16_dense_every27.f32", || twin_fluence(&s128, &grids, &points));
     // res-256: every 6th voxel per axis (the same spacing in world units as res-128's every 3rd).
     let s256 = scene(&f256, [320, 240], 16, &[]);
@@ -198,12 +141,14 @@ fn main() {
                 run.peak_mib
             );
             if !res128 {
-                let e256 =
-                    lum_rel_rmse(&cache_fluence(&scene(cache, [320, 240], 16, overrides), cache, &points256), &ref256);
+                let e256 = lum_rel_rmse(
+                    &cache_fluence(&scene(cache, [320, 240], 16, overrides), &grids256, &points256),
+                    &ref256,
+                );
                 r += &format!(" {:.2}% |", 100.0 * e256);
             } else {
                 let e128 =
-                    lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &f128, &points), &ref128);
+                    lum_rel_rmse(&cache_fluence(&scene(&f128, [320, 240], 16, overrides), &grids, &points), &ref128);
                 let img = render_frame(&scene(&f64_, [160, 90], 1, overrides), &Silent).unwrap().image;
                 let e64 = ImageMetrics::of(&img, &ref64).rel_rmse_lum;
                 r += &format!(" {:.2}% | {:.2}% |", 100.0 * e128, 100.0 * e64);

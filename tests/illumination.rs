@@ -57,6 +57,41 @@ fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
     }
 }
 
+/// `lighting.levels` on the res-256 frame 16 (dense look): its 7 levels are capped at 6, so the
+/// lighting starts at level 1 on its lattice. The cached fluence against the exact twin at every
+/// 4096th voxel (every sixteenth per axis, 73 voxels; the twin takes ~70 s on 2 threads):
+/// measured 2.47% (defaults) against 2.29% from level 0 (2.42% and 2.26% at every 216th voxel,
+/// `benches/illumination.rs`); bound: within 0.5 points of level 0's error and under 3.5%. The res-64 and res-128 frames keep level 0 (their hierarchies have ≤ 6
+/// levels), so their images are the defaults' before `levels` existed.
+#[test]
+fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
+    use common::voxel_fluence::{cache_fluence, load, lum_rel_rmse, subsample, twin_fluence};
+    let Some(data) = common::shared_data() else { return };
+    let cache = data.join("mantaflow256/explosion.0016.vdb");
+    let dir = common::scratch("levels_res256");
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nbounces = 0\n",
+            cache.display()
+        ),
+    )
+    .unwrap();
+    let load_scene = |o: &[&str]| SceneFile::load(&path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+    let defaults = load_scene(&[]);
+    let grids = load(&defaults, &cache);
+    let points = subsample(grids.density().unwrap(), 16);
+    let t = std::time::Instant::now();
+    let exact = twin_fluence(&defaults, &grids, &points);
+    eprintln!("exact twin at {} voxels: {:.1} s", points.len(), t.elapsed().as_secs_f64());
+    let e_defaults = lum_rel_rmse(&cache_fluence(&defaults, &grids, &points), &exact);
+    let e_level0 = lum_rel_rmse(&cache_fluence(&load_scene(&["lighting.levels=7"]), &grids, &points), &exact);
+    eprintln!("defaults (from level 1) {e_defaults:.4}, from level 0 {e_level0:.4}");
+    assert!(e_defaults < e_level0 + 0.005 && e_defaults < 0.035, "{e_defaults} vs {e_level0}");
+    assert!(e_defaults != e_level0, "the cap changed the plan");
+}
+
 /// Coarse lattices and merged lights change nothing in the determinism of the image.
 #[test]
 fn lattices_and_merged_lights_are_bit_identical_on_one_and_two_threads() {

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod exr_rgb;
+pub mod voxel_fluence;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -191,9 +191,13 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
 /// Where the illumination cache evaluates each level of `hierarchy` (lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    let plan = if scene.lighting.first_on_lattice { LatticePlan::smooth } else { LatticePlan::new };
+    let first = scene.lighting.first_level(top);
+    // A first level raised by `lighting.levels` sits at the resolution of the levels the cap
+    // keeps: on its lattice (an `l_min` the scene asks for keeps its first level at the voxels).
+    let raised = first > scene.lighting.l_min.min(top);
+    let plan = if scene.lighting.first_on_lattice && raised { LatticePlan::smooth } else { LatticePlan::new };
     plan(
-        scene.lighting.first_level(top)..=top,
+        first..=top,
         hierarchy.h0(),
         medium.voxel_size(),
         scene.lighting.lattice,

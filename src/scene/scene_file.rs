@@ -183,11 +183,12 @@ pub struct LightingSettings {
     /// through the unfiltered density, per direction the light comes from (six axis bins), so
     /// self-shadowing finer than the lattice is kept. Default true.
     pub near_shadow: bool,
-    /// With `lattice`: the first used level on its lattice as well, instead of at every voxel.
-    /// Changes the plan only when that level's spacing is two voxels or more (a first level
-    /// above 0): lighting at that level's resolution while the density keeps its own. Default
-    /// true. Measured on res-256 frame 16 from level 1: illumination 2.3 s and 2.42% (see
-    /// `levels`) against 33.5 s and 1.88% at every voxel (with shadow maps from level 3).
+    /// With `lattice`: a first level that `levels` raised above `l_min` is evaluated on its
+    /// lattice too, instead of at every voxel (lighting at the resolution of the levels the cap
+    /// keeps, density at its own); a first level the scene asks for with `l_min` stays at the
+    /// voxels. Default true. Measured on res-256 frame 16 from level 1: illumination 2.3 s and
+    /// 2.42% (see `levels`) against 33.5 s and 1.88% at every voxel (with shadow maps from
+    /// level 3).
     pub first_on_lattice: bool,
     /// Lights of the `merge_levels` finest levels dimmer than `merge_dim` times their level's
     /// brightest merge, per cell of the next level, into one light of their summed intensity

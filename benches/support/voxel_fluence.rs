@@ -1,0 +1,70 @@
+//! The illumination cache's fluence against the exact twin's at a subsample of a frame's
+//! voxels — how the illumination levers are measured, shared by `benches/illumination.rs` and
+//! `tests/illumination.rs` (`tests/common` includes this file).
+
+use std::path::Path;
+
+use glam::{IVec3, Vec3};
+use pyrolight::emission::EmissionModel;
+use pyrolight::eval::luminance;
+use pyrolight::grid::{local_coord, SparseGrid};
+use pyrolight::lgh::LightHierarchy;
+use pyrolight::lights::emissive_lights;
+use pyrolight::medium::Medium;
+use pyrolight::render::{hierarchy_settings, lattice_plan, IlluminationCache, LightSource};
+use pyrolight::scene::SceneFile;
+use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
+use pyrolight::vdb::CacheFile;
+use pyrolight::volume::FrameGrids;
+use rayon::prelude::*;
+
+/// The voxels with density whose every index is a multiple of `every`.
+pub fn subsample(density: &SparseGrid, every: i32) -> Vec<IVec3> {
+    let mut v = Vec::new();
+    density.for_each_block(|o, _| {
+        for i in 0..512 {
+            let ijk = o + local_coord(i);
+            if ijk.x % every == 0 && ijk.y % every == 0 && ijk.z % every == 0 && density.value(ijk) > 0.0 {
+                v.push(ijk);
+            }
+        }
+    });
+    v
+}
+
+/// The frame's grids placed as the pipeline places them.
+pub fn load(s: &SceneFile, cache: &Path) -> FrameGrids {
+    FrameGrids::load_placed(&CacheFile::new(cache), &s.volume.grids, &s.volume.roles(), &s.volume.placement()).unwrap()
+}
+
+/// The exact twin's fluence (every voxel light, exact shadows) at `points`.
+pub fn twin_fluence(s: &SceneFile, grids: &FrameGrids, points: &[IVec3]) -> Vec<Vec3> {
+    let ms = s.volume.medium();
+    let medium = Medium::new(grids.density(), ms);
+    let model = EmissionModel::new(&s.volume.emission, grids, ms.sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let twin = ExactShadowedTwin::new(&lights, &medium, model.voxel_size().unwrap());
+    let t = grids.density().unwrap().transform();
+    points.par_iter().map(|&p| LightSource::Reference(&twin).fluence_moments(t.voxel_centre(p)).0).collect()
+}
+
+/// The illumination cache a scene builds (the pipeline's own settings) at `points`.
+pub fn cache_fluence(s: &SceneFile, grids: &FrameGrids, points: &[IVec3]) -> Vec<Vec3> {
+    let ms = s.volume.medium();
+    let medium = Medium::new(grids.density(), ms);
+    let model = EmissionModel::new(&s.volume.emission, grids, ms.sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let h = LightHierarchy::build(lights, model.voxel_size().unwrap(), &hierarchy_settings(s, &model));
+    let sl = ShadowedLighting::build(&h, &medium, s.query_params(h.top_level()), s.lighting.shadows, &|_, _| {});
+    let plan = lattice_plan(s, &h, &medium);
+    let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, &|_, _| {});
+    points.iter().map(|&p| c.fluence(p)).collect()
+}
+
+/// Luminance relative RMSE (metrics.md) of `test` against `reference` values.
+pub fn lum_rel_rmse(test: &[Vec3], reference: &[Vec3]) -> f64 {
+    let y = |v: &Vec3| luminance(v.to_array());
+    let se: f64 = test.iter().zip(reference).map(|(a, b)| (y(a) - y(b)).powi(2)).sum();
+    let mean: f64 = reference.iter().map(y).sum::<f64>() / reference.len() as f64;
+    (se / reference.len() as f64).sqrt() / mean
+}
