@@ -61,8 +61,9 @@ fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
 /// lighting starts at level 1 on its lattice. The cached fluence against the exact twin at every
 /// 4096th voxel (every sixteenth per axis, 73 voxels; the twin takes ~70 s on 2 threads):
 /// measured 2.47% (defaults) against 2.29% from level 0 (2.42% and 2.26% at every 216th voxel,
-/// `benches/illumination.rs`); bound: within 0.5 points of level 0's error and under 3.5%. The res-64 and res-128 frames keep level 0 (their hierarchies have ≤ 6
-/// levels), so their images are the defaults' before `levels` existed.
+/// `benches/illumination.rs`); bound: within 0.5 points of level 0's error and under 3.5%.
+/// The res-64 and res-128 frames keep level 0 (their hierarchies have ≤ 6 levels), so their
+/// images are the defaults' before `levels` existed.
 #[test]
 fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
     use common::voxel_fluence::{cache_fluence, load, lum_rel_rmse, subsample, twin_fluence};
