@@ -203,9 +203,9 @@ impl Eval {
             std::iter::once("lighting.bounces=0").chain(v.iter().copied()).map(String::from).collect::<Vec<String>>()
         };
         let knobs: Vec<(&str, u32, Vec<String>)> = vec![
-            ("defaults", 16, vec![]),
-            ("4 spp", 4, vec![]),
-            ("64 spp", 64, vec![]),
+            ("defaults", 16, o(&[])),
+            ("4 spp", 4, o(&[])),
+            ("64 spp", 64, o(&[])),
             ("α 1", 16, o(&["lighting.alpha=1"])),
             ("α 4", 16, o(&["lighting.alpha=4"])),
             ("ℓmin 1", 16, o(&["lighting.l_min=1"])),
