@@ -98,7 +98,12 @@ fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
 fn lattices_and_merged_lights_are_bit_identical_on_one_and_two_threads() {
     let dir = common::scratch("lattice_determinism");
     let path = common::small_scene(&dir, "");
-    for o in [["lighting.lattice=1", "lighting.merge_dim=0.1"], ["lighting.lattice=2", "lighting.l_min=1"]] {
+    for o in [
+        ["lighting.lattice=1", "lighting.merge_dim=0.1"],
+        ["lighting.lattice=2", "lighting.l_min=1"],
+        // The first level raised by the cap, on its lattice.
+        ["lighting.levels=2", "lighting.first_on_lattice=true"],
+    ] {
         let scene = SceneFile::load(&path, &o.map(String::from)).unwrap();
         let (a, b) = (render(&scene, 1), render(&scene, 2));
         let bits = |im: &FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
