@@ -9,13 +9,14 @@
 //! `--stats` line, its float EXR compared with the target by `pyrolight::eval` (metrics.md).
 //! Targets — the `reference` method for single scattering, the converged path tracer for
 //! multiple scattering, Cycles' ladder — are kept in `target/eval-cache/`, so a rerun costs only
-//! the measured points (the first run takes about an hour on 2 cores; Cycles adds ~15 minutes
+//! the measured points (the first run takes about two CPU-hours; Cycles adds ~15 minutes
 //! when `blender` is installed). Environment:
 //! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
 //! - `EVAL_REPORT=NAME` writes `docs/eval/NAME.md` and `points_NAME.csv` instead of the README;
 //! - `EVAL_LOOKS=default,dense` (default both) selects the looks of the frame section;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
-//! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~1 h once);
+//! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~50 CPU-minutes
+//!   a frame, once);
 //! - `EVAL_CASES_FULL=1` runs the failure cases at full size (100 000 dim voxels, …) instead of
 //!   the tests' sizes;
 //! - `EVAL_SAMPLE_PLACEMENT=1` adds LGH with `lighting.placement = "sample"` (a query per march
