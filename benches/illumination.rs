@@ -41,7 +41,9 @@ const LEVERS: &[(&str, &[&str])] = &[
     ("lattice 2, no maps", &["lighting.lattice=2"]),
     ("defaults + merged dim lights 0.2", &["lighting.merge_dim=0.2"]),
     ("defaults + merged dim lights 0.5", &["lighting.merge_dim=0.5"]),
-    ("l_min 1, first level on its lattice", &["lighting.l_min=1", "lighting.first_on_lattice=true"]),
+    // Every level lights the medium: res-256 then starts at level 0 (the defaults before
+    // `lighting.levels`); res-128 is unchanged.
+    ("every level (levels 7)", &["lighting.levels=7"]),
     ("defaults (lattice 1, near shadow, no maps)", &[]),
 ];
 

@@ -1,8 +1,9 @@
-//! Writing images — and reading one back ([`RgbImage`]): the production EXR (half RGBA beauty, AOV channels, metadata) and the 8-bit
-//! sRGB PNG preview, and the rules every output obeys ([`AtomicFile`]): written under a
-//! temporary name beside the target and renamed into place, so a failed or interrupted write
-//! never leaves a partial file; only ever a regular file; never one of the inputs
-//! ([`check_outputs`]). [`check_complete_exr`] tells a whole EXR from a cut-short one. Knows nothing of how the image was rendered.
+//! Writing images — and reading one back ([`RgbImage`]): the production EXR (half RGBA beauty,
+//! AOV channels, metadata) and the 8-bit sRGB PNG preview, and the rules every output obeys
+//! ([`AtomicFile`]): written under a temporary name beside the target and renamed into place, so
+//! a failed or interrupted write never leaves a partial file; only ever a regular file; never
+//! one of the inputs ([`check_outputs`]). [`check_complete_exr`] tells a whole EXR from a
+//! cut-short one. Knows nothing of how the image was rendered.
 
 mod atomic_file;
 mod complete_exr;

@@ -50,27 +50,17 @@ impl LatticePlan {
         LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None }
     }
 
-    /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing.
+    /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing. The first
+    /// level reaches down to distance 0 (the ball rule near its lights): it varies at the
+    /// voxels, so it is always evaluated there.
     pub fn new(levels: RangeInclusive<usize>, h0: f32, h_voxel: f32, fraction: f32, near_shadow: Option<f32>) -> Self {
-        let mut groups: Vec<LatticeGroup> = Vec::new();
-        let first = *levels.start();
-        for level in levels {
-            // The first level reaches down to distance 0 (the ball rule near its lights): it
-            // varies at the voxels, so it is always evaluated there.
-            let spacing =
-                if level == first { 1 } else { lattice_spacing(h0 * (1u64 << level) as f32, h_voxel, fraction) };
-            match groups.last_mut() {
-                Some(g) if g.spacing == spacing => g.levels = *g.levels.start()..=level,
-                _ => groups.push(LatticeGroup { spacing, levels: level..=level }),
-            }
-        }
-        LatticePlan { groups, near_shadow }
+        Self::grouped(levels, h0, h_voxel, fraction, near_shadow, true)
     }
 
     /// [`new`](Self::new) with the first level on the lattice of its own spacing too — what
-    /// the multiple-scattering passes use (their light is smooth), and the fire's lights with
-    /// `lighting.first_on_lattice`. It differs from `new` only when the first level's spacing
-    /// rounds to two voxels or more (`l_min` ≥ 1, or emission coarser than the density).
+    /// the multiple-scattering passes use (their light is smooth), and the fire's lights when
+    /// `lighting.levels` raised their first level. It differs from `new` only when the first
+    /// level's spacing rounds to two voxels or more.
     pub fn smooth(
         levels: RangeInclusive<usize>,
         h0: f32,
@@ -78,18 +68,31 @@ impl LatticePlan {
         fraction: f32,
         near_shadow: Option<f32>,
     ) -> Self {
+        Self::grouped(levels, h0, h_voxel, fraction, near_shadow, false)
+    }
+
+    fn grouped(
+        levels: RangeInclusive<usize>,
+        h0: f32,
+        h_voxel: f32,
+        fraction: f32,
+        near_shadow: Option<f32>,
+        first_at_voxels: bool,
+    ) -> Self {
+        let mut groups: Vec<LatticeGroup> = Vec::new();
         let first = *levels.start();
-        let mut plan = LatticePlan::new(levels, h0, h_voxel, fraction, near_shadow);
-        let s = lattice_spacing(h0 * (1u64 << first) as f32, h_voxel, fraction);
-        if s > 1 {
-            // A first level of spacing > 1 sits alone in the first group (the next is coarser).
-            plan.groups[0].spacing = s;
-            if plan.groups.len() > 1 && plan.groups[1].spacing == s {
-                let next = plan.groups.remove(1);
-                plan.groups[0].levels = first..=*next.levels.end();
+        for level in levels {
+            let spacing = if level == first && first_at_voxels {
+                1
+            } else {
+                lattice_spacing(h0 * (1u64 << level) as f32, h_voxel, fraction)
+            };
+            match groups.last_mut() {
+                Some(g) if g.spacing == spacing => g.levels = *g.levels.start()..=level,
+                _ => groups.push(LatticeGroup { spacing, levels: level..=level }),
             }
         }
-        plan
+        LatticePlan { groups, near_shadow }
     }
 }
 

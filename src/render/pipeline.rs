@@ -375,10 +375,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     })
 }
 
-/// What renders one camera sample: origin, unit direction and the sample's generator (after the
-/// two numbers of the pixel jitter).
-/// One camera sample: origin, unit direction, the march offset in [0, 1) (stratified over the
-/// pixel's samples) and the sample's own generator for everything else.
+/// What renders one camera sample: origin, unit direction, the march offset in [0, 1)
+/// (stratified over the pixel's samples) and the sample's own generator for everything else.
 type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own

@@ -21,27 +21,26 @@ pub struct ExactShadowedTwin<'a> {
     brick: Option<DenseBrick<'a>>,
 }
 
+/// The box (first voxel, voxels per axis) of the twin's dense copy of `density`: its voxel
+/// bounds and one voxel around them, or `None` when empty or over [`MAX_TWIN_BRICK_VOXELS`].
+fn brick_box(density: &SparseGrid) -> Option<(IVec3, IVec3)> {
+    let (lo, hi) = density.voxel_bounds()?;
+    let dim = hi - lo + IVec3::splat(3);
+    (dim.as_i64vec3().element_product() <= MAX_TWIN_BRICK_VOXELS as i64).then_some((lo - IVec3::ONE, dim))
+}
+
 impl<'a> ExactShadowedTwin<'a> {
     pub fn new(lights: &'a [PointLight], medium: &'a Medium<'a>, h0: f32) -> Self {
-        let brick = medium.density().filter(|_| !lights.is_empty()).and_then(|d| {
-            let (lo, hi) = d.voxel_bounds()?;
-            let dim = hi - lo + IVec3::splat(3);
-            let n = dim.x as i64 * dim.y as i64 * dim.z as i64;
-            (n <= MAX_TWIN_BRICK_VOXELS as i64).then(|| DenseBrick::new(d, lo - IVec3::ONE, dim))
-        });
+        let brick = medium
+            .density()
+            .filter(|_| !lights.is_empty())
+            .and_then(|d| brick_box(d).map(|(origin, dim)| DenseBrick::new(d, origin, dim)));
         ExactShadowedTwin { lights, medium, radius: ball_radius(h0), brick }
     }
 
     /// Bytes of the dense copy a twin keeps of `density`.
     pub fn brick_bytes(density: Option<&SparseGrid>) -> u64 {
-        let Some((lo, hi)) = density.and_then(|d| d.voxel_bounds()) else { return 0 };
-        let dim = (hi - lo + IVec3::splat(3)).as_i64vec3();
-        let n = (dim.x * dim.y * dim.z) as u64;
-        if n <= MAX_TWIN_BRICK_VOXELS as u64 {
-            n * 4
-        } else {
-            0
-        }
+        density.and_then(brick_box).map_or(0, |(_, dim)| dim.as_i64vec3().element_product() as u64 * 4)
     }
 
     /// The lights, in the order [`query`](Self::query) hands them out.
