@@ -11,12 +11,13 @@
 //! multiple scattering, Cycles' ladder — are kept in `target/eval-cache/`, so a rerun costs only
 //! the measured points (the first run takes about two CPU-hours; Cycles adds ~15 minutes
 //! when `blender` is installed). Environment:
-//! - `EVAL_PARTS=frame,ms,temporal,cases` (default all) selects sections;
+//! - `EVAL_PARTS=frame,ms,temporal,cases` (default) selects sections; `seq128` adds the res-128
+//!   frames 8–20 sequence (its references take ~15 CPU-minutes a frame, once), e.g.
+//!   `EVAL_PARTS=seq128 EVAL_REPORT=temporal_seq128` writes that section alone beside the report;
 //! - `EVAL_REPORT=NAME` writes `docs/eval/NAME.md` and `points_NAME.csv` instead of the README;
 //! - `EVAL_LOOKS=default,dense` (default both) selects the looks of the frame section;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
-//! - `EVAL_SEQ128=1` adds the res-128 frames 8–20 sequence (its references take ~50 CPU-minutes
-//!   a frame, once);
+//! - `EVAL_SEQ128=1` is `seq128` added to the parts;
 //! - `EVAL_CASES_FULL=1` runs the failure cases at full size (100 000 dim voxels, …) instead of
 //!   the tests' sizes;
 //! - `EVAL_SAMPLE_PLACEMENT=1` adds LGH with `lighting.placement = "sample"` (a query per march
@@ -97,11 +98,11 @@ fn main() {
     if parts.contains("ms") {
         e.multiple_scattering_section(&docs);
     }
-    if parts.contains("temporal") {
+    if parts.split(',').any(|p| p == "temporal") {
         e.temporal_section(&docs, "seq64", "mantaflow64", (1, 48), [160, 120]);
-        if std::env::var("EVAL_SEQ128").is_ok() {
-            e.temporal_section(&docs, "seq128", "mantaflow128", (8, 20), RES);
-        }
+    }
+    if parts.contains("seq128") || std::env::var("EVAL_SEQ128").is_ok() {
+        e.temporal_section(&docs, "seq128", "mantaflow128", (8, 20), RES);
     }
     if parts.contains("cases") {
         e.cases_section();

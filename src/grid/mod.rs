@@ -1,6 +1,6 @@
 //! Rust-owned sparse grids: the render-ready form of a VDB grid. Owns storage (8³ blocks found
 //! through a sparse two-level index), the index↔world transform, lookups (point, trilinear,
-//! block maxima, empty cells) and the per-block majorants that tracking walks. Knows nothing of
+//! block maxima, empty cells), the per-block majorants that tracking walks, and sets of voxels. Knows nothing of
 //! OpenVDB (it consumes `vdb::RawFloatGrid`) nor of what the values mean.
 
 mod block_index;
@@ -9,6 +9,7 @@ mod majorant_grid;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
+mod voxel_set;
 
 pub use block_index::BlockIndex;
 pub use dense_brick::DenseBrick;
@@ -18,3 +19,4 @@ pub use sparse_grid::{
 };
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};
+pub use voxel_set::VoxelSet;

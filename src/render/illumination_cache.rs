@@ -20,7 +20,8 @@ use rustc_hash::FxHashMap;
 use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{
-    floor_ivec3, local_coord, local_index, trilinear, DenseBrick, GridTransform, IndexPoint, SparseGrid, BLOCK_VOXELS,
+    floor_ivec3, local_coord, local_index, trilinear, DenseBrick, GridTransform, IndexPoint, SparseGrid, VoxelSet,
+    BLOCK_VOXELS,
 };
 
 pub struct IlluminationCache {
@@ -42,19 +43,36 @@ impl IlluminationCache {
     /// Evaluates `light` for every voxel of the density grid whose 27-neighbourhood holds
     /// density (the voxels the march's trilinear lookups can reach), in parallel over blocks:
     /// the levels of each group of `plan` on its lattice, the coarse lattices interpolated
-    /// trilinearly to the voxels. `progress(done, total)` is called per block.
+    /// trilinearly to the voxels. With `only`, just the needed voxels in that set are
+    /// evaluated (the rest read as zero): the voxels a camera march reads, when nothing else
+    /// reads the cache. `progress(done, total)` is called per block.
     pub fn build(
         density: &SparseGrid,
         light: &LightSource<'_>,
         plan: &LatticePlan,
         anisotropic: bool,
+        only: Option<&VoxelSet>,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Self {
         let mut origins = Vec::new();
         density.for_each_block(|o, _| origins.push(o));
         let t = *density.transform();
         let channels = if anisotropic { 12 } else { 3 };
-        let masks: Vec<BlockMask> = origins.par_iter().map(|&o| (o, needed_voxels(density, o))).collect();
+        let masks: Vec<BlockMask> = origins
+            .par_iter()
+            .filter_map(|&o| {
+                let mut mask = needed_voxels(density, o);
+                if let Some(set) = only {
+                    for (i, m) in mask.iter_mut().enumerate() {
+                        *m = *m && set.contains(o + local_coord(i));
+                    }
+                    if !mask.iter().any(|&m| m) {
+                        return None;
+                    }
+                }
+                Some((o, mask))
+            })
+            .collect();
 
         // Coarse lattices first: the points whose cells hold a needed voxel.
         let coarse: Vec<(&LatticeGroup, Vec<(IVec3, Box<[bool; BLOCK_VOXELS]>)>)> =

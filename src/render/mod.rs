@@ -32,7 +32,8 @@ pub use many_light::ManyLight;
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
 pub use pipeline::{
-    hierarchy_settings, lattice_plan, render_frame, FrameRender, Observer, Progress, Silent, StageTimings,
+    hierarchy_settings, lattice_plan, render_frame, render_image, CameraSample, FrameRender, Observer, Progress,
+    Silent, StageTimings,
 };
 pub use pixel_rng::PixelRng;
 pub use pixel_samples::PixelSamples;

@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -23,6 +23,7 @@ use super::pixel_rng::PixelRng;
 use super::pixel_samples::PixelSamples;
 use crate::emission::EmissionModel;
 use crate::error::Error;
+use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::emissive_lights;
 use crate::medium::Medium;
@@ -313,7 +314,16 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
                 Some(h) => lattice_plan(scene, h, &medium),
                 None => LatticePlan::per_voxel(0..=0),
             };
-            Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, &|d, n| {
+            // The exact twin costs a frame's worth of shadow marches per voxel, and only the
+            // camera reads its cache (it is single scattering by definition): it is evaluated
+            // where the march reads it, which gives the same image.
+            let reads = matches!(src, LightSource::Reference(_)).then(|| {
+                let step = scene.render.step * medium.voxel_size();
+                let marcher =
+                    Integrator::new(medium, &model, Lighting::None, step, Vec3::from(scene.render.background));
+                camera_reads(scene, &marcher, density)
+            });
+            Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
             }))
         }
@@ -375,13 +385,38 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     })
 }
 
+/// The voxels of `density` whose cached lighting the march of `integrator` reads: the trilinear
+/// corners of every march sample with density, over the image's own camera samples (where the
+/// samples fall does not depend on the lighting), so a cache evaluated there alone renders the
+/// same image.
+fn camera_reads(scene: &SceneFile, integrator: &Integrator<'_>, density: &SparseGrid) -> VoxelSet {
+    let (lo, hi) = density.voxel_bounds().unwrap_or((IVec3::ZERO, IVec3::splat(-1)));
+    let set = VoxelSet::new(lo - IVec3::ONE, hi + IVec3::ONE);
+    let t = *density.transform();
+    render_image(
+        scene,
+        &|o, d, jitter, _| {
+            integrator.trace_visiting(o, d, jitter, |s| {
+                if s.sigma_t > 0.0 {
+                    let i = floor_ivec3(t.index_from_world(s.x).0);
+                    for n in 0..8 {
+                        set.insert(i + IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1));
+                    }
+                }
+            })
+        },
+        &Silent,
+    );
+    set
+}
+
 /// What renders one camera sample: origin, unit direction, the march offset in [0, 1)
 /// (stratified over the pixel's samples) and the sample's own generator for everything else.
-type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
+pub type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
 /// seeded generator, so the image does not depend on the number of threads.
-fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
     let camera = Camera::new(&scene.camera);
     let (w, h) = (camera.width, camera.height);
     let tiles_x = w.div_ceil(TILE);
