@@ -31,7 +31,7 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
 
     // The same frame with the twin evaluated at every voxel the march could reach.
     let grids = FrameGrids::load_placed(
-        &CacheFile::new(&dir.join("small.0007.vdb")),
+        &CacheFile::new(dir.join("small.0007.vdb")),
         &scene.volume.grids,
         &scene.volume.roles(),
         &scene.volume.placement(),

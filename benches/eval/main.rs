@@ -12,8 +12,10 @@
 //! the measured points (the first run takes about two CPU-hours; Cycles adds ~15 minutes
 //! when `blender` is installed). Environment:
 //! - `EVAL_PARTS=frame,ms,temporal,cases` (default) selects sections; `seq128` adds the res-128
-//!   frames 8–20 sequence (its references take ~15 CPU-minutes a frame, once), e.g.
+//!   frames 8–20 sequence (its references cost ~6.5 CPU-hours, once: 2.1e10 light–voxel
+//!   shadow rays over the 13 frames, ~1.1 µs each; frame 16 alone 2.8e9), e.g.
 //!   `EVAL_PARTS=seq128 EVAL_REPORT=temporal_seq128` writes that section alone beside the report;
+//!   `hd` measures the 1920×1080 rows alone (against Cycles' ladder), e.g. with `EVAL_REPORT=hd`;
 //! - `EVAL_REPORT=NAME` writes `docs/eval/NAME.md` and `points_NAME.csv` instead of the README;
 //! - `EVAL_LOOKS=default,dense` (default both) selects the looks of the frame section;
 //! - `EVAL_MAX_SECONDS` (default 150): a Monte Carlo ladder stops before a rung would take longer;
@@ -40,6 +42,9 @@ use chart::{ErrorTimeChart, Series, COLOURS};
 use runner::{scene_text, Look, Run, Runner, LOOKS};
 
 const RES: [u32; 2] = [320, 240];
+/// The headline's second resolution, and its reference's samples per pixel.
+const HD: [u32; 2] = [1920, 1080];
+const HD_REFERENCE_SPP: u32 = 64;
 /// Samples per pixel of the stochastic ladders.
 const LADDER: [u32; 6] = [1, 4, 16, 64, 256, 1024];
 
@@ -53,6 +58,13 @@ struct Point {
     metrics: ImageMetrics,
     /// The time the point is charted at: the run's stages (or Cycles' render call).
     seconds: f64,
+}
+
+/// Cycles' ladder: (spp, seconds, error against its own 4096-spp image) per rung.
+struct CyclesSeries {
+    version: String,
+    rungs: Vec<(u32, f64, ImageMetrics)>,
+    converged: Vec<[f32; 3]>,
 }
 
 struct Eval {
@@ -93,6 +105,12 @@ fn main() {
         let looks = std::env::var("EVAL_LOOKS").unwrap_or_else(|_| "default,dense".into());
         for look in LOOKS.into_iter().filter(|l| looks.contains(l.name)) {
             e.frame_section(look, &docs);
+        }
+    }
+    if parts.split(',').any(|p| p == "hd") {
+        let looks = std::env::var("EVAL_LOOKS").unwrap_or_else(|_| "default,dense".into());
+        for look in LOOKS.into_iter().filter(|l| looks.contains(l.name)) {
+            e.hd_section(look);
         }
     }
     if parts.contains("ms") {
@@ -227,22 +245,13 @@ impl Eval {
         }
         self.ladder(&section, "many-light MC", &|n| s(n, "manylight"), &[], &t);
         self.ladder(&section, "path tracer (1 order)", &|n| s(n, "pathtrace"), &["render.max_bounces=0".into()], &t);
-        // The LGH defaults at 1920×1080 (time only: the stochastic methods' time per pixel
-        // and error per pixel do not depend on the resolution, so theirs scale by the pixels).
-        let hd = self.runner.render(&scene_text(&cache, look, [1920, 1080], 16, "lgh"), &o(&[]));
-
         // Cycles against its own converged image (its colour and placement conventions differ
         // from pyrolight's, so its error against pyrolight's target is not only noise).
         let mut cycles_line = String::new();
         let mut cycles_points = Vec::new();
-        let cycles_name = format!("cycles_res128_f16_{}", look.name);
-        let converged = cycles::ladder(&self.root, &format!("{cycles_name}_converged"), &cache, look, RES, 0, &[4096]);
-        let ladder = cycles::ladder(&self.root, &cycles_name, &cache, look, RES, 0, &LADDER);
-        if let (Some(c), Some(conv)) = (ladder, converged) {
-            let converged = &conv.rungs[0].2;
-            let vs_target = ImageMetrics::of_rgb(converged, &t);
-            for (spp, secs, img) in &c.rungs {
-                let m = ImageMetrics::of_rgb(img, converged);
+        if let Some(c) = self.cycles_ladder(look, &cache) {
+            let vs_target = ImageMetrics::of_rgb(&c.converged, &t);
+            for (spp, secs, m) in &c.rungs {
                 cycles_points.push((*secs, m.rel_rmse_lum));
                 let empty = Run { image: Vec::new(), stages: vec![("cycles render".into(), *secs)], peak_mib: 0.0 };
                 self.points.push(Point {
@@ -251,7 +260,7 @@ impl Eval {
                     label: format!("{spp} spp"),
                     spp: *spp,
                     run: empty,
-                    metrics: m,
+                    metrics: *m,
                     seconds: *secs,
                 });
             }
@@ -343,20 +352,12 @@ impl Eval {
         }
         // Headline ratios at the defaults' error.
         let ratio = |ladder: &[(f64, f64)]| fmt_ratio(time_to_error(ladder, de), dt);
-        let pixels = (1920.0 * 1080.0) / (RES[0] as f64 * RES[1] as f64);
-        let ratio_hd = |ladder: &[(f64, f64)]| match time_to_error(ladder, de) {
-            Some(eq) => format!(
-                "{:.0}×{}",
-                eq.seconds * pixels / hd.seconds(),
-                if eq.extrapolated { " (extrapolated)" } else { "" }
-            ),
-            None => "—".into(),
-        };
         let cy = if cycles_points.is_empty() { "— (Blender not installed)".into() } else { ratio(&cycles_points) };
-        let cy_hd = if cycles_points.is_empty() { "—".into() } else { ratio_hd(&cycles_points) };
+        let (hd_table, hd_cells) =
+            self.hd_rows(look, &cache, &[&ml, &pt, &cycles_points].map(|l| (!l.is_empty()).then_some(l.as_slice())));
         writeln!(
             self.headline,
-            "| {} | {:.2}% | {:.2}% | {:.2} s | {:.0}× | {} | {} | {} | {:.1} s | {} | {} | {} |",
+            "| {} | {:.2}% | {:.2}% | {:.2} s | {:.0}× | {} | {} | {} | {hd_cells} |",
             look.name,
             100.0 * de,
             100.0 * defaults.metrics.rel_rmse_rgb,
@@ -365,14 +366,91 @@ impl Eval {
             ratio(&ml),
             ratio(&pt),
             cy,
-            hd.seconds(),
-            ratio_hd(&ml),
-            ratio_hd(&pt),
-            cy_hd,
         )
         .unwrap();
+        r += &hd_table;
         r += "\n";
         self.report += &r;
+    }
+
+    /// Cycles' ladder for `look` at 320×240, each rung against Cycles' own 4096-spp image
+    /// (its colour and placement conventions differ from pyrolight's, so its error against
+    /// pyrolight's target is not only noise); `None` without Blender.
+    fn cycles_ladder(&self, look: Look, cache: &Path) -> Option<CyclesSeries> {
+        let name = format!("cycles_res128_f16_{}", look.name);
+        let converged = cycles::ladder(&self.root, &format!("{name}_converged"), cache, look, RES, 0, &[4096])?;
+        let ladder = cycles::ladder(&self.root, &name, cache, look, RES, 0, &LADDER)?;
+        let converged = converged.rungs.into_iter().next()?.2;
+        let rungs =
+            ladder.rungs.iter().map(|(spp, secs, img)| (*spp, *secs, ImageMetrics::of_rgb(img, &converged))).collect();
+        Some(CyclesSeries { version: ladder.version, rungs, converged })
+    }
+
+    /// LGH at 1920×1080 (16 spp, the defaults, and 4 spp), single scattering, against the
+    /// `reference` method rendered there; the many-light, path tracer and Cycles ladders
+    /// (error against time at 320×240, `None` when not measured) give the time ratios at
+    /// LGH's error. LGH's error at 320×240 is mostly the variation within a pixel, which
+    /// shrinks with the pixel; the stochastic methods' is mostly their light sampling noise,
+    /// which does not, so their time at an error is the 320×240 one scaled by the pixel count.
+    /// Returns the section's table and the headline's 1080p cells.
+    fn hd_rows(&self, look: Look, cache: &Path, ladders: &[Option<&[(f64, f64)]>; 3]) -> (String, String) {
+        let target = self.runner.target(
+            &format!("res128_f16_{}_reference_1080p", look.name),
+            &scene_text(cache, look, HD, HD_REFERENCE_SPP, "reference"),
+            &[],
+        );
+        let pixels = (HD[0] as f64 * HD[1] as f64) / (RES[0] as f64 * RES[1] as f64);
+        let ratio = |ladder: Option<&[(f64, f64)]>, run: &Run, m: &ImageMetrics| match ladder
+            .and_then(|l| time_to_error(l, m.rel_rmse_lum))
+        {
+            Some(eq) => format!(
+                "{:.0}×{}",
+                eq.seconds * pixels / run.seconds(),
+                if eq.extrapolated { " (extrapolated)" } else { "" }
+            ),
+            None => "—".into(),
+        };
+        let mut table = format!(
+            "\nAt 1920×1080, against the `reference` method rendered there ({HD_REFERENCE_SPP} spp, {:.0} s; its own noise counts as LGH's error). The other methods' times are their 320×240 times at LGH's error, scaled by the pixel count ({pixels:.0}×):\n\n| LGH | lum. rel. RMSE | RGB rel. RMSE | illumination s | render s | total s | peak MiB | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            target.seconds()
+        );
+        let mut cells = String::new();
+        for spp in [16, 4] {
+            let run = self.runner.render(&scene_text(cache, look, HD, spp, "lgh"), &["lighting.bounces=0".into()]);
+            let m = ImageMetrics::of_rgb(&run.image, &target.image);
+            let r: Vec<String> = ladders.iter().map(|l| ratio(*l, &run, &m)).collect();
+            writeln!(
+                table,
+                "| {spp} spp{} | {:.2}% | {:.2}% | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} | {} |",
+                if spp == 16 { " (defaults)" } else { "" },
+                100.0 * m.rel_rmse_lum,
+                100.0 * m.rel_rmse_rgb,
+                run.stage("illumination"),
+                run.stage("render"),
+                run.seconds(),
+                run.peak_mib,
+                r[0],
+                r[1],
+                r[2],
+            )
+            .unwrap();
+            if spp == 16 {
+                cells =
+                    format!("{:.2}% | {:.1} s | {} | {} | {}", 100.0 * m.rel_rmse_lum, run.seconds(), r[0], r[1], r[2]);
+            }
+        }
+        (table, cells)
+    }
+
+    /// `EVAL_PARTS=hd`: the 1920×1080 rows of each look alone, against Cycles' ladder (the
+    /// fastest stochastic method at 320×240), without re-measuring the 320×240 frame.
+    fn hd_section(&mut self, look: Look) {
+        let cache = self.frame("mantaflow128", 16);
+        let cycles = self.cycles_ladder(look, &cache);
+        let points: Vec<(f64, f64)> =
+            cycles.iter().flat_map(|c| c.rungs.iter().map(|(_, secs, m)| (*secs, m.rel_rmse_lum))).collect();
+        let (table, _) = self.hd_rows(look, &cache, &[None, None, (!points.is_empty()).then_some(points.as_slice())]);
+        self.report += &format!("## res-128 frame 16, {} look, 1920×1080\n{table}\n", look.name);
     }
 
     /// Multiple scattering on the dense look against the converged path tracer (all orders).
@@ -649,8 +727,8 @@ impl Eval {
             "Written by `cargo bench --bench eval` (benches/eval/main.rs) at commit {commit} on 2 cores; every point is one `pyrolight render` process, its error against the target in the conventions of `../shared/design/metrics.md` (relative RMSE over the mean of the target, background included). Targets are kept in `target/eval-cache/`, so a rerun re-measures only the points. All times of one table come from one run; the machine is noisy, so compare ratios.\n\n"
         );
         if !self.headline.is_empty() {
-            r += "## Headline (res-128 frame 16, 320×240)\n\nSingle scattering: LGH at its defaults (16 spp) with `lighting.bounces = 0` against the `reference` method; the other columns are how much longer each method takes than the LGH defaults to reach the same luminance error (equal-error time ratio, interpolated on its ladder; \"extrapolated\" beyond its last rung with the Monte Carlo slope ½). At 1920×1080 the LGH defaults were timed at that resolution and the stochastic methods' times scaled by the pixel count (their cost and error per pixel do not depend on the resolution).\n\n";
-            r += "| look | LGH lum. rel. RMSE | LGH RGB rel. RMSE | LGH s | reference ÷ LGH | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH | LGH s at 1080p | many-light ÷ LGH, 1080p | path tracer ÷ LGH, 1080p | Cycles ÷ LGH, 1080p |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+            r += "## Headline (res-128 frame 16, 320×240)\n\nSingle scattering: LGH at its defaults (16 spp) with `lighting.bounces = 0` against the `reference` method; the other columns are how much longer each method takes than the LGH defaults to reach the same luminance error (equal-error time ratio, interpolated on its ladder; \"extrapolated\" beyond its last rung with the Monte Carlo slope ½). At 1920×1080, LGH is measured against the `reference` method rendered there; the stochastic methods' times at LGH's 1080p error are their 320×240 times scaled by the pixel count (their error is their light sampling noise, which does not depend on the resolution; LGH's is mostly the variation within a pixel, which shrinks with it).\n\n";
+            r += "| look | LGH lum. rel. RMSE | LGH RGB rel. RMSE | LGH s | reference ÷ LGH | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH | LGH lum. rel. RMSE at 1080p | LGH s at 1080p | many-light ÷ LGH, 1080p | path tracer ÷ LGH, 1080p | Cycles ÷ LGH, 1080p |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             r += &self.headline;
             r += "\n";
         }

@@ -75,7 +75,7 @@ impl IlluminationCache {
             .collect();
 
         // Coarse lattices first: the points whose cells hold a needed voxel.
-        let coarse: Vec<(&LatticeGroup, Vec<(IVec3, Box<[bool; BLOCK_VOXELS]>)>)> =
+        let coarse: Vec<(&LatticeGroup, Vec<BlockMask>)> =
             plan.groups.iter().filter(|g| g.spacing > 1).map(|g| (g, lattice_points(&masks, g.spacing))).collect();
         let total = masks.len() + coarse.iter().map(|(_, b)| b.len()).sum::<usize>();
         let done = AtomicUsize::new(0);
