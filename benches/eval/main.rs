@@ -400,15 +400,9 @@ impl Eval {
             &[],
         );
         let pixels = (HD[0] as f64 * HD[1] as f64) / (RES[0] as f64 * RES[1] as f64);
-        let ratio = |ladder: Option<&[(f64, f64)]>, run: &Run, m: &ImageMetrics| match ladder
-            .and_then(|l| time_to_error(l, m.rel_rmse_lum))
-        {
-            Some(eq) => format!(
-                "{:.0}×{}",
-                eq.seconds * pixels / run.seconds(),
-                if eq.extrapolated { " (extrapolated)" } else { "" }
-            ),
-            None => "—".into(),
+        // Their time at 1080p is `pixels` times their 320×240 time: LGH's time per 320×240 worth.
+        let ratio = |ladder: Option<&[(f64, f64)]>, run: &Run, m: &ImageMetrics| {
+            fmt_ratio(ladder.and_then(|l| time_to_error(l, m.rel_rmse_lum)), run.seconds() / pixels)
         };
         let mut table = format!(
             "\nAt 1920×1080, against the `reference` method rendered there ({HD_REFERENCE_SPP} spp, {:.0} s; its own noise counts as LGH's error). The other methods' times are their 320×240 times at LGH's error, scaled by the pixel count ({pixels:.0}×):\n\n| LGH | lum. rel. RMSE | RGB rel. RMSE | illumination s | render s | total s | peak MiB | many-light MC ÷ LGH | path tracer ÷ LGH | Cycles ÷ LGH |\n|---|---|---|---|---|---|---|---|---|---|\n",

@@ -58,10 +58,6 @@ impl VoxelSet {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
-
-    pub fn memory_bytes(&self) -> usize {
-        self.bits.len() * 8
-    }
 }
 
 #[cfg(test)]

@@ -307,6 +307,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         _ => None,
     };
 
+    let step = scene.render.step * medium.voxel_size();
+    let background = Vec3::from(scene.render.background);
     let t = Instant::now();
     let cache = match (source, scene.lighting.placement, grids.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
@@ -318,10 +320,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
             // camera reads its cache (it is single scattering by definition): it is evaluated
             // where the march reads it, which gives the same image.
             let reads = matches!(src, LightSource::Reference(_)).then(|| {
-                let step = scene.render.step * medium.voxel_size();
-                let marcher =
-                    Integrator::new(medium, &model, Lighting::None, step, Vec3::from(scene.render.background));
-                camera_reads(scene, &marcher, density)
+                camera_reads(scene, &Integrator::new(medium, &model, Lighting::None, step, background), density)
             });
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
@@ -370,8 +369,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     };
 
     let t = Instant::now();
-    let step = scene.render.step * medium.voxel_size();
-    let mut integrator = Integrator::new(medium, &model, lighting, step, Vec3::from(scene.render.background));
+    let mut integrator = Integrator::new(medium, &model, lighting, step, background);
     integrator.multiple = multiple.as_ref();
     let image = render_image(scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), progress);
     timings.render = t.elapsed().as_secs_f64();
