@@ -4,7 +4,7 @@
 
 mod common;
 
-use pyrolight::batch::shot_top_level;
+use pyrolight::batch::shot_levels;
 use pyrolight::render::{render_frame, FrameImage, Silent};
 use pyrolight::scene::SceneFile;
 
@@ -32,7 +32,8 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     .unwrap();
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
-    base.lighting.top_level = Some(shot_top_level(&base, &frames, 0).unwrap().0);
+    let levels = shot_levels(&base, &frames, 0).unwrap();
+    (base.lighting.top_level, base.lighting.shot_fire_level) = (Some(levels.top), Some(levels.fire));
     let render = |f: i64, reference: bool, merge_dim: f32| {
         let mut s = base.for_frame(f).unwrap();
         if reference {

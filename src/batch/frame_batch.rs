@@ -25,15 +25,27 @@ pub struct FrameOutcome {
     pub cache_voxels: usize,
 }
 
-/// The top level for a whole shot: the largest natural top level of its frames (the first
-/// level whose grid spans at most two cells over each frame's emissive extent). Only the
-/// emission grids are read (not density). A frame whose cache cannot be read is left out (it
-/// fails on its own when rendered); the frames left out are returned with the level, so that
-/// every chunk of a shot with the same unreadable frames agrees. A scene error (no frame
-/// pattern) fails the whole shot.
-pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> Result<(usize, Vec<i64>), Error> {
-    let mut top = 0;
+/// The levels of a whole shot (lgh.md §2: fixed for the shot).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShotLevels {
+    /// The hierarchy's top level: the largest natural top level of the frames (the first
+    /// level whose grid spans at most two cells over each frame's emissive extent).
+    pub top: usize,
+    /// The fire's top level: the largest of the frames' `LightHierarchy::fire_top_level`,
+    /// where `lighting.levels` counts down from (a stray voxel raises `top`, not this).
+    pub fire: usize,
+    /// Frames whose cache could not be read, left out of both.
+    pub unreadable: Vec<i64>,
+}
+
+/// The levels of a whole shot ([`ShotLevels`]). Only the emission grids are read (not
+/// density). A frame whose cache cannot be read is left out (it fails on its own when
+/// rendered) and returned, so that every chunk of a shot with the same unreadable frames
+/// agrees. A scene error (no frame pattern) fails the whole shot.
+pub fn shot_levels(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> Result<ShotLevels, Error> {
+    let (mut top, mut fire) = (0, 0);
     let mut unreadable = Vec::new();
+    let luminance = scene.hierarchy_settings().luminance;
     for &f in frames {
         // The shot's caches only: a camera file need not cover frames this task does not render.
         let s = scene.shot_frame_paths(f, cache_offset)?;
@@ -48,9 +60,11 @@ pub fn shot_top_level(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> R
             };
         let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
         let h0 = model.voxel_size().unwrap_or(1.0);
-        top = top.max(LightHierarchy::natural_top_level(&emissive_lights(&model), h0));
+        let lights = emissive_lights(&model);
+        top = top.max(LightHierarchy::natural_top_level(&lights, h0));
+        fire = fire.max(LightHierarchy::fire_top_level(&lights, h0, luminance));
     }
-    Ok((top, unreadable))
+    Ok(ShotLevels { top, fire, unreadable })
 }
 
 /// The shot frame a render is of: the batch's frame, else the one in the cache's name.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use crate::batch::{render_and_write, shot_top_level, FrameSpec, FrameStats, StatsFile};
+use crate::batch::{render_and_write, shot_levels, FrameSpec, FrameStats, StatsFile};
 use crate::emission::EmissionModel;
 use crate::error::{exit_code, Error};
 use crate::lights::emissive_lights;
@@ -161,17 +161,24 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                     args.shot_frames.as_deref().unwrap_or_default()
                 )));
             }
-            if base.lighting.top_level.is_none() && (shot.frames().len() > 1 || args.shot_frames.is_some()) {
-                let (top, unreadable) = shot_top_level(&base, shot.frames(), offset)?;
+            if shot.frames().len() > 1 || args.shot_frames.is_some() {
+                let levels = shot_levels(&base, shot.frames(), offset)?;
+                let (fire, unreadable) = (levels.fire, &levels.unreadable);
+                // The scene's `top_level` wins over the shot's own.
+                let top = base.lighting.top_level.unwrap_or(levels.top);
                 if chatty {
                     let left_out = if unreadable.is_empty() {
                         String::new()
                     } else {
-                        format!(" (unreadable, left out: {})", join(&unreadable))
+                        format!(" (unreadable, left out: {})", join(unreadable))
                     };
-                    err!("shot: {} frames, hierarchy top level {top} for all of them{left_out}", shot.frames().len());
+                    err!(
+                        "shot: {} frames, hierarchy top level {top} and fire level {fire} for all of them{left_out}",
+                        shot.frames().len()
+                    );
                 }
                 base.lighting.top_level = Some(top);
+                base.lighting.shot_fire_level = Some(fire);
             }
             frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?
         }

@@ -95,6 +95,8 @@ pub struct LevelStats {
 #[derive(Debug, Clone)]
 pub struct LightHierarchy {
     h0: f32,
+    /// The fire's own top level ([`fire_top_level`](Self::fire_top_level)), at most the top.
+    fire_level: usize,
     levels: Vec<LightLevel>,
     stats: Vec<LevelStats>,
 }
@@ -116,6 +118,23 @@ impl Acc {
 }
 
 type VertexSums = Vec<(IVec3, Acc)>;
+
+/// [`LightHierarchy::fire_top_level`]: the largest share of the lights' luminance, at each end
+/// of each axis, that may lie beyond a gap and be left out of the fire's extent (1%).
+pub const FIRE_STRAY_SHARE: f64 = 0.01;
+
+/// [`LightHierarchy::fire_top_level`]: a gap along an axis wider than this many voxels with
+/// no light in it separates stragglers from the fire (4).
+pub const FIRE_GAP_VOXELS: f32 = 4.0;
+
+/// The first level whose grid spans at most 2 cells over `extent` (world units).
+fn level_spanning(extent: f32, h0: f32) -> usize {
+    let mut level = 0;
+    while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
+        level += 1;
+    }
+    level
+}
 
 /// Lights per parallel chunk of the first splat (fixed, so sums do not depend on threads).
 const CHUNK: usize = 1 << 14;
@@ -228,6 +247,7 @@ impl LightHierarchy {
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
         let top = settings.top_level.unwrap_or_else(|| Self::natural_top_level(&level0, h0));
         assert!(top <= MAX_TOP_LEVEL, "top level {top} above MAX_TOP_LEVEL (validated by the scene)");
+        let fire_level = Self::fire_top_level(&level0, h0, settings.luminance).min(top);
         let sum = |ls: &[PointLight]| ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array();
         let t0 = Instant::now();
         let mut levels = Vec::with_capacity(top + 1);
@@ -273,7 +293,7 @@ impl LightHierarchy {
             levels.push(lv);
         }
         levels.insert(0, l0);
-        LightHierarchy { h0, levels, stats }
+        LightHierarchy { h0, fire_level, levels, stats }
     }
 
     /// The first level whose grid spans at most 2 cells over the lights' extent.
@@ -284,14 +304,54 @@ impl LightHierarchy {
         let (lo, hi) = lights
             .iter()
             .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), l| (lo.min(l.position), hi.max(l.position)));
-        let extent = (hi - lo).max_element() + h0;
-        let mut level = 0;
-        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
-            level += 1;
-        }
-        level
+        level_spanning((hi - lo).max_element() + h0, h0)
     }
 
+    /// The top level of the fire itself: [`natural_top_level`](Self::natural_top_level) of the
+    /// lights' extent without their stragglers: along each axis, the lights beyond a gap of
+    /// more than [`FIRE_GAP_VOXELS`] voxels from the rest, as long as they hold at most
+    /// [`FIRE_STRAY_SHARE`] of the luminance at that end. A stray emissive voxel far from the
+    /// fire widens the lights' extent, and so the hierarchy's top level, but not the fire's:
+    /// the levels that light the medium (`lighting.levels`) count down from this one. A fire
+    /// without such gaps (every shared frame, tested) keeps its natural top level. Lights
+    /// without luminance count by number. Never above the natural top level.
+    pub fn fire_top_level(lights: &[PointLight], h0: f32, luminance: Vec3) -> usize {
+        let natural = Self::natural_top_level(lights, h0);
+        if lights.len() < 2 {
+            return natural;
+        }
+        let mut w: Vec<f64> = lights.iter().map(|l| luminance.dot(l.intensity).max(0.0) as f64).collect();
+        if !(w.iter().sum::<f64>() > 0.0) {
+            w.iter_mut().for_each(|x| *x = 1.0);
+        }
+        let cut = w.iter().sum::<f64>() * FIRE_STRAY_SHARE;
+        let gap = FIRE_GAP_VOXELS * h0;
+        let mut extent = 0.0f32;
+        let mut order: Vec<u32> = (0..lights.len() as u32).collect();
+        for axis in 0..3 {
+            let coord = |i: u32| lights[i as usize].position[axis];
+            order.sort_unstable_by(|&a, &b| coord(a).total_cmp(&coord(b)).then(a.cmp(&b)));
+            // The fire's edge seen from one end: past the last gap before `cut` of the weight.
+            let edge = |sorted: &mut dyn Iterator<Item = &u32>| {
+                let mut it = sorted.peekable();
+                let (mut acc, mut edge) = (0.0, coord(**it.peek().expect("two lights or more")));
+                while let Some(&i) = it.next() {
+                    acc += w[i as usize];
+                    let Some(&&next) = it.peek() else { break };
+                    if acc > cut {
+                        break;
+                    }
+                    if (coord(next) - coord(i)).abs() > gap {
+                        edge = coord(next);
+                    }
+                }
+                edge
+            };
+            let (lo, hi) = (edge(&mut order.iter()), edge(&mut order.iter().rev()));
+            extent = extent.max(hi - lo);
+        }
+        level_spanning(extent.max(0.0) + h0, h0).min(natural)
+    }
     /// Level-ℓ lights by the direct Eq. 1 splat of level 0 (the definition; used to check the
     /// cascaded build).
     pub fn direct_level(level0: &[PointLight], level: usize, h0: f32, settings: &HierarchySettings) -> Vec<PointLight> {
@@ -304,6 +364,11 @@ impl LightHierarchy {
     }
     pub fn top_level(&self) -> usize {
         self.levels.len() - 1
+    }
+    /// The level the fire itself spans (at most the top level, which a shot or the scene may
+    /// raise above it): where `lighting.levels` counts down from.
+    pub fn fire_level(&self) -> usize {
+        self.fire_level
     }
     pub fn levels(&self) -> &[LightLevel] {
         &self.levels

@@ -128,7 +128,8 @@ impl LightSource<'_> {
             if !(d > 0.0) {
                 // A light at the lattice point itself (a vertex light, a lone voxel's light)
                 // comes from no direction: its fluence goes to the six bins equally.
-                let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, q, bricks));
+                let (falloff, t) = sl.falloff_and_transmittance(&v, q, bricks);
+                let fl = v.light.intensity * (v.weight * falloff * t);
                 for bin in bins.iter_mut() {
                     bin.0 += fl / 6.0;
                 }
@@ -136,7 +137,8 @@ impl LightSource<'_> {
             }
             let u = to_light / d;
             let y = if d > near { q + u * near } else { q };
-            let fl = v.light.intensity * (v.weight * v.falloff * sl.transmittance(&v, y, bricks));
+            let (falloff, t) = sl.falloff_and_transmittance(&v, y, bricks);
+            let fl = v.light.intensity * (v.weight * falloff * t);
             let w = -u; // travel direction of the light at q
             for axis in 0..3 {
                 let share = u[axis] * u[axis];

@@ -39,7 +39,7 @@
 
 use std::time::Instant;
 
-use glam::{IVec3, Vec3};
+use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::illumination_cache::IlluminationCache;
@@ -84,7 +84,7 @@ pub struct MultipleScattering {
     /// Σ over passes of the fluence per RGB channel (and the tail), on the density grid's voxels.
     fluence: Option<IlluminationCache>,
     passes: Vec<ScatteringPass>,
-    tail: f32,
+    tail: Vec3,
 }
 
 impl MultipleScattering {
@@ -136,7 +136,8 @@ impl MultipleScattering {
             let hierarchy = LightHierarchy::build(lights, h, &hs);
             let top = hierarchy.top_level();
             let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
-            let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
+            let shadowed =
+                ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {}).with_absorbing_cells();
             let plan = LatticePlan::smooth(params.l_min..=top, h, h, s.lattice, s.near_shadow);
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
                 progress(bounce, d, n)
@@ -147,9 +148,9 @@ impl MultipleScattering {
         let tail = match (s.tail, caches.len()) {
             (true, n) if n > 0 => {
                 let before = if n > 1 { &caches[n - 2] } else { single };
-                tail_factor(density, s.luminance, before, &caches[n - 1])
+                tail_factor(density, medium.albedo(), before, &caches[n - 1])
             }
-            _ => 0.0,
+            _ => Vec3::ZERO,
         };
         MultipleScattering { fluence: sum_fluence(density, &caches, tail), passes, tail }
     }
@@ -158,8 +159,9 @@ impl MultipleScattering {
         &self.passes
     }
 
-    /// r/(1 − r): the remaining orders' fluence as a multiple of the last pass's (0: no tail).
-    pub fn tail(&self) -> f32 {
+    /// r/(1 − r) per RGB channel: the remaining orders' fluence as a multiple of the last
+    /// pass's (0: no tail).
+    pub fn tail(&self) -> Vec3 {
         self.tail
     }
 
@@ -177,38 +179,45 @@ impl MultipleScattering {
 /// Largest per-pass energy ratio the tail extrapolates with (r/(1 − r) ≤ 9).
 const MAX_TAIL_RATIO: f64 = 0.9;
 
-/// The geometric tail of the orders after the last pass: with r the ratio of the light the last
-/// pass's fluence scatters to the light the one before scattered (Σ over voxels of ρ·lum(F),
-/// ρ the density), the orders left sum to F_last · r/(1 − r). Returns r/(1 − r).
-fn tail_factor(density: &SparseGrid, luminance: Vec3, before: &IlluminationCache, last: &IlluminationCache) -> f32 {
+/// The geometric tail of the orders after the last pass, per RGB channel: with r the ratio of
+/// the light the last pass's fluence scatters to the light the one before scattered (Σ over
+/// voxels of ρ·F, ρ the density), the orders left sum to F_last · r/(1 − r). Returns
+/// r/(1 − r). Each order scatters at most the albedo's share of what the order before
+/// scattered (the rest is absorbed or leaves the medium), so r is bounded by the channel's
+/// albedo as well as by `MAX_TAIL_RATIO`: the tail can never turn a gain into a blow-up.
+fn tail_factor(density: &SparseGrid, albedo: Vec3, before: &IlluminationCache, last: &IlluminationCache) -> Vec3 {
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
     let (p_before, p_last) = origins
         .par_iter()
         .map(|&o| {
-            let (mut a, mut b) = (0.0f64, 0.0f64);
+            let (mut a, mut b) = (DVec3::ZERO, DVec3::ZERO);
             for i in 0..BLOCK_VOXELS {
                 let ijk = o + local_coord(i);
                 let rho = density.value(ijk) as f64;
                 if rho > 0.0 {
-                    a += rho * before.fluence(ijk).dot(luminance) as f64;
-                    b += rho * last.fluence(ijk).dot(luminance) as f64;
+                    a += before.fluence(ijk).as_dvec3() * rho;
+                    b += last.fluence(ijk).as_dvec3() * rho;
                 }
             }
             (a, b)
         })
-        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
-    if !(p_before > 0.0) {
-        return 0.0;
+        .reduce(|| (DVec3::ZERO, DVec3::ZERO), |x, y| (x.0 + y.0, x.1 + y.1));
+    let mut factor = Vec3::ZERO;
+    for c in 0..3 {
+        if p_before[c] > 0.0 {
+            let cap = MAX_TAIL_RATIO.min(albedo[c] as f64);
+            let r = (p_last[c] / p_before[c]).clamp(0.0, cap);
+            factor[c] = (r / (1.0 - r)) as f32;
+        }
     }
-    let r = (p_last / p_before).clamp(0.0, MAX_TAIL_RATIO);
-    (r / (1.0 - r)) as f32
+    factor
 }
 
 /// Σ of the caches' fluence at every voxel of `density`'s blocks, in pass order (so that one
 /// more pass never lowers a voxel), plus `tail` × the last pass's, as one isotropic cache on
 /// its index space; `None` without passes.
-fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: f32) -> Option<IlluminationCache> {
+fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: Vec3) -> Option<IlluminationCache> {
     let last = caches.last()?;
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
@@ -222,7 +231,7 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: f32) ->
                 for c in caches {
                     f += c.fluence(ijk);
                 }
-                if tail > 0.0 {
+                if tail != Vec3::ZERO {
                     f += last.fluence(ijk) * tail;
                 }
                 for k in 0..3 {
@@ -245,18 +254,23 @@ mod tests {
     }
 
     /// A pass scattering half the light of the one before leaves orders summing to as much as
-    /// the last pass (r/(1 − r) = 1); density weights the ratio; the ratio is capped at 0.9.
+    /// the last pass (r/(1 − r) = 1); density weights the ratio; the ratio is capped at 0.9 and
+    /// at each channel's albedo (no order scatters more than that share of the one before).
     #[test]
     fn the_tail_is_the_geometric_series_of_the_last_ratio() {
         let t = GridTransform::uniform(0.1);
         let density = SparseGrid::from_blocks("density", 0.0, t, vec![(IVec3::ZERO, vec![2.0; BLOCK_VOXELS])]);
-        let lum = Vec3::new(0.2, 0.7, 0.1);
+        let white = Vec3::ONE;
         let (one, half) = (uniform_cache(t, 1.0), uniform_cache(t, 0.5));
-        assert!((tail_factor(&density, lum, &one, &half) - 1.0).abs() < 1e-6);
-        assert!((tail_factor(&density, lum, &one, &uniform_cache(t, 0.2)) - 0.25).abs() < 1e-6);
-        assert!((tail_factor(&density, lum, &half, &one) - 9.0).abs() < 1e-4, "capped at r = 0.9");
-        assert_eq!(tail_factor(&density, lum, &uniform_cache(t, 0.0), &one), 0.0);
-        let summed = sum_fluence(&density, &[uniform_cache(t, 1.0), uniform_cache(t, 0.5)], 1.0).unwrap();
+        assert!((tail_factor(&density, white, &one, &half) - Vec3::ONE).abs().max_element() < 1e-6);
+        assert!((tail_factor(&density, white, &one, &uniform_cache(t, 0.2)) - Vec3::splat(0.25)).abs().max_element() < 1e-6);
+        assert!((tail_factor(&density, white, &half, &one) - Vec3::splat(9.0)).abs().max_element() < 1e-4, "capped at r = 0.9");
+        // A pass that gained light (r = 2) is extrapolated with the albedo's ratio at most.
+        let albedo = Vec3::new(0.8, 0.5, 0.0);
+        let capped = tail_factor(&density, albedo, &half, &one);
+        assert!((capped - Vec3::new(4.0, 1.0, 0.0)).abs().max_element() < 1e-4, "{capped}");
+        assert_eq!(tail_factor(&density, white, &uniform_cache(t, 0.0), &one), Vec3::ZERO);
+        let summed = sum_fluence(&density, &[uniform_cache(t, 1.0), uniform_cache(t, 0.5)], Vec3::ONE).unwrap();
         assert!((summed.fluence(IVec3::new(3, 4, 5)).x - 2.0).abs() < 1e-6);
     }
 }

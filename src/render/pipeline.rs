@@ -192,7 +192,7 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
 /// Where the illumination cache evaluates each level of `hierarchy` (lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    let first = scene.lighting.first_level(top);
+    let first = scene.lighting.first_level_of(hierarchy);
     // A first level raised by `lighting.levels` sits at the resolution of the levels the cap
     // keeps: on its lattice (an `l_min` the scene asks for keeps its first level at the voxels).
     let raised = first > scene.lighting.l_min.min(top);
@@ -290,7 +290,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 
     let t = Instant::now();
     let shadowed = hierarchy.as_ref().map(|h| {
-        let params = scene.query_params(h.top_level());
+        let params = scene.query_params(h);
         ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress.progress("shadows", d, n))
     });
     let shadow_seconds = t.elapsed().as_secs_f64();

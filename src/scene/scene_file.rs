@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, QueryParams};
+use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
@@ -159,9 +159,12 @@ pub struct LightingSettings {
     pub alpha: f32,
     /// First hierarchy level used. Default 0; raised by `levels`.
     pub l_min: usize,
-    /// At most this many levels, the top's and those below it, light the medium: the first
-    /// level used is max(`l_min`, top − `levels` + 1), and with `first_on_lattice` it is
-    /// evaluated on its lattice. The top level follows the fire's extent, so a finer
+    /// At most this many levels, the fire's top level's and those below it, light the medium:
+    /// the first level used is max(`l_min`, fire top − `levels` + 1), and with
+    /// `first_on_lattice` it is evaluated on its lattice. The fire's top level is the level
+    /// its luminance spans (`LightHierarchy::fire_top_level`: a stray emissive voxel, or a
+    /// `top_level` raised above it for a shot, does not move it; a shot uses its frames'
+    /// largest). It follows the fire's extent, so a finer
     /// simulation of the same fire gets lights and lighting as fine as the default's and no
     /// finer: the lighting's cost follows the fire, not the simulation's resolution. Default
     /// 6 (the res-64 and res-128 caches keep level 0; res-256 starts at level 1). Measured on
@@ -231,13 +234,25 @@ pub struct LightingSettings {
     pub lights_ms: SecondaryLights,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
+    /// Not a key: the fire top level of a whole shot (the largest of its frames'), set by a
+    /// `--frames` batch so that every frame and chunk of the shot lights from the same first
+    /// level; `None` takes each frame's own.
+    #[serde(skip)]
+    pub shot_fire_level: Option<usize>,
 }
 
 impl LightingSettings {
-    /// The first level used on a hierarchy whose top level is `top`: `l_min`, raised so that
-    /// at most `levels` levels are used (never above `top`).
-    pub fn first_level(&self, top: usize) -> usize {
-        self.l_min.max((top + 1).saturating_sub(self.levels.max(1))).min(top)
+    /// The first level used on a hierarchy whose top level is `top` for a fire spanning
+    /// `fire` levels: `l_min`, raised so that at most `levels` levels up to the fire's top are
+    /// used (never above `top`).
+    pub fn first_level(&self, fire: usize, top: usize) -> usize {
+        self.l_min.max((fire.min(top) + 1).saturating_sub(self.levels.max(1))).min(top)
+    }
+
+    /// [`first_level`](Self::first_level) on `hierarchy`: the fire's level is the shot's when
+    /// a batch fixed it, else the frame's own.
+    pub fn first_level_of(&self, hierarchy: &LightHierarchy) -> usize {
+        self.first_level(self.shot_fire_level.unwrap_or(hierarchy.fire_level()), hierarchy.top_level())
     }
 }
 
@@ -262,6 +277,7 @@ impl Default for LightingSettings {
             tail_ms: true,
             lights_ms: SecondaryLights::Vertices,
             shadows: ShadowSettings::default(),
+            shot_fire_level: None,
         }
     }
 }
@@ -415,9 +431,9 @@ impl SceneFile {
         }
     }
 
-    /// The hierarchy query this scene asks for on a hierarchy whose top level is `top`.
-    pub fn query_params(&self, top: usize) -> QueryParams {
-        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.first_level(top) }
+    /// The hierarchy query this scene asks for on `hierarchy`.
+    pub fn query_params(&self, hierarchy: &LightHierarchy) -> QueryParams {
+        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.first_level_of(hierarchy) }
     }
 
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
@@ -668,10 +684,16 @@ mod tests {
     fn levels_raise_the_first_level_only_on_deep_hierarchies() {
         let mut l = LightingSettings::default();
         // The defaults' 6 levels: res-64 (top 4) and res-128 (top 5) keep level 0, res-256 (top 6) starts at 1.
-        assert_eq!((l.first_level(4), l.first_level(5), l.first_level(6), l.first_level(8)), (0, 0, 1, 3));
+        let f = |l: &LightingSettings, top| l.first_level(top, top);
+        assert_eq!((f(&l, 4), f(&l, 5), f(&l, 6), f(&l, 8)), (0, 0, 1, 3));
+        // A top level raised above the fire's (a shot, `top_level`, a stray voxel) keeps the
+        // fire's first level.
+        assert_eq!((l.first_level(4, 10), l.first_level(6, 30), l.first_level(8, 8)), (0, 1, 3));
         l.l_min = 2;
-        assert_eq!((l.first_level(5), l.first_level(8), l.first_level(1)), (2, 3, 1));
+        assert_eq!((f(&l, 5), f(&l, 8), f(&l, 1)), (2, 3, 1));
+        assert_eq!(l.first_level(4, 10), 2);
         l.levels = 0;
-        assert_eq!(l.first_level(3), 3, "at least the top level");
+        assert_eq!(f(&l, 3), 3, "at least the top level");
+        assert_eq!(l.first_level(3, 5), 3, "at least the fire's top level");
     }
 }

@@ -4,12 +4,14 @@
 //! ([`ShadowedLighting`]) and its exact twin ([`ExactShadowedTwin`]). Consumes the hierarchy
 //! and the medium; knows nothing of cameras or images.
 
+mod cell_escape;
 mod cone_march;
 mod cube_shadow_map;
 mod exact_twin;
 mod filtered_density;
 mod shadowed_lighting;
 
+pub use cell_escape::{escape_probability, self_fluence};
 pub use cone_march::{cone_optical_depth, cone_width};
 pub use cube_shadow_map::CubeShadowMap;
 pub use exact_twin::ExactShadowedTwin;

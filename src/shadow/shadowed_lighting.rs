@@ -10,11 +10,13 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::cell_escape::{escape_probability, self_fluence};
 use super::cone_march::cone_optical_depth;
 use super::cube_shadow_map::CubeShadowMap;
 use super::filtered_density::{FilterResolution, FilteredDensity};
 use crate::grid::{DenseBrick, SparseGrid};
 use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
+use crate::lights::ball_radius;
 use crate::medium::Medium;
 
 /// Shadow settings (scene file `[lighting.shadows]`).
@@ -80,6 +82,9 @@ pub struct ShadowedLighting<'a> {
     settings: ShadowSettings,
     maps: Vec<Vec<CubeShadowMap>>,
     stats: Vec<ShadowLevelStats>,
+    /// With [`with_absorbing_cells`](Self::with_absorbing_cells): the optical radius σt·R of
+    /// every first-level light's cell (R its ball radius).
+    cells: Option<Vec<f32>>,
 }
 
 impl<'a> ShadowedLighting<'a> {
@@ -157,7 +162,28 @@ impl<'a> ShadowedLighting<'a> {
                 maps[level] = level_maps;
             }
         }
-        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats }
+        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells: None }
+    }
+
+    /// The first-level lights as cells of the medium that absorb and scatter their own light
+    /// (`cell_escape`): for the secondary lights of multiple scattering, which are light
+    /// scattered throughout their cell. A receiver inside a first-level light's ball gets the
+    /// ball's mean self-fluence, 3·(1 − P_esc(τ))/(τR²) per unit intensity, instead of the
+    /// unattenuated ball rule; one outside gets the light that escapes the ball, P_esc(τ), times
+    /// the shadow from the ball's surface on (the march from the centre would count the cell's
+    /// own attenuation a second time). τ = σt·R from the density filtered to the first level at
+    /// the light. Thin cells (τ → 0) keep the ball rule's mean and lose nothing; the fire's own
+    /// lights are emitters, not scatterers, and keep the plain rule (as their twin does).
+    pub fn with_absorbing_cells(mut self) -> Self {
+        let Some(fd) = &self.filtered else { return self };
+        let top = self.hierarchy.top_level();
+        let first = self.params.l_min.min(top);
+        let lv = &self.hierarchy.levels()[first];
+        let r = ball_radius(lv.spacing());
+        let grid = fd.level_grid(first.min(fd.top_level()));
+        let scale = self.density_scale;
+        self.cells = Some(lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * scale * r).collect());
+        self
     }
 
     pub fn stats(&self) -> &[ShadowLevelStats] {
@@ -193,6 +219,42 @@ impl<'a> ShadowedLighting<'a> {
         (-tau).exp()
     }
 
+    /// The fluence per unit intensity of a visited light at `x` and its transmittance, as the
+    /// query hands them out: the hierarchy's falloff and V_ℓ, except for the first level's
+    /// lights with [`with_absorbing_cells`](Self::with_absorbing_cells).
+    #[inline]
+    pub fn falloff_and_transmittance(&self, visit: &LightVisit<'_>, x: Vec3, bricks: &[Option<DenseBrick>]) -> (f32, f32) {
+        let top = self.hierarchy.top_level();
+        match (&self.cells, &self.filtered) {
+            (Some(cells), Some(fd)) if visit.level == self.params.l_min.min(top) => {
+                let tau = cells[visit.index];
+                let h = self.hierarchy.levels()[visit.level].spacing();
+                let r = ball_radius(h);
+                let d = visit.distance;
+                if d <= r {
+                    return (self_fluence(tau, r), 1.0);
+                }
+                let p = visit.light.position;
+                let outside = match self.maps[visit.level].get(visit.index) {
+                    Some(map) => (map.optical_depth(x) - tau).max(0.0),
+                    None => {
+                        // From the ball's surface toward `x` (which may stop short of the
+                        // receiver, for the near shadow).
+                        let dx = (x - p).length();
+                        if dx <= r {
+                            0.0
+                        } else {
+                            let start = p + (x - p) * (r / dx);
+                            cone_optical_depth(fd, bricks, self.density_scale, start, x, h, self.settings.step_factor)
+                        }
+                    }
+                };
+                (visit.falloff, escape_probability(tau) * (-outside).exp())
+            }
+            _ => (visit.falloff, self.transmittance(visit, x, bricks)),
+        }
+    }
+
     /// Whether shadows are marched (not mapped) at `level` and through which filtered grids
     /// (levels 0…): the grids worth copying densely around receivers.
     pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
@@ -204,7 +266,8 @@ impl<'a> ShadowedLighting<'a> {
         }
     }
 
-    /// Hands every contributing light, its blend weight and its transmittance to `f`.
+    /// Hands every contributing light, its blend weight and falloff (`LightVisit`) and its
+    /// transmittance to `f`.
     #[inline]
     pub fn query(&self, x: Vec3, f: impl FnMut(&LightVisit<'_>, f32)) {
         self.query_levels(x, 0..=MAX_TOP_LEVEL, &[], f)
@@ -219,8 +282,9 @@ impl<'a> ShadowedLighting<'a> {
         bricks: &[Option<DenseBrick>],
         mut f: impl FnMut(&LightVisit<'_>, f32),
     ) {
-        self.hierarchy.query_levels(&self.params, x, levels, |v| {
-            let t = self.transmittance(&v, x, bricks);
+        self.hierarchy.query_levels(&self.params, x, levels, |mut v| {
+            let (falloff, t) = self.falloff_and_transmittance(&v, x, bricks);
+            v.falloff = falloff;
             f(&v, t)
         });
     }

@@ -40,6 +40,12 @@ pub fn write_small_explosion(path: &Path) {
 /// [`write_small_explosion`], with Blender Mantaflow's grid metadata when `base_resolution` is
 /// not all zero (so `auto` voxel centres place it as `cell`).
 pub fn write_small_explosion_as(path: &Path, base_resolution: [i32; 3]) {
+    write_small_explosion_with(path, base_resolution, &[]);
+}
+
+/// [`write_small_explosion_as`] with `extra_flame` voxels (index, flame value) added to the
+/// flame grid: a stray emissive voxel far from the fire, for example.
+pub fn write_small_explosion_with(path: &Path, base_resolution: [i32; 3], extra_flame: &[([i32; 3], f32)]) {
     use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
     let mut density = Vec::new();
     let mut flame = Vec::new();
@@ -58,6 +64,7 @@ pub fn write_small_explosion_as(path: &Path, base_resolution: [i32; 3]) {
             }
         }
     }
+    flame.extend_from_slice(extra_flame);
     let grids = [
         FixtureGrid {
             name: "density".into(),

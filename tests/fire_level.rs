@@ -1,0 +1,156 @@
+//! The first level that lights the medium follows the fire, not the hierarchy's top level
+//! (issue 20): `lighting.levels` counts down from the level the fire's luminance spans
+//! (`LightHierarchy::fire_top_level`), so a top level raised by the scene, by a shot, or by a
+//! stray emissive voxel far from the fire leaves the fire's lighting as it was.
+
+mod common;
+
+use std::path::Path;
+
+use pyrolight::emission::EmissionModel;
+use pyrolight::eval::ImageMetrics;
+use pyrolight::lgh::LightHierarchy;
+use pyrolight::lights::emissive_lights;
+use pyrolight::render::FrameImage;
+use pyrolight::scene::SceneFile;
+use pyrolight::volume::FrameGrids;
+
+/// The fire's own top level and the lights' natural one, for the cache a scene names.
+fn levels(scene: &SceneFile) -> (usize, usize) {
+    let grids = FrameGrids::load_placed(
+        &scene.cache_file(),
+        &scene.volume.grids,
+        &scene.volume.emission.roles(),
+        &scene.volume.placement(),
+    )
+    .unwrap();
+    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
+    let lights = emissive_lights(&model);
+    let h0 = model.voxel_size().unwrap();
+    let lum = scene.hierarchy_settings().luminance;
+    (LightHierarchy::fire_top_level(&lights, h0, lum), LightHierarchy::natural_top_level(&lights, h0))
+}
+
+fn scene_for(dir: &Path, cache: &Path, extra: &str) -> SceneFile {
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [48, 32]\n\n\
+             [volume]\npath = \"{}\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nbounces = 0\n\
+             levels = 2\n{extra}\n[render]\nspp = 2\n",
+            cache.display()
+        ),
+    )
+    .unwrap();
+    SceneFile::load(&path, &[]).unwrap()
+}
+
+fn render(scene: &SceneFile) -> FrameImage {
+    common::render_on(scene, 2).image
+}
+
+/// Every frame of the shared caches: the fire spans the levels all its lights span, so the
+/// trimmed extent changes no image of theirs.
+#[test]
+fn the_fire_level_of_every_shared_frame_is_its_natural_top_level() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("fire_level_frames");
+    let mut frames: Vec<String> = (1..=48).map(|f| format!("mantaflow64/explosion.{f:04}.vdb")).collect();
+    frames.extend((8..=20).map(|f| format!("mantaflow128/explosion.{f:04}.vdb")));
+    frames.push("mantaflow256/explosion.0016.vdb".into());
+    let mut checked = 0;
+    for f in &frames {
+        let scene = scene_for(&dir, &data.join(f), "");
+        let (fire, natural) = levels(&scene);
+        if natural > 0 {
+            assert_eq!(fire, natural, "{f}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 30, "{checked} frames with fire");
+}
+
+/// The small explosion (fire top level 3) lit from 2 levels: a `top_level` raised to 6, 10
+/// or 30, or one stray emissive voxel 300 voxels away (natural top level 8), each against the
+/// `reference` of its own cache: the error stays within 0.3 points of the plain frame's.
+/// Before the fire level, the first level climbed with the top (10: −21% mean).
+#[test]
+fn a_raised_top_level_or_a_stray_voxel_keeps_the_fires_lighting() {
+    let dir = common::scratch("fire_level_stray");
+    let plain = dir.join("plain.0001.vdb");
+    let stray = dir.join("stray.0001.vdb");
+    common::write_small_explosion(&plain);
+    common::write_small_explosion_with(&stray, [0; 3], &[([340, 40, 30], 0.9)]);
+    let base = scene_for(&dir, &plain, "");
+    assert_eq!(levels(&base), (3, 3));
+    let error = |s: &SceneFile| {
+        let mut r = s.clone();
+        r.render.method = pyrolight::scene::Method::Reference;
+        let m = ImageMetrics::of(&render(s), &render(&r));
+        eprintln!(
+            "{} top level {:?}: luminance relative RMSE {:.4}, mean {:.4}",
+            s.volume.path,
+            s.lighting.top_level,
+            m.rel_rmse_lum,
+            m.mean_lum_ratio
+        );
+        m
+    };
+    let today = error(&base);
+    for top in [6, 10, 30] {
+        let mut s = base.clone();
+        s.lighting.top_level = Some(top);
+        let m = error(&s);
+        assert!(m.rel_rmse_lum <= today.rel_rmse_lum + 0.003, "top level {top}: {m:?} against {today:?}");
+        assert!((m.mean_lum_ratio - today.mean_lum_ratio).abs() < 0.003, "top level {top}: {m:?}");
+    }
+    let s = scene_for(&dir, &stray, "");
+    let (fire, natural) = levels(&s);
+    assert_eq!((fire, natural), (3, 8), "the stray voxel raises the lights' top level, not the fire's");
+    let m = error(&s);
+    assert!(m.rel_rmse_lum <= today.rel_rmse_lum + 0.003, "stray voxel: {m:?} against {today:?}");
+}
+
+/// A shot whose middle frame holds the stray voxel: every chunk (with `--shot-frames`) renders
+/// the frames bit for bit as the whole batch does, and the `shot:` line names the fire level
+/// (the plain frames' 3) beside the raised top level.
+#[test]
+fn a_shot_with_a_stray_voxel_renders_the_same_in_every_chunk() {
+    let dir = common::scratch("fire_level_shot");
+    common::write_small_explosion(&dir.join("e.0001.vdb"));
+    common::write_small_explosion_with(&dir.join("e.0002.vdb"), [0; 3], &[([340, 40, 30], 0.9)]);
+    common::write_small_explosion(&dir.join("e.0003.vdb"));
+    let scene = dir.join("shot.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
+         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nlevels = 2\n\n\
+         [render]\nspp = 1\n\n[output]\npath = \"OUT/e.####.exr\"\npng = \"\"\nhalf = false\n",
+    )
+    .unwrap();
+    let run = |out: &str, frames: &str| {
+        std::fs::create_dir_all(dir.join(out)).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+            .arg("render")
+            .arg(&scene)
+            .args(["--frames", frames, "--shot-frames", "1-3", "-o"])
+            .arg(dir.join(out).join("e.####.exr"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        common::stderr(&o)
+    };
+    let whole = run("whole", "1-3");
+    assert!(whole.contains("hierarchy top level 8 and fire level 3"), "{whole}");
+    run("chunks", "1");
+    run("chunks", "2-3");
+    for f in 1..=3 {
+        let name = format!("e.{f:04}.exr");
+        let bits = |d: &str| {
+            let (_, _, px) = common::read_exr_rgb(&dir.join(d).join(&name));
+            px.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<u32>>()
+        };
+        assert!(bits("whole") == bits("chunks"), "frame {f}: the chunk's pixels differ from the whole shot's");
+    }
+}
