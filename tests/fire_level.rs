@@ -90,10 +90,7 @@ fn a_raised_top_level_or_a_stray_voxel_keeps_the_fires_lighting() {
         let m = ImageMetrics::of(&render(s), &render(&r));
         eprintln!(
             "{} top level {:?}: luminance relative RMSE {:.4}, mean {:.4}",
-            s.volume.path,
-            s.lighting.top_level,
-            m.rel_rmse_lum,
-            m.mean_lum_ratio
+            s.volume.path, s.lighting.top_level, m.rel_rmse_lum, m.mean_lum_ratio
         );
         m
     };
@@ -153,4 +150,35 @@ fn a_shot_with_a_stray_voxel_renders_the_same_in_every_chunk() {
         };
         assert!(bits("whole") == bits("chunks"), "frame {f}: the chunk's pixels differ from the whole shot's");
     }
+}
+
+/// Settings with no meaning (issue 20): `lighting.l_min_ms` above the level the smoke spans
+/// warns and starts the passes there (before, multiple scattering dropped out silently, −11.5%),
+/// a march step over a quarter of the volume warns, and a step beyond 64 voxels is refused
+/// (exit 4) naming the key.
+#[test]
+fn meaningless_settings_are_warned_or_refused() {
+    let dir = common::scratch("fire_level_settings");
+    let scene = common::small_scene(&dir, "");
+    let run = |set: &[&str]| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"));
+        c.arg("render").arg(&scene).args(["--res", "12x8", "--spp", "1", "-o"]).arg(dir.join("out/x.exr"));
+        for s in set {
+            c.args(["--set", s]);
+        }
+        c.output().unwrap()
+    };
+    let base = run(&[]);
+    assert!(base.status.success(), "{}", common::stderr(&base));
+    assert!(!common::stderr(&base).contains("warning"), "{}", common::stderr(&base));
+    let o = run(&["lighting.l_min_ms=12"]);
+    assert!(o.status.success());
+    let e = common::stderr(&o);
+    assert!(e.contains("lighting.l_min_ms 12 is above the level the smoke spans (4); the passes start there"), "{e}");
+    let o = run(&["render.step=8"]);
+    assert!(o.status.success());
+    assert!(common::stderr(&o).contains("render.step 8 voxels is over a quarter"), "{}", common::stderr(&o));
+    let o = run(&["render.step=1000"]);
+    assert_eq!(o.status.code(), Some(4), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("render.step: 1000 must be ≤ 64"), "{}", common::stderr(&o));
 }

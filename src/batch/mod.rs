@@ -7,6 +7,6 @@ mod frame_batch;
 mod frame_spec;
 mod frame_stats;
 
-pub use frame_batch::{render_and_write, shot_levels, ShotLevels, FrameOutcome};
+pub use frame_batch::{render_and_write, shot_levels, FrameOutcome, ShotLevels};
 pub use frame_spec::FrameSpec;
 pub use frame_stats::{FrameStats, StatsFile};

@@ -127,7 +127,14 @@ pub const FIRE_STRAY_SHARE: f64 = 0.01;
 /// no light in it separates stragglers from the fire (4).
 pub const FIRE_GAP_VOXELS: f32 = 4.0;
 
-/// The first level whose grid spans at most 2 cells over `extent` (world units).
+impl LightHierarchy {
+    /// The first level whose grid (spacing 2^ℓ·`h0`) spans at most 2 cells over `extent`
+    /// (world units).
+    pub fn level_spanning(extent: f32, h0: f32) -> usize {
+        level_spanning(extent, h0)
+    }
+}
+
 fn level_spanning(extent: f32, h0: f32) -> usize {
     let mut level = 0;
     while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {

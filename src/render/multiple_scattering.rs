@@ -263,8 +263,13 @@ mod tests {
         let white = Vec3::ONE;
         let (one, half) = (uniform_cache(t, 1.0), uniform_cache(t, 0.5));
         assert!((tail_factor(&density, white, &one, &half) - Vec3::ONE).abs().max_element() < 1e-6);
-        assert!((tail_factor(&density, white, &one, &uniform_cache(t, 0.2)) - Vec3::splat(0.25)).abs().max_element() < 1e-6);
-        assert!((tail_factor(&density, white, &half, &one) - Vec3::splat(9.0)).abs().max_element() < 1e-4, "capped at r = 0.9");
+        assert!(
+            (tail_factor(&density, white, &one, &uniform_cache(t, 0.2)) - Vec3::splat(0.25)).abs().max_element() < 1e-6
+        );
+        assert!(
+            (tail_factor(&density, white, &half, &one) - Vec3::splat(9.0)).abs().max_element() < 1e-4,
+            "capped at r = 0.9"
+        );
         // A pass that gained light (r = 2) is extrapolated with the albedo's ratio at most.
         let albedo = Vec3::new(0.8, 0.5, 0.0);
         let capped = tail_factor(&density, albedo, &half, &one);

@@ -206,6 +206,22 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medi
     )
 }
 
+/// Warns when the camera march's step is longer than a quarter of the density's smallest
+/// extent: the march then samples the volume a few times along a ray, and the image means
+/// little.
+fn warn_long_step(scene: &SceneFile, what: &str, density: Option<&crate::grid::SparseGrid>, progress: Progress<'_>) {
+    let Some((lo, hi)) = density.and_then(|d| d.world_bounds()) else { return };
+    let h = density.map_or(1.0, |d| d.transform().voxel_size().max_element());
+    let smallest = (hi - lo).min_element() / h;
+    if scene.render.step > 0.25 * smallest {
+        progress.warning(&format!(
+            "{what}: render.step {} voxels is over a quarter of the volume's smallest extent ({smallest:.0} voxels): \
+             the march samples it a few times along a ray",
+            scene.render.step
+        ));
+    }
+}
+
 /// Renders the frame a scene describes.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
@@ -308,6 +324,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     };
 
     let step = scene.render.step * medium.voxel_size();
+    warn_long_step(scene, &what, grids.density(), progress);
     let background = Vec3::from(scene.render.background);
     let t = Instant::now();
     let cache = match (source, scene.lighting.placement, grids.density()) {
@@ -333,9 +350,21 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let multiple = match (&cache, grids.density()) {
         (Some(single), Some(density)) if scene.lighting.bounces > 0 && scene.render.method == Method::Lgh => {
+            // The secondary lights fill the smoke: a first level above the level its extent
+            // spans has no vertices to put them at (the passes would drop out silently).
+            let smoke_level = density
+                .world_bounds()
+                .map_or(0, |(lo, hi)| LightHierarchy::level_spanning((hi - lo).max_element(), medium.voxel_size()));
+            if scene.lighting.l_min_ms > smoke_level {
+                progress.warning(&format!(
+                    "{what}: lighting.l_min_ms {} is above the level the smoke spans ({smoke_level}); the passes start \
+                     there",
+                    scene.lighting.l_min_ms
+                ));
+            }
             let settings = MultipleScatteringSettings {
                 bounces: scene.lighting.bounces,
-                l_min_ms: scene.lighting.l_min_ms,
+                l_min_ms: scene.lighting.l_min_ms.min(smoke_level),
                 alpha: scene.lighting.alpha,
                 top_level: scene.lighting.top_level,
                 luminance: hs.luminance,

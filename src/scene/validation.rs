@@ -7,6 +7,10 @@ use std::fmt;
 use super::SceneFile;
 use crate::lgh::MAX_TOP_LEVEL;
 
+/// The longest camera march step a scene may ask for, in voxels: a march of 64-voxel steps
+/// samples a 128³ cache twice along a ray.
+pub const MAX_STEP_VOXELS: f32 = 64.0;
+
 /// A scene value out of range: the dotted key it is about (`render.spp`) and the whole message,
 /// which starts with that key.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -128,6 +132,9 @@ impl SceneFile {
 
         let r = &self.render;
         check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", r.step))?;
+        check(r.step <= MAX_STEP_VOXELS, "render.step", || {
+            format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", r.step)
+        })?;
         check(r.spp >= 1, "render.spp", || format!("{} must be ≥ 1", r.spp))?;
         check(r.max_bounces <= MAX_BOUNCES, "render.max_bounces", || {
             format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", r.max_bounces)
@@ -216,6 +223,7 @@ mod tests {
         assert_eq!(bad_key(|s| s.lighting.bounces = MAX_BOUNCES as usize + 1), "lighting.bounces");
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
         assert_eq!(bad_key(|s| s.lighting.levels = 0), "lighting.levels");
+        assert_eq!(bad_key(|s| s.render.step = 1000.0), "render.step");
         assert_eq!(bad_key(|s| s.lighting.lattice_ms = -1.0), "lighting.lattice_ms");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");

@@ -11,7 +11,7 @@ mod exact_twin;
 mod filtered_density;
 mod shadowed_lighting;
 
-pub use cell_escape::{escape_probability, self_fluence};
+pub use cell_escape::self_absorption;
 pub use cone_march::{cone_optical_depth, cone_width};
 pub use cube_shadow_map::CubeShadowMap;
 pub use exact_twin::ExactShadowedTwin;

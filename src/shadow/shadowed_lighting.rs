@@ -10,7 +10,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::cell_escape::{escape_probability, self_fluence};
+use super::cell_escape::self_absorption;
 use super::cone_march::cone_optical_depth;
 use super::cube_shadow_map::CubeShadowMap;
 use super::filtered_density::{FilterResolution, FilteredDensity};
@@ -165,15 +165,14 @@ impl<'a> ShadowedLighting<'a> {
         ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells: None }
     }
 
-    /// The first-level lights as cells of the medium that absorb and scatter their own light
+    /// The first-level lights as cells of the medium that absorb their own light
     /// (`cell_escape`): for the secondary lights of multiple scattering, which are light
     /// scattered throughout their cell. A receiver inside a first-level light's ball gets the
-    /// ball's mean self-fluence, 3·(1 − P_esc(τ))/(τR²) per unit intensity, instead of the
-    /// unattenuated ball rule; one outside gets the light that escapes the ball, P_esc(τ), times
-    /// the shadow from the ball's surface on (the march from the centre would count the cell's
-    /// own attenuation a second time). τ = σt·R from the density filtered to the first level at
-    /// the light. Thin cells (τ → 0) keep the ball rule's mean and lose nothing; the fire's own
-    /// lights are emitters, not scatterers, and keep the plain rule (as their twin does).
+    /// ball rule times (1 − e^(−τ))/τ, what the cell's own extinction lets reach its centre,
+    /// τ = σt·R from the density filtered to the first level at the light (R its ball radius);
+    /// outside the ball the shadow march from the centre already attenuates through the cell.
+    /// Thin cells (τ → 0) keep the ball rule; the fire's own lights keep it too (their twin,
+    /// the `reference`, has the same near field).
     pub fn with_absorbing_cells(mut self) -> Self {
         let Some(fd) = &self.filtered else { return self };
         let top = self.hierarchy.top_level();
@@ -223,33 +222,22 @@ impl<'a> ShadowedLighting<'a> {
     /// query hands them out: the hierarchy's falloff and V_ℓ, except for the first level's
     /// lights with [`with_absorbing_cells`](Self::with_absorbing_cells).
     #[inline]
-    pub fn falloff_and_transmittance(&self, visit: &LightVisit<'_>, x: Vec3, bricks: &[Option<DenseBrick>]) -> (f32, f32) {
+    pub fn falloff_and_transmittance(
+        &self,
+        visit: &LightVisit<'_>,
+        x: Vec3,
+        bricks: &[Option<DenseBrick>],
+    ) -> (f32, f32) {
         let top = self.hierarchy.top_level();
         match (&self.cells, &self.filtered) {
-            (Some(cells), Some(fd)) if visit.level == self.params.l_min.min(top) => {
-                let tau = cells[visit.index];
-                let h = self.hierarchy.levels()[visit.level].spacing();
-                let r = ball_radius(h);
-                let d = visit.distance;
-                if d <= r {
-                    return (self_fluence(tau, r), 1.0);
+            (Some(cells), Some(_)) if visit.level == self.params.l_min.min(top) => {
+                let r = ball_radius(self.hierarchy.levels()[visit.level].spacing());
+                let t = self.transmittance(visit, x, bricks);
+                if visit.distance <= r {
+                    (visit.falloff * self_absorption(cells[visit.index]), t)
+                } else {
+                    (visit.falloff, t)
                 }
-                let p = visit.light.position;
-                let outside = match self.maps[visit.level].get(visit.index) {
-                    Some(map) => (map.optical_depth(x) - tau).max(0.0),
-                    None => {
-                        // From the ball's surface toward `x` (which may stop short of the
-                        // receiver, for the near shadow).
-                        let dx = (x - p).length();
-                        if dx <= r {
-                            0.0
-                        } else {
-                            let start = p + (x - p) * (r / dx);
-                            cone_optical_depth(fd, bricks, self.density_scale, start, x, h, self.settings.step_factor)
-                        }
-                    }
-                };
-                (visit.falloff, escape_probability(tau) * (-outside).exp())
             }
             _ => (visit.falloff, self.transmittance(visit, x, bricks)),
         }
