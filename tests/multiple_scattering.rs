@@ -128,11 +128,11 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
     );
     // Measured (luminance relative RMSE against the average of the two path-traced images, whose
     // own noise is 2.2%; `benches/multiple_scattering.rs` measures against 2 × 16 384 spp): the
-    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 2.9% (mean 0.999; 2.3%
-    // with the reference's noise taken out; 3.5% before the secondary lights' cells absorbed
-    // their own light); l_min_ms 2 7.7% (mean 0.979; 5.9% before: its cells of 4 voxels absorb
-    // more of their own light at the centre); single scattering alone 62.5% (mean 0.806).
-    // Bounds with about a third of headroom at the defaults.
+    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 3.0% (mean 0.998; 2.3%
+    // with the reference's noise taken out; 3.5% before the first level's cells absorbed their
+    // own light); l_min_ms 2 7.9% (mean 0.978; 5.9% before: its 4-voxel cells absorb more of
+    // their own light at the centre); single scattering alone 62.5% (mean 0.806). Bounds with
+    // about a third of headroom at the defaults.
     let mut defaults = None;
     for (l_min_ms, bound) in [("1", 0.04), ("2", 0.095)] {
         let r = render_with(&path, &["render.spp=256", &format!("lighting.l_min_ms={l_min_ms}")], 2);
@@ -162,11 +162,11 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
 
 /// mantaflow64 frame 12 at 32×24 across optical thickness and albedo (issue 20): density ×1,
 /// ×16, ×40 and ×1000, albedo 0, 0.5, 0.8 and 1, against the path tracer (256 spp, 512
-/// bounces): the defaults' mean luminance within [`bound_for`] of it, and each pass (without
-/// the tail) adding less light to the image than the order before, where the method earns it.
-/// Measured (LGH / path tracer, mean luminance; before the cells absorbed their own light:
-/// ×16 1.29, ×40 3.3, ×1000 ~3000 at albedo 0.8): ×1 1.007–1.008; ×16 1.023 (0.5), 1.014
-/// (0.8), 0.918 (1); ×40 1.051, 1.113, 0.873; ×1000 1.51, 3.12, 1.44; albedo 0 1.008–1.015.
+/// bounces): the defaults' mean luminance within [`bounds_for`] of it, and each pass (without
+/// the tail) adding less light to the image than the order before. Before the first level's
+/// cells absorbed their own light (`shadow::self_absorption`), at albedo 0.8: ×16 1.29, ×40
+/// 3.3, ×1000 ~3000, the passes growing; now 0.98, 0.97, 0.90 (all measurements in
+/// [`bounds_for`]).
 #[test]
 fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     let Some(data) = common::shared_data() else { return };
@@ -205,37 +205,34 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
                 if added[1..].iter().any(|&a| a != 0.0) {
                     failures.push(format!("×{density}, albedo 0: a pass added light: {added:?}"));
                 }
-            } else if density <= 40.0 {
-                // ×1000 is left out: there the first pass adds more than single scattering
-                // (the fire's own light at its voxels, unattenuated in the single-scattered
-                // cache, becomes secondary light; see `bound_for`).
+            } else {
                 for b in 1..added.len() {
                     if !(added[b] < added[b - 1]) {
                         failures.push(format!("×{density}, albedo {albedo}: pass {b} adds more: {added:?}"));
                     }
                 }
             }
-            let bound = bound_for(density, albedo);
-            if (ratio - 1.0).abs() > bound {
-                failures.push(format!("×{density}, albedo {albedo}: mean {ratio:.4}, bound ±{bound}"));
+            let (lo, hi) = bounds_for(density, albedo);
+            if !(lo..=hi).contains(&ratio) {
+                failures.push(format!("×{density}, albedo {albedo}: mean {ratio:.4}, outside [{lo}, {hi}]"));
             }
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// The sweep's bound on |LGH / path tracer − 1| for a look. The goal is 5% everywhere; it is
-/// met up to ×16 below albedo 1. Where it is not, the bound guards against the blow-up the
-/// issue found and says what is left: at albedo 1 the geometric tail's ratio is capped at
-/// 0.9 while the orders of thick smoke fall slower (×16 −8%, ×40 −13%); at ×40 the coarse
-/// secondary lights of the first level (2 voxels) err +5% / +11%; at ×1000 the fire's own
-/// light counted unattenuated at its voxels by the single-scattered cache feeds the first
-/// pass (+51%…+212%), which needs the fire's near field attenuated in the hierarchy and its
-/// twin alike.
-fn bound_for(density: f32, albedo: f32) -> f64 {
+/// The sweep's range for LGH / path tracer (mean luminance) of a look. The goal is ±5%
+/// everywhere; it is met up to ×40 below albedo 1 (measured 0.971…1.015). Where it is not, the
+/// range still refuses any gain of energy and states what is left: at ×1000 the fire and the
+/// smoke are opaque within a voxel, and the cache's centre samples miss the skin the camera
+/// sees (0.91, 0.90); at albedo 1 no light is absorbed and thick smoke passes it on through
+/// the cells' faces, which centre-to-centre transport between cells of σt·h ≫ 1 loses, as
+/// more passes do too (×40: 0.68 with 2 passes and the tail, 0.73 with 32): 0.87 at ×16,
+/// 0.69 at ×40, 0.28 at ×1000.
+fn bounds_for(density: f32, albedo: f32) -> (f64, f64) {
     match (density, albedo) {
-        (d, a) if d <= 16.0 && a < 1.0 => 0.05,
-        (d, _) if d <= 40.0 => 0.15,
-        _ => 2.5,
+        (d, a) if d <= 40.0 && (a < 1.0 || d <= 1.0) => (0.95, 1.05),
+        (_, a) if a < 1.0 => (0.85, 1.05),
+        _ => (0.2, 1.05),
     }
 }

@@ -1,8 +1,11 @@
 //! [`ExactShadowedTwin`]: the reference for shadowed illumination — every level-0 light with
-//! exact ray-marched transmittance and the near-field rule of lgh.md §1.
+//! exact ray-marched transmittance and the near-field rule of lgh.md §1, attenuated inside
+//! the light's own ball by its voxel's extinction (`cell_escape`), as the hierarchy's first
+//! level is.
 
 use glam::{IVec3, Vec3};
 
+use super::cell_escape::self_absorption;
 use crate::grid::{DenseBrick, SparseGrid};
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 use crate::medium::Medium;
@@ -48,12 +51,17 @@ impl<'a> ExactShadowedTwin<'a> {
         self.lights
     }
 
-    /// One light's fall-off at `x` (the near-field rule) and its exact transmittance to `x`.
+    /// One light's fall-off at `x` (the near-field rule, attenuated by the light's own voxel
+    /// inside its ball) and its exact transmittance to `x`.
     #[inline]
     pub fn falloff_and_transmittance(&self, light: &PointLight, x: Vec3) -> (f32, f32) {
         let d = (light.position - x).length();
         let tau = self.medium.optical_depth_through(light.position, x, self.brick.as_ref());
-        (ball_falloff(d, self.radius), (-tau).exp())
+        let mut falloff = ball_falloff(d, self.radius);
+        if d <= self.radius {
+            falloff *= self_absorption(self.medium.sigma_t(light.position) * self.radius);
+        }
+        (falloff, (-tau).exp())
     }
 
     /// Hands every light with its fall-off and exact transmittance to `f`.

@@ -82,8 +82,13 @@ pub struct ShadowedLighting<'a> {
     settings: ShadowSettings,
     maps: Vec<Vec<CubeShadowMap>>,
     stats: Vec<ShadowLevelStats>,
-    /// With [`with_absorbing_cells`](Self::with_absorbing_cells): the optical radius σt·R of
-    /// every first-level light's cell (R its ball radius).
+    /// The optical radius τ = σt·R of every first-level light's cell (R its ball radius, σt
+    /// from the density filtered to the first level at the light), with shadows on. A receiver
+    /// inside a first-level light's ball gets the ball rule times (1 − e^(−τ))/τ, what the
+    /// cell's own extinction lets reach its centre (`cell_escape`); outside the ball the shadow
+    /// march from the centre already attenuates through the cell. Thin cells (τ → 0) keep the
+    /// ball rule. For the fire's lights and the secondary lights of multiple scattering alike,
+    /// as for their twin (`ExactShadowedTwin`).
     cells: Option<Vec<f32>>,
 }
 
@@ -162,27 +167,15 @@ impl<'a> ShadowedLighting<'a> {
                 maps[level] = level_maps;
             }
         }
-        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells: None }
-    }
-
-    /// The first-level lights as cells of the medium that absorb their own light
-    /// (`cell_escape`): for the secondary lights of multiple scattering, which are light
-    /// scattered throughout their cell. A receiver inside a first-level light's ball gets the
-    /// ball rule times (1 − e^(−τ))/τ, what the cell's own extinction lets reach its centre,
-    /// τ = σt·R from the density filtered to the first level at the light (R its ball radius);
-    /// outside the ball the shadow march from the centre already attenuates through the cell.
-    /// Thin cells (τ → 0) keep the ball rule; the fire's own lights keep it too (their twin,
-    /// the `reference`, has the same near field).
-    pub fn with_absorbing_cells(mut self) -> Self {
-        let Some(fd) = &self.filtered else { return self };
-        let top = self.hierarchy.top_level();
-        let first = self.params.l_min.min(top);
-        let lv = &self.hierarchy.levels()[first];
-        let r = ball_radius(lv.spacing());
-        let grid = fd.level_grid(first.min(fd.top_level()));
-        let scale = self.density_scale;
-        self.cells = Some(lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * scale * r).collect());
-        self
+        // The first level's lights as cells that absorb their own light (see `cells`).
+        let cells = filtered.as_ref().map(|fd| {
+            let first = params.l_min.min(top);
+            let lv = &hierarchy.levels()[first];
+            let r = ball_radius(lv.spacing());
+            let grid = fd.level_grid(first.min(fd.top_level()));
+            lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * density_scale * r).collect()
+        });
+        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells }
     }
 
     pub fn stats(&self) -> &[ShadowLevelStats] {
@@ -219,8 +212,8 @@ impl<'a> ShadowedLighting<'a> {
     }
 
     /// The fluence per unit intensity of a visited light at `x` and its transmittance, as the
-    /// query hands them out: the hierarchy's falloff and V_ℓ, except for the first level's
-    /// lights with [`with_absorbing_cells`](Self::with_absorbing_cells).
+    /// query hands them out: the hierarchy's falloff (attenuated inside a first-level light's
+    /// ball, see `cells`) and V_ℓ.
     #[inline]
     pub fn falloff_and_transmittance(
         &self,
