@@ -24,11 +24,19 @@
 //! coarse levels in every pass and mix orders into the `multiple_scattering` AOV — the passes
 //! keep their own hierarchy.
 //!
+//! **Thick smoke**: a secondary light is light scattered throughout its cell, and the cell
+//! absorbs part of it before it reaches the cell's own centre: the first level's near field
+//! is attenuated inside the light's ball (`ShadowedLighting`, `shadow::self_absorption`), so a
+//! pass re-absorbs at most the albedo's share of what a cell received and each pass adds less
+//! than the one before at any optical thickness (`tests/multiple_scattering.rs` sweeps
+//! density ×1…×1000 and albedo 0…1 against the path tracer).
+//!
 //! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken
-//! as a geometric series, F_last · r/(1 − r) per voxel, r the ratio of the light the last
-//! pass's fluence scatters to the light the pass before scattered (measured on the dense
-//! frame: 2 passes + tail err as 8 passes without; `benches/multiple_scattering.rs`). Without
-//! it, N passes are exactly orders 2 … N + 1 and one more pass never lowers a voxel.
+//! as a geometric series, F_last · r/(1 − r) per voxel and RGB channel, r the ratio of the
+//! light the last pass's fluence scatters to the light the pass before scattered, capped at
+//! 0.9 and at the channel's albedo (measured on the dense frame: 2 passes + tail err as 8
+//! passes without; `benches/multiple_scattering.rs`). Without it, N passes are exactly orders
+//! 2 … N + 1 and one more pass never lowers a voxel.
 //!
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
