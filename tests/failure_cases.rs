@@ -2,10 +2,13 @@
 //! at their quick sizes, each against its stated bound (the measured values and their
 //! headroom are in the library's docs and the evaluation report).
 
-use pyrolight::eval::{camera_inside_fire, dim_far_field, extreme_settings, moving_emitter, thin_sheet, CaseResult};
+use pyrolight::eval::{
+    camera_inside_fire, dim_far_field, dim_far_field_with, extreme_settings, moving_emitter, thin_sheet,
+    thin_sheet_with, CaseResult,
+};
 
 fn check(c: &CaseResult) {
-    eprintln!("{}: {} = {:.4} (bound {})", c.name, c.what_is_measured, c.value, c.bound);
+    eprintln!("{}: {} = {:.4} (bound {}, goal {:?})", c.name, c.what_is_measured, c.value, c.bound, c.goal);
     assert!(c.passed && c.value.is_finite(), "{c:?}");
 }
 
@@ -23,6 +26,22 @@ fn a_thin_dense_sheet_leaks_no_more_than_measured() {
 fn one_bright_voxel_and_a_dim_far_field() {
     check(&dim_far_field(true, true).unwrap());
     check(&dim_far_field(true, false).unwrap());
+}
+
+/// The goals of the sheet, the bright voxel and the dim far field (issue 20: 1.5× the light,
+/// 5%, 5%) are met with every level evaluated at every voxel (`lighting.lattice = 0`): where
+/// the defaults miss them, it is the coarse lattices' near shadow (see the library's docs),
+/// not the hierarchy or its filtered shadows.
+#[test]
+fn every_level_at_every_voxel_meets_the_goals() {
+    let every = ["lighting.lattice=0"];
+    for c in
+        [thin_sheet_with(true, &every), dim_far_field_with(true, true, &every), dim_far_field_with(true, false, &every)]
+    {
+        let c = c.unwrap();
+        eprintln!("{} (lattice 0): {:.4}, goal {:?}", c.name, c.value, c.goal);
+        assert!(c.goal.is_some() && c.meets_goal(), "{c:?}");
+    }
 }
 
 #[test]

@@ -688,22 +688,42 @@ impl Eval {
         let cases = pyrolight::eval::failure_cases(!full).unwrap();
         let mut r = String::from("## Where methods fail\n\n");
         r += &format!(
-            "Small synthetic caches (`src/eval/failure_cases.rs`; {} sizes, {:.0} s), LGH at its defaults with single scattering against the `reference` method; `tests/failure_cases.rs` asserts each bound. Where the issue gives no bound, the bound is the measured value plus about 25%: it catches regressions, it does not say LGH is right there.\n\n| case | measured | value | bound | within |\n|---|---|---|---|---|\n",
+            "Small synthetic caches (`src/eval/failure_cases.rs`; {} sizes, {:.0} s), LGH at its defaults with single scattering against the `reference` method; `tests/failure_cases.rs` asserts each bound. Where the issue gives no bound, the bound is the measured value plus about 25%: it catches regressions, it does not say LGH is right there. The goal is the quality the method should reach (issue 20); below the table, the settings that reach it.\n\n| case | measured | value | bound | within | goal | reached |\n|---|---|---|---|---|---|---|\n",
             if full { "full (`EVAL_CASES_FULL=1`)" } else { "the tests'" },
             t.elapsed().as_secs_f64()
         );
         for c in &cases {
             writeln!(
                 r,
-                "| {} | {} | {:.4} | {:.4} | {} |",
+                "| {} | {} | {:.4} | {:.4} | {} | {} | {} |",
                 c.name.replace('|', "\\|"),
                 c.what_is_measured.replace('|', "\\|"),
                 c.value,
                 c.bound,
-                if c.passed { "yes" } else { "**no**" }
+                if c.passed { "yes" } else { "**no**" },
+                c.goal.map_or("—".to_string(), |g| format!("{g:.4}")),
+                if c.meets_goal() { "yes" } else { "**no**" }
             )
             .unwrap();
         }
+        r += "\nThe goals with other settings (same cases and sizes):\n\n| settings | thin dense sheet | one bright voxel | dim far field |\n|---|---|---|---|\n";
+        for (name, set) in [
+            ("defaults", &[][..]),
+            ("`lighting.near_shadow = false`", &["lighting.near_shadow=false"][..]),
+            ("`lighting.lattice = 0` (every level at every voxel)", &["lighting.lattice=0"][..]),
+        ] {
+            let q = !full;
+            let v = [
+                pyrolight::eval::thin_sheet_with(q, set).unwrap(),
+                pyrolight::eval::dim_far_field_with(q, true, set).unwrap(),
+                pyrolight::eval::dim_far_field_with(q, false, set).unwrap(),
+            ];
+            let cell = |c: &pyrolight::eval::CaseResult| {
+                format!("{:.4}{}", c.value, if c.meets_goal() { "" } else { " (misses)" })
+            };
+            writeln!(r, "| {name} | {} | {} | {} |", cell(&v[0]), cell(&v[1]), cell(&v[2])).unwrap();
+        }
+        r += "\nThe defaults' near shadow (the last stretch of each coarse-lattice light's shadow marched per voxel along the six axes) is where the sheet leaks: the share of an oblique light binned to an axis parallel to the sheet never crosses it. Marching each bin along its mean light direction, or more bins, would close it; `lighting.lattice = 0` does at several times the illumination cost on real frames.\n";
         r += "\n";
         self.cases = r;
     }

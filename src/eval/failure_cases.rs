@@ -12,6 +12,14 @@
 //! Bounds: the issue's where it gives one (1.5× for the brightest pixel, the background
 //! exactly), else the value measured at the quick sizes with ~25% headroom: they guard against
 //! regressions and record where LGH fails today (the sheet leaks 4.4×), they do not bless it.
+//! Where a quality bound is the goal (issue 20: the sheet lets through at most 1.5× the light,
+//! the bright voxel and the dim far field err at most 5%), it is the case's `goal`, reported
+//! beside the guard whether met or not; the cases take overrides (`*_with`) so that the report
+//! and the tests can show which settings meet it. Measured at the quick sizes: `lighting.lattice
+//! = 0` (every level at every voxel) meets all three (sheet 0.03, bright voxel 0.9%, far field
+//! 1.0%); `lighting.near_shadow = false` nearly (0.68, 6.7%, 2.4%): the defaults' near shadow
+//! marches the last stretch of each coarse light's shadow along the six axes, and the share of
+//! an oblique light binned to an axis parallel to a sheet never crosses it.
 //! Measured at the quick sizes (`cargo test --test failure_cases -- --nocapture`, LGH
 //! defaults): inside the fire 1.011; sheet 4.36; bright voxel 0.283; dim far field 0.241;
 //! moving emitter 0.161; ℓmin 20 0.653; one voxel 1e-4; empty grids 0. The full sizes
@@ -33,14 +41,32 @@ pub struct CaseResult {
     pub name: String,
     pub what_is_measured: String,
     pub value: f64,
-    /// The case passes when `value ≤ bound`.
+    /// The case passes when `value ≤ bound` (the regression guard).
     pub bound: f64,
     pub passed: bool,
+    /// The quality the method should reach (`value ≤ goal`), where it differs from the bound.
+    pub goal: Option<f64>,
 }
 
 impl CaseResult {
     fn new(name: &str, what: &str, value: f64, bound: f64) -> Self {
-        CaseResult { name: name.into(), what_is_measured: what.into(), value, bound, passed: value <= bound }
+        CaseResult {
+            name: name.into(),
+            what_is_measured: what.into(),
+            value,
+            bound,
+            passed: value <= bound,
+            goal: None,
+        }
+    }
+
+    fn with_goal(self, goal: f64) -> Self {
+        CaseResult { goal: Some(goal), ..self }
+    }
+
+    /// Whether the value reaches the goal (the bound where there is none).
+    pub fn meets_goal(&self) -> bool {
+        self.value <= self.goal.unwrap_or(self.bound)
     }
 }
 
@@ -187,6 +213,11 @@ pub fn camera_inside_fire(quick: bool) -> Result<CaseResult, Error> {
 /// seen from the smoke's side: the light the slab receives through the sheet, where filtered
 /// shadows can leak. Measured: mean single scattering of the image, LGH / reference − 1.
 pub fn thin_sheet(quick: bool) -> Result<CaseResult, Error> {
+    thin_sheet_with(quick, &[])
+}
+
+/// [`thin_sheet`] with LGH rendered with the overrides `lgh` (the reference as always).
+pub fn thin_sheet_with(quick: bool, lgh: &[&str]) -> Result<CaseResult, Error> {
     let fx = Fixture::new("sheet")?;
     let (r, half) = if quick { (4.0, 10) } else { (6.0, 16) };
     let fire_x = -(r + 3.0);
@@ -196,7 +227,7 @@ pub fn thin_sheet(quick: bool) -> Result<CaseResult, Error> {
     let cache = fx.cache("sheet.vdb", density, flame)?;
     let res = if quick { [24, 24] } else { [64, 64] };
     let scene = fx.scene(&cache, [40.0, 0.1, 0.2], [0.0, 0.1, 0.2], res, &[]);
-    let lgh = render(&scene, &[], &Silent)?;
+    let lgh = render(&scene, lgh, &Silent)?;
     let reference = render(&scene, &[REFERENCE], &Silent)?;
     let leak = mean_luminance(&lgh.scattering) / mean_luminance(&reference.scattering) - 1.0;
     Ok(CaseResult::new(
@@ -204,7 +235,8 @@ pub fn thin_sheet(quick: bool) -> Result<CaseResult, Error> {
         "mean single scattering behind a 1-voxel sheet of optical depth 4, LGH / reference − 1 (light leaking through filtered shadows)",
         leak.abs(),
         5.5,
-    ))
+    )
+    .with_goal(0.5))
 }
 
 /// Case 3: A block of dim emissive voxels (100 000 at full size, 8 000 quick) lighting a smoke slab
@@ -212,6 +244,11 @@ pub fn thin_sheet(quick: bool) -> Result<CaseResult, Error> {
 /// block's centre. Measured: luminance relative RMSE of the scattering AOV against the
 /// reference.
 pub fn dim_far_field(quick: bool, bright: bool) -> Result<CaseResult, Error> {
+    dim_far_field_with(quick, bright, &[])
+}
+
+/// [`dim_far_field`] with LGH rendered with the overrides `lgh` (the reference as always).
+pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<CaseResult, Error> {
     let fx = Fixture::new(if bright { "bright" } else { "dim" })?;
     let n = if quick { [20, 20, 20] } else { [50, 50, 40] };
     let count = (n[0] * n[1] * n[2]) as f32;
@@ -228,7 +265,7 @@ pub fn dim_far_field(quick: bool, bright: bool) -> Result<CaseResult, Error> {
     let res = if quick { [24, 24] } else { [48, 48] };
     let eye = [slab_x as f32 + side as f32 * 1.1, cy as f32 + 0.1, cz as f32 + 0.2];
     let scene = fx.scene(&cache, eye, [slab_x as f32, cy as f32 + 0.1, cz as f32 + 0.2], res, &[]);
-    let lgh = render(&scene, &[], &Silent)?;
+    let lgh = render(&scene, lgh, &Silent)?;
     let reference = render(&scene, &[REFERENCE], &Silent)?;
     let error = ImageMetrics::of_rgb(&lgh.scattering, &reference.scattering).rel_rmse_lum;
     let (name, what, bound) = if bright {
@@ -244,7 +281,7 @@ pub fn dim_far_field(quick: bool, bright: bool) -> Result<CaseResult, Error> {
             0.3,
         )
     };
-    Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound))
+    Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound).with_goal(0.05))
 }
 
 /// Case 4: A small Gaussian emitter (σ = 1 voxel) moving 8 voxels along x over 30 frames, across
