@@ -40,7 +40,9 @@ fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
     let reference = render(&load(&["render.method=reference"]), 2);
     // (lever, overrides, bound). Measured (luminance relative RMSE, metrics.md): every level
     // at every voxel 1.14%, lattice 0.5 1.15%, lattice 1 1.10%, no maps 1.10%, merged dim
-    // lights (0.2) 1.09%, defaults 1.10%; bounds 1.5% (≈ 35% headroom: small changes of
+    // lights (0.2) 1.09%, defaults 1.10% (with the near field attenuated in the cell and the
+    // near shadow's bins marched along their lights' direction: lattice 0.5 1.07%, lattice 1
+    // and the defaults 0.74%, with shadow maps 0.63%); bounds 1.5% (≈ 35% headroom: small changes of
     // the method may move these by a few tenths of a point, a broken lever by far more).
     let levers: [(&str, &[&str], f64); 6] = [
         ("every level at every voxel", &["lighting.lattice=0", "lighting.shadows.map_from_level=3"], 0.015),

@@ -723,7 +723,7 @@ impl Eval {
             };
             writeln!(r, "| {name} | {} | {} | {} |", cell(&v[0]), cell(&v[1]), cell(&v[2])).unwrap();
         }
-        r += "\nThe defaults' near shadow (the last stretch of each coarse-lattice light's shadow marched per voxel along the six axes) is where the sheet leaks: the share of an oblique light binned to an axis parallel to the sheet never crosses it. Marching each bin along its mean light direction, or more bins, would close it; `lighting.lattice = 0` does at several times the illumination cost on real frames.\n";
+        r += "\nWhat the defaults miss is the near shadow's seam (`src/eval/failure_cases.rs`): a coarse light's far field stops half a lattice spacing short of the lattice point and the voxel's own last stretch starts half a spacing short of the voxel, so between a lattice point and a voxel off it the two overlap or leave a gap, where a thin occluder leaks. `lighting.lattice = 0` closes it at several times the illumination cost on real frames; stopping the far field and the stretch on the same plane would close it at the defaults' cost.\n";
         r += "\n";
         self.cases = r;
     }

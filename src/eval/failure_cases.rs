@@ -15,14 +15,17 @@
 //! Where a quality bound is the goal (issue 20: the sheet lets through at most 1.5× the light,
 //! the bright voxel and the dim far field err at most 5%), it is the case's `goal`, reported
 //! beside the guard whether met or not; the cases take overrides (`*_with`) so that the report
-//! and the tests can show which settings meet it. Measured at the quick sizes: `lighting.lattice
-//! = 0` (every level at every voxel) meets all three (sheet 0.03, bright voxel 0.9%, far field
-//! 1.0%); `lighting.near_shadow = false` nearly (0.68, 6.7%, 2.4%): the defaults' near shadow
-//! marches the last stretch of each coarse light's shadow along the six axes, and the share of
-//! an oblique light binned to an axis parallel to a sheet never crosses it.
+//! and the tests can show which settings meet it. Measured at the quick sizes: the defaults
+//! miss all three (sheet 1.62, bright voxel 21%, far field 16%; 4.37, 28% and 24% while the
+//! near shadow marched its bins along their axes); `lighting.lattice = 0` (every level at
+//! every voxel) meets all three (0.03, 0.9%, 1.0%), `lighting.near_shadow = false` nearly
+//! (0.68, 6.7%, 2.4%). What is left is the near shadow's seam: a coarse light's far field
+//! stops half a lattice spacing short of the lattice point, the voxel's own stretch starts
+//! half a spacing short of the voxel, and between a lattice point and a voxel off it the two
+//! overlap (the shadow counts twice) or leave a gap (light leaks through a thin occluder).
 //! Measured at the quick sizes (`cargo test --test failure_cases -- --nocapture`, LGH
-//! defaults): inside the fire 1.011; sheet 4.36; bright voxel 0.283; dim far field 0.241;
-//! moving emitter 0.161; ℓmin 20 0.653; one voxel 1e-4; empty grids 0. The full sizes
+//! defaults): inside the fire 1.011; sheet 1.62; bright voxel 0.213; dim far field 0.162;
+//! moving emitter 0.160; ℓmin 20 0.712; one voxel 1e-4; empty grids 0. The full sizes
 //! (`quick = false`) use the same bounds and have not been measured yet.
 
 use std::path::{Path, PathBuf};
@@ -234,7 +237,7 @@ pub fn thin_sheet_with(quick: bool, lgh: &[&str]) -> Result<CaseResult, Error> {
         "thin dense sheet",
         "mean single scattering behind a 1-voxel sheet of optical depth 4, LGH / reference − 1 (light leaking through filtered shadows)",
         leak.abs(),
-        5.5,
+        2.0,
     )
     .with_goal(0.5))
 }
@@ -272,13 +275,13 @@ pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<Cas
         (
             "one bright voxel among dim ones",
             "single-scattering luminance relative RMSE vs reference: one voxel as bright as all the others",
-            0.35,
+            0.27,
         )
     } else {
         (
             "many dim voxels, bright far field",
             "single-scattering luminance relative RMSE vs reference of a slab lit by a block of dim voxels",
-            0.3,
+            0.2,
         )
     };
     Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound).with_goal(0.05))

@@ -90,19 +90,25 @@ impl IlluminationCache {
                 let ct = t.coarsened(g.spacing as f32);
                 let near_voxels = near.map_or(0, |_| (g.spacing as usize / 2).clamp(1, NEAR_VOXELS));
                 let bins = if near_voxels > 0 { 6 } else { 1 };
+                // With the near shadow, each bin's luminance-weighted direction toward its
+                // lights follows its values (3 planes per bin).
+                let towards = if near_voxels > 0 { 3 * bins } else { 0 };
                 let first = *g.levels.start();
                 let (grids, reach) = (light.marched_grids(first), light.reach(first));
                 let evaluated: Vec<(IVec3, Planes)> = blocks
                     .par_iter()
                     .map(|(origin, mask)| {
                         let bricks = bricks_around(&grids, block_world_box(&ct, *origin), reach);
-                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins];
+                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins + towards];
                         for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                             let x = ct.voxel_centre(*origin + local_coord(i));
                             if near_voxels > 0 {
                                 let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h, &bricks);
-                                for (b, m) in far.into_iter().enumerate() {
-                                    store(&mut planes[b * channels..(b + 1) * channels], i, m);
+                                for (b, (f0, f1, toward)) in far.into_iter().enumerate() {
+                                    store(&mut planes[b * channels..(b + 1) * channels], i, (f0, f1));
+                                    for k in 0..3 {
+                                        planes[channels * bins + 3 * b + k][i] = toward[k];
+                                    }
                                 }
                             } else {
                                 store(&mut planes, i, light.fluence_moments_in(x, g.levels.clone(), &bricks));
@@ -112,7 +118,7 @@ impl IlluminationCache {
                         (*origin, planes)
                     })
                     .collect();
-                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins))
+                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins + towards))
             })
             .collect();
 
@@ -130,20 +136,34 @@ impl IlluminationCache {
             .map(|(origin, mask)| {
                 let bricks = bricks_around(&fine_grids, block_world_box(&t, *origin), fine_reach);
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
+                // Every coarse group's interpolated planes at the voxel (reused per voxel).
+                let mut accs = vec![[0.0f32; MAX_LATTICE_PLANES]; coarse_grids.len()];
                 let mut n = 0;
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                     n += 1;
                     let ijk = *origin + local_coord(i);
                     let x = t.voxel_centre(ijk);
-                    let taus =
-                        near_used.map(|sigma_t_per_density| near_optical_depths(density, x, h, sigma_t_per_density));
+                    // The bins' directions toward their lights, summed over the groups that
+                    // leave a near shadow: each bin's last stretch is marched along it.
+                    let mut toward = [Vec3::ZERO; 6];
+                    for ((s, near_voxels, field), acc) in coarse_grids.iter().zip(accs.iter_mut()) {
+                        let acc = &mut acc[..field.planes];
+                        acc.fill(0.0);
+                        field.sample(ijk.as_vec3() / *s as f32, acc);
+                        if *near_voxels > 0 {
+                            let d = &acc[6 * channels..];
+                            for (b, t) in toward.iter_mut().enumerate() {
+                                *t += Vec3::new(d[3 * b], d[3 * b + 1], d[3 * b + 2]);
+                            }
+                        }
+                    }
+                    let taus = near_used
+                        .map(|sigma_t_per_density| near_optical_depths(density, x, h, sigma_t_per_density, &toward));
                     if let Some(levels) = &fine {
                         store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
                     }
-                    for (s, near_voxels, field) in &coarse_grids {
-                        let mut acc = [0.0f32; 6 * 12];
-                        let acc = &mut acc[..field.planes];
-                        field.sample(ijk.as_vec3() / *s as f32, acc);
+                    for ((_, near_voxels, field), acc) in coarse_grids.iter().zip(accs.iter()) {
+                        let acc = &acc[..field.planes];
                         match (&taus, *near_voxels) {
                             (Some(taus), n) if n > 0 => {
                                 for (b, tau) in taus.iter().enumerate() {
@@ -154,7 +174,7 @@ impl IlluminationCache {
                                 }
                             }
                             _ => {
-                                for (plane, v) in planes.iter_mut().zip(acc.iter()) {
+                                for (plane, v) in planes.iter_mut().zip(acc.iter().take(channels)) {
                                     plane[i] += v;
                                 }
                             }
@@ -276,14 +296,28 @@ fn bricks_around<'g>(grids: &[&'g SparseGrid], (lo, hi): (Vec3, Vec3), reach: f3
 /// luminance relative RMSE: the six direction bins err more the longer the stretch.
 const NEAR_VOXELS: usize = 8;
 
-/// Optical depth from `x` toward each of the six axis directions (±x, ±y, ±z, the bins of
-/// `LightSource::far_field_binned`) over 1…[`NEAR_VOXELS`] voxels of size `h`, through the
-/// unfiltered density (midpoint rule, one sample per voxel).
-fn near_optical_depths(density: &SparseGrid, x: Vec3, h: f32, sigma_t_per_density: f32) -> [[f32; NEAR_VOXELS]; 6] {
+/// Most planes a coarse lattice holds per point: F0 and F1 (12 channels) in each of the six
+/// bins, and each bin's direction toward its lights.
+const MAX_LATTICE_PLANES: usize = 6 * 12 + 6 * 3;
+
+/// Optical depth from `x` over 1…[`NEAR_VOXELS`] voxels of size `h` toward each of the six
+/// bins' lights (the bins of `LightSource::far_field_binned`: ±x, ±y, ±z), through the
+/// unfiltered density (midpoint rule, one sample per voxel). Each bin is marched along its
+/// lights' luminance-weighted direction `toward[b]` (its axis where it holds none): the share
+/// of an oblique light binned to an axis crosses a thin sheet as the light does, instead of
+/// running along it.
+fn near_optical_depths(
+    density: &SparseGrid,
+    x: Vec3,
+    h: f32,
+    sigma_t_per_density: f32,
+    toward: &[Vec3; 6],
+) -> [[f32; NEAR_VOXELS]; 6] {
     let mut taus = [[0.0f32; NEAR_VOXELS]; 6];
     for (b, tau) in taus.iter_mut().enumerate() {
-        let mut dir = Vec3::ZERO;
-        dir[b / 2] = if b % 2 == 0 { 1.0 } else { -1.0 };
+        let mut axis = Vec3::ZERO;
+        axis[b / 2] = if b % 2 == 0 { 1.0 } else { -1.0 };
+        let dir = toward[b].try_normalize().unwrap_or(axis);
         let mut sum = 0.0;
         for (k, t) in tau.iter_mut().enumerate() {
             sum += density.sample_world(x + dir * ((k as f32 + 0.5) * h));

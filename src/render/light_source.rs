@@ -109,16 +109,17 @@ impl LightSource<'_> {
     /// shadow stops `near` short of `q` (the transmittance is taken at the point `near` from
     /// `q` toward the light): the receiver's own last stretch is applied per voxel by the
     /// cache, through the unfiltered density, where it varies. Per bin: fluence and its first
-    /// moment, as [`fluence_moments`](Self::fluence_moments); a light at `q` itself counts
-    /// ⅙ in every bin.
+    /// moment, as [`fluence_moments`](Self::fluence_moments), and the bin's direction toward
+    /// its lights weighted by their fluence (summed over channels; not normalised); a light at
+    /// `q` itself counts ⅙ in every bin and toward none.
     pub fn far_field_binned(
         &self,
         q: Vec3,
         levels: RangeInclusive<usize>,
         near: f32,
         bricks: &[Option<DenseBrick>],
-    ) -> [(Vec3, [Vec3; 3]); 6] {
-        let mut bins = [(Vec3::ZERO, [Vec3::ZERO; 3]); 6];
+    ) -> [(Vec3, [Vec3; 3], Vec3); 6] {
+        let mut bins = [(Vec3::ZERO, [Vec3::ZERO; 3], Vec3::ZERO); 6];
         let LightSource::Lgh(sl) = self else {
             return bins;
         };
@@ -149,6 +150,7 @@ impl LightSource<'_> {
                     for k in 0..3 {
                         bin.1[k] += f * w[k];
                     }
+                    bin.2 += u * (f.x + f.y + f.z);
                 }
             }
         });
