@@ -243,6 +243,27 @@ fn frame_patterns_need_frames_and_frames_are_named_as_given() {
     let o = run(&["--frames=-3", "--set", "volume.path=small.####.vdb", "-o", out.to_str().unwrap()], &scene);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("small.-003.vdb (frame -3)"), "{}", stderr(&o));
+    // Issue 24: a padding no file system can name is a scene error (exit 4, the key named) or,
+    // from -o, a usage error (exit 2) — never a panic; a width that is not digits is refused.
+    let frames = ["--frames", "7", "--set", "volume.path=small.{frame:04}.vdb"];
+    for (set, key) in [
+        ("output.path=out/o.{frame:0999999999}.exr", "output.path"),
+        ("output.path=out/o.%0999999999d.exr", "output.path"),
+        ("output.png=out/o.{frame:x}.png", "output.png"),
+    ] {
+        let o = run(&[&frames[..], &["--set", set]].concat(), &scene);
+        assert_eq!(o.status.code(), Some(4), "{set}: {}", stderr(&o));
+        assert!(stderr(&o).contains(key) && !stderr(&o).contains("panicked"), "{set}: {}", stderr(&o));
+    }
+    let hashes = dir.join(format!("out/o.{}.exr", "#".repeat(70_000)));
+    let o = run(&[&frames[..], &["-o", hashes.to_str().unwrap()]].concat(), &scene);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("pads to 70000 digits"), "{}", &stderr(&o)[..200.min(stderr(&o).len())]);
+    assert_eq!(listing(&dir.join("out")), Vec::<String>::new(), "nothing written");
+    // An output pattern without --frames is refused as the cache's is, not written literally.
+    let o = run(&["--set", "output.path=out/o.{frame:04}.exr"], &scene);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("output.path 'out/o.{frame:04}.exr' has a frame pattern"), "{}", stderr(&o));
     let o = run(&["--method", "bogus"], &scene);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let o = run(&["--placement", "everywhere"], &scene);

@@ -124,6 +124,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     let mut base = SceneFile::load(&args.scene, &overrides(args)?)?;
     if let Some(o) = &args.output {
         base.output.path = std::path::absolute(o).unwrap_or_else(|_| o.clone()).display().to_string();
+        if let Some(problem) = crate::scene::frame_pattern_problem(&base.output.path) {
+            return Err(Error::Usage(format!("-o '{}': {problem}", o.display())));
+        }
     }
     let dialect = ProgressDialect::resolve(args.progress.as_deref(), args.quiet);
     let chatty = dialect != ProgressDialect::None;
@@ -148,7 +151,18 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                 base.volume.path
             )));
         }
-        None => vec![base.for_single_frame()?],
+        None => {
+            // An output named with a frame pattern would be written literally, `o.{frame:04}.exr`.
+            let outputs = [("output.path", Some(&base.output.path)), ("output.png", base.output.png.as_ref())];
+            if let Some((key, path)) =
+                outputs.iter().find_map(|(k, p)| p.filter(|p| expand_frame_pattern(p, 0).is_some()).map(|p| (k, p)))
+            {
+                return Err(Error::Usage(format!(
+                    "{key} '{path}' has a frame pattern: say which frames to render with --frames (e.g. --frames 16)"
+                )));
+            }
+            vec![base.for_single_frame()?]
+        }
         Some(spec) => {
             let frames = FrameSpec::parse("--frames", spec).map_err(Error::Usage)?;
             let shot = match &args.shot_frames {

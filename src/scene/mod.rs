@@ -12,7 +12,7 @@ mod scene_file;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
-pub use frame_pattern::expand_frame_pattern;
+pub use frame_pattern::{expand_frame_pattern, frame_pattern_problem, MAX_FRAME_PAD};
 pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
 pub use validation::Invalid;

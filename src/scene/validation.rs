@@ -82,6 +82,12 @@ impl SceneFile {
     /// key (the first bad one, in the order of the README's table).
     pub fn validate(&self) -> Result<(), Invalid> {
         check(!self.volume.path.is_empty(), "volume.path", || "required (the VDB cache to render)".into())?;
+        let paths = [("volume.path", Some(&self.volume.path)), ("output.path", Some(&self.output.path))];
+        for (key, path) in paths.into_iter().chain([("output.png", self.output.png.as_ref())]) {
+            if let Some(problem) = path.and_then(|p| super::frame_pattern_problem(p)) {
+                return Err(invalid(key, problem));
+            }
+        }
         validate_camera(&self.camera)?;
         let v = &self.volume;
         v.transform.validate().map_err(|(key, why)| invalid(&format!("volume.transform.{key}"), why))?;
@@ -224,6 +230,9 @@ mod tests {
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
         assert_eq!(bad_key(|s| s.lighting.levels = 0), "lighting.levels");
         assert_eq!(bad_key(|s| s.render.step = 1000.0), "render.step");
+        assert_eq!(bad_key(|s| s.output.path = "o.{frame:0999999999}.exr".into()), "output.path");
+        assert_eq!(bad_key(|s| s.output.png = Some("o.{frame:x}.png".into())), "output.png");
+        assert_eq!(bad_key(|s| s.volume.path = format!("c.{}.vdb", "#".repeat(300))), "volume.path");
         assert_eq!(bad_key(|s| s.lighting.lattice_ms = -1.0), "lighting.lattice_ms");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NEG_INFINITY), "output.exposure");
         assert_eq!(bad_key(|s| s.volume.emission.intensity = 1e20), "volume.emission.intensity");
