@@ -161,4 +161,29 @@ fn compare_measures_against_a_reference_box_averaged_to_the_image_and_names_bad_
     let out = pyrolight().arg("compare").arg(&reference).arg(dir.join("missing.exr")).output().unwrap();
     assert_eq!(out.status.code(), Some(3));
     assert!(common::stderr(&out).contains("missing.exr"));
+    // Issue 24: NaN or infinite pixels, in the image or the reference, and a black reference
+    // are input errors naming the file, not NaN % or 1e298 % with exit 0.
+    let (nan, inf, black) = (dir.join("nan.exr"), dir.join("inf.exr"), dir.join("black.exr"));
+    write_grey_exr(&nan, 2, 1, |x, _| [1.0, f32::NAN][x]);
+    write_grey_exr(&inf, 2, 1, |x, _| [f32::INFINITY, 1.0][x]);
+    write_grey_exr(&black, 4, 2, |_, _| 0.0);
+    for (r, i, named, why) in [
+        (&reference, &nan, "nan.exr", "1 of 2 pixels are NaN or infinite"),
+        (&reference, &inf, "inf.exr", "1 of 2 pixels are NaN or infinite"),
+        (&nan, &image, "nan.exr", "NaN or infinite"),
+        (&black, &image, "black.exr", "the reference is black"),
+    ] {
+        for json in [false, true] {
+            let mut c = pyrolight();
+            c.arg("compare");
+            if json {
+                c.arg("--json");
+            }
+            let out = c.arg(r).arg(i).output().unwrap();
+            assert_eq!(out.status.code(), Some(3), "{}", common::stderr(&out));
+            let e = common::stderr(&out);
+            assert!(e.contains(named) && e.contains(why), "{e}");
+            assert!(out.stdout.is_empty(), "no partial table");
+        }
+    }
 }

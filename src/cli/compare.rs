@@ -35,8 +35,32 @@ struct CompareRow {
     metrics: ImageMetrics,
 }
 
+/// An EXR whose pixels are all finite (a NaN or infinite pixel makes every metric meaningless:
+/// exit 3 naming the file and the count).
 fn read(path: &Path) -> Result<RgbImage, Error> {
-    RgbImage::read_exr(path).map_err(|detail| Error::Image { path: path.display().to_string(), detail })
+    let image = RgbImage::read_exr(path).map_err(|detail| Error::Image { path: path.display().to_string(), detail })?;
+    let bad = image.pixels.iter().filter(|p| !p.iter().all(|c| c.is_finite())).count();
+    if bad > 0 {
+        return Err(Error::Image {
+            path: path.display().to_string(),
+            detail: format!("{bad} of {} pixels are NaN or infinite", image.pixels.len()),
+        });
+    }
+    Ok(image)
+}
+
+/// The reference, which must hold some light: errors relative to a black reference's mean have
+/// no meaning.
+fn read_reference(path: &Path) -> Result<RgbImage, Error> {
+    let image = read(path)?;
+    let mean = image.pixels.iter().map(|p| crate::eval::luminance(*p)).sum::<f64>() / image.pixels.len().max(1) as f64;
+    if !(mean > 0.0) {
+        return Err(Error::Image {
+            path: path.display().to_string(),
+            detail: "the reference is black (mean luminance 0): errors relative to its mean have no meaning".into(),
+        });
+    }
+    Ok(image)
 }
 
 /// `a` and `b` at the size of the smaller, or an error naming both sizes.
@@ -62,7 +86,7 @@ fn at_common_size(a: RgbImage, b: RgbImage, what: &Path) -> Result<(RgbImage, Rg
 }
 
 pub fn run(args: &CompareArgs) -> Result<(), Error> {
-    let reference = read(&args.reference)?;
+    let reference = read_reference(&args.reference)?;
     let mut rows = Vec::new();
     for path in &args.images {
         let (r, t) = at_common_size(reference.clone(), read(path)?, path)?;

@@ -18,7 +18,8 @@ pub fn frame_pattern_problem(s: &str) -> Option<String> {
                 Some(close) if after[..close].is_empty() => (Some(0), close + 7, ""),
                 Some(close) => {
                     let spec = &after[..close];
-                    let digits = spec.strip_prefix(':').filter(|w| !w.is_empty() && w.bytes().all(|b| b.is_ascii_digit()));
+                    let digits =
+                        spec.strip_prefix(':').filter(|w| !w.is_empty() && w.bytes().all(|b| b.is_ascii_digit()));
                     match digits {
                         Some(w) => (Some(parse_width(w)), close + 7, &rest[..close + 7]),
                         None if spec.starts_with(':') => {
