@@ -54,9 +54,11 @@ pub fn cache_fluence(s: &SceneFile, grids: &FrameGrids, points: &[IVec3]) -> Vec
     let medium = Medium::new(grids.density(), ms);
     let model = EmissionModel::new(&s.volume.emission, grids, ms.sigma_a_per_density());
     let lights = emissive_lights(&model);
-    let h = LightHierarchy::build(lights, model.voxel_size().unwrap(), &hierarchy_settings(s, &model));
-    let sl = ShadowedLighting::build(&h, &medium, s.query_params(&h), s.lighting.shadows, &|_, _| {});
-    let plan = lattice_plan(s, &h, &medium);
+    let h0 = model.voxel_size().unwrap();
+    let h = LightHierarchy::build(lights.clone(), h0, &hierarchy_settings(s, &model));
+    let first = s.first_level(&lights, h0, h.top_level());
+    let sl = ShadowedLighting::build(&h, &medium, s.query_params(first), s.lighting.shadows, &|_, _| {});
+    let plan = lattice_plan(s, &h, first, &medium);
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, None, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
 }

@@ -95,8 +95,6 @@ pub struct LevelStats {
 #[derive(Debug, Clone)]
 pub struct LightHierarchy {
     h0: f32,
-    /// The fire's own top level ([`fire_top_level`](Self::fire_top_level)), at most the top.
-    fire_level: usize,
     levels: Vec<LightLevel>,
     stats: Vec<LevelStats>,
 }
@@ -126,22 +124,6 @@ pub const FIRE_STRAY_SHARE: f64 = 0.01;
 /// [`LightHierarchy::fire_top_level`]: a gap along an axis wider than this many voxels with
 /// no light in it separates stragglers from the fire (4).
 pub const FIRE_GAP_VOXELS: f32 = 4.0;
-
-impl LightHierarchy {
-    /// The first level whose grid (spacing 2^ℓ·`h0`) spans at most 2 cells over `extent`
-    /// (world units).
-    pub fn level_spanning(extent: f32, h0: f32) -> usize {
-        level_spanning(extent, h0)
-    }
-}
-
-fn level_spanning(extent: f32, h0: f32) -> usize {
-    let mut level = 0;
-    while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
-        level += 1;
-    }
-    level
-}
 
 /// Lights per parallel chunk of the first splat (fixed, so sums do not depend on threads).
 const CHUNK: usize = 1 << 14;
@@ -254,7 +236,6 @@ impl LightHierarchy {
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
         let top = settings.top_level.unwrap_or_else(|| Self::natural_top_level(&level0, h0));
         assert!(top <= MAX_TOP_LEVEL, "top level {top} above MAX_TOP_LEVEL (validated by the scene)");
-        let fire_level = Self::fire_top_level(&level0, h0, settings.luminance).min(top);
         let sum = |ls: &[PointLight]| ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array();
         let t0 = Instant::now();
         let mut levels = Vec::with_capacity(top + 1);
@@ -300,7 +281,17 @@ impl LightHierarchy {
             levels.push(lv);
         }
         levels.insert(0, l0);
-        LightHierarchy { h0, fire_level, levels, stats }
+        LightHierarchy { h0, levels, stats }
+    }
+
+    /// The first level whose grid (spacing 2^ℓ·`h0`) spans at most 2 cells over `extent`
+    /// (world units).
+    pub fn level_spanning(extent: f32, h0: f32) -> usize {
+        let mut level = 0;
+        while extent / (h0 * (1u64 << level) as f32) > 2.0 && level < MAX_TOP_LEVEL {
+            level += 1;
+        }
+        level
     }
 
     /// The first level whose grid spans at most 2 cells over the lights' extent.
@@ -311,7 +302,7 @@ impl LightHierarchy {
         let (lo, hi) = lights
             .iter()
             .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), l| (lo.min(l.position), hi.max(l.position)));
-        level_spanning((hi - lo).max_element() + h0, h0)
+        Self::level_spanning((hi - lo).max_element() + h0, h0)
     }
 
     /// The top level of the fire itself: [`natural_top_level`](Self::natural_top_level) of the
@@ -357,8 +348,9 @@ impl LightHierarchy {
             let (lo, hi) = (edge(&mut order.iter()), edge(&mut order.iter().rev()));
             extent = extent.max(hi - lo);
         }
-        level_spanning(extent.max(0.0) + h0, h0).min(natural)
+        Self::level_spanning(extent.max(0.0) + h0, h0).min(natural)
     }
+
     /// Level-ℓ lights by the direct Eq. 1 splat of level 0 (the definition; used to check the
     /// cascaded build).
     pub fn direct_level(level0: &[PointLight], level: usize, h0: f32, settings: &HierarchySettings) -> Vec<PointLight> {
@@ -371,11 +363,6 @@ impl LightHierarchy {
     }
     pub fn top_level(&self) -> usize {
         self.levels.len() - 1
-    }
-    /// The level the fire itself spans (at most the top level, which a shot or the scene may
-    /// raise above it): where `lighting.levels` counts down from.
-    pub fn fire_level(&self) -> usize {
-        self.fire_level
     }
     pub fn levels(&self) -> &[LightLevel] {
         &self.levels

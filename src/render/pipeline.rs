@@ -189,10 +189,10 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
     }
 }
 
-/// Where the illumination cache evaluates each level of `hierarchy` (lgh.md §9, `LatticePlan`).
-pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medium<'_>) -> LatticePlan {
+/// Where the illumination cache evaluates each level of `hierarchy` from level `first`
+/// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
+pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    let first = scene.lighting.first_level_of(hierarchy);
     // A first level raised by `lighting.levels` sits at the resolution of the levels the cap
     // keeps: on its lattice (an `l_min` the scene asks for keeps its first level at the voxels).
     let raised = first > scene.lighting.l_min.min(top);
@@ -209,10 +209,9 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, medium: &Medi
 /// Warns when the camera march's step is longer than a quarter of the density's smallest
 /// extent: the march then samples the volume a few times along a ray, and the image means
 /// little.
-fn warn_long_step(scene: &SceneFile, what: &str, density: Option<&crate::grid::SparseGrid>, progress: Progress<'_>) {
-    let Some((lo, hi)) = density.and_then(|d| d.world_bounds()) else { return };
-    let h = density.map_or(1.0, |d| d.transform().voxel_size().max_element());
-    let smallest = (hi - lo).min_element() / h;
+fn warn_long_step(scene: &SceneFile, what: &str, medium: &Medium<'_>, progress: Progress<'_>) {
+    let Some((lo, hi)) = medium.density().and_then(|d| d.world_bounds()) else { return };
+    let smallest = (hi - lo).min_element() / medium.voxel_size();
     if scene.render.step > 0.25 * smallest {
         progress.warning(&format!(
             "{what}: render.step {} voxels is over a quarter of the volume's smallest extent ({smallest:.0} voxels): \
@@ -305,8 +304,10 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     }
 
     let t = Instant::now();
+    // The first level that lights the medium, found once for the shadows and the cache.
+    let first = hierarchy.as_ref().map_or(0, |h| scene.first_level(&lights, h0, h.top_level()));
     let shadowed = hierarchy.as_ref().map(|h| {
-        let params = scene.query_params(h);
+        let params = scene.query_params(first);
         ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress.progress("shadows", d, n))
     });
     let shadow_seconds = t.elapsed().as_secs_f64();
@@ -324,13 +325,13 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     };
 
     let step = scene.render.step * medium.voxel_size();
-    warn_long_step(scene, &what, grids.density(), progress);
+    warn_long_step(scene, &what, &medium, progress);
     let background = Vec3::from(scene.render.background);
     let t = Instant::now();
     let cache = match (source, scene.lighting.placement, grids.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
             let plan = match &hierarchy {
-                Some(h) => lattice_plan(scene, h, &medium),
+                Some(h) => lattice_plan(scene, h, first, &medium),
                 None => LatticePlan::per_voxel(0..=0),
             };
             // The exact twin costs a frame's worth of shadow marches per voxel, and only the

@@ -6,53 +6,84 @@
 /// The widest padding a frame pattern may ask for: a file name holds at most 255 bytes.
 pub const MAX_FRAME_PAD: usize = 255;
 
+/// One piece of a path as frame patterns read it.
+enum Token<'a> {
+    /// A character outside any pattern.
+    Literal(char),
+    /// A frame pattern (`text`) padding to `width` digits (0: none).
+    Frame { width: usize, text: &'a str },
+    /// `{frame:…}` whose width is not digits (`text`, up to its `}`): not a pattern; only its
+    /// `{` is consumed, the rest reads on as usual.
+    BadWidth { text: &'a str },
+}
+
+/// Hands every token of `s` to `f`, in order.
+fn scan<'a>(s: &'a str, mut f: impl FnMut(Token<'a>)) {
+    let mut rest = s;
+    while !rest.is_empty() {
+        let (token, len) = next_token(rest);
+        f(token);
+        rest = &rest[len..];
+    }
+}
+
+/// The token at the start of the non-empty `s` and its length in bytes.
+fn next_token(s: &str) -> (Token<'_>, usize) {
+    if let Some(after) = s.strip_prefix("{frame") {
+        if let Some(close) = after.find('}') {
+            let (spec, len) = (&after[..close], close + 7);
+            if spec.is_empty() {
+                return (Token::Frame { width: 0, text: &s[..len] }, len);
+            }
+            if let Some(w) = spec.strip_prefix(':') {
+                if !w.is_empty() && w.bytes().all(|b| b.is_ascii_digit()) {
+                    return (Token::Frame { width: parse_width(w), text: &s[..len] }, len);
+                }
+                return (Token::BadWidth { text: &s[..len] }, 1);
+            }
+        }
+    }
+    if s.starts_with('#') {
+        let n = s.bytes().take_while(|&b| b == b'#').count();
+        return (Token::Frame { width: n, text: &s[..n] }, n);
+    }
+    if let Some(after) = s.strip_prefix("$F") {
+        let n = after.bytes().take_while(u8::is_ascii_digit).count();
+        return (Token::Frame { width: parse_width(&after[..n]), text: &s[..n + 2] }, n + 2);
+    }
+    if let Some(after) = s.strip_prefix('%') {
+        let n = after.bytes().take_while(u8::is_ascii_digit).count();
+        if after[n..].starts_with('d') {
+            return (Token::Frame { width: parse_width(&after[..n]), text: &s[..n + 2] }, n + 2);
+        }
+    }
+    let c = s.chars().next().expect("non-empty");
+    (Token::Literal(c), c.len_utf8())
+}
+
 /// What is wrong with the frame patterns of `s`, if anything: a `{frame:…}` whose width is not
 /// digits (`{frame:x}`, `{frame:-4}`), or a padding wider than [`MAX_FRAME_PAD`] (`####…`,
 /// `{frame:0999999999}`, `%0999999999d`, `$F99999`), which no file system can name.
 pub fn frame_pattern_problem(s: &str) -> Option<String> {
-    let mut rest = s;
-    while let Some(at) = rest.find(['{', '#', '$', '%']) {
-        rest = &rest[at..];
-        let (width, len, token): (Option<usize>, usize, &str) = if let Some(after) = rest.strip_prefix("{frame") {
-            match after.find('}') {
-                Some(close) if after[..close].is_empty() => (Some(0), close + 7, ""),
-                Some(close) => {
-                    let spec = &after[..close];
-                    let digits =
-                        spec.strip_prefix(':').filter(|w| !w.is_empty() && w.bytes().all(|b| b.is_ascii_digit()));
-                    match digits {
-                        Some(w) => (Some(parse_width(w)), close + 7, &rest[..close + 7]),
-                        None if spec.starts_with(':') => {
-                            return Some(format!(
-                                "'{}': the padding after ':' must be digits, e.g. {{frame:04}}",
-                                &rest[..close + 7]
-                            ))
-                        }
-                        None => (None, 1, ""),
-                    }
-                }
-                None => (None, 1, ""),
-            }
-        } else if rest.starts_with('#') {
-            let n = rest.bytes().take_while(|&b| b == b'#').count();
-            (Some(n), n, "#…#")
-        } else if let Some(after) = rest.strip_prefix("$F") {
-            let n = after.bytes().take_while(u8::is_ascii_digit).count();
-            (Some(parse_width(&after[..n])), n + 2, &rest[..n + 2])
-        } else if let Some((w, len)) = printf_int(rest) {
-            (Some(w), len, &rest[..len])
-        } else {
-            (None, 1, "")
-        };
-        if let Some(w) = width.filter(|&w| w > MAX_FRAME_PAD) {
-            let shown = if token.len() > 24 { format!("{}…", &token[..24]) } else { token.to_string() };
-            return Some(format!(
-                "frame pattern '{shown}' pads to {w} digits: a file name holds at most {MAX_FRAME_PAD}"
-            ));
+    let mut problem = None;
+    scan(s, |t| {
+        if problem.is_some() {
+            return;
         }
-        rest = &rest[len..];
-    }
-    None
+        problem = match t {
+            Token::BadWidth { text } => {
+                Some(format!("'{text}': the padding after ':' must be digits, e.g. {{frame:04}}"))
+            }
+            Token::Frame { width, text } if width > MAX_FRAME_PAD => {
+                let shown = if text.len() > 24 { format!("{}…", &text[..24]) } else { text.to_string() };
+                Some(format!(
+                    "frame pattern '{shown}' pads to {width} digits: a file name holds at most {MAX_FRAME_PAD}"
+                ))
+            }
+            _ => None,
+        };
+    });
+    problem
 }
 
 /// A padding width in digits, saturating (a width past `usize` is as impossible as any above
@@ -66,55 +97,15 @@ fn parse_width(digits: &str) -> usize {
 pub fn expand_frame_pattern(s: &str, frame: i64) -> Option<String> {
     let mut out = String::with_capacity(s.len() + 8);
     let mut found = false;
-    let mut rest = s;
-    while !rest.is_empty() {
-        if let Some(after) = rest.strip_prefix("{frame") {
-            if let Some(close) = after.find('}') {
-                let spec = &after[..close];
-                let width = spec
-                    .strip_prefix(':')
-                    .filter(|w| !w.is_empty() && w.bytes().all(|b| b.is_ascii_digit()))
-                    .map(parse_width);
-                if spec.is_empty() || width.is_some() {
-                    out.push_str(&pad(frame, width.unwrap_or(0)));
-                    rest = &after[close + 1..];
-                    found = true;
-                    continue;
-                }
-            }
-        }
-        if rest.starts_with('#') {
-            let n = rest.chars().take_while(|&c| c == '#').count();
-            out.push_str(&pad(frame, n));
-            rest = &rest[n..];
-            found = true;
-            continue;
-        }
-        if let Some(after) = rest.strip_prefix("$F") {
-            let n = after.bytes().take_while(u8::is_ascii_digit).count();
-            out.push_str(&pad(frame, parse_width(&after[..n])));
-            rest = &after[n..];
-            found = true;
-            continue;
-        }
-        if let Some((width, len)) = printf_int(rest) {
+    scan(s, |t| match t {
+        Token::Literal(c) => out.push(c),
+        Token::BadWidth { .. } => out.push('{'),
+        Token::Frame { width, .. } => {
             out.push_str(&pad(frame, width));
-            rest = &rest[len..];
             found = true;
-            continue;
         }
-        let c = rest.chars().next().unwrap();
-        out.push(c);
-        rest = &rest[c.len_utf8()..];
-    }
+    });
     found.then_some(out)
-}
-
-/// `%d`, `%4d` or `%04d` at the start of `s`: (width, length of the token).
-fn printf_int(s: &str) -> Option<(usize, usize)> {
-    let after = s.strip_prefix('%')?;
-    let n = after.bytes().take_while(u8::is_ascii_digit).count();
-    after[n..].starts_with('d').then(|| (parse_width(&after[..n]), n + 2))
 }
 
 fn pad(frame: i64, width: usize) -> String {

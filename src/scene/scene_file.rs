@@ -8,6 +8,7 @@ use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
+use crate::lights::PointLight;
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
@@ -248,12 +249,6 @@ impl LightingSettings {
     pub fn first_level(&self, fire: usize, top: usize) -> usize {
         self.l_min.max((fire.min(top) + 1).saturating_sub(self.levels.max(1))).min(top)
     }
-
-    /// [`first_level`](Self::first_level) on `hierarchy`: the fire's level is the shot's when
-    /// a batch fixed it, else the frame's own.
-    pub fn first_level_of(&self, hierarchy: &LightHierarchy) -> usize {
-        self.first_level(self.shot_fire_level.unwrap_or(hierarchy.fire_level()), hierarchy.top_level())
-    }
 }
 
 impl Default for LightingSettings {
@@ -431,9 +426,19 @@ impl SceneFile {
         }
     }
 
-    /// The hierarchy query this scene asks for on `hierarchy`.
-    pub fn query_params(&self, hierarchy: &LightHierarchy) -> QueryParams {
-        QueryParams { alpha: self.lighting.alpha, l_min: self.lighting.first_level_of(hierarchy) }
+    /// [`LightingSettings::first_level`] of a hierarchy of top level `top` built from the
+    /// level-0 `lights` (voxel size `h0`): the fire's level is the shot's when a batch fixed
+    /// it, else these lights' own ([`LightHierarchy::fire_top_level`], computed only then).
+    pub fn first_level(&self, lights: &[PointLight], h0: f32, top: usize) -> usize {
+        let fire = self.lighting.shot_fire_level.unwrap_or_else(|| {
+            LightHierarchy::fire_top_level(lights, h0, self.volume.emission.color_space.luminance_weights())
+        });
+        self.lighting.first_level(fire, top)
+    }
+
+    /// The hierarchy query this scene asks for from level `first` ([`first_level`](Self::first_level)).
+    pub fn query_params(&self, first: usize) -> QueryParams {
+        QueryParams { alpha: self.lighting.alpha, l_min: first }
     }
 
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are

@@ -221,18 +221,15 @@ impl<'a> ShadowedLighting<'a> {
         x: Vec3,
         bricks: &[Option<DenseBrick>],
     ) -> (f32, f32) {
-        let top = self.hierarchy.top_level();
-        match (&self.cells, &self.filtered) {
-            (Some(cells), Some(_)) if visit.level == self.params.l_min.min(top) => {
-                let r = ball_radius(self.hierarchy.levels()[visit.level].spacing());
-                let t = self.transmittance(visit, x, bricks);
-                if visit.distance <= r {
-                    (visit.falloff * self_absorption(cells[visit.index]), t)
-                } else {
-                    (visit.falloff, t)
-                }
+        let t = self.transmittance(visit, x, bricks);
+        match &self.cells {
+            Some(cells)
+                if visit.level == self.params.l_min.min(self.hierarchy.top_level())
+                    && visit.distance <= ball_radius(self.hierarchy.levels()[visit.level].spacing()) =>
+            {
+                (visit.falloff * self_absorption(cells[visit.index]), t)
             }
-            _ => (visit.falloff, self.transmittance(visit, x, bricks)),
+            _ => (visit.falloff, t),
         }
     }
 
