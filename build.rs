@@ -3,6 +3,7 @@
 
 fn main() {
     cxx_build::bridge("src/vdb/bridge.rs")
+        .file("cpp/allocation_budget.cc")
         .file("cpp/reader.cc")
         .file("cpp/writer.cc")
         .std("c++17")
@@ -13,7 +14,15 @@ fn main() {
     for lib in ["openvdb", "tbb", "Imath-3_1"] {
         println!("cargo:rustc-link-lib={lib}");
     }
-    for f in ["cpp/reader.cc", "cpp/writer.cc", "cpp/vdb_shim.h", "cpp/vdb_init.h", "src/vdb/bridge.rs"] {
+    for f in [
+        "cpp/allocation_budget.cc",
+        "cpp/allocation_budget.h",
+        "cpp/reader.cc",
+        "cpp/writer.cc",
+        "cpp/vdb_shim.h",
+        "cpp/vdb_init.h",
+        "src/vdb/bridge.rs",
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
 }

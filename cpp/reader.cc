@@ -3,6 +3,7 @@
 #include "pyrolight/cpp/vdb_shim.h"
 #include "pyrolight/src/vdb/bridge.rs.h"
 
+#include "pyrolight/cpp/allocation_budget.h"
 #include "pyrolight/cpp/vdb_init.h"
 
 #include <openvdb/openvdb.h>
@@ -43,6 +44,8 @@ public:
         is.exceptions(std::ios::failbit | std::ios::badbit | std::ios::eofbit);
         try {
             readHeader(is);
+        } catch (const BudgetExceeded& e) {
+            fail("corrupt", e.what());
         } catch (const std::exception& e) {
             fail("not_vdb", std::string("not an OpenVDB file (") + e.what() + ")");
         }
@@ -66,6 +69,8 @@ public:
                 }
                 is.seekg(end, std::ios_base::beg);
             }
+        } catch (const BudgetExceeded& e) {
+            fail("corrupt", e.what());
         } catch (const std::runtime_error& e) {
             const std::string what = e.what();
             if (what.rfind("truncated:", 0) == 0 || what.rfind("corrupt:", 0) == 0) throw;
@@ -76,16 +81,18 @@ public:
     }
 };
 
-// Opens a file fully (no delayed loading, so errors surface here, not on render threads)
-// after checking its descriptors against the file size.
-std::unique_ptr<openvdb::io::File> open_checked(const std::string& path) {
+// Opens a file of `size` bytes fully (no delayed loading, so errors surface here, not on
+// render threads) after checking its descriptors against the file size. The caller holds an
+// AllocationBudget for the file.
+std::unique_ptr<openvdb::io::File> open_checked(const std::string& path, uint64_t size) {
     init_once();
-    const uint64_t size = file_size_or_fail(path);
     if (size == 0) fail("not_vdb", "file is empty");
     DescriptorScan().check(path, size);
     auto file = std::make_unique<openvdb::io::File>(path);
     try {
         file->open(false);
+    } catch (const BudgetExceeded& e) {
+        fail("corrupt", e.what());
     } catch (const std::exception& e) {
         fail("not_vdb", std::string("cannot open as OpenVDB (") + e.what() + ")");
     }
@@ -217,11 +224,15 @@ FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
 
 rust::Vec<GridMeta> list_grids(rust::Str path_str) {
     const std::string path(path_str);
-    auto file = open_checked(path);
+    const uint64_t size = file_size_or_fail(path);
+    AllocationBudget budget(size);
+    auto file = open_checked(path, size);
     rust::Vec<GridMeta> out;
     try {
         auto grids = file->readAllGridMetadata();
         for (const auto& g : *grids) out.push_back(describe(*g));
+    } catch (const BudgetExceeded& e) {
+        fail("corrupt", std::string("grid metadata: ") + e.what());
     } catch (const std::exception& e) {
         fail("corrupt", std::string("cannot read grid metadata (") + e.what() + ")");
     }
@@ -231,7 +242,9 @@ rust::Vec<GridMeta> list_grids(rust::Str path_str) {
 rust::Vec<FloatGridData> read_float_grids(rust::Str path_str,
                                           rust::Slice<const rust::String> names) {
     const std::string path(path_str);
-    auto file = open_checked(path);
+    const uint64_t size = file_size_or_fail(path);
+    AllocationBudget budget(size);
+    auto file = open_checked(path, size);
     rust::Vec<FloatGridData> out;
     for (const auto& rname : names) {
         const std::string name(rname);

@@ -133,3 +133,86 @@ fn corrupted_caches_never_crash_or_leave_files() {
     eprintln!("{CASES} corrupted copies of {}: exit codes {by_code:?}", source.display());
     assert!(rendered > 0 && rendered < CASES, "both outcomes occur ({rendered} rendered)");
 }
+
+/// Runs `pyrolight ARGS`; returns its exit code, its stderr and its peak resident memory in
+/// bytes (the child's own rusage, from wait4).
+fn run_measured(args: &[&std::ffi::OsStr]) -> (i32, String, u64) {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    let mut status = 0;
+    // SAFETY: plain out-parameters for a child of this process that nothing else waits for.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4");
+    assert!(libc::WIFEXITED(status), "killed by a signal: {err}");
+    (libc::WEXITSTATUS(status), err, usage.ru_maxrss as u64 * 1024)
+}
+
+/// Corrupt lengths and counts (issue 24, item 4): every 32-bit field of the cache's header and
+/// metadata (its first KiB) that holds a small number — a string's length, a count — made
+/// huge (0xff in its high byte, or 0x7f in its second highest). Once such a claim drove
+/// `info` and `render` past 8 GB for 12–25 s before std::bad_alloc; the shim bounds what it
+/// allocates by the file's size (cpp/allocation_budget.h), so each copy must be a documented
+/// error naming the file, at a peak well under a gigabyte.
+#[test]
+fn corrupt_lengths_are_refused_within_a_bounded_memory() {
+    let source: PathBuf = match common::shared_data() {
+        Some(d) => d.join("mantaflow64/explosion.0012.vdb"),
+        None => common::bundled_frame(),
+    };
+    let original = std::fs::read(&source).unwrap();
+    let dir = common::scratch("fuzz_lengths");
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nresolution = [16, 12]\n[volume]\npath = \"cache.vdb\"\n[render]\nspp = 1\n[output]\npath = \"out.exr\"\n",
+    )
+    .unwrap();
+    let cache = dir.join("cache.vdb");
+    let fields: Vec<usize> = (0..1024.min(original.len() - 4))
+        .filter(|&at| (1..=4096).contains(&u32::from_le_bytes(original[at..at + 4].try_into().unwrap())))
+        .collect();
+    assert!(fields.len() >= 20, "the header holds lengths: {}", fields.len());
+    let (mut refused, mut worst) = (0, (0u64, String::new()));
+    for &at in &fields {
+        for (byte, value) in [(3, 0xff), (2, 0x7f)] {
+            let mut bytes = original.clone();
+            bytes[at + byte] = value;
+            std::fs::write(&cache, &bytes).unwrap();
+            let what = format!("byte {} = {value:#04x}", at + byte);
+            let info = vec![std::ffi::OsStr::new("info"), cache.as_os_str()];
+            let render = vec!["render".as_ref(), scene.as_os_str(), "-q".as_ref()];
+            // `render` reads through the same shim calls: every fourth field is enough.
+            let runs = if at % 4 == 0 && byte == 3 { vec![info, render] } else { vec![info] };
+            for args in runs {
+                let (code, err, peak) = run_measured(&args);
+                assert!(DOCUMENTED.contains(&code), "{what}, {:?}: exit {code}: {err}", args[0]);
+                if code != 0 {
+                    refused += 1;
+                    assert!(err.contains("cache.vdb"), "{what}: the message names the file: {err}");
+                    assert!(!err.contains("bad_alloc"), "{what}: the claim is refused before memory runs out: {err}");
+                }
+                if peak > worst.0 {
+                    worst = (peak, format!("{what}, {:?}", args[0]));
+                }
+            }
+            let _ = std::fs::remove_file(dir.join("out.exr"));
+            let _ = std::fs::remove_file(dir.join("out.png"));
+        }
+    }
+    eprintln!(
+        "{} corrupt lengths: {refused} runs refused; highest peak {} MiB ({})",
+        fields.len() * 2,
+        worst.0 >> 20,
+        worst.1
+    );
+    assert!(refused > fields.len(), "most such claims are errors ({refused})");
+    assert!(worst.0 < 768 << 20, "peak memory {} MiB at {}", worst.0 >> 20, worst.1);
+}

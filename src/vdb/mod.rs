@@ -106,6 +106,7 @@ impl VdbError {
             "not_float" => VdbError::NotFloat { file, grid: grid_name, detail },
             "non_linear" => VdbError::NonLinear { file, grid: grid_name, detail },
             "write" | "invalid" => VdbError::Write { file, detail },
+            "corrupt" => VdbError::Corrupt { file, detail },
             _ => VdbError::Corrupt { file, detail: what.to_string() },
         }
     }
