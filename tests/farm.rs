@@ -366,3 +366,104 @@ fn a_48_frame_batch_peaks_at_its_largest_frame() {
     let slack = 1.1 * largest + 8.0 * (1 << 20) as f64;
     assert!(batch_peak <= slack, "batch {:.1} MiB > 1.1 × {:.1} MiB + 8 MiB", mib(batch_peak), mib(largest));
 }
+
+/// Issue 24, item 1: every file a run opens is an input no output may replace — the caches of
+/// the frames it renders, the caches of the `--shot-frames` it only reads for the levels, and
+/// the camera file. Caches named `*.exr` with an offset once let frame 11's image overwrite the
+/// cache of shot frame 12, exit 0.
+#[test]
+fn no_output_replaces_a_cache_of_the_shot_or_the_camera_file() {
+    let (dir, scene) = sequence("farm_inputs", &[10, 11, 12], "");
+    for f in 10..=12 {
+        std::fs::rename(dir.join(format!("small.{f:04}.vdb")), dir.join(format!("small.{f:04}.exr"))).unwrap();
+    }
+    let cache = |f: i64| std::fs::read(dir.join(format!("small.{f:04}.exr"))).unwrap();
+    let before: Vec<Vec<u8>> = (10..=12).map(cache).collect();
+    let set = ["--set", "volume.path=small.{frame:04}.exr", "--set", "output.png=\"\""];
+    let out = dir.join("small.{frame:04}.exr");
+    let o = render(
+        &scene,
+        &[
+            &set[..],
+            &["-q", "--frames", "11", "--shot-frames", "10-12", "--frame-offset=-1"],
+            &["-o", out.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(5), "{err}");
+    assert!(err.contains("never writes over its inputs") && err.contains("small.0011.exr"), "{err}");
+    // Without the offset frame 11 would write its own cache: refused the same way.
+    let o = render(
+        &scene,
+        &[&set[..], &["-q", "--frames", "12", "--shot-frames", "10-12"], &["-o", out.to_str().unwrap()]].concat(),
+    );
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert_eq!((10..=12).map(cache).collect::<Vec<_>>(), before, "no cache was touched");
+    // The camera file is an input too (here a JSON file named as the stats file).
+    std::fs::write(
+        dir.join("cam.jsonl"),
+        r#"{ "frames": [ { "frame": 10, "position": [2.0, -1.0, 1.5], "look_at": [2.0, 2.0, 1.5] },
+                      { "frame": 11, "position": [2.0, -1.0, 1.5], "look_at": [2.0, 2.0, 1.5] } ] }"#,
+    )
+    .unwrap();
+    let camera = std::fs::read(dir.join("cam.jsonl")).unwrap();
+    let stats = dir.join("cam.jsonl");
+    let o = render(
+        &scene,
+        &[&set[..], &["-q", "--frames", "10-11", "--set", "camera.file=cam.jsonl", "--stats", stats.to_str().unwrap()]]
+            .concat(),
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(5), "{err}");
+    assert!(err.contains("--stats") && err.contains("never writes over its inputs"), "{err}");
+    assert_eq!(std::fs::read(dir.join("cam.jsonl")).unwrap(), camera);
+    assert!(exrs(&dir).is_empty());
+}
+
+/// Issue 24, item 2: a farm task of a long shot starts at once and says what it reads. The
+/// preflight (frame specs, the shot's levels, every output against every input) was quadratic
+/// in the frame count and silent: 600 frames took 10 s before the first frame. Here a
+/// 3000-frame shot whose caches are one small cache linked 3000 times: the plain dialect
+/// reports the caches read, and the outputs are checked against all of them (frame 2999
+/// reads cache 3000 and would write cache 2999, which shot frame 2998 reads).
+#[test]
+fn a_long_shot_reports_its_preflight_and_checks_every_cache() {
+    let (dir, scene) = sequence("farm_long_shot", &[7], "");
+    let source = dir.join("small.0007.vdb");
+    for f in 1..=3000 {
+        std::os::unix::fs::symlink(&source, dir.join(format!("c.{f:04}.exr"))).unwrap();
+    }
+    let set = ["--set", "volume.path=c.{frame:04}.exr", "--set", "output.png=\"\""];
+    let o = render(
+        &scene,
+        &[&set[..], &["--progress", "plain", "--frames", "1", "--shot-frames", "1-3000", "--frame-offset=1"]].concat(),
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("reading the shot's caches: 0/3000") && err.contains("reading the shot's caches: 3000/3000"),
+        "{err}"
+    );
+    assert!(err.contains("shot: 3000 frames"), "{err}");
+    let o = render(
+        &scene,
+        &[
+            &set[..],
+            &[
+                "-q",
+                "--frames",
+                "2999",
+                "--shot-frames",
+                "1-2999",
+                "--frame-offset=1",
+                "-o",
+                dir.join("c.{frame:04}.exr").to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert!(stderr(&o).contains("c.2999.exr") && stderr(&o).contains("never writes over its inputs"), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(dir.join("c.2999.exr")).unwrap().file_type().is_symlink());
+}

@@ -32,7 +32,7 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     .unwrap();
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
-    let levels = shot_levels(&base, &frames, 0).unwrap();
+    let levels = shot_levels(&base, &frames, 0, &pyrolight::render::Silent).unwrap();
     (base.lighting.top_level, base.lighting.shot_fire_level) = (Some(levels.top), Some(levels.fire));
     let render = |f: i64, reference: bool, merge_dim: f32| {
         let mut s = base.for_frame(f).unwrap();

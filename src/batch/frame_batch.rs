@@ -36,35 +36,61 @@ pub struct ShotLevels {
     pub fire: usize,
     /// Frames whose cache could not be read, left out of both.
     pub unreadable: Vec<i64>,
+    /// The cache of every shot frame, in frame order: inputs of the run, which no output
+    /// may replace.
+    pub caches: Vec<PathBuf>,
 }
 
 /// The levels of a whole shot ([`ShotLevels`]). Only the emission grids are read (not
 /// density). A frame whose cache cannot be read is left out (it fails on its own when
 /// rendered) and returned, so that every chunk of a shot with the same unreadable frames
-/// agrees. A scene error (no frame pattern) fails the whole shot.
-pub fn shot_levels(scene: &SceneFile, frames: &[i64], cache_offset: i64) -> Result<ShotLevels, Error> {
+/// agrees. A scene error (no frame pattern) fails the whole shot. The caches are read on the
+/// caller's threads, each once, and `progress` hears of each ("reading the shot's caches"):
+/// a long shot's preflight says what it is doing.
+pub fn shot_levels(
+    scene: &SceneFile,
+    frames: &[i64],
+    cache_offset: i64,
+    progress: Progress<'_>,
+) -> Result<ShotLevels, Error> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    // The shot's caches only: a camera file need not cover frames this task does not render.
+    let shot: Vec<SceneFile> =
+        frames.iter().map(|&f| scene.shot_frame_paths(f, cache_offset)).collect::<Result<_, _>>()?;
+    let luminance = scene.hierarchy_settings().luminance;
+    let done = AtomicUsize::new(0);
+    const STAGE: &str = "reading the shot's caches";
+    progress.progress(STAGE, 0, shot.len());
+    // (natural top, fire top) per frame, None if unreadable; in frame order whatever the threads.
+    let levels: Vec<Option<(usize, usize)>> = shot
+        .par_iter()
+        .map(|s| {
+            let file = s.cache_file();
+            let roles = s.volume.emission.roles();
+            let levels =
+                FrameGrids::load_placed(&file, &s.volume.grids, &roles, &s.volume.placement()).ok().map(|grids| {
+                    let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
+                    let h0 = model.voxel_size().unwrap_or(1.0);
+                    let lights = emissive_lights(&model);
+                    (
+                        LightHierarchy::natural_top_level(&lights, h0),
+                        LightHierarchy::fire_top_level(&lights, h0, luminance),
+                    )
+                });
+            progress.progress(STAGE, done.fetch_add(1, Ordering::Relaxed) + 1, shot.len());
+            levels
+        })
+        .collect();
     let (mut top, mut fire) = (0, 0);
     let mut unreadable = Vec::new();
-    let luminance = scene.hierarchy_settings().luminance;
-    for &f in frames {
-        // The shot's caches only: a camera file need not cover frames this task does not render.
-        let s = scene.shot_frame_paths(f, cache_offset)?;
-        let file = s.cache_file();
-        let grids =
-            match FrameGrids::load_placed(&file, &s.volume.grids, &s.volume.emission.roles(), &s.volume.placement()) {
-                Ok(g) => g,
-                Err(_) => {
-                    unreadable.push(f);
-                    continue;
-                }
-            };
-        let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
-        let h0 = model.voxel_size().unwrap_or(1.0);
-        let lights = emissive_lights(&model);
-        top = top.max(LightHierarchy::natural_top_level(&lights, h0));
-        fire = fire.max(LightHierarchy::fire_top_level(&lights, h0, luminance));
+    for (&f, l) in frames.iter().zip(&levels) {
+        match l {
+            Some((t, fi)) => (top, fire) = (top.max(*t), fire.max(*fi)),
+            None => unreadable.push(f),
+        }
     }
-    Ok(ShotLevels { top, fire, unreadable })
+    Ok(ShotLevels { top, fire, unreadable, caches: shot.iter().map(SceneFile::volume_path).collect() })
 }
 
 /// The shot frame a render is of: the batch's frame, else the one in the cache's name.

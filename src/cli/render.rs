@@ -104,10 +104,13 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
     Ok(o)
 }
 
-/// Every output of the run (EXR and PNG of each frame, the stats file) against every input
-/// (the scene file and each frame's cache): see [`output::check_outputs`].
-fn check_outputs(args: &RenderArgs, scenes: &[SceneFile]) -> Result<(), Error> {
+/// Every output of the run (EXR and PNG of each frame, the stats file) against every input:
+/// the scene file, its camera file, each rendered frame's cache and every cache of the shot
+/// the run reads for its levels (`shot_caches`). See [`output::check_outputs`].
+fn check_outputs(args: &RenderArgs, scenes: &[SceneFile], shot_caches: &[PathBuf]) -> Result<(), Error> {
     let mut inputs = vec![args.scene.clone()];
+    inputs.extend(scenes[0].camera.file.as_deref().map(|f| scenes[0].resolve(f)));
+    inputs.extend(shot_caches.iter().cloned());
     let mut outputs: Vec<OutputTarget> =
         args.stats.iter().map(|p| OutputTarget { key: "--stats", path: p.clone() }).collect();
     for s in scenes {
@@ -144,6 +147,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         }
     }
     let offset = args.frame_offset.unwrap_or(0);
+    let observer = dialect.observer();
+    // The caches a shot's levels are read from: inputs too, though this task may render none.
+    let mut shot_caches = Vec::new();
     let scenes: Vec<SceneFile> = match &args.frames {
         None if expand_frame_pattern(&base.volume.path, 0).is_some() => {
             return Err(Error::Usage(format!(
@@ -169,14 +175,16 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                 Some(s) => FrameSpec::parse("--shot-frames", s).map_err(Error::Usage)?,
                 None => frames.clone(),
             };
-            if let Some(f) = frames.frames().iter().find(|f| !shot.frames().contains(f)) {
+            let in_shot: rustc_hash::FxHashSet<i64> = shot.frames().iter().copied().collect();
+            if let Some(f) = frames.frames().iter().find(|f| !in_shot.contains(f)) {
                 return Err(Error::Usage(format!(
                     "--frames '{spec}': frame {f} is not in --shot-frames '{}'",
                     args.shot_frames.as_deref().unwrap_or_default()
                 )));
             }
             if shot.frames().len() > 1 || args.shot_frames.is_some() {
-                let levels = shot_levels(&base, shot.frames(), offset)?;
+                let levels = pool.install(|| shot_levels(&base, shot.frames(), offset, observer.as_ref()))?;
+                shot_caches = levels.caches.clone();
                 let (fire, unreadable) = (levels.fire, &levels.unreadable);
                 // The scene's `top_level` wins over the shot's own.
                 let top = base.lighting.top_level.unwrap_or(levels.top);
@@ -197,12 +205,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
             frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?
         }
     };
-    check_outputs(args, &scenes)?;
+    check_outputs(args, &scenes, &shot_caches)?;
     if scenes[0].render.method == Method::Reference && chatty {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
     }
-    let observer = dialect.observer();
     let mut stats = args.stats.as_deref().map(StatsFile::new);
     let mut failures: Vec<(Option<i64>, Error)> = Vec::new();
     for (i, scene) in scenes.iter().enumerate() {
@@ -271,8 +278,42 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     })
 }
 
+/// Frames as a spec (`1-3, 7`): consecutive runs as ranges, at most [`MAX_LISTED_RUNS`] of
+/// them and then how many frames are left unnamed.
 fn join(frames: &[i64]) -> String {
-    frames.iter().map(|f| f.to_string()).collect::<Vec<_>>().join(", ")
+    let mut runs: Vec<(i64, i64)> = Vec::new();
+    for &f in frames {
+        match runs.last_mut() {
+            Some((_, last)) if last.checked_add(1) == Some(f) => *last = f,
+            _ => runs.push((f, f)),
+        }
+    }
+    let mut parts: Vec<String> = runs
+        .iter()
+        .take(MAX_LISTED_RUNS)
+        .map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}-{b}") })
+        .collect();
+    if runs.len() > MAX_LISTED_RUNS {
+        let named: u64 = runs[..MAX_LISTED_RUNS].iter().map(|(a, b)| b.abs_diff(*a) + 1).sum();
+        parts.push(format!("and {} more frames", frames.len() as u64 - named));
+    }
+    parts.join(", ")
+}
+
+const MAX_LISTED_RUNS: usize = 12;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn frame_lists_read_as_ranges() {
+        assert_eq!(super::join(&[1, 2, 3, 7, 9, 10]), "1-3, 7, 9-10");
+        assert_eq!(
+            super::join(&[i64::MAX - 1, i64::MAX, i64::MIN]),
+            format!("{}-{}, {}", i64::MAX - 1, i64::MAX, i64::MIN)
+        );
+        let sparse: Vec<i64> = (0..100).map(|i| i * 2).collect();
+        assert_eq!(super::join(&sparse), "0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, and 88 more frames");
+    }
 }
 
 /// For `--skip-existing`: why this frame's outputs are already complete (its EXR reads fully,

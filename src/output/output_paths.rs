@@ -5,6 +5,7 @@
 //! scene file), by path or by identity (hard links, symbolic links); its directory exists and
 //! takes a new file.
 
+use std::collections::{HashMap, HashSet};
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
@@ -30,12 +31,23 @@ impl OutputTarget {
     }
 }
 
-/// An absolute, lexically clean form of `p` with its directory's symbolic links resolved.
-fn normalized(p: &Path) -> PathBuf {
-    let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-    match (abs.parent().and_then(|d| d.canonicalize().ok()), abs.file_name()) {
-        (Some(dir), Some(name)) => dir.join(name),
-        _ => abs,
+/// Paths as [`check_outputs`] compares them: absolute, with their directory's symbolic links
+/// resolved (each directory once), and the (device, inode) of those that exist.
+#[derive(Default)]
+struct PathIndex {
+    directories: HashMap<PathBuf, Option<PathBuf>>,
+}
+
+impl PathIndex {
+    /// An absolute, lexically clean form of `p` with its directory's symbolic links resolved.
+    fn normalized(&mut self, p: &Path) -> PathBuf {
+        let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        let (Some(parent), Some(name)) = (abs.parent(), abs.file_name()) else { return abs };
+        let dir = self.directories.entry(parent.to_path_buf()).or_insert_with(|| parent.canonicalize().ok());
+        match dir {
+            Some(dir) => dir.join(name),
+            None => abs,
+        }
     }
 }
 
@@ -44,8 +56,23 @@ fn identity(p: &Path) -> Option<(u64, u64)> {
     std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()))
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    normalized(a) == normalized(b) || matches!((identity(a), identity(b)), (Some(x), Some(y)) if x == y)
+/// Files already seen, by normalized path and by identity: the index of the first one.
+#[derive(Default)]
+struct SeenFiles {
+    names: HashMap<PathBuf, usize>,
+    ids: HashMap<(u64, u64), usize>,
+}
+
+impl SeenFiles {
+    fn find(&self, name: &Path, id: Option<(u64, u64)>) -> Option<usize> {
+        self.names.get(name).or_else(|| id.and_then(|id| self.ids.get(&id))).copied()
+    }
+    fn insert(&mut self, name: PathBuf, id: Option<(u64, u64)>, index: usize) {
+        self.names.entry(name).or_insert(index);
+        if let Some(id) = id {
+            self.ids.entry(id).or_insert(index);
+        }
+    }
 }
 
 /// Fails early (before rendering) if the output's directory cannot take a new file.
@@ -69,7 +96,16 @@ fn has_extension(p: &Path, ext: &str) -> bool {
 }
 
 /// Checks every output of a run against the rules above. `inputs` are the files the run reads.
+/// Linear in the number of files: each path is resolved once, each directory probed once.
 pub fn check_outputs(outputs: &[OutputTarget], inputs: &[PathBuf]) -> Result<(), Error> {
+    let mut index = PathIndex::default();
+    let mut read = SeenFiles::default();
+    for (i, p) in inputs.iter().enumerate() {
+        let name = index.normalized(p);
+        read.insert(name, identity(p), i);
+    }
+    let mut written = SeenFiles::default();
+    let mut probed = HashSet::new();
     for (n, t) in outputs.iter().enumerate() {
         let fail = |detail: String| Error::Output {
             path: t.path.display().to_string(),
@@ -81,13 +117,21 @@ pub fn check_outputs(outputs: &[OutputTarget], inputs: &[PathBuf]) -> Result<(),
         }
         check_output_target(&t.path)
             .map_err(|e| if let Error::Output { detail, .. } = e { fail(detail) } else { e })?;
-        if let Some(input) = inputs.iter().find(|i| same_file(&t.path, i)) {
-            return Err(fail(format!("it is the input {}; pyrolight never writes over its inputs", input.display())));
+        let (name, id) = (index.normalized(&t.path), identity(&t.path));
+        if let Some(i) = read.find(&name, id) {
+            return Err(fail(format!(
+                "it is the input {}; pyrolight never writes over its inputs",
+                inputs[i].display()
+            )));
         }
-        if let Some(other) = outputs[..n].iter().find(|o| same_file(&o.path, &t.path)) {
-            return Err(fail(format!("{} is the same file; every output needs its own name", other.key)));
+        if let Some(i) = written.find(&name, id) {
+            return Err(fail(format!("{} is the same file; every output needs its own name", outputs[i].key)));
         }
-        check_directory(t)?;
+        let directory = name.parent().map(Path::to_path_buf);
+        written.insert(name, id, n);
+        if probed.insert(directory) {
+            check_directory(t)?;
+        }
     }
     Ok(())
 }
