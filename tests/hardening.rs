@@ -415,3 +415,67 @@ fn a_closed_stderr_keeps_the_exit_code() {
     drop(child.stderr.take());
     assert_eq!(child.wait().unwrap().code(), Some(3));
 }
+
+/// Seconds in a refusal's "would take about 43.4 s" (any unit `format_seconds` prints).
+fn refused_seconds(o: &Output) -> f64 {
+    let e = stderr(&o);
+    let rest = e.split("would take about ").nth(1).unwrap_or_else(|| panic!("no estimate: {e}"));
+    let mut words = rest.split_whitespace();
+    let value: f64 = words.next().unwrap().parse().unwrap();
+    let unit = words.next().unwrap();
+    value
+        * match unit.trim_end_matches(',') {
+            "s" => 1.0,
+            "min" => 60.0,
+            "h" => 3600.0,
+            "days" => 86400.0,
+            "years" => 3.156e7,
+            u => panic!("unit {u}: {e}"),
+        }
+}
+
+/// Issue 24, item 3: the path tracer's estimate follows the collisions its paths make (pilot
+/// paths before the frame), so `render.time_limit` refuses a density no path gets through;
+/// once said `--force`, such a render still stops at once on a signal (its free paths
+/// advance even where σ̄ is beyond a float's precision, which once hung it).
+#[test]
+fn the_path_tracer_estimate_follows_the_density_and_a_signal_stops_it() {
+    let dir = common::scratch("hardening_pathtrace");
+    let scene = common::small_scene(&dir, "");
+    let pt = ["--method", "pathtrace", "--spp", "4", "--set", "render.time_limit=1e-12"];
+    let estimate = |scale: &str| {
+        let o = run(&[&pt[..], &["--set", &format!("volume.density_scale={scale}")]].concat(), &scene);
+        assert_eq!(o.status.code(), Some(6), "{scale}: {}", stderr(&o));
+        assert!(stderr(&o).contains("path tracing"), "{}", stderr(&o));
+        refused_seconds(&o)
+    };
+    let (thin, dense, denser) = (estimate("1"), estimate("1e3"), estimate("1e5"));
+    assert!(thin < dense && 20.0 * dense < denser, "×1 {thin} s, ×1e3 {dense} s, ×1e5 {denser} s");
+    // At the default limit (24 h), 1e30 is refused before any work.
+    let o = run(&["--method", "pathtrace", "--set", "volume.density_scale=1e30"], &scene);
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert!(stderr(&o).contains("years"), "{}", stderr(&o));
+    let mut child = pyrolight()
+        .arg("render")
+        .arg(&scene)
+        .args(["-q", "--force", "--method", "pathtrace", "--set", "volume.density_scale=1e30"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the render ended before the signal");
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let t = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if t.elapsed().as_secs() > 20 {
+            let _ = child.kill();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert_eq!(status.and_then(|s| s.code()), Some(130), "still running 20 s after SIGINT");
+    assert!(listing(&dir.join("out")).is_empty());
+}

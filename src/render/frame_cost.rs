@@ -22,6 +22,13 @@ const BYTES_PER_LIGHT: f64 = 128.0;
 const SECONDS_PER_MARCH_STEP: f64 = 20e-9;
 /// Seconds of one thread per illumination-cache voxel at α = 2 (res-128 dense look: ~270 µs).
 const SECONDS_PER_CACHE_VOXEL: f64 = 300e-6;
+/// Seconds of one thread per tentative collision of the path tracer (a density and an
+/// emission look-up, two random numbers and a logarithm; scattering where it is real):
+/// mantaflow64 frame 12, albedo 0.8, 160×120, 4 spp, density ×10 000 measured 89 ns.
+const SECONDS_PER_COLLISION: f64 = 100e-9;
+/// Seconds of one thread per camera sample of the path tracer besides its collisions (the
+/// same frame at density ×1: 2.9 µs a sample, most of them through empty space).
+const SECONDS_PER_PATH: f64 = 3e-6;
 /// Seconds of one thread per exact shadow-march sample of the `reference` method.
 const SECONDS_PER_SHADOW_SAMPLE: f64 = 10e-9;
 
@@ -164,7 +171,9 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let diag_voxels = bounds.map_or(0.0, |(lo, hi)| ((hi - lo).length() / voxel) as f64);
     // Rays cross about half the box diagonal; empty-space skipping leaves about half the steps.
     let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5;
-    seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP / threads));
+    if scene.render.method != Method::Pathtrace {
+        seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP / threads));
+    }
 
     let scattering =
         scene.lighting.scattering && density.is_some() && scene.volume.albedo.iter().any(|&a| a > 0.0) && lights > 0;
@@ -221,12 +230,8 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
             }
         }
         Method::Pathtrace => {
-            // Each scattering adds a segment of about a camera ray's tentative collisions (two
-            // look-ups each); the expected orders are at most 1/(1 − albedo).
-            let albedo = scene.volume.albedo.iter().fold(0.0f32, |m, &a| m.max(a)) as f64;
-            let orders = (scene.render.max_bounces as f64 + 1.0).min(1.0 / (1.0 - albedo).max(1e-3));
-            seconds
-                .push(("scattering", pixels * spp * steps_per_ray * orders * 2.0 * SECONDS_PER_MARCH_STEP / threads));
+            // Its time follows the collisions its paths make, which only paths tell: the
+            // pipeline measures them on pilot paths ([`path_tracer_cost`]).
         }
         Method::Manylight => {
             // One exact shadow ray per camera sample (the march itself is counted above).
@@ -247,6 +252,25 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         }
     }
     FrameCost { memory, seconds }
+}
+
+/// The `pathtrace` method's time from the mean tentative collisions of one camera sample
+/// (measured on pilot paths, [`PathTracer::pilot_collisions`](super::PathTracer::pilot_collisions)):
+/// pixels × spp × (collisions × [`SECONDS_PER_COLLISION`] + [`SECONDS_PER_PATH`]), in `cost`
+/// (the frame's estimate, whose memory it keeps).
+pub fn path_tracer_cost(
+    mut cost: FrameCost,
+    scene: &SceneFile,
+    collisions_per_sample: f64,
+    threads: usize,
+) -> FrameCost {
+    let [w, h] = scene.camera.resolution;
+    let samples = w as f64 * h as f64 * scene.render.spp as f64;
+    cost.seconds.push((
+        "path tracing",
+        samples * (collisions_per_sample * SECONDS_PER_COLLISION + SECONDS_PER_PATH) / threads.max(1) as f64,
+    ));
+    cost
 }
 
 /// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×

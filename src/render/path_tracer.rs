@@ -22,6 +22,7 @@
 
 use glam::Vec3;
 
+use super::camera::Camera;
 use super::integrator::RaySample;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
@@ -66,21 +67,38 @@ impl<'a> PathTracer<'a> {
     /// real collision (+∞ if none) and `alpha` 1 if it had one, so that their means over
     /// samples estimate 1 − T.
     pub fn trace(&self, o: Vec3, d: Vec3, rng: &mut PixelRng) -> RaySample {
+        self.trace_counted(o, d, rng, u64::MAX).0
+    }
+
+    /// [`trace`](Self::trace) that also counts the path's tentative collisions, the path
+    /// tracer's unit of work, and stops the path after `cap` of them: then the count adds the
+    /// collisions the segment it stopped in would still take at its σ̄ (a lower bound of the
+    /// rest of the path, +∞ when σ̄ overflows the segment).
+    pub fn trace_counted(&self, o: Vec3, d: Vec3, rng: &mut PixelRng, cap: u64) -> (RaySample, f64) {
         let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
         let albedo = self.medium.albedo();
         let g = self.medium.settings.g;
         let (mut x, mut dir) = (o, d);
         let mut beta = Vec3::ONE;
         let mut order = 0u32;
+        let mut collisions = 0u64;
+        let mut rest = 0.0f64;
         loop {
             let mut hit = None;
             let mut collected = Vec3::ZERO;
             self.majorants.walk(x, dir, f32::INFINITY, |t0, t1, sigma_bar| {
                 let mut t = t0;
                 loop {
-                    t -= (1.0 - rng.next_f32()).ln() / sigma_bar;
+                    let next = t - (1.0 - rng.next_f32()).ln() / sigma_bar;
+                    // A σ̄ so large that the free path is below t's precision still advances.
+                    t = if next > t { next } else { t.next_up() };
                     if t >= t1 {
                         return true;
+                    }
+                    collisions += 1;
+                    if collisions >= cap {
+                        rest = sigma_bar as f64 * (t1 - t) as f64;
+                        return false;
                     }
                     let p = x + dir * t;
                     collected += self.emission.emission(p) / sigma_bar;
@@ -90,6 +108,9 @@ impl<'a> PathTracer<'a> {
                     }
                 }
             });
+            if collisions >= cap {
+                break;
+            }
             let c = beta * collected;
             match order {
                 0 => out.emission += c,
@@ -126,6 +147,31 @@ impl<'a> PathTracer<'a> {
             order += 1;
         }
         out.radiance += out.emission + out.scattering + out.multiple;
-        out
+        (out, collisions as f64 + rest)
+    }
+
+    /// The mean tentative collisions of one camera sample, measured before the frame on
+    /// [`PILOT_PATHS`] paths through a grid of pixels (deterministic: seeded like the frame's
+    /// own samples), each stopped after [`PILOT_CAP`] collisions (its count then a lower
+    /// bound). It follows the density: ×10 the density, about ×10 the collisions of a dense
+    /// medium. [`frame_cost`](super::frame_cost) turns it into seconds.
+    pub fn pilot_collisions(&self, camera: &Camera, seed: u64) -> f64 {
+        let n = (PILOT_PATHS as f64).sqrt().ceil() as u32;
+        let mut total = 0.0;
+        for j in 0..n {
+            for i in 0..n {
+                let (px, py) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                let (x, y) = ((px * camera.width as f32) as u32, (py * camera.height as f32) as u32);
+                let mut rng = PixelRng::new(seed, x, y, 0);
+                let d = camera.direction(px * camera.width as f32, py * camera.height as f32);
+                total += self.trace_counted(camera.origin, d, &mut rng, PILOT_CAP).1;
+            }
+        }
+        total / (n * n) as f64
     }
 }
+
+/// Pilot paths of [`PathTracer::pilot_collisions`] (a square grid of about this many pixels).
+pub const PILOT_PATHS: usize = 256;
+/// Collisions after which a pilot path stops: 256 × 20 000 collisions cost at most ~0.2 s.
+pub const PILOT_CAP: u64 = 20_000;

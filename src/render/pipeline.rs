@@ -10,7 +10,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::Camera;
-use super::frame_cost::{emissive_voxel_bound, estimate_frame_cost, format_seconds, shadow_map_bytes};
+use super::frame_cost::{
+    emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
+};
 use super::frame_image::FrameImage;
 use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting, RaySample};
@@ -221,6 +223,25 @@ fn warn_long_step(scene: &SceneFile, what: &str, medium: &Medium<'_>, progress: 
     }
 }
 
+/// Refuses a frame whose estimate exceeds the limits; warns when it is long.
+fn check_and_announce(
+    limits: &Limits,
+    what: &str,
+    cost: &FrameCost,
+    threads: usize,
+    progress: Progress<'_>,
+) -> Result<(), Error> {
+    limits.check(what, cost).map_err(Error::Refused)?;
+    if cost.total_seconds() > ANNOUNCE_SECONDS {
+        progress.warning(&format!(
+            "{what} is estimated at {} on {threads} threads ({})",
+            format_seconds(cost.total_seconds()),
+            cost.time_breakdown()
+        ));
+    }
+    Ok(())
+}
+
 /// Renders the frame a scene describes.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
@@ -235,13 +256,9 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let limits = scene.render.limits();
     let what = frame_name(&file);
     let cost = estimate_frame_cost(scene, &grids, emissive_voxel_bound(&grids, &scene.volume.emission), threads);
-    limits.check(&what, &cost).map_err(Error::Refused)?;
-    if cost.total_seconds() > ANNOUNCE_SECONDS {
-        progress.warning(&format!(
-            "{what} is estimated at {} on {threads} threads ({})",
-            format_seconds(cost.total_seconds()),
-            cost.time_breakdown()
-        ));
+    // The path tracer's time is known once pilot paths ran (below).
+    if scene.render.method != Method::Pathtrace {
+        check_and_announce(&limits, &what, &cost, threads, progress)?;
     }
 
     let t = Instant::now();
@@ -257,6 +274,8 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
         let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
         let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
+        let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
+        check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
         let t = Instant::now();
         let image = render_image(scene, &|o, d, _, rng| tracer.trace(o, d, rng), progress);
         timings.render = t.elapsed().as_secs_f64();
