@@ -479,3 +479,51 @@ fn the_path_tracer_estimate_follows_the_density_and_a_signal_stops_it() {
     assert_eq!(status.and_then(|s| s.code()), Some(130), "still running 20 s after SIGINT");
     assert!(listing(&dir.join("out")).is_empty());
 }
+
+/// Issue 24, items 8 and 9: `lights` checks its flags by the rules `render` checks the same
+/// settings by (it printed NaN and infinite tables with exit 0), `info` shows a background
+/// `render` refuses, and no stage time is negative (`-0.00 s`).
+#[test]
+fn lights_refuses_what_render_refuses_and_info_shows_a_bad_background() {
+    let dir = common::scratch("hardening_lights_flags");
+    let scene = common::small_scene(&dir, "");
+    let cache = dir.join("small.0007.vdb");
+    for (flag, value, key) in [
+        ("--alpha", "0", "lighting.alpha"),
+        ("--alpha", "NaN", "lighting.alpha"),
+        ("--intensity", "inf", "volume.emission.intensity"),
+        ("--top-level", "31", "lighting.top_level"),
+        ("--density-scale", "-1", "volume.density_scale"),
+    ] {
+        let o = pyrolight().arg("lights").arg(&cache).arg(format!("{flag}={value}")).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("{flag}: ")), "{flag} {value}: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{flag} {value}: no table");
+        let o = run(&["--set", &format!("{key}={}", value.to_lowercase())], &scene);
+        assert_eq!(o.status.code(), Some(4), "render refuses {key} = {value} too: {}", stderr(&o));
+    }
+    let o = pyrolight().arg("lights").arg(&cache).args(["--alpha", "3"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A NaN background: `render` refuses the grid, `info` says so beside its row.
+    let nan = dir.join("nan_background.vdb");
+    let mut g = grid("density", 0.1, vec![([0, 0, 0], 1.0)]);
+    g.background = f32::NAN;
+    write_fixture(&CacheFile::new(&nan), &[g]).unwrap();
+    let o = pyrolight().arg("info").arg(&nan).output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("background: NaN"), "{out}{}", stderr(&o));
+    let o = pyrolight()
+        .args(["render", "-q"])
+        .arg(&scene)
+        .args(["--set", &format!("volume.path={}", nan.display())])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("background value is NaN"), "{}", stderr(&o));
+    // Every stage time of a scattering frame is ≥ 0 and not −0.
+    let s = pyrolight::scene::SceneFile::load(&scene, &[]).unwrap();
+    let timings = common::render_on(&s, 1).timings;
+    for (stage, secs) in timings.rows() {
+        assert!(secs >= 0.0 && secs.is_sign_positive(), "{stage}: {secs}");
+    }
+}

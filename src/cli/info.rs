@@ -1,6 +1,7 @@
 //! `pyrolight info FILE.vdb… [--json]`: one row per grid with its type, active voxels, voxel
 //! size, world bounds and, for float grids, min / max / mean over the finite active voxels and
-//! the count of NaN / infinite ones. A file without grids says so. World bounds follow the
+//! the count of NaN / infinite ones (and a background that is not finite, which `render`
+//! refuses). A file without grids says so. World bounds follow the
 //! voxel placement (`--voxel-centers`, default `auto`: Blender Mantaflow caches are `cell`).
 
 use std::path::PathBuf;
@@ -49,6 +50,8 @@ pub struct GridRow {
     /// Active voxels holding NaN or ±inf (float grids; tiles counted per voxel), excluded from
     /// min / max / mean.
     pub non_finite: Option<u64>,
+    /// The value outside the active voxels (float grids); `render` refuses a non-finite one.
+    pub background: Option<f32>,
 }
 
 /// Describes the grids of one file: metadata for every grid, plus statistics for float grids;
@@ -79,6 +82,7 @@ pub fn describe(file: &CacheFile, centers: VoxelCenters) -> Result<Vec<GridRow>,
                 max: finite.map(|s| s.value_max),
                 mean: finite.map(|s| s.value_mean),
                 non_finite: s.map(|s| s.non_finite_count),
+                background: s.map(|s| s.background),
                 name: m.name,
                 value_type: m.value_type,
                 class: m.grid_class,
@@ -151,5 +155,8 @@ fn print_row(r: &GridRow) {
     );
     if let Some(n) = r.non_finite.filter(|&n| n > 0) {
         out!("  {:<14} NaN/inf: {n} voxels (not in min / max / mean)", "");
+    }
+    if let Some(b) = r.background.filter(|b| !b.is_finite()) {
+        out!("  {:<14} background: {b} (render refuses a grid whose background is not finite)", "");
     }
 }

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::emission::{BlackbodyMode, EmissionModel, EmissionSettings};
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
+use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
 use crate::lights::emissive_lights;
 use crate::medium::{Medium, MediumSettings};
 use crate::render::{default_memory_limit, emissive_voxel_bound, lights_memory_bytes, FrameCost, Limits};
@@ -81,12 +81,37 @@ struct LevelRow {
     radius: f32,
 }
 
+/// The scene keys `render` reads for what these flags set.
+const FLAG_KEYS: [(&str, &str); 4] = [
+    ("lighting.alpha", "--alpha"),
+    ("lighting.top_level", "--top-level"),
+    ("volume.emission.intensity", "--intensity"),
+    ("volume.density_scale", "--density-scale"),
+];
+
+/// The flags checked by the rules `render` checks the same settings by
+/// ([`SceneFile::validate`](crate::scene::SceneFile::validate)): what `render` refuses (`--alpha
+/// 0` or NaN, `--intensity inf`) is a usage error here too, naming the flag.
+fn validate(args: &LightsArgs, emission: &EmissionSettings) -> Result<(), Error> {
+    let mut scene = crate::scene::SceneFile::default();
+    scene.volume.path = args.file.display().to_string();
+    scene.volume.emission = emission.clone();
+    scene.volume.density_scale = args.density_scale;
+    scene.lighting.alpha = args.alpha;
+    scene.lighting.top_level = args.top_level;
+    scene.validate().map_err(|e| match FLAG_KEYS.iter().find(|(key, _)| *key == e.key) {
+        Some((key, flag)) => Error::Usage(e.message.replacen(key, flag, 1)),
+        None => Error::Usage(e.message),
+    })
+}
+
 pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let blackbody: BlackbodyMode =
         serde_json::from_value(serde_json::Value::String(args.blackbody.clone())).map_err(|_| {
             Error::Usage(format!("--blackbody: expected planck, cycles or normalized, got '{}'", args.blackbody))
         })?;
     let settings = EmissionSettings { blackbody, intensity: args.intensity, ..Default::default() };
+    validate(args, &settings)?;
     let file = CacheFile::new(&args.file);
     let t = Instant::now();
     let mut roles = settings.roles();
@@ -107,9 +132,6 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     }
     let grids = FrameGrids::load(&file, &binding, &roles)?;
     let load_seconds = t.elapsed().as_secs_f64();
-    if let Some(top) = args.top_level.filter(|&t| t > MAX_TOP_LEVEL) {
-        return Err(Error::Usage(format!("--top-level: {top} is above the largest supported level {MAX_TOP_LEVEL}")));
-    }
     // The lights (one per emissive voxel) and the hierarchy must fit in memory.
     let lights_bytes = lights_memory_bytes(emissive_voxel_bound(&grids, &settings));
     let cost = FrameCost { memory: vec![("lights", lights_bytes)], seconds: vec![] };

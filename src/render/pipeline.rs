@@ -333,7 +333,9 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     if let Some(sl) = &shadowed {
         timings.filtered_density = sl.filtered().map_or(0.0, |f| f.stats().iter().map(|s| s.build_seconds).sum());
     }
-    timings.shadows = shadow_seconds - timings.filtered_density;
+    // Two clocks: their difference may be a hair below 0.
+    let shadows = shadow_seconds - timings.filtered_density;
+    timings.shadows = if shadows > 0.0 { shadows } else { 0.0 };
 
     let twin =
         (scattering && scene.render.method == Method::Reference).then(|| ExactShadowedTwin::new(&lights, &medium, h0));

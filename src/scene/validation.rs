@@ -44,6 +44,17 @@ fn check(ok: bool, key: &str, why: impl FnOnce() -> String) -> Result<(), Invali
     }
 }
 
+/// A value as a message shows it: an infinity says where it came from (TOML reads numbers
+/// beyond a 32-bit float's range, such as `1e300`, as infinite), so that `memory_limit =
+/// 1e300` is not reported as "inf must be ≥ 0".
+fn shown(x: f32) -> String {
+    if x.is_infinite() {
+        format!("a number beyond ±{:.1e} (read as {x})", f32::MAX)
+    } else {
+        x.to_string()
+    }
+}
+
 fn finite3(v: [f32; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -54,16 +65,16 @@ pub(super) fn validate_camera(c: &super::CameraSettings) -> Result<(), Invalid> 
         format!("{:?} must be 1…16384 on each axis", c.resolution)
     })?;
     check(c.aperture.is_finite() && c.aperture > 0.0, "camera.aperture", || {
-        format!("{} must be > 0 (mm)", c.aperture)
+        format!("{} must be > 0 (mm)", shown(c.aperture))
     })?;
     if let Some(fl) = c.focal_length {
-        check(fl.is_finite() && fl > 0.0, "camera.focal_length", || format!("{fl} must be > 0 (mm)"))?;
+        check(fl.is_finite() && fl > 0.0, "camera.focal_length", || format!("{} must be > 0 (mm)", shown(fl)))?;
     }
     let fov = c.horizontal_fov();
     let fov_key = if c.fov.is_none() && c.focal_length.is_some() { "camera.focal_length" } else { "camera.fov" };
     check(fov > 0.0 && fov < 179.0, fov_key, || format!("a field of view of {fov}° must be in (0, 179)"))?;
     check(c.pixel_aspect.is_finite() && c.pixel_aspect > 0.0, "camera.pixel_aspect", || {
-        format!("{} must be > 0", c.pixel_aspect)
+        format!("{} must be > 0", shown(c.pixel_aspect))
     })?;
     for (key, v) in [("camera.position", c.position), ("camera.look_at", c.look_at), ("camera.up", c.up)] {
         check(finite3(v), key, || format!("{v:?} must be finite"))?;
@@ -92,7 +103,7 @@ impl SceneFile {
         let v = &self.volume;
         v.transform.validate().map_err(|(key, why)| invalid(&format!("volume.transform.{key}"), why))?;
         check(v.density_scale >= 0.0 && v.density_scale.is_finite(), "volume.density_scale", || {
-            format!("{} must be ≥ 0", v.density_scale)
+            format!("{} must be ≥ 0", shown(v.density_scale))
         })?;
         check(v.albedo.iter().all(|a| (0.0..=1.0).contains(a)), "volume.albedo", || {
             format!("{:?} must be within [0, 1]", v.albedo)
@@ -101,15 +112,15 @@ impl SceneFile {
         v.emission.validate().map_err(|(key, why)| invalid(&format!("volume.emission.{key}"), why))?;
 
         let l = &self.lighting;
-        check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", l.alpha))?;
+        check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", shown(l.alpha)))?;
         check((0.0..1.0).contains(&l.merge_dim), "lighting.merge_dim", || {
             format!("{} must be ≥ 0 and < 1 (a fraction of the level's brightest light)", l.merge_dim)
         })?;
         check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
-            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", l.lattice)
+            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice))
         })?;
         check(l.lattice_ms >= 0.0 && l.lattice_ms.is_finite(), "lighting.lattice_ms", || {
-            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", l.lattice_ms)
+            format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice_ms))
         })?;
         check(l.bounces <= MAX_BOUNCES as usize, "lighting.bounces", || {
             format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", l.bounces)
@@ -130,16 +141,16 @@ impl SceneFile {
         })?;
         check(s.depth_samples >= 2, "lighting.shadows.depth_samples", || format!("{} must be ≥ 2", s.depth_samples))?;
         check(s.map_narrowing >= 0.0 && s.map_narrowing.is_finite(), "lighting.shadows.map_narrowing", || {
-            format!("{} must be ≥ 0", s.map_narrowing)
+            format!("{} must be ≥ 0", shown(s.map_narrowing))
         })?;
         check(s.step_factor > 0.0 && s.step_factor.is_finite(), "lighting.shadows.step_factor", || {
-            format!("{} must be > 0", s.step_factor)
+            format!("{} must be > 0", shown(s.step_factor))
         })?;
 
         let r = &self.render;
-        check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", r.step))?;
+        check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", shown(r.step)))?;
         check(r.step <= MAX_STEP_VOXELS, "render.step", || {
-            format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", r.step)
+            format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", shown(r.step))
         })?;
         check(r.spp >= 1, "render.spp", || format!("{} must be ≥ 1", r.spp))?;
         check(r.max_bounces <= MAX_BOUNCES, "render.max_bounces", || {
@@ -149,10 +160,12 @@ impl SceneFile {
             format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
         })?;
         if let Some(m) = r.memory_limit {
-            check(m >= 0.0 && m.is_finite(), "render.memory_limit", || format!("{m} must be ≥ 0 (GiB; 0 = none)"))?;
+            check(m >= 0.0 && m.is_finite(), "render.memory_limit", || {
+                format!("{} must be ≥ 0 (GiB; 0 = none)", shown(m))
+            })?;
         }
         check(r.time_limit >= 0.0 && r.time_limit.is_finite(), "render.time_limit", || {
-            format!("{} must be ≥ 0 (hours; 0 = none)", r.time_limit)
+            format!("{} must be ≥ 0 (hours; 0 = none)", shown(r.time_limit))
         })?;
 
         let o = &self.output;
@@ -160,7 +173,7 @@ impl SceneFile {
         check(crate::output::compression_by_name(&o.compression).is_some(), "output.compression", || {
             format!("'{}' is not one of none, rle, zips, zip, piz, pxr24", o.compression)
         })?;
-        check(o.exposure.is_finite(), "output.exposure", || format!("{} must be finite (stops)", o.exposure))?;
+        check(o.exposure.is_finite(), "output.exposure", || format!("{} must be finite (stops)", shown(o.exposure)))?;
         Ok(())
     }
 }

@@ -80,7 +80,20 @@ impl VolumeTransform {
         }
         let det = self.world_from_local().matrix3.determinant();
         if !(det.abs() > 1e-12) {
-            return Err(("matrix".into(), format!("is singular (determinant {det:e})")));
+            // Without a matrix the determinant is the scale's product: name the key given.
+            return Err(match self.matrix {
+                Some(_) => ("matrix".into(), format!("is singular (determinant {det:e})")),
+                None => (
+                    "scale".into(),
+                    format!(
+                        "{} shrinks the volume to nothing (the transform's determinant is {det:.1e}; it must be above 1e-12)",
+                        match self.scale {
+                            Scale::Uniform(x) => x.to_string(),
+                            Scale::Axes(a) => format!("{a:?}"),
+                        }
+                    ),
+                ),
+            });
         }
         Ok(())
     }
@@ -176,6 +189,7 @@ mod tests {
         m[0] = [0.0; 4];
         assert_eq!(key(VolumeTransform { matrix: Some(m), ..Default::default() }), "matrix");
         assert_eq!(key(VolumeTransform { scale: Scale::Uniform(0.0), ..Default::default() }), "scale");
+        assert_eq!(key(VolumeTransform { scale: Scale::Uniform(1e-30), ..Default::default() }), "scale");
         assert_eq!(key(VolumeTransform { scale: Scale::Axes([1.0, f64::NAN, 1.0]), ..Default::default() }), "scale");
         assert_eq!(key(VolumeTransform { rotate: [f64::INFINITY, 0.0, 0.0], ..Default::default() }), "rotate");
         assert_eq!(key(VolumeTransform { translate: [f64::NAN, 0.0, 0.0], ..Default::default() }), "translate");
