@@ -681,14 +681,14 @@ impl Eval {
     }
 
     /// The small synthetic scenes where approximations break (`pyrolight::eval::failure_cases`,
-    /// the same code `tests/failure_cases.rs` asserts), LGH defaults against the `reference`.
+    /// the same code `tests/it/failure_cases.rs` asserts), LGH defaults against the `reference`.
     fn cases_section(&mut self) {
         let full = std::env::var("EVAL_CASES_FULL").is_ok();
         let t = std::time::Instant::now();
         let cases = pyrolight::eval::failure_cases(!full).unwrap();
         let mut r = String::from("## Where methods fail\n\n");
         r += &format!(
-            "Small synthetic caches (`src/eval/failure_cases.rs`; {} sizes, {:.0} s), LGH at its defaults with single scattering against the `reference` method; `tests/failure_cases.rs` asserts each bound. Where the issue gives no bound, the bound is the measured value plus about 25%: it catches regressions, it does not say LGH is right there. The goal is the quality the method should reach (issue 20); below the table, the settings that reach it.\n\n| case | measured | value | bound | within | goal | reached |\n|---|---|---|---|---|---|---|\n",
+            "Small synthetic caches (`src/eval/failure_cases.rs`; {} sizes, {:.0} s), LGH at its defaults with single scattering against the `reference` method; `tests/it/failure_cases.rs` asserts each bound. Where the issue gives no bound, the bound is the measured value plus about 25%: it catches regressions, it does not say LGH is right there. The goal is the quality the method should reach (issue 20); below the table, the settings that reach it.\n\n| case | measured | value | bound | within | goal | reached |\n|---|---|---|---|---|---|---|\n",
             if full { "full (`EVAL_CASES_FULL=1`)" } else { "the tests'" },
             t.elapsed().as_secs_f64()
         );

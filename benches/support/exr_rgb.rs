@@ -1,5 +1,5 @@
 //! Reading a float EXR's RGB back, shared by the bench binaries and the integration tests
-//! (`tests/common` includes this file): the library's reader, panicking with the file's name.
+//! (`tests/it/common` includes this file): the library's reader, panicking with the file's name.
 
 use std::path::Path;
 

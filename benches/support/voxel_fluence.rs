@@ -1,6 +1,6 @@
 //! The illumination cache's fluence against the exact twin's at a subsample of a frame's
 //! voxels — how the illumination levers are measured, shared by `benches/illumination.rs` and
-//! `tests/illumination.rs` (`tests/common` includes this file).
+//! `tests/it/illumination.rs` (`tests/it/common` includes this file).
 
 use std::path::Path;
 

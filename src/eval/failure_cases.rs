@@ -1,6 +1,6 @@
 //! [`failure_cases`]: the small synthetic scenes where approximations break (issue 9), each
 //! measured against its target and checked against a stated bound — one code path for the
-//! tests (`tests/failure_cases.rs`, `quick`) and the evaluation report (full sizes).
+//! tests (`tests/it/failure_cases.rs`, `quick`) and the evaluation report (full sizes).
 //!
 //! Every scene is written as a temporary VDB fixture (`vdb::write_fixture`, removed afterwards)
 //! and rendered by [`render_frame`] exactly as a user's scene file would be. The target is the

@@ -28,7 +28,7 @@
 //! absorbs part of it before it reaches the cell's own centre: the first level's near field
 //! is attenuated inside the light's ball (`ShadowedLighting`, `shadow::self_absorption`), so a
 //! pass re-absorbs at most the albedo's share of what a cell received and each pass adds less
-//! than the one before at any optical thickness (`tests/multiple_scattering.rs` sweeps
+//! than the one before at any optical thickness (`tests/it/multiple_scattering.rs` sweeps
 //! density ×1…×1000 and albedo 0…1 against the path tracer).
 //!
 //! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken

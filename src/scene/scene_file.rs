@@ -198,7 +198,7 @@ pub struct LightingSettings {
     /// brightest merge, per cell of the next level, into one light of their summed intensity
     /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off): measured on res-128
     /// frame 16 it saves under 15% of the illumination time; 0.1 keeps the frame-to-frame error
-    /// within 1.03× (`tests/stability.rs`), 0.2 raises it 1.2×.
+    /// within 1.03× (`tests/it/stability.rs`), 0.2 raises it 1.2×.
     pub merge_dim: f32,
     /// How many of the finest levels `merge_dim` applies to. Default 2.
     pub merge_levels: usize,

@@ -1,4 +1,4 @@
-# Renders a Blender Mantaflow cache with Blender Cycles as pyrolight's tests/cycles.rs compares
+# Renders a Blender Mantaflow cache with Blender Cycles as pyrolight's tests/it/cycles.rs compares
 # it: single scattering (volume bounces 0), box filter 1 px, view transform Standard, black
 # world, no denoising. Material: Principled Volume, Density 1 × the `density` grid, Color 0.5
 # grey (albedo 0.5), Absorption Color black, Blackbody Intensity 1, temperature from the

@@ -2,7 +2,7 @@
 //! simulation tool a cache comes from, under whatever the scene says. Synthetic caches with
 //! each tool's grid names and value ranges.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

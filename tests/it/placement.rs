@@ -2,7 +2,7 @@
 //! Mantaflow caches), `volume.transform`, and that lights, shadows, the march and `info`
 //! bounds follow them: a moved cache renders like the unmoved one seen by the moved camera.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! converges to the `reference` method; a uniform emissive cube against an independent random
 //! walk per scattering order; albedo 0 bounces add nothing.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

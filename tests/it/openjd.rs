@@ -4,7 +4,7 @@
 //! (PyPI `openjd-cli`, installed by `.ci/install-deps`) and `../shared/data`; skipped with a
 //! message when either is absent (a failure under CI).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

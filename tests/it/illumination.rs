@@ -3,7 +3,7 @@
 //! lattices and merged dim lights bit-identical for any thread count; merged levels keep
 //! their totals.
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use pyrolight::emission::EmissionModel;

@@ -3,7 +3,7 @@
 //! methods', albedo 0 the emission-only image, and convergence to the `reference` method within
 //! the Monte Carlo error measured from two seeds.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

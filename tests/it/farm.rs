@@ -3,9 +3,9 @@
 //! `--stats`, the progress dialects, and a signal in the middle of a batch. Every case runs the
 //! real binary.
 
-mod common;
+use crate::common;
 
-use common::{listing, stderr};
+use crate::common::{listing, stderr};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -1,7 +1,7 @@
 //! Rendering a frame (issue: render): determinism, the emission closed form, LGH against the
 //! reference on a real frame, scene-file and output errors, and the EXR as OpenEXR sees it.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -117,9 +117,9 @@ pub fn listing(dir: &Path) -> Vec<String> {
     v
 }
 
-#[path = "../../benches/support/exr_rgb.rs"]
+#[path = "../../../benches/support/exr_rgb.rs"]
 mod exr_rgb;
-#[path = "../../benches/support/voxel_fluence.rs"]
+#[path = "../../../benches/support/voxel_fluence.rs"]
 pub mod voxel_fluence;
 #[allow(unused_imports)] // not every test binary reads EXRs back
 pub use exr_rgb::read_exr_rgb;

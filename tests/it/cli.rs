@@ -1,6 +1,6 @@
 //! `pyrolight info`, `lights` and `compare`: table and JSON output, exit codes.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

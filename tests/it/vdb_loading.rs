@@ -1,7 +1,7 @@
 //! Loading real caches through the shim (issue: foundation). Needs `../shared/data` for the
 //! sequence tests; skips them when it is absent.
 
-mod common;
+use crate::common;
 
 use glam::{IVec3, Vec3};
 use pyrolight::grid::SparseGrid;

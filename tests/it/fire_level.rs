@@ -3,7 +3,7 @@
 //! (`LightHierarchy::fire_top_level`), so a top level raised by the scene, by a shot, or by a
 //! stray emissive voxel far from the fire leaves the fire's lighting as it was.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

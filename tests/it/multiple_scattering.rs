@@ -2,7 +2,7 @@
 //! never darken a pixel; each bounce adds less than the one before on the dense frame; LGH
 //! with multiple scattering against the converged path tracer.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

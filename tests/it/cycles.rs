@@ -3,7 +3,7 @@
 //! once with Debian's Blender 3.4.1 by the scripts beside them (`tests/data/cycles/`,
 //! `tests/data/cycles/cycles_swatches.py`); Blender is never run here.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

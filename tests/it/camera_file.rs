@@ -1,7 +1,7 @@
 //! A moving camera (issue 13): `camera.file`, per-frame camera values from a JSON file, over a
 //! frame range renders each frame as a single render with that frame's camera would.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

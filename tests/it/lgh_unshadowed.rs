@@ -1,7 +1,7 @@
 //! The unshadowed Lighting Grid Hierarchy against its brute-force twin, on a real frame
 //! (lgh.md §2–3). Uses the bundled copy of mantaflow128 frame 16.
 
-mod common;
+use crate::common;
 
 use glam::{DVec3, Vec3};
 use pyrolight::emission::{EmissionModel, EmissionSettings};

@@ -1,7 +1,7 @@
 //! Scene values that would render wrong images are refused by `pyrolight render` before any
 //! cache is read: exit code 4, the key named with its line in the file or `(from --set)`.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Shadows through pre-filtered density (lgh.md §4, Eq. 5–7) against exact transmittance.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use glam::{IVec3, Vec3};
 use pyrolight::emission::{EmissionModel, EmissionSettings};

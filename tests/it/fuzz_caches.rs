@@ -3,7 +3,7 @@
 //! documented code — never a panic (exit 101) or a signal — render no NaN or infinite colour (Z is +∞ by design where nothing is opaque),
 //! and leave no file but a complete EXR and PNG (on success) behind.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! cache of every voxel gives, bit for bit, and behind an opaque front fewer voxels are
 //! evaluated.
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use pyrolight::emission::EmissionModel;

@@ -2,7 +2,7 @@
 //! image must change as the reference image changes — no flicker or popping of its own.
 //! Needs `../shared/data` (mantaflow64 frames 11–13).
 
-mod common;
+use crate::common;
 
 use pyrolight::batch::shot_levels;
 use pyrolight::render::{render_frame, FrameImage, Silent};

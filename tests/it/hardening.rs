@@ -2,9 +2,9 @@
 //! never print a wrong image silently): every case runs the real binary and checks the exit
 //! code, the message, and that no input changed and no file was left behind.
 
-mod common;
+use crate::common;
 
-use common::{listing, stderr};
+use crate::common::{listing, stderr};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
