@@ -4,7 +4,7 @@
 
 use glam::{Mat3, Vec3};
 
-use super::blackbody::ColorSpace;
+use super::color_space::ColorSpace;
 use super::cycles_blackbody_table::{CYCLES_ABOVE, CYCLES_BELOW, CYCLES_COLOUR, CYCLES_T_HIGH, CYCLES_T_LOW};
 
 /// Cycles' blackbody colour (unit luminance in Rec.709 to within 4e-4, as Cycles gives it; some

@@ -4,7 +4,8 @@
 use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use super::blackbody::{Blackbody, BlackbodyMode, ColorSpace};
+use super::blackbody::{Blackbody, BlackbodyMode};
+use super::color_space::ColorSpace;
 use super::kelvin_mapping::KelvinMapping;
 use crate::grid::SparseGrid;
 use crate::volume::{FrameGrids, GridRole};

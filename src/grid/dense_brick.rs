@@ -4,7 +4,8 @@
 
 use glam::{IVec3, Vec3};
 
-use super::sparse_grid::{floor_ivec3, trilinear, SparseGrid};
+use super::index_math::{floor_ivec3, trilinear};
+use super::sparse_grid::SparseGrid;
 use super::transform::IndexPoint;
 
 pub struct DenseBrick<'g> {

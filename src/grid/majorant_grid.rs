@@ -14,7 +14,8 @@ use glam::{IVec3, Vec3};
 use rustc_hash::FxHashMap;
 
 use super::block_index::BlockIndex;
-use super::sparse_grid::{box_exit, floor_ivec3, SparseGrid, BLOCK_DIM};
+use super::index_math::{box_exit, floor_ivec3, BLOCK_DIM, BLOCK_SHIFT};
+use super::sparse_grid::SparseGrid;
 use super::sparse_index::{Lookup, SparseIndexBuilder};
 use super::transform::{GridTransform, IndexPoint};
 
@@ -55,7 +56,7 @@ impl MajorantGrid {
                 }
                 let bound = (s.scale * max).max(s.floor);
                 let (lo, hi) = if same {
-                    let b = origin >> 3;
+                    let b = origin >> BLOCK_SHIFT;
                     (b - IVec3::ONE, b + IVec3::ONE)
                 } else {
                     reach_in(&transform, s.grid.transform(), origin)
@@ -120,7 +121,7 @@ impl MajorantGrid {
         let nudge = 1e-3 / d.length().max(1e-30);
         while t < t_end {
             let p = o + d * (t + nudge);
-            let block = floor_ivec3(p + Vec3::splat(0.5)) >> 3;
+            let block = floor_ivec3(p + Vec3::splat(0.5)) >> BLOCK_SHIFT;
             let (origin, edge, sigma) = match self.index.lookup(block) {
                 Lookup::Absent => {
                     let (first, edge) = self.index.absent_cell(block);
@@ -150,7 +151,7 @@ fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3) -> (I
         lo = lo.min(p);
         hi = hi.max(p);
     }
-    (floor_ivec3(lo + 0.5) >> 3, floor_ivec3(hi + 0.5) >> 3)
+    (floor_ivec3(lo + 0.5) >> BLOCK_SHIFT, floor_ivec3(hi + 0.5) >> BLOCK_SHIFT)
 }
 
 #[cfg(test)]
@@ -160,7 +161,7 @@ mod tests {
     fn grid(t: GridTransform, voxels: &[(IVec3, f32)]) -> SparseGrid {
         let mut blocks: FxHashMap<IVec3, Vec<f32>> = FxHashMap::default();
         for &(v, x) in voxels {
-            blocks.entry(v >> 3).or_insert_with(|| vec![0.0; 512])[super::super::local_index(v)] = x;
+            blocks.entry(v >> BLOCK_SHIFT).or_insert_with(|| vec![0.0; 512])[crate::grid::local_index(v)] = x;
         }
         SparseGrid::from_blocks("g", 0.0, t, blocks.into_iter().map(|(k, v)| (k << 3, v)).collect())
     }

@@ -1,10 +1,11 @@
 //! Rust-owned sparse grids: the render-ready form of a VDB grid. Owns storage (8³ blocks found
-//! through a sparse two-level index), the index↔world transform, lookups (point, trilinear,
+//! through a sparse two-level index), the index arithmetic they share, the index↔world transform, lookups (point, trilinear,
 //! block maxima, empty cells), the per-block majorants that tracking walks, and sets of voxels. Knows nothing of
 //! OpenVDB (it consumes `vdb::RawFloatGrid`) nor of what the values mean.
 
 mod block_index;
 mod dense_brick;
+mod index_math;
 mod majorant_grid;
 mod sparse_grid;
 mod sparse_index;
@@ -13,10 +14,11 @@ mod voxel_set;
 
 pub use block_index::BlockIndex;
 pub use dense_brick::DenseBrick;
-pub use majorant_grid::{MajorantGrid, MajorantSource};
-pub use sparse_grid::{
-    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, Block, SparseGrid, BLOCK_DIM, BLOCK_VOXELS,
+pub use index_math::{
+    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
+pub use majorant_grid::{MajorantGrid, MajorantSource};
+pub use sparse_grid::{Block, SparseGrid};
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};
 pub use voxel_set::VoxelSet;

@@ -9,14 +9,13 @@
 use glam::{IVec3, Vec3};
 
 use super::block_index::BlockIndex;
+use super::index_math::{
+    box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+};
 use super::sparse_index::{Lookup, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
 use crate::vdb::RawFloatGrid;
 
-/// Edge length of a block in voxels.
-pub const BLOCK_DIM: i32 = 8;
-/// Voxels per block.
-pub const BLOCK_VOXELS: usize = 512;
 /// Edge of a region of the block index in voxels (tiles this large are stored per region).
 const REGION_VOXELS: i32 = BLOCK_DIM * REGION_DIM;
 
@@ -45,65 +44,6 @@ impl Block<'_> {
             Block::Constant(c) => *c,
         }
     }
-}
-
-/// The local index of voxel `ijk` inside its block.
-#[inline]
-pub fn local_index(ijk: IVec3) -> usize {
-    let l = ijk & IVec3::splat(BLOCK_DIM - 1);
-    (l.x * 64 + l.y * 8 + l.z) as usize
-}
-
-/// Ray parameter from index-space point `p` along `dir` (index units per unit of the
-/// parameter) to the exit of the voxel box of `edge` voxels starting at voxel `origin` (voxel i
-/// covers [i − ½, i + ½]).
-#[inline]
-pub fn box_exit(p: Vec3, dir: Vec3, origin: IVec3, edge: i32) -> f32 {
-    let lo = origin.as_vec3() - Vec3::splat(0.5);
-    let hi = lo + Vec3::splat(edge as f32);
-    let mut t = f32::INFINITY;
-    for k in 0..3 {
-        if dir[k] > 0.0 {
-            t = t.min((hi[k] - p[k]) / dir[k]);
-        } else if dir[k] < 0.0 {
-            t = t.min((lo[k] - p[k]) / dir[k]);
-        }
-    }
-    t.max(0.0)
-}
-
-/// [`box_exit`] of the 8³ block with block coordinate `block`.
-#[inline]
-pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
-    box_exit(p, dir, block * BLOCK_DIM, BLOCK_DIM)
-}
-
-/// ⌊p⌋ per component as integers, without a libm call (x86-64's baseline has no SSE4.1
-/// rounding instruction, and `f32::floor` then costs a function call in the hot loops).
-/// Valid for |p| < 2³¹.
-#[inline]
-pub fn floor_ivec3(p: Vec3) -> IVec3 {
-    let i = p.as_ivec3(); // truncates toward zero
-    i - IVec3::new((p.x < i.x as f32) as i32, (p.y < i.y as f32) as i32, (p.z < i.z as f32) as i32)
-}
-
-/// Trilinear interpolation of the 8 corner values `c` (index bits dx dy dz, as `local_index`
-/// offsets) at fractions `f`: the one formula every sampler of the grids uses.
-#[inline(always)]
-pub fn trilinear(c: &[f32; 8], f: Vec3) -> f32 {
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(c[0], c[4], f.x);
-    let x01 = lerp(c[1], c[5], f.x);
-    let x10 = lerp(c[2], c[6], f.x);
-    let x11 = lerp(c[3], c[7], f.x);
-    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
-}
-
-/// The local coordinate of a local index.
-#[inline]
-pub fn local_coord(i: usize) -> IVec3 {
-    let i = i as i32;
-    IVec3::new(i >> 6, (i >> 3) & 7, i & 7)
 }
 
 /// A block-sparse float grid in index space with its world transform.
@@ -137,16 +77,16 @@ impl SparseGrid {
         let transform = GridTransform::from_cols_array(&raw.world_from_index);
         let mut blocks: Vec<(IVec3, BlockSource)> = Vec::new();
         for (n, o) in raw.leaf_origins.iter().enumerate() {
-            blocks.push((IVec3::from_array(*o) >> 3, BlockSource::Leaf(n)));
+            blocks.push((IVec3::from_array(*o) >> BLOCK_SHIFT, BlockSource::Leaf(n)));
         }
         for &(o, edge, v) in &raw.tiles {
             let origin = IVec3::from_array(o);
             if edge >= REGION_VOXELS && edge % REGION_VOXELS == 0 && (origin % REGION_VOXELS) == IVec3::ZERO {
-                blocks.push((origin >> 3, BlockSource::LargeTile(edge, v)));
+                blocks.push((origin >> BLOCK_SHIFT, BlockSource::LargeTile(edge, v)));
                 continue;
             }
             let per_axis = (edge / BLOCK_DIM).max(1);
-            let base = origin >> 3;
+            let base = origin >> BLOCK_SHIFT;
             for x in 0..per_axis {
                 for y in 0..per_axis {
                     for z in 0..per_axis {
@@ -173,7 +113,7 @@ impl SparseGrid {
             assert_eq!(v.len(), BLOCK_VOXELS, "a block has 512 values");
             active += v.iter().filter(|&&x| x != background).count() as u64;
             values.extend_from_slice(&v);
-            sources.push((o >> 3, BlockSource::Leaf(n)));
+            sources.push((o >> BLOCK_SHIFT, BlockSource::Leaf(n)));
         }
         Self::assemble(name.into(), background, transform, sources, &values, active)
     }
@@ -315,7 +255,7 @@ impl SparseGrid {
     #[inline]
     pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
         let ip = self.transform.index_from_world(p).0;
-        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> 3;
+        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> BLOCK_SHIFT;
         match self.empty_cell(block) {
             Some((origin, edge)) => box_exit(ip, self.transform.index_direction(dir), origin, edge),
             None => 0.0,
@@ -384,7 +324,7 @@ impl SparseGrid {
     /// The value of voxel `ijk` (the background outside stored blocks).
     #[inline(always)]
     pub fn value(&self, ijk: IVec3) -> f32 {
-        match self.block(ijk >> 3) {
+        match self.block(ijk >> BLOCK_SHIFT) {
             Some(b) => b.value(local_index(ijk)),
             None => self.background,
         }
@@ -398,7 +338,7 @@ impl SparseGrid {
         let mut c = [0.0f32; 8];
         if (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
             // All eight corners share one block: one table lookup.
-            match self.block(i >> 3) {
+            match self.block(i >> BLOCK_SHIFT) {
                 None => return self.background,
                 Some(Block::Constant(v)) => return v,
                 Some(Block::Dense(v)) => {

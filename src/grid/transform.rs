@@ -10,7 +10,7 @@ pub struct IndexPoint(pub Vec3);
 impl IndexPoint {
     /// The voxel containing this point.
     pub fn voxel(self) -> IVec3 {
-        super::sparse_grid::floor_ivec3(self.0 + Vec3::splat(0.5))
+        super::index_math::floor_ivec3(self.0 + Vec3::splat(0.5))
     }
 }
 

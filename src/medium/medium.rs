@@ -3,7 +3,7 @@
 use glam::{IVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{box_exit, floor_ivec3, DenseBrick, IndexPoint, SparseGrid};
+use crate::grid::{box_exit, floor_ivec3, DenseBrick, IndexPoint, SparseGrid, BLOCK_SHIFT};
 
 /// Optical settings of the volume (scene file `[volume]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -93,7 +93,7 @@ impl<'a> Medium<'a> {
         while k < n {
             let s = (k as f32 + 0.5) * dt;
             let p = ia + dir * s;
-            let block = floor_ivec3(p + Vec3::splat(0.5)) >> 3;
+            let block = floor_ivec3(p + Vec3::splat(0.5)) >> BLOCK_SHIFT;
             if block != occupied {
                 if let Some((origin, edge)) = grid.empty_cell(block) {
                     // Jump to the first sample past this empty block (or region).

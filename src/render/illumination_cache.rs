@@ -21,7 +21,7 @@ use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{
     floor_ivec3, local_coord, local_index, trilinear, DenseBrick, GridTransform, IndexPoint, SparseGrid, VoxelSet,
-    BLOCK_VOXELS,
+    BLOCK_SHIFT, BLOCK_VOXELS,
 };
 
 pub struct IlluminationCache {
@@ -211,7 +211,7 @@ impl IlluminationCache {
     fn sample_f0(&self, p: IndexPoint) -> Vec3 {
         let i = floor_ivec3(p.0);
         if self.shared_slots && (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
-            if let Some(slot) = self.f0[0].dense_slot(i >> 3) {
+            if let Some(slot) = self.f0[0].dense_slot(i >> BLOCK_SHIFT) {
                 let f = p.0 - i.as_vec3();
                 let l = local_index(i);
                 let mut out = [0.0f32; 3];
@@ -363,7 +363,7 @@ fn lattice_points(masks: &[BlockMask], s: i32) -> Vec<BlockMask> {
                     continue;
                 }
                 let c = j + d;
-                let b = blocks.entry(c >> 3).or_insert_with(|| Box::new([false; BLOCK_VOXELS]));
+                let b = blocks.entry(c >> BLOCK_SHIFT).or_insert_with(|| Box::new([false; BLOCK_VOXELS]));
                 b[local_index(c)] = true;
             }
         }
@@ -387,7 +387,7 @@ impl LatticeField {
         let mut blocks = FxHashMap::default();
         let mut values = Vec::with_capacity(evaluated.len() * planes * BLOCK_VOXELS);
         for (slot, (origin, p)) in evaluated.into_iter().enumerate() {
-            blocks.insert(origin >> 3, slot);
+            blocks.insert(origin >> BLOCK_SHIFT, slot);
             for plane in p {
                 values.extend_from_slice(&plane);
             }
@@ -411,7 +411,7 @@ impl LatticeField {
                 continue;
             }
             let c = i + d;
-            let Some(&slot) = self.blocks.get(&(c >> 3)) else { continue };
+            let Some(&slot) = self.blocks.get(&(c >> BLOCK_SHIFT)) else { continue };
             let base = slot * self.planes * BLOCK_VOXELS + local_index(c);
             for (k, o) in out.iter_mut().enumerate() {
                 *o += w * self.values[base + k * BLOCK_VOXELS];
@@ -437,8 +437,8 @@ fn store(planes: &mut [Vec<f32>], i: usize, (f0, f1): (Vec3, [Vec3; 3])) {
 /// Whether the three F0 planes store every block of `blocks` in the same slot.
 fn shares_slots(f0: &[SparseGrid; 3], blocks: &[(IVec3, Planes)]) -> bool {
     blocks.iter().all(|(o, _)| {
-        let s = f0[0].dense_slot(*o >> 3);
-        s.is_some() && f0[1].dense_slot(*o >> 3) == s && f0[2].dense_slot(*o >> 3) == s
+        let s = f0[0].dense_slot(*o >> BLOCK_SHIFT);
+        s.is_some() && f0[1].dense_slot(*o >> BLOCK_SHIFT) == s && f0[2].dense_slot(*o >> BLOCK_SHIFT) == s
     })
 }
 

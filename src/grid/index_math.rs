@@ -1,0 +1,89 @@
+//! Index-space arithmetic every grid shares: the 8³ block (its edge, its shift from voxel to
+//! block coordinates, the local index of a voxel inside it), ⌊p⌋ without libm, the exit of a
+//! ray from a box of voxels, and the one trilinear formula. Pure functions of coordinates; no
+//! storage.
+
+use glam::{IVec3, Vec3};
+
+/// Edge length of a block in voxels.
+pub const BLOCK_DIM: i32 = 1 << BLOCK_SHIFT;
+/// Voxel coordinate → block coordinate: `ijk >> BLOCK_SHIFT`.
+pub const BLOCK_SHIFT: i32 = 3;
+/// Voxels per block.
+pub const BLOCK_VOXELS: usize = 512;
+/// The local index of voxel `ijk` inside its block.
+#[inline]
+pub fn local_index(ijk: IVec3) -> usize {
+    let l = ijk & IVec3::splat(BLOCK_DIM - 1);
+    (l.x * 64 + l.y * 8 + l.z) as usize
+}
+
+/// Ray parameter from index-space point `p` along `dir` (index units per unit of the
+/// parameter) to the exit of the voxel box of `edge` voxels starting at voxel `origin` (voxel i
+/// covers [i − ½, i + ½]).
+#[inline]
+pub fn box_exit(p: Vec3, dir: Vec3, origin: IVec3, edge: i32) -> f32 {
+    let lo = origin.as_vec3() - Vec3::splat(0.5);
+    let hi = lo + Vec3::splat(edge as f32);
+    let mut t = f32::INFINITY;
+    for k in 0..3 {
+        if dir[k] > 0.0 {
+            t = t.min((hi[k] - p[k]) / dir[k]);
+        } else if dir[k] < 0.0 {
+            t = t.min((lo[k] - p[k]) / dir[k]);
+        }
+    }
+    t.max(0.0)
+}
+
+/// [`box_exit`] of the 8³ block with block coordinate `block`.
+#[inline]
+pub fn block_exit(p: Vec3, dir: Vec3, block: IVec3) -> f32 {
+    box_exit(p, dir, block * BLOCK_DIM, BLOCK_DIM)
+}
+
+/// ⌊p⌋ per component as integers, without a libm call (x86-64's baseline has no SSE4.1
+/// rounding instruction, and `f32::floor` then costs a function call in the hot loops).
+/// Valid for |p| < 2³¹.
+#[inline]
+pub fn floor_ivec3(p: Vec3) -> IVec3 {
+    let i = p.as_ivec3(); // truncates toward zero
+    i - IVec3::new((p.x < i.x as f32) as i32, (p.y < i.y as f32) as i32, (p.z < i.z as f32) as i32)
+}
+
+/// Trilinear interpolation of the 8 corner values `c` (index bits dx dy dz, as `local_index`
+/// offsets) at fractions `f`: the one formula every sampler of the grids uses.
+#[inline(always)]
+pub fn trilinear(c: &[f32; 8], f: Vec3) -> f32 {
+    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    let x00 = lerp(c[0], c[4], f.x);
+    let x01 = lerp(c[1], c[5], f.x);
+    let x10 = lerp(c[2], c[6], f.x);
+    let x11 = lerp(c[3], c[7], f.x);
+    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+}
+
+/// The local coordinate of a local index.
+#[inline]
+pub fn local_coord(i: usize) -> IVec3 {
+    let i = i as i32;
+    IVec3::new(i >> 6, (i >> 3) & 7, i & 7)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocks_local_indices_and_floors_agree() {
+        assert_eq!(BLOCK_DIM, 8);
+        assert_eq!(BLOCK_VOXELS, (BLOCK_DIM * BLOCK_DIM * BLOCK_DIM) as usize);
+        for v in [IVec3::new(-1, 0, 9), IVec3::new(17, -9, 8), IVec3::new(-8, -16, 7)] {
+            let block = v >> BLOCK_SHIFT;
+            assert_eq!(block * BLOCK_DIM + local_coord(local_index(v)), v);
+        }
+        for p in [Vec3::new(-0.5, 0.0, 2.999), Vec3::new(-3.0, 1e6, -1e-7)] {
+            assert_eq!(floor_ivec3(p), IVec3::new(p.x.floor() as i32, p.y.floor() as i32, p.z.floor() as i32));
+        }
+    }
+}
