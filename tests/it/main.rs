@@ -34,6 +34,7 @@ mod stability;
 mod camera_file;
 mod cli;
 mod hardening;
+mod readme_keys;
 mod scene_validation;
 
 // Render farms.
