@@ -5,6 +5,7 @@
 //! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
 
 mod camera;
+mod film;
 mod frame_cost;
 mod frame_image;
 mod illumination_cache;
@@ -13,12 +14,14 @@ mod lattice_plan;
 mod light_source;
 mod many_light;
 mod multiple_scattering;
+mod observer;
 mod path_tracer;
 mod pipeline;
 mod pixel_rng;
 mod pixel_samples;
 
 pub use camera::Camera;
+pub use film::{render_image, CameraSample};
 pub use frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
@@ -30,10 +33,8 @@ pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_S
 pub use light_source::LightSource;
 pub use many_light::ManyLight;
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
+pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use pipeline::{
-    hierarchy_settings, lattice_plan, render_frame, render_image, CameraSample, FrameRender, Observer, Progress,
-    Silent, StageTimings,
-};
+pub use pipeline::{hierarchy_settings, lattice_plan, render_frame, FrameRender, StageTimings};
 pub use pixel_rng::PixelRng;
 pub use pixel_samples::PixelSamples;

@@ -1,33 +1,33 @@
-//! The frame pipeline: scene file → loaded grids → lights → hierarchy → filtered density and
-//! shadows → illumination → image, with the time of every stage; or, for `pathtrace`, grids →
-//! path tracer → image; or, for `manylight`, grids → lights sampled by power → image.
+//! The frame pipeline: scene file → loaded grids → medium, emission and lights (common to every
+//! method) → by `render.method`, one function each: `lgh` and `reference`, hierarchy → filtered
+//! density and shadows (or the exact twin) → illumination → passes → camera march; `pathtrace`,
+//! pilot paths → path tracer; `manylight`, lights sampled by power → march. Each stage is
+//! timed. The film (tiles, overflow policy) is `film.rs`; the observer, `observer.rs`.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use glam::{IVec3, Vec3};
-use rayon::prelude::*;
 use serde::Serialize;
 
 use super::camera::Camera;
+use super::film::{check_finite, render_image};
 use super::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
 };
 use super::frame_image::FrameImage;
 use super::illumination_cache::IlluminationCache;
-use super::integrator::{Integrator, Lighting, RaySample};
+use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
 use super::many_light::ManyLight;
 use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
+use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
-use super::pixel_rng::PixelRng;
-use super::pixel_samples::PixelSamples;
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lgh::{HierarchySettings, LightHierarchy};
-use crate::lights::emissive_lights;
+use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
@@ -76,67 +76,8 @@ pub struct FrameRender {
     pub cache_voxels: usize,
 }
 
-/// What a render tells its caller while it works: progress per stage and warnings (a grid
-/// missing, a setting clamped, a long estimate). A closure `Fn(stage, done, total)` is an
-/// observer that ignores warnings.
-pub trait Observer: Sync {
-    fn progress(&self, stage: &str, done: usize, total: usize);
-    fn warning(&self, message: &str) {
-        let _ = message;
-    }
-}
-
-impl<F: Fn(&str, usize, usize) + Sync> Observer for F {
-    fn progress(&self, stage: &str, done: usize, total: usize) {
-        self(stage, done, total)
-    }
-}
-
-pub type Progress<'p> = &'p dyn Observer;
-
-/// An observer that ignores everything (tests, benchmarks).
-pub struct Silent;
-
-impl Observer for Silent {
-    fn progress(&self, _: &str, _: usize, _: usize) {}
-}
-
 /// Estimates above this many seconds are announced before the work starts.
 const ANNOUNCE_SECONDS: f64 = 600.0;
-
-const TILE: u32 = 16;
-
-/// Largest finite half float: EXR half channels hold nothing brighter.
-const HALF_MAX: f32 = 65504.0;
-
-/// Refuses an image with a non-finite value, or one a half-float EXR cannot hold, in any
-/// colour plane (Z is +∞ by design where the volume never becomes opaque).
-fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result<(), Error> {
-    let limit = if scene.output.half { HALF_MAX } else { f32::MAX };
-    let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 4] = [
-        ("beauty", Box::new(image.beauty.iter().flatten().copied())),
-        ("emission", Box::new(image.emission.iter().flatten().copied())),
-        ("scattering", Box::new(image.scattering.iter().flatten().copied())),
-        ("multiple_scattering", Box::new(image.multiple_scattering.iter().flatten().copied())),
-    ];
-    for (name, values) in planes {
-        let channels = if name == "beauty" { 4 } else { 3 };
-        if let Some((i, v)) = values.enumerate().find(|(_, v)| !(v.abs() <= limit)) {
-            let p = (i / channels) as u32;
-            let (x, y) = (p % image.width, p / image.width);
-            let fix = if v.is_finite() {
-                "it exceeds the half-float range of the EXR: set output.half = false, or lower"
-            } else {
-                "the emission or density overflows 32-bit floats: lower"
-            };
-            return Err(Error::Overflow(format!(
-                "{what}: {name} pixel ({x}, {y}) is {v}, not a finite value the output can hold; {fix} \
-                 volume.emission.intensity or volume.density_scale (nothing was written)"
-            )));
-        }
-    }
-    Ok(())
-}
 
 /// "frame 16 (explosion.0016.vdb)" or the file name alone.
 fn frame_name(file: &CacheFile) -> String {
@@ -242,7 +183,31 @@ fn check_and_announce(
     Ok(())
 }
 
-/// Renders the frame a scene describes.
+/// What every method starts from: the frame's grids lowered into its medium, emission model and
+/// level-0 lights, the cost estimate with the limits it is checked against, and the stage
+/// times so far.
+struct FrameSetup<'a> {
+    scene: &'a SceneFile,
+    progress: Progress<'a>,
+    file: CacheFile,
+    /// "frame 16 (explosion.0016.vdb)", for messages.
+    what: String,
+    grids: &'a FrameGrids,
+    medium: Medium<'a>,
+    model: EmissionModel<'a>,
+    lights: Vec<PointLight>,
+    /// The emission grid's voxel size (the density's without one).
+    h0: f32,
+    /// Scattering is on and the medium has density and a non-zero albedo.
+    scatters: bool,
+    cost: FrameCost,
+    limits: Limits,
+    threads: usize,
+    timings: StageTimings,
+}
+
+/// Renders the frame a scene describes: loads and checks its grids, estimates its cost, and
+/// renders it by its method.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
     let file = scene.cache_file();
@@ -256,7 +221,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let limits = scene.render.limits();
     let what = frame_name(&file);
     let cost = estimate_frame_cost(scene, &grids, emissive_voxel_bound(&grids, &scene.volume.emission), threads);
-    // The path tracer's time is known once pilot paths ran (below).
+    // The path tracer's time is known once pilot paths ran (`render_path_traced`).
     if scene.render.method != Method::Pathtrace {
         check_and_announce(&limits, &what, &cost, threads, progress)?;
     }
@@ -270,38 +235,102 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     timings.lights = t.elapsed().as_secs_f64();
 
     let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
-    if scene.render.method == Method::Pathtrace {
-        // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
-        let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
-        let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
-        let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
-        check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
-        let t = Instant::now();
-        let image = render_image(scene, &|o, d, _, rng| tracer.trace(o, d, rng), progress);
-        timings.render = t.elapsed().as_secs_f64();
-        check_finite(scene, &what, &image)?;
-        return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
+    let setup = FrameSetup {
+        scene,
+        progress,
+        file,
+        what,
+        grids: &grids,
+        medium,
+        model,
+        lights,
+        h0,
+        scatters,
+        cost,
+        limits,
+        threads,
+        timings,
+    };
+    match scene.render.method {
+        Method::Pathtrace => render_path_traced(setup),
+        Method::Manylight => render_many_light(setup),
+        Method::Lgh | Method::Reference => render_marched(setup),
     }
+}
+
+/// `pathtrace`: pilot paths for the time estimate, then every pixel path traced.
+fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
+    let FrameSetup {
+        scene,
+        progress,
+        file,
+        what,
+        medium,
+        model,
+        lights,
+        scatters,
+        cost,
+        limits,
+        threads,
+        mut timings,
+        ..
+    } = f;
+    // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
+    let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
+    let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
+    let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
+    check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
+    let t = Instant::now();
+    let image = render_image(scene, &|o, d, _, rng| tracer.trace(o, d, rng), progress);
+    timings.render = t.elapsed().as_secs_f64();
+    check_finite(scene, &what, &image)?;
+    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
+}
+
+/// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
+fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
+    let FrameSetup { scene, progress, file, what, medium, model, lights, h0, scatters, mut timings, .. } = f;
     let scattering = scatters && !lights.is_empty();
-    if scene.render.method == Method::Manylight {
-        if scene.lighting.bounces > 0 && scattering {
-            progress.warning(&format!(
-                "{what}: render.method = \"manylight\" renders single scattering; lighting.bounces is ignored"
-            ));
-        }
-        let no_lights = [];
-        let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
-        let step = scene.render.step * medium.voxel_size();
-        let background = Vec3::from(scene.render.background);
-        let t = Instant::now();
-        let many = ManyLight::new(Integrator::new(medium, &model, Lighting::None, step, background), twin);
-        timings.lights += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
-        timings.render = t.elapsed().as_secs_f64();
-        check_finite(scene, &what, &image)?;
-        return Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 });
+    if scene.lighting.bounces > 0 && scattering {
+        progress.warning(&format!(
+            "{what}: render.method = \"manylight\" renders single scattering; lighting.bounces is ignored"
+        ));
     }
+    let no_lights = [];
+    let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
+    let step = scene.render.step * medium.voxel_size();
+    let background = Vec3::from(scene.render.background);
+    let t = Instant::now();
+    let many = ManyLight::new(Integrator::new(medium, &model, Lighting::None, step, background), twin);
+    timings.lights += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
+    timings.render = t.elapsed().as_secs_f64();
+    check_finite(scene, &what, &image)?;
+    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
+}
+
+/// `lgh` and `reference`: the hierarchy with its shadows (or the exact twin), the illumination
+/// cache and the multiple-scattering passes (`lgh`), then the camera march.
+fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
+    let FrameSetup {
+        scene,
+        progress,
+        file,
+        what,
+        grids,
+        medium,
+        model,
+        lights,
+        h0,
+        scatters,
+        cost,
+        limits,
+        mut timings,
+        ..
+    } = f;
+    let ms = medium.settings;
+    let scattering = scatters && !lights.is_empty();
     let hs = hierarchy_settings(scene, &model);
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
     let t = Instant::now();
@@ -457,62 +486,4 @@ fn camera_reads(scene: &SceneFile, integrator: &Integrator<'_>, density: &Sparse
         &Silent,
     );
     set
-}
-
-/// What renders one camera sample: origin, unit direction, the march offset in [0, 1)
-/// (stratified over the pixel's samples) and the sample's own generator for everything else.
-pub type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
-
-/// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
-/// seeded generator, so the image does not depend on the number of threads.
-pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
-    let camera = Camera::new(&scene.camera);
-    let (w, h) = (camera.width, camera.height);
-    let tiles_x = w.div_ceil(TILE);
-    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
-    let done = AtomicUsize::new(0);
-    let spp = scene.render.spp;
-    let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
-        .par_iter()
-        .map(|&(tx, ty)| {
-            let mut out = Vec::with_capacity((TILE * TILE) as usize);
-            for y in ty * TILE..((ty + 1) * TILE).min(h) {
-                for x in tx * TILE..((tx + 1) * TILE).min(w) {
-                    let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
-                    let samples = PixelSamples::new(scene.render.seed, x, y, spp);
-                    for s in 0..spp {
-                        let mut rng = PixelRng::new(scene.render.seed, x, y, s);
-                        let [jx, jy, jitter] = samples.get(s);
-                        let d = camera.direction(x as f32 + jx, y as f32 + jy);
-                        let r = trace(camera.origin, d, jitter, &mut rng);
-                        acc.radiance += r.radiance;
-                        acc.alpha += r.alpha;
-                        acc.emission += r.emission;
-                        acc.scattering += r.scattering;
-                        acc.multiple += r.multiple;
-                        acc.depth = acc.depth.min(r.depth);
-                    }
-                    let inv = 1.0 / spp as f32;
-                    acc.radiance *= inv;
-                    acc.alpha *= inv;
-                    acc.emission *= inv;
-                    acc.scattering *= inv;
-                    acc.multiple *= inv;
-                    out.push((x, y, acc));
-                }
-            }
-            progress.progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
-            out
-        })
-        .collect();
-    let mut image = FrameImage::new(w, h);
-    for (x, y, s) in results.into_iter().flatten() {
-        let i = (y * w + x) as usize;
-        image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
-        image.emission[i] = s.emission.to_array();
-        image.scattering[i] = s.scattering.to_array();
-        image.multiple_scattering[i] = s.multiple.to_array();
-        image.depth[i] = s.depth;
-    }
-    image
 }

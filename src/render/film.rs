@@ -1,0 +1,110 @@
+//! The film: every pixel rendered in parallel over 16×16 tiles from its own seeded samples
+//! ([`render_image`], so the image does not depend on the number of threads), and the policy
+//! for values the output cannot hold ([`check_finite`]: a NaN, an infinity or a value beyond
+//! the half-float range stops the frame before anything is written).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::camera::Camera;
+use super::frame_image::FrameImage;
+use super::integrator::RaySample;
+use super::observer::Progress;
+use super::pixel_rng::PixelRng;
+use super::pixel_samples::PixelSamples;
+use crate::error::Error;
+use crate::scene::SceneFile;
+
+const TILE: u32 = 16;
+
+/// Largest finite half float: EXR half channels hold nothing brighter.
+const HALF_MAX: f32 = 65504.0;
+
+/// Refuses an image with a non-finite value, or one a half-float EXR cannot hold, in any
+/// colour plane (Z is +∞ by design where the volume never becomes opaque).
+pub fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result<(), Error> {
+    let limit = if scene.output.half { HALF_MAX } else { f32::MAX };
+    let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 4] = [
+        ("beauty", Box::new(image.beauty.iter().flatten().copied())),
+        ("emission", Box::new(image.emission.iter().flatten().copied())),
+        ("scattering", Box::new(image.scattering.iter().flatten().copied())),
+        ("multiple_scattering", Box::new(image.multiple_scattering.iter().flatten().copied())),
+    ];
+    for (name, values) in planes {
+        let channels = if name == "beauty" { 4 } else { 3 };
+        if let Some((i, v)) = values.enumerate().find(|(_, v)| !(v.abs() <= limit)) {
+            let p = (i / channels) as u32;
+            let (x, y) = (p % image.width, p / image.width);
+            let fix = if v.is_finite() {
+                "it exceeds the half-float range of the EXR: set output.half = false, or lower"
+            } else {
+                "the emission or density overflows 32-bit floats: lower"
+            };
+            return Err(Error::Overflow(format!(
+                "{what}: {name} pixel ({x}, {y}) is {v}, not a finite value the output can hold; {fix} \
+                 volume.emission.intensity or volume.density_scale (nothing was written)"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// What renders one camera sample: origin, unit direction, the march offset in [0, 1)
+/// (stratified over the pixel's samples) and the sample's own generator for everything else.
+pub type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
+
+/// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
+/// seeded generator, so the image does not depend on the number of threads.
+pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+    let camera = Camera::new(&scene.camera);
+    let (w, h) = (camera.width, camera.height);
+    let tiles_x = w.div_ceil(TILE);
+    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
+    let done = AtomicUsize::new(0);
+    let spp = scene.render.spp;
+    let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
+        .par_iter()
+        .map(|&(tx, ty)| {
+            let mut out = Vec::with_capacity((TILE * TILE) as usize);
+            for y in ty * TILE..((ty + 1) * TILE).min(h) {
+                for x in tx * TILE..((tx + 1) * TILE).min(w) {
+                    let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
+                    let samples = PixelSamples::new(scene.render.seed, x, y, spp);
+                    for s in 0..spp {
+                        let mut rng = PixelRng::new(scene.render.seed, x, y, s);
+                        let [jx, jy, jitter] = samples.get(s);
+                        let d = camera.direction(x as f32 + jx, y as f32 + jy);
+                        let r = trace(camera.origin, d, jitter, &mut rng);
+                        acc.radiance += r.radiance;
+                        acc.alpha += r.alpha;
+                        acc.emission += r.emission;
+                        acc.scattering += r.scattering;
+                        acc.multiple += r.multiple;
+                        acc.depth = acc.depth.min(r.depth);
+                    }
+                    let inv = 1.0 / spp as f32;
+                    acc.radiance *= inv;
+                    acc.alpha *= inv;
+                    acc.emission *= inv;
+                    acc.scattering *= inv;
+                    acc.multiple *= inv;
+                    out.push((x, y, acc));
+                }
+            }
+            progress.progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
+            out
+        })
+        .collect();
+    let mut image = FrameImage::new(w, h);
+    for (x, y, s) in results.into_iter().flatten() {
+        let i = (y * w + x) as usize;
+        image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
+        image.emission[i] = s.emission.to_array();
+        image.scattering[i] = s.scattering.to_array();
+        image.multiple_scattering[i] = s.multiple.to_array();
+        image.depth[i] = s.depth;
+    }
+    image
+}
