@@ -109,6 +109,8 @@ fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
         ("alpha".to_string(), scene.lighting.alpha.to_string()),
         ("spp".to_string(), scene.render.spp.to_string()),
         ("lights".to_string(), frame.lights.to_string()),
+        // Every setting as rendered, as a scene file would write it.
+        ("scene".to_string(), toml::to_string(scene).unwrap_or_default()),
     ];
     for (name, secs) in frame.timings.rows() {
         if name != "write" {

@@ -1,7 +1,7 @@
 //! [`StatsFile`]: the machine-readable record of a batch (`render --stats FILE.jsonl`), one JSON
 //! line per frame ([`FrameStats`]): frame, cache, status (`ok`, `failed`, `skipped`) and error,
-//! seconds per stage, lights, illumination-cache voxels, peak memory, a settings summary and
-//! the version. The whole file is rewritten atomically after every frame, so a batch killed at
+//! seconds per stage, lights, illumination-cache voxels, peak memory, a settings summary, every
+//! resolved setting (`scene`) and the version. The whole file is rewritten atomically after every frame, so a batch killed at
 //! any moment leaves the lines of its finished frames and never a partial line.
 
 use std::path::{Path, PathBuf};
@@ -25,6 +25,10 @@ pub struct SettingsSummary {
     pub spp: u32,
     pub resolution: [u32; 2],
     pub top_level: Option<usize>,
+    /// `lighting.bounces` (multiple-scattering passes).
+    pub bounces: usize,
+    pub density_scale: f32,
+    pub albedo: [f32; 3],
 }
 
 impl SettingsSummary {
@@ -38,6 +42,9 @@ impl SettingsSummary {
             spp: scene.render.spp,
             resolution: scene.camera.resolution,
             top_level: scene.lighting.top_level,
+            bounces: scene.lighting.bounces,
+            density_scale: scene.volume.density_scale,
+            albedo: scene.volume.albedo,
         }
     }
 }
@@ -57,6 +64,9 @@ pub struct FrameStats {
     pub cache_voxels: Option<usize>,
     pub peak_memory_bytes: Option<f64>,
     pub settings: SettingsSummary,
+    /// Every setting of the frame as rendered (the scene file, its presets and overrides
+    /// resolved; the shot's top level filled in).
+    pub scene: SceneFile,
     pub version: &'static str,
 }
 
@@ -75,7 +85,29 @@ impl FrameStats {
             cache_voxels: None,
             peak_memory_bytes: crate::render::peak_memory_bytes(),
             settings: SettingsSummary::of(scene),
+            scene: scene.clone(),
             version: env!("CARGO_PKG_VERSION"),
+        }
+    }
+}
+
+impl FrameStats {
+    /// The line of a frame rendered and written: its timings, lights and cache voxels.
+    pub fn rendered(scene: &SceneFile, outcome: &super::FrameOutcome) -> Self {
+        FrameStats {
+            timings: Some(outcome.timings.clone()),
+            lights: Some(outcome.lights),
+            cache_voxels: Some(outcome.cache_voxels),
+            ..FrameStats::new(scene, "ok")
+        }
+    }
+
+    /// The line of a frame that failed: its error and exit code.
+    pub fn failed(scene: &SceneFile, error: &Error) -> Self {
+        FrameStats {
+            error: Some(error.to_string()),
+            exit_code: Some(error.exit_code()),
+            ..FrameStats::new(scene, "failed")
         }
     }
 }

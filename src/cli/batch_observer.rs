@@ -9,15 +9,8 @@
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
 
+use crate::batch::BatchObserver;
 use crate::render::Observer;
-
-/// The renderer's observer plus the frame boundaries of a batch.
-pub trait BatchObserver: Observer {
-    /// Frame `index` of `count` (0-based) starts.
-    fn begin_frame(&self, index: usize, count: usize, frame: Option<i64>);
-    /// The frame that began last is over: `outcome` is `done`, `skipped` or `failed`.
-    fn end_frame(&self, outcome: &str);
-}
 
 /// `--progress` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

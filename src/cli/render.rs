@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use crate::batch::{render_and_write, shot_levels, FrameSpec, FrameStats, StatsFile};
+use crate::batch::{run_frames, shot_levels, BatchOptions, FrameEvent, FrameOutcome, FrameSpec};
 use crate::emission::EmissionModel;
-use crate::error::{exit_code, Error};
+use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
 use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes};
@@ -210,72 +210,36 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
     }
-    let mut stats = args.stats.as_deref().map(StatsFile::new);
-    let mut failures: Vec<(Option<i64>, Error)> = Vec::new();
-    for (i, scene) in scenes.iter().enumerate() {
-        observer.begin_frame(i, scenes.len(), scene.frame);
-        let frame = scene.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
-        if args.skip_existing {
-            if let Some(why) = complete_outputs(scene) {
-                observer.end_frame("skipped");
-                err!("{frame}skipped: {why}");
-                if let Some(s) = &mut stats {
-                    s.push(&FrameStats::new(scene, "skipped"))?;
-                }
-                continue;
+    let batch = args.frames.is_some();
+    let options = BatchOptions { skip_existing: args.skip_existing, stats: args.stats.as_deref() };
+    let report = pool.install(|| {
+        run_frames(&scenes, options, observer.as_ref(), &mut |scene, event| {
+            let frame = scene.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
+            match event {
+                FrameEvent::Skipped(why) => err!("{frame}skipped: {why}"),
+                FrameEvent::Incomplete(why) => err!("{why}; rendering it again"),
+                // A single render's error is the command's own (printed once, by main).
+                FrameEvent::Failed(e) if batch => err!("pyrolight: error: {frame}{e}"),
+                FrameEvent::Failed(_) => {}
+                FrameEvent::Rendered(outcome) => report_frame(&frame, outcome),
             }
-        }
-        let outcome = pool.install(|| render_and_write(scene, observer.as_ref()));
-        observer.end_frame(if outcome.is_ok() { "done" } else { "failed" });
-        let outcome = match outcome {
-            Ok(o) => o,
-            Err(e) if args.frames.is_none() => return Err(e),
-            Err(e) => {
-                err!("pyrolight: error: {frame}{e}");
-                if let Some(s) = &mut stats {
-                    let mut line = FrameStats::new(scene, "failed");
-                    line.error = Some(e.to_string());
-                    line.exit_code = Some(e.exit_code());
-                    s.push(&line)?;
-                }
-                failures.push((scene.frame, e));
-                continue;
-            }
-        };
-        let t = &outcome.timings;
-        let total: f64 = t.rows().iter().map(|r| r.1).sum();
-        let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
-        err!(
-            "{frame}wrote {}{}",
-            outcome.exr.display(),
-            outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
-        );
-        let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
-        err!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
-        if let Some(s) = &mut stats {
-            let mut l = FrameStats::new(scene, "ok");
-            l.timings = Some(outcome.timings.clone());
-            l.lights = Some(outcome.lights);
-            l.cache_voxels = Some(outcome.cache_voxels);
-            s.push(&l)?;
-        }
-    }
-    if failures.is_empty() {
-        return Ok(());
-    }
-    // Every frame failed the same way: that way's own code (a wrong path for the whole shot
-    // reads as exit 3); else "some frames failed".
-    let first = failures[0].1.exit_code();
-    let code = if failures.len() == scenes.len() && failures.iter().all(|(_, e)| e.exit_code() == first) {
-        first
-    } else {
-        exit_code::FRAMES_FAILED
-    };
-    Err(Error::FramesFailed {
-        failed: failures.iter().map(|(f, _)| f.unwrap_or_default()).collect(),
-        total: scenes.len(),
-        code,
-    })
+        })
+    })?;
+    report.into_result(batch)
+}
+
+/// The lines of a frame written: its files, and its stage timings with the peak memory.
+fn report_frame(frame: &str, outcome: &FrameOutcome) {
+    let t = &outcome.timings;
+    let total: f64 = t.rows().iter().map(|r| r.1).sum();
+    let line: Vec<String> = t.rows().iter().map(|(n, s)| format!("{n} {s:.2} s")).collect();
+    err!(
+        "{frame}wrote {}{}",
+        outcome.exr.display(),
+        outcome.png.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default()
+    );
+    let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
+    err!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
 }
 
 /// Frames as a spec (`1-3, 7`): consecutive runs as ranges, at most [`MAX_LISTED_RUNS`] of
@@ -314,23 +278,6 @@ mod tests {
         let sparse: Vec<i64> = (0..100).map(|i| i * 2).collect();
         assert_eq!(super::join(&sparse), "0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, and 88 more frames");
     }
-}
-
-/// For `--skip-existing`: why this frame's outputs are already complete (its EXR reads fully,
-/// and its PNG, if one is wanted, exists), or `None` to render it.
-fn complete_outputs(scene: &SceneFile) -> Option<String> {
-    let exr = scene.output_path();
-    if !exr.exists() {
-        return None;
-    }
-    if let Err(why) = output::check_complete_exr(&exr) {
-        err!("{}: {why}; rendering it again", exr.display());
-        return None;
-    }
-    if scene.png_path().is_some_and(|p| !p.is_file()) {
-        return None;
-    }
-    Some(format!("{} is complete", exr.display()))
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {

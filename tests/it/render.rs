@@ -217,6 +217,8 @@ fn the_exr_opens_in_openexr_with_layers_and_metadata() {
         "pyrolight/method",
         "pyrolight/alpha",
         "pyrolight/time/render",
+        "pyrolight/scene",
+        "[lighting.shadows]",
         "zip",
     ] {
         assert!(text.contains(needle), "exrheader lacks {needle}:\n{text}");
