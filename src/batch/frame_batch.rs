@@ -3,14 +3,12 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
 use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
-use crate::render::{render_frame, FrameRender, Progress, StageTimings};
+use crate::render::{render_frame, FrameInputs, FrameRender, Progress, StageTimings};
 use crate::scene::SceneFile;
-use crate::volume::FrameGrids;
 
 use super::frame_stats::SettingsSummary;
 
@@ -58,7 +56,7 @@ pub fn shot_levels(
     // The shot's caches only: a camera file need not cover frames this task does not render.
     let shot: Vec<SceneFile> =
         frames.iter().map(|&f| scene.shot_frame_paths(f, cache_offset)).collect::<Result<_, _>>()?;
-    let luminance = scene.hierarchy_settings().luminance;
+    let luminance = scene.volume.emission.color_space.luminance_weights();
     let done = AtomicUsize::new(0);
     const STAGE: &str = "reading the shot's caches";
     progress.progress(STAGE, 0, shot.len());
@@ -66,18 +64,12 @@ pub fn shot_levels(
     let levels: Vec<Option<(usize, usize)>> = shot
         .par_iter()
         .map(|s| {
-            let file = s.cache_file();
-            let roles = s.volume.emission.roles();
-            let levels =
-                FrameGrids::load_placed(&file, &s.volume.grids, &roles, &s.volume.placement()).ok().map(|grids| {
-                    let model = EmissionModel::new(&s.volume.emission, &grids, s.volume.medium().sigma_a_per_density());
-                    let h0 = model.voxel_size().unwrap_or(1.0);
-                    let lights = emissive_lights(&model);
-                    (
-                        LightHierarchy::natural_top_level(&lights, h0),
-                        LightHierarchy::fire_top_level(&lights, h0, luminance),
-                    )
-                });
+            let levels = FrameInputs::load_roles(s, &s.volume.emission.roles()).ok().map(|inputs| {
+                let model = inputs.emission();
+                let h0 = model.voxel_size().unwrap_or(1.0);
+                let lights = emissive_lights(&model);
+                (LightHierarchy::natural_top_level(&lights, h0), LightHierarchy::fire_top_level(&lights, h0, luminance))
+            });
             progress.progress(STAGE, done.fetch_add(1, Ordering::Relaxed) + 1, shot.len());
             levels
         })

@@ -1,24 +1,23 @@
 //! `pyrolight lights FILE.vdb [--alpha A] [--json]`: what a cache turns into — per hierarchy
 //! level its spacing, query radius, light count, total RGB intensity, memory and build time;
 //! with `--shadows`, each level's filtered density and shadow-map memory and precompute time.
+//! The cache is opened as `render` opens it (the default preset, the cache's voxel placement,
+//! the lattice origin at the emitting grid), so the hierarchy described is the one rendered.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use clap::Args;
-use glam::Vec3;
 use serde::Serialize;
 
-use crate::emission::{BlackbodyMode, EmissionModel, EmissionSettings};
+use crate::emission::BlackbodyMode;
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, LevelStats, LightHierarchy, QueryParams};
+use crate::lgh::{LevelStats, LightHierarchy, QueryParams};
 use crate::lights::emissive_lights;
-use crate::medium::{Medium, MediumSettings};
-use crate::render::{default_memory_limit, emissive_voxel_bound, lights_memory_bytes, FrameCost, Limits};
-use crate::shadow::{ShadowLevelStats, ShadowSettings, ShadowedLighting};
-use crate::vdb::CacheFile;
-use crate::volume::{FrameGrids, GridBinding};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use crate::render::{default_memory_limit, emissive_voxel_bound, lights_memory_bytes, FrameCost, FrameInputs, Limits};
+use crate::scene::SceneFile;
+use crate::shadow::{ShadowLevelStats, ShadowedLighting};
 
 #[derive(Args, Debug)]
 pub struct LightsArgs {
@@ -89,75 +88,71 @@ const FLAG_KEYS: [(&str, &str); 4] = [
     ("volume.density_scale", "--density-scale"),
 ];
 
-/// The flags checked by the rules `render` checks the same settings by
-/// ([`SceneFile::validate`](crate::scene::SceneFile::validate)): what `render` refuses (`--alpha
-/// 0` or NaN, `--intensity inf`) is a usage error here too, naming the flag.
-fn validate(args: &LightsArgs, emission: &EmissionSettings) -> Result<(), Error> {
-    let mut scene = crate::scene::SceneFile::default();
-    scene.volume.path = args.file.display().to_string();
-    scene.volume.emission = emission.clone();
-    scene.volume.density_scale = args.density_scale;
-    scene.lighting.alpha = args.alpha;
-    scene.lighting.top_level = args.top_level;
-    scene.validate().map_err(|e| match FLAG_KEYS.iter().find(|(key, _)| *key == e.key) {
-        Some((key, flag)) => Error::Usage(e.message.replacen(key, flag, 1)),
-        None => Error::Usage(e.message),
-    })
-}
-
-pub fn run(args: &LightsArgs) -> Result<(), Error> {
+/// The scene `render` would render this cache with, its keys set from the flags (the
+/// default preset's grid names and Kelvin mapping, the cache's voxel placement), checked by the
+/// rules `render` checks them by ([`SceneFile::validate`]): what `render` refuses (`--alpha 0`
+/// or NaN, `--intensity inf`) is a usage error here too, naming the flag.
+fn scene_of(args: &LightsArgs) -> Result<SceneFile, Error> {
     let blackbody: BlackbodyMode =
         serde_json::from_value(serde_json::Value::String(args.blackbody.clone())).map_err(|_| {
             Error::Usage(format!("--blackbody: expected planck, cycles or normalized, got '{}'", args.blackbody))
         })?;
-    let settings = EmissionSettings { blackbody, intensity: args.intensity, ..Default::default() };
-    validate(args, &settings)?;
-    let file = CacheFile::new(&args.file);
-    let t = Instant::now();
-    let mut roles = settings.roles();
-    if args.shadows {
-        roles.push(crate::volume::GridRole::Density);
-    }
-    let mut binding = GridBinding::default();
+    let path = toml::Value::String(args.file.display().to_string());
+    let mut scene = SceneFile::parse(&format!("[volume]\npath = {path}\n"), Path::new("pyrolight lights"), &[])?;
     for g in &args.grids {
         let (role, name) =
             g.split_once('=').ok_or_else(|| Error::Usage(format!("--grid: expected ROLE=NAME, got '{g}'")))?;
         let slot = match role {
-            "density" => &mut binding.density,
-            "temperature" => &mut binding.temperature,
-            "flame" => &mut binding.flame,
+            "density" => &mut scene.volume.grids.density,
+            "temperature" => &mut scene.volume.grids.temperature,
+            "flame" => &mut scene.volume.grids.flame,
             _ => return Err(Error::Usage(format!("--grid: unknown role '{role}' (density, temperature or flame)"))),
         };
         *slot = Some(name.to_string());
     }
-    let grids = FrameGrids::load(&file, &binding, &roles)?;
+    scene.volume.emission.blackbody = blackbody;
+    scene.volume.emission.intensity = args.intensity;
+    scene.volume.density_scale = args.density_scale;
+    scene.lighting.alpha = args.alpha;
+    scene.lighting.top_level = args.top_level;
+    if let Some(l) = args.map_from_level {
+        scene.lighting.shadows.map_from_level = l;
+    }
+    scene.validate().map_err(|e| match FLAG_KEYS.iter().find(|(key, _)| *key == e.key) {
+        Some((key, flag)) => Error::Usage(e.message.replacen(key, flag, 1)),
+        None => Error::Usage(e.message),
+    })?;
+    Ok(scene)
+}
+
+pub fn run(args: &LightsArgs) -> Result<(), Error> {
+    let scene = scene_of(args)?;
+    let t = Instant::now();
+    let mut roles = scene.volume.emission.roles();
+    if args.shadows {
+        roles.push(crate::volume::GridRole::Density);
+    }
+    let inputs = FrameInputs::load_roles(&scene, &roles)?;
+    let (file, grids) = (&inputs.file, &inputs.grids);
     let load_seconds = t.elapsed().as_secs_f64();
     // The lights (one per emissive voxel) and the hierarchy must fit in memory.
-    let lights_bytes = lights_memory_bytes(emissive_voxel_bound(&grids, &settings));
+    let lights_bytes = lights_memory_bytes(emissive_voxel_bound(grids, &scene.volume.emission));
     let cost = FrameCost { memory: vec![("lights", lights_bytes)], seconds: vec![] };
     let limits = Limits { memory_bytes: default_memory_limit(), seconds: None };
     limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
     let t = Instant::now();
-    let model = EmissionModel::new(&settings, &grids, Vec3::ONE);
+    let model = inputs.emission();
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap_or(1.0);
     let lights_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let hs = HierarchySettings {
-        top_level: args.top_level,
-        luminance: settings.color_space.luminance_weights(),
-        ..Default::default()
-    };
+    let hs = inputs.hierarchy_settings(&model);
     let lgh = LightHierarchy::build(lights, h0, &hs);
     let hierarchy_seconds = t.elapsed().as_secs_f64();
     let params = QueryParams { alpha: args.alpha, l_min: 0 };
     let shadows = if args.shadows {
-        let mut ss = ShadowSettings::default();
-        if let Some(l) = args.map_from_level {
-            ss.map_from_level = l;
-        }
-        let medium =
-            Medium::new(grids.density(), MediumSettings { density_scale: args.density_scale, ..Default::default() });
+        let ss = scene.lighting.shadows;
+        let medium = inputs.medium();
         let t = Instant::now();
         let step = AtomicUsize::new(0);
         let progress = |done: usize, total: usize| {

@@ -10,13 +10,11 @@ use clap::Args;
 
 use super::batch_observer::ProgressDialect;
 use crate::batch::{run_frames, shot_levels, BatchOptions, FrameEvent, FrameOutcome, FrameSpec};
-use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
-use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes};
+use crate::render::{estimate_reference_cost, format_bytes, peak_memory_bytes, FrameInputs};
 use crate::scene::{expand_frame_pattern, Method, SceneFile};
-use crate::volume::FrameGrids;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -281,11 +279,9 @@ mod tests {
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
-    let file = scene.cache_file();
-    let grids = FrameGrids::load_placed(&file, &scene.volume.grids, &scene.volume.roles(), &scene.volume.placement())?;
-    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
-    let n = emissive_lights(&model).len();
-    let cost = estimate_reference_cost(scene, &grids, n);
+    let inputs = FrameInputs::load(scene)?;
+    let n = emissive_lights(&inputs.emission()).len();
+    let cost = estimate_reference_cost(scene, &inputs.grids, n);
     err!(
         "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
         cost * 1e-8 / threads as f64,

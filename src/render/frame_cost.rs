@@ -75,6 +75,19 @@ impl Limits {
     /// No limits (`--force`).
     pub const NONE: Limits = Limits { memory_bytes: None, seconds: None };
 
+    /// The limits of `render.memory_limit` (GiB; absent: 90% of the memory available) and
+    /// `render.time_limit` (hours); 0 is no limit.
+    pub fn of(render: &crate::scene::RenderSettings) -> Self {
+        let gib = 1024f64.powi(3);
+        let memory_bytes = match render.memory_limit {
+            Some(l) if l > 0.0 => Some(l as f64 * gib),
+            Some(_) => None,
+            None => default_memory_limit(),
+        };
+        let seconds = (render.time_limit > 0.0).then_some(render.time_limit as f64 * 3600.0);
+        Limits { memory_bytes, seconds }
+    }
+
     /// Checks `cost` against the limits: the refusal names the estimate, its breakdown, the
     /// limit and the setting that raises it.
     pub fn check(&self, what: &str, cost: &FrameCost) -> Result<(), String> {

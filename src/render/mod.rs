@@ -8,6 +8,7 @@ mod camera;
 mod film;
 mod frame_cost;
 mod frame_image;
+mod frame_inputs;
 mod illumination_cache;
 mod integrator;
 mod lattice_plan;
@@ -27,6 +28,7 @@ pub use frame_cost::{
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
 };
 pub use frame_image::FrameImage;
+pub use frame_inputs::{hierarchy_settings, FrameInputs};
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
@@ -35,6 +37,6 @@ pub use many_light::ManyLight;
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use pipeline::{hierarchy_settings, lattice_plan, render_frame, FrameRender, StageTimings};
+pub use pipeline::{lattice_plan, render_frame, FrameRender, StageTimings};
 pub use pixel_rng::PixelRng;
 pub use pixel_samples::PixelSamples;

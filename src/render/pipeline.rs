@@ -15,6 +15,7 @@ use super::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
 };
 use super::frame_image::FrameImage;
+use super::frame_inputs::{hierarchy_settings, FrameInputs};
 use super::illumination_cache::IlluminationCache;
 use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
@@ -26,7 +27,7 @@ use super::path_tracer::PathTracer;
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
-use crate::lgh::{HierarchySettings, LightHierarchy};
+use crate::lgh::LightHierarchy;
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
@@ -122,16 +123,6 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
     Ok(())
 }
 
-/// The hierarchy layout of a frame: the scene's, with the level lattices attached to the
-/// emitting grid (at its voxel 0), so that moving the cache (volume.transform, voxel_centers)
-/// moves them with it.
-pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> HierarchySettings {
-    HierarchySettings {
-        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(glam::IVec3::ZERO)),
-        ..scene.hierarchy_settings()
-    }
-}
-
 /// Where the illumination cache evaluates each level of `hierarchy` from level `first`
 /// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize, medium: &Medium<'_>) -> LatticePlan {
@@ -210,26 +201,26 @@ struct FrameSetup<'a> {
 /// renders it by its method.
 pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
     let mut timings = StageTimings::default();
-    let file = scene.cache_file();
     let t = Instant::now();
-    let grids = FrameGrids::load_placed(&file, &scene.volume.grids, &scene.volume.roles(), &scene.volume.placement())?;
+    let inputs = FrameInputs::load(scene)?;
+    let (file, grids) = (inputs.file.clone(), &inputs.grids);
     timings.load = t.elapsed().as_secs_f64();
 
-    warn_missing_grids(scene, &grids, progress)?;
+    warn_missing_grids(scene, grids, progress)?;
 
     let threads = rayon::current_num_threads();
-    let limits = scene.render.limits();
+    let limits = Limits::of(&scene.render);
     let what = frame_name(&file);
-    let cost = estimate_frame_cost(scene, &grids, emissive_voxel_bound(&grids, &scene.volume.emission), threads);
+    let cost = estimate_frame_cost(scene, grids, emissive_voxel_bound(grids, &scene.volume.emission), threads);
     // The path tracer's time is known once pilot paths ran (`render_path_traced`).
     if scene.render.method != Method::Pathtrace {
         check_and_announce(&limits, &what, &cost, threads, progress)?;
     }
 
     let t = Instant::now();
-    let ms = scene.volume.medium();
-    let medium = Medium::new(grids.density(), ms);
-    let model = EmissionModel::new(&scene.volume.emission, &grids, ms.sigma_a_per_density());
+    let medium = inputs.medium();
+    let ms = medium.settings;
+    let model = inputs.emission();
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
@@ -240,7 +231,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
         progress,
         file,
         what,
-        grids: &grids,
+        grids,
         medium,
         model,
         lights,

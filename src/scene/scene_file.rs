@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
-use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams};
+use crate::lgh::{LightHierarchy, QueryParams};
 use crate::lights::PointLight;
 use crate::medium::MediumSettings;
 use crate::shadow::ShadowSettings;
@@ -321,20 +321,6 @@ pub struct RenderSettings {
     pub time_limit: f32,
 }
 
-impl RenderSettings {
-    /// The limits a frame is checked against before work starts.
-    pub fn limits(&self) -> crate::render::Limits {
-        let gib = 1024f64.powi(3);
-        let memory_bytes = match self.memory_limit {
-            Some(l) if l > 0.0 => Some(l as f64 * gib),
-            Some(_) => None,
-            None => crate::render::default_memory_limit(),
-        };
-        let seconds = (self.time_limit > 0.0).then_some(self.time_limit as f64 * 3600.0);
-        crate::render::Limits { memory_bytes, seconds }
-    }
-}
-
 impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
@@ -415,17 +401,6 @@ fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
 }
 
 impl SceneFile {
-    /// The hierarchy layout this scene asks for.
-    pub fn hierarchy_settings(&self) -> HierarchySettings {
-        HierarchySettings {
-            top_level: self.lighting.top_level,
-            luminance: self.volume.emission.color_space.luminance_weights(),
-            merge_dim: self.lighting.merge_dim,
-            merge_levels: self.lighting.merge_levels,
-            ..Default::default()
-        }
-    }
-
     /// [`LightingSettings::first_level`] of a hierarchy of top level `top` built from the
     /// level-0 `lights` (voxel size `h0`): the fire's level is the shot's when a batch fixed
     /// it, else these lights' own ([`LightHierarchy::fire_top_level`], computed only then).

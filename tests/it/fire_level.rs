@@ -7,27 +7,19 @@ use crate::common;
 
 use std::path::Path;
 
-use pyrolight::emission::EmissionModel;
 use pyrolight::eval::ImageMetrics;
 use pyrolight::lgh::LightHierarchy;
 use pyrolight::lights::emissive_lights;
 use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
-use pyrolight::volume::FrameGrids;
 
 /// The fire's own top level and the lights' natural one, for the cache a scene names.
 fn levels(scene: &SceneFile) -> (usize, usize) {
-    let grids = FrameGrids::load_placed(
-        &scene.cache_file(),
-        &scene.volume.grids,
-        &scene.volume.emission.roles(),
-        &scene.volume.placement(),
-    )
-    .unwrap();
-    let model = EmissionModel::new(&scene.volume.emission, &grids, scene.volume.medium().sigma_a_per_density());
+    let inputs = pyrolight::render::FrameInputs::load_roles(scene, &scene.volume.emission.roles()).unwrap();
+    let model = inputs.emission();
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap();
-    let lum = scene.hierarchy_settings().luminance;
+    let lum = scene.volume.emission.color_space.luminance_weights();
     (LightHierarchy::fire_top_level(&lights, h0, lum), LightHierarchy::natural_top_level(&lights, h0))
 }
 

@@ -6,14 +6,11 @@
 use crate::common;
 
 use glam::DVec3;
-use pyrolight::emission::EmissionModel;
 use pyrolight::eval::ImageMetrics;
 use pyrolight::lgh::LightHierarchy;
 use pyrolight::lights::emissive_lights;
 use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
-use pyrolight::vdb::CacheFile;
-use pyrolight::volume::FrameGrids;
 
 fn render(scene: &SceneFile, threads: usize) -> FrameImage {
     common::render_on(scene, threads).image
@@ -124,12 +121,12 @@ fn merging_dim_lights_keeps_every_level_total() {
     std::fs::write(&path, format!("[volume]\npath = \"{}\"\n", frame.display())).unwrap();
     let plain = SceneFile::load(&path, &[]).unwrap();
     let merging = SceneFile::load(&path, &["lighting.merge_dim=0.2".into(), "lighting.merge_levels=2".into()]).unwrap();
-    let grids = FrameGrids::load(&CacheFile::new(&frame), &plain.volume.grids, &plain.volume.roles()).unwrap();
-    let model = EmissionModel::new(&plain.volume.emission, &grids, plain.volume.medium().sigma_a_per_density());
+    let inputs = pyrolight::render::FrameInputs::load(&plain).unwrap();
+    let model = inputs.emission();
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap();
-    let a = LightHierarchy::build(lights.clone(), h0, &plain.hierarchy_settings());
-    let b = LightHierarchy::build(lights, h0, &merging.hierarchy_settings());
+    let a = LightHierarchy::build(lights.clone(), h0, &inputs.hierarchy_settings(&model));
+    let b = LightHierarchy::build(lights, h0, &pyrolight::render::hierarchy_settings(&merging, &model));
     assert_eq!(a.top_level(), b.top_level());
     for (la, lb) in a.levels().iter().zip(b.levels()) {
         let total =

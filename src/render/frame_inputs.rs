@@ -1,0 +1,67 @@
+//! [`FrameInputs`]: a frame's scene lowered once into what every consumer opens a frame with —
+//! the cache's grids loaded and placed as the scene binds and places them — and, from those,
+//! the frame's medium, emission model and hierarchy layout. The renderer, the shot's levels,
+//! `pyrolight lights` and the reference's estimate open a frame through it, so that each sees
+//! the frame `render` sees (the same preset, grid names, voxel placement and lattice origin).
+
+use glam::{IVec3, Vec3};
+
+use crate::emission::EmissionModel;
+use crate::lgh::HierarchySettings;
+use crate::medium::Medium;
+use crate::scene::SceneFile;
+use crate::vdb::{CacheFile, VdbError};
+use crate::volume::{FrameGrids, GridRole};
+
+/// The scene of a frame and its loaded grids.
+pub struct FrameInputs<'s> {
+    pub scene: &'s SceneFile,
+    /// The cache as messages name it (its path and frame).
+    pub file: CacheFile,
+    pub grids: FrameGrids,
+}
+
+impl<'s> FrameInputs<'s> {
+    /// Loads every grid the scene reads (density and its emission's grids).
+    pub fn load(scene: &'s SceneFile) -> Result<Self, VdbError> {
+        Self::load_roles(scene, &scene.volume.roles())
+    }
+
+    /// Loads only the grids of `roles` (the shot's levels read the emission alone).
+    pub fn load_roles(scene: &'s SceneFile, roles: &[GridRole]) -> Result<Self, VdbError> {
+        let file = scene.cache_file();
+        let v = &scene.volume;
+        let grids = FrameGrids::load_placed(&file, &v.grids, roles, &v.placement())?;
+        Ok(FrameInputs { scene, file, grids })
+    }
+
+    /// The frame's participating medium (σt = density × `volume.density_scale`).
+    pub fn medium(&self) -> Medium<'_> {
+        Medium::new(self.grids.density(), self.scene.volume.medium())
+    }
+
+    /// The frame's emission ε(x).
+    pub fn emission(&self) -> EmissionModel<'_> {
+        let v = &self.scene.volume;
+        EmissionModel::new(&v.emission, &self.grids, v.medium().sigma_a_per_density())
+    }
+
+    /// The hierarchy layout of the frame: the scene's lighting keys, with the level lattices
+    /// attached to the emitting grid (at its voxel 0), so that moving the cache
+    /// (`volume.transform`, `voxel_centers`) moves them with it.
+    pub fn hierarchy_settings(&self, model: &EmissionModel<'_>) -> HierarchySettings {
+        hierarchy_settings(self.scene, model)
+    }
+}
+
+/// [`FrameInputs::hierarchy_settings`] for a scene and the emission model of its frame.
+pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> HierarchySettings {
+    let l = &scene.lighting;
+    HierarchySettings {
+        top_level: l.top_level,
+        luminance: scene.volume.emission.color_space.luminance_weights(),
+        merge_dim: l.merge_dim,
+        merge_levels: l.merge_levels,
+        origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(IVec3::ZERO)),
+    }
+}
