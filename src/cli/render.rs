@@ -204,6 +204,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         }
     };
     check_outputs(args, &scenes, &shot_caches)?;
+    for w in base.warnings() {
+        observer.warning(&w);
+    }
     if scenes[0].render.method == Method::Reference && chatty {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());

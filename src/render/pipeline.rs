@@ -281,12 +281,8 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
 /// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
 fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let FrameSetup { scene, progress, file, what, medium, model, lights, h0, scatters, mut timings, .. } = f;
+    // `lighting.bounces` is ignored here: `SceneFile::warnings` says so once per run.
     let scattering = scatters && !lights.is_empty();
-    if scene.lighting.bounces > 0 && scattering {
-        progress.warning(&format!(
-            "{what}: render.method = \"manylight\" renders single scattering; lighting.bounces is ignored"
-        ));
-    }
     let no_lights = [];
     let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
     let step = scene.render.step * medium.voxel_size();
@@ -424,14 +420,8 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         }
         _ => None,
     };
-    // `reference` is single scattering by definition (its twin); an `lgh` render that asked for
-    // passes but cannot run them says so.
-    if scene.lighting.bounces > 0 && scattering && multiple.is_none() && scene.render.method == Method::Lgh {
-        progress.warning(&format!(
-            "{what}: lighting.bounces needs lighting.placement = \"cache\"; rendered with single scattering \
-             (render.method = \"pathtrace\" renders any number of orders)"
-        ));
-    }
+    // `reference` is single scattering by definition (its twin); passes asked for at
+    // `placement = "sample"` are not run (`SceneFile::warnings` says so once per run).
     timings.multiple_scattering = t.elapsed().as_secs_f64();
     let lighting = match (&cache, source) {
         (Some(c), _) => Lighting::Cache(c),

@@ -89,6 +89,30 @@ pub(super) fn validate_camera(c: &super::CameraSettings) -> Result<(), Invalid> 
 }
 
 impl SceneFile {
+    /// Settings that are valid but that the chosen method ignores, judged once per scene (a
+    /// batch says each once, not once per frame): `lighting.bounces` with `manylight`, or with
+    /// `lgh` at `lighting.placement = "sample"`.
+    pub fn warnings(&self) -> Vec<String> {
+        use super::{Method, Placement};
+        let l = &self.lighting;
+        let scatters = l.scattering && self.volume.albedo.iter().any(|&a| a > 0.0);
+        let mut out = Vec::new();
+        if l.bounces > 0 && scatters {
+            match (self.render.method, l.placement) {
+                (Method::Manylight, _) => out.push(
+                    "render.method = \"manylight\" renders single scattering; lighting.bounces is ignored".to_string(),
+                ),
+                (Method::Lgh, Placement::Sample) => out.push(
+                    "lighting.bounces needs lighting.placement = \"cache\"; rendered with single scattering \
+                     (render.method = \"pathtrace\" renders any number of orders)"
+                        .to_string(),
+                ),
+                _ => {}
+            }
+        }
+        out
+    }
+
     /// Checks values serde cannot: ranges, required keys and combinations. The error names the
     /// key (the first bad one, in the order of the README's table).
     pub fn validate(&self) -> Result<(), Invalid> {

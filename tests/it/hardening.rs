@@ -527,3 +527,29 @@ fn lights_refuses_what_render_refuses_and_info_shows_a_bad_background() {
         assert!(secs >= 0.0 && secs.is_sign_positive(), "{stage}: {secs}");
     }
 }
+
+/// Settings the method ignores are said once per run, before the frames (issue 21: judged once,
+/// in the scene), not once per frame of a batch.
+#[test]
+fn an_ignored_setting_is_warned_once_per_batch() {
+    let dir = common::scratch("hardening_warn_once");
+    let scene = common::small_scene(&dir, "[lighting]\nbounces = 2\n");
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(
+        &scene,
+        text.replace("small.0007.vdb", "small.{frame:04}.vdb").replace("out/small.exr", "out/s.####.exr"),
+    )
+    .unwrap();
+    std::fs::copy(dir.join("small.0007.vdb"), dir.join("small.0008.vdb")).unwrap();
+    std::fs::copy(dir.join("small.0007.vdb"), dir.join("small.0009.vdb")).unwrap();
+    for (method, phrase) in [
+        (&["--method", "manylight"][..], "lighting.bounces is ignored"),
+        (&["--placement", "sample", "--res", "8x6"][..], "lighting.bounces needs lighting.placement"),
+    ] {
+        let o = run(&[method, &["--frames", "7-9"]].concat(), &scene);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(stderr(&o).matches(phrase).count(), 1, "{method:?}: {}", stderr(&o));
+    }
+    let o = run(&["--frames", "7-9"], &scene);
+    assert!(!stderr(&o).contains("warning"), "the defaults warn of nothing: {}", stderr(&o));
+}
