@@ -248,7 +248,13 @@ impl LightHierarchy {
                 merge_dim_lights(lights, settings.merge_dim, settings.origin, cell, settings.luminance)
             })
         };
-        let l0 = LightLevel::new(0, h0, merged(0, &level0).unwrap_or_else(|| level0.clone()));
+        // Level 1 is splatted from the level-0 lights in their given order before they move
+        // into their level (which sorts them): no copy of them is made.
+        let t1 = Instant::now();
+        let mut sums1 = (top >= 1).then(|| splat_lights(&level0, settings.origin, h0 * 2.0, settings.luminance));
+        let splat_seconds = t1.elapsed().as_secs_f64();
+        let merged0 = merged(0, &level0);
+        let l0 = LightLevel::new(0, h0, merged0.unwrap_or(level0));
         let total0 = sum(l0.lights());
         stats.push(LevelStats {
             level: 0,
@@ -256,14 +262,13 @@ impl LightHierarchy {
             lights: l0.lights().len(),
             total_intensity: total0,
             memory_bytes: l0.memory_bytes(),
-            build_seconds: t0.elapsed().as_secs_f64(),
+            build_seconds: t0.elapsed().as_secs_f64() - splat_seconds,
         });
         let mut sums: VertexSums = Vec::new();
         for level in 1..=top {
             let t = Instant::now();
             let h = h0 * (1u64 << level) as f32;
-            sums =
-                if level == 1 { splat_lights(&level0, settings.origin, h, settings.luminance) } else { coarsen(&sums) };
+            sums = if level == 1 { sums1.take().expect("splatted above") } else { coarsen(&sums) };
             let mut lights = lights_of(&sums, settings.origin, h);
             if let Some(m) = merged(level, &lights) {
                 lights = m;
@@ -276,7 +281,7 @@ impl LightHierarchy {
                 lights: lv.lights().len(),
                 total_intensity: total,
                 memory_bytes: lv.memory_bytes(),
-                build_seconds: t.elapsed().as_secs_f64(),
+                build_seconds: t.elapsed().as_secs_f64() + if level == 1 { splat_seconds } else { 0.0 },
             });
             levels.push(lv);
         }
@@ -325,22 +330,26 @@ impl LightHierarchy {
         let cut = w.iter().sum::<f64>() * FIRE_STRAY_SHARE;
         let gap = FIRE_GAP_VOXELS * h0;
         let mut extent = 0.0f32;
-        let mut order: Vec<u32> = (0..lights.len() as u32).collect();
+        // Per axis, the lights ordered by coordinate (then index): (coordinate, index) pairs
+        // sorted in place and in parallel — an index sort reading the lights through its
+        // comparator took 6 s at 15 M lights. The order is total, so any thread count gives it.
+        let mut order: Vec<(f32, u32)> = Vec::with_capacity(lights.len());
         for axis in 0..3 {
-            let coord = |i: u32| lights[i as usize].position[axis];
-            order.sort_unstable_by(|&a, &b| coord(a).total_cmp(&coord(b)).then(a.cmp(&b)));
+            order.clear();
+            order.extend(lights.iter().enumerate().map(|(i, l)| (l.position[axis], i as u32)));
+            order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             // The fire's edge seen from one end: past the last gap before `cut` of the weight.
-            let edge = |sorted: &mut dyn Iterator<Item = &u32>| {
+            let edge = |sorted: &mut dyn Iterator<Item = &(f32, u32)>| {
                 let mut it = sorted.peekable();
-                let (mut acc, mut edge) = (0.0, coord(**it.peek().expect("two lights or more")));
-                while let Some(&i) = it.next() {
+                let (mut acc, mut edge) = (0.0, it.peek().expect("two lights or more").0);
+                while let Some(&(x, i)) = it.next() {
                     acc += w[i as usize];
-                    let Some(&&next) = it.peek() else { break };
+                    let Some(&&(next, _)) = it.peek() else { break };
                     if acc > cut {
                         break;
                     }
-                    if (coord(next) - coord(i)).abs() > gap {
-                        edge = coord(next);
+                    if (next - x).abs() > gap {
+                        edge = next;
                     }
                 }
                 edge

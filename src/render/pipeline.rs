@@ -320,8 +320,19 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let scattering = scatters && !lights.is_empty();
     let hs = hierarchy_settings(scene, &model);
     let lgh_needed = scattering && scene.render.method == Method::Lgh;
+    let light_count = lights.len();
     let t = Instant::now();
-    let hierarchy = lgh_needed.then(|| LightHierarchy::build(lights.clone(), h0, &hs));
+    // The first level that lights the medium is found from the level-0 lights before they move
+    // into the hierarchy (no copy of them is made: 24 bytes a light, 370 MB at 15 M lights).
+    let (hierarchy, first, lights) = if lgh_needed {
+        let top = hs.top_level.unwrap_or_else(|| LightHierarchy::natural_top_level(&lights, h0));
+        let first = scene.first_level(&lights, h0, top);
+        let h = LightHierarchy::build(lights, h0, &hs);
+        debug_assert_eq!(h.top_level(), top);
+        (Some(h), first, Vec::new())
+    } else {
+        (None, 0, lights)
+    };
     timings.hierarchy = t.elapsed().as_secs_f64();
 
     if let Some(h) = &hierarchy {
@@ -339,8 +350,6 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     }
 
     let t = Instant::now();
-    // The first level that lights the medium, found once for the shadows and the cache.
-    let first = hierarchy.as_ref().map_or(0, |h| scene.first_level(&lights, h0, h.top_level()));
     let shadowed = hierarchy.as_ref().map(|h| {
         let params = scene.query_params(first);
         ShadowedLighting::build(h, &medium, params, scene.lighting.shadows, &|d, n| progress.progress("shadows", d, n))
@@ -439,7 +448,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         image,
         timings,
         file,
-        lights: lights.len(),
+        lights: light_count,
         cache_voxels: cache.as_ref().map_or(0, |c| c.voxels()),
     })
 }
