@@ -411,7 +411,12 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             }
             let settings = MultipleScatteringSettings {
                 bounces: scene.lighting.bounces,
-                l_min_ms: scene.lighting.l_min_ms.min(smoke_level),
+                // At most one level finer than the single scattering's own first level: on a
+                // cache whose fire spans many levels `lighting.levels` raises that level, and the
+                // passes (of lower frequency) follow it. res-256 f16 upsampled 4x (first level
+                // 3): passes 101 s -> 43 s, image vs res-256's 5.60% -> 5.71%; following it
+                // exactly, 34 s but 6.42%. The shared frames (first level 0) are unchanged.
+                l_min_ms: scene.lighting.l_min_ms.max(first.saturating_sub(1)).min(smoke_level),
                 alpha: scene.lighting.alpha,
                 top_level: scene.lighting.top_level,
                 luminance: hs.luminance,
