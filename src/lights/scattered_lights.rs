@@ -53,7 +53,9 @@ pub fn scattered_vertex_lights(
 ) -> Vec<PointLight> {
     let t = *density.transform();
     let s = 1i32 << level;
-    let dv = t.voxel_volume() * (s * s * s) as f32;
+    // In f32: the cube of a coarse level's 2^ℓ overflows i32 from level 11 (exact either way,
+    // a power of two).
+    let dv = t.voxel_volume() * (s as f32 * s as f32 * s as f32);
     let mut lights = Vec::new();
     density.for_each_block(|origin, _| {
         for k in 0..BLOCK_VOXELS {
