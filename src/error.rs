@@ -2,6 +2,18 @@
 
 use crate::vdb::VdbError;
 
+/// A setting's value as an error message shows it: an infinity says where it came from (TOML
+/// reads numbers beyond a 32-bit float's range, such as `1e300`, as infinite), so that
+/// `memory_limit = 1e300` is not reported as "inf must be ≥ 0". Every validation of f32
+/// settings (scene, emission, Kelvin mapping) formats its values through it.
+pub fn shown(x: f32) -> String {
+    if x.is_infinite() {
+        format!("a number beyond ±{:.1e} (read as {x})", f32::MAX)
+    } else {
+        x.to_string()
+    }
+}
+
 /// Process exit codes. Stable: pipelines test them.
 pub mod exit_code {
     /// Success.

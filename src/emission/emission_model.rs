@@ -67,7 +67,10 @@ impl EmissionSettings {
         self.kelvin.validate().map_err(|(field, why)| (format!("kelvin.{field}"), why))?;
         let i = self.intensity;
         if !(i.is_finite() && (0.0..=MAX_INTENSITY).contains(&i)) {
-            return Err(("intensity".into(), format!("{i} must be within [0, {MAX_INTENSITY:e}]")));
+            return Err((
+                "intensity".into(),
+                format!("{} must be within [0, {MAX_INTENSITY:e}]", crate::error::shown(i)),
+            ));
         }
         if let Some(name) = self.intensity_grid.as_deref() {
             if self.intensity_role().is_none() {

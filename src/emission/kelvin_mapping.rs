@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::shown;
 use crate::volume::GridRole;
 
 /// Grid value → Kelvin. Values that map to no emission give `None`.
@@ -80,21 +81,21 @@ impl KelvinMapping {
         match *self {
             KelvinMapping::Linear { scale, offset, .. } => {
                 if !(scale.is_finite() && scale >= 0.0) {
-                    return Err(("scale", format!("{scale} must be finite and ≥ 0 (K per grid unit)")));
+                    return Err(("scale", format!("{} must be finite and ≥ 0 (K per grid unit)", shown(scale))));
                 }
                 if !offset.is_finite() {
-                    return Err(("offset", format!("{offset} must be finite (K)")));
+                    return Err(("offset", format!("{} must be finite (K)", shown(offset))));
                 }
             }
             KelvinMapping::BlenderFlame { ignition, max, threshold } => {
                 if !(ignition.is_finite() && ignition >= 0.0) {
-                    return Err(("ignition", format!("{ignition} must be finite and ≥ 0")));
+                    return Err(("ignition", format!("{} must be finite and ≥ 0", shown(ignition))));
                 }
                 if !(max.is_finite() && max > ignition) {
-                    return Err(("max", format!("{max} must be finite and > ignition ({ignition})")));
+                    return Err(("max", format!("{} must be finite and > ignition ({ignition})", shown(max))));
                 }
                 if !(threshold.is_finite() && threshold >= 0.0) {
-                    return Err(("threshold", format!("{threshold} must be finite and ≥ 0")));
+                    return Err(("threshold", format!("{} must be finite and ≥ 0", shown(threshold))));
                 }
             }
         }

@@ -5,6 +5,7 @@
 use std::fmt;
 
 use super::SceneFile;
+use crate::error::shown;
 use crate::lgh::MAX_TOP_LEVEL;
 
 /// The longest camera march step a scene may ask for, in voxels: a march of 64-voxel steps
@@ -41,17 +42,6 @@ fn check(ok: bool, key: &str, why: impl FnOnce() -> String) -> Result<(), Invali
         Ok(())
     } else {
         Err(invalid(key, why()))
-    }
-}
-
-/// A value as a message shows it: an infinity says where it came from (TOML reads numbers
-/// beyond a 32-bit float's range, such as `1e300`, as infinite), so that `memory_limit =
-/// 1e300` is not reported as "inf must be ≥ 0".
-fn shown(x: f32) -> String {
-    if x.is_infinite() {
-        format!("a number beyond ±{:.1e} (read as {x})", f32::MAX)
-    } else {
-        x.to_string()
     }
 }
 
@@ -132,13 +122,13 @@ impl SceneFile {
         check(v.albedo.iter().all(|a| (0.0..=1.0).contains(a)), "volume.albedo", || {
             format!("{:?} must be within [0, 1]", v.albedo)
         })?;
-        check(v.g > -1.0 && v.g < 1.0, "volume.g", || format!("{} must be in (−1, 1)", v.g))?;
+        check(v.g > -1.0 && v.g < 1.0, "volume.g", || format!("{} must be in (−1, 1)", shown(v.g)))?;
         v.emission.validate().map_err(|(key, why)| invalid(&format!("volume.emission.{key}"), why))?;
 
         let l = &self.lighting;
         check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", shown(l.alpha)))?;
         check((0.0..1.0).contains(&l.merge_dim), "lighting.merge_dim", || {
-            format!("{} must be ≥ 0 and < 1 (a fraction of the level's brightest light)", l.merge_dim)
+            format!("{} must be ≥ 0 and < 1 (a fraction of the level's brightest light)", shown(l.merge_dim))
         })?;
         check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
             format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice))

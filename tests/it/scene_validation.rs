@@ -55,6 +55,13 @@ fn bad_values_name_the_key_and_its_line() {
         ("[volume.transform]\nscale = 1e-30\n", "line 4: volume.transform.scale", "shrinks the volume to nothing"),
         ("[render]\nmemory_limit = 1e300\n", "line 4: render.memory_limit", "a number beyond ±3.4e38 (read as inf)"),
         ("[render]\ntime_limit = 1e39\n", "line 4: render.time_limit", "a number beyond ±3.4e38"),
+        ("[volume.emission]\nintensity = 1e300\n", "line 4: volume.emission.intensity", "a number beyond ±3.4e38"),
+        (
+            "emission.kelvin = { mode = \"blender_flame\", threshold = 1e300 }\n",
+            "line 3: volume.emission.kelvin.threshold",
+            "a number beyond ±3.4e38",
+        ),
+        ("g = -1e300\n", "line 3: volume.g", "a number beyond ±3.4e38 (read as -inf)"),
     ];
     for (body, located, why) in cases {
         let (code, err) = render(&dir, body, &[]);
