@@ -1,8 +1,9 @@
 //! [`StatsFile`]: the machine-readable record of a batch (`render --stats FILE.jsonl`), one JSON
 //! line per frame ([`FrameStats`]): frame, cache, status (`ok`, `failed`, `skipped`) and error,
 //! seconds per stage, lights, illumination-cache voxels, peak memory, a settings summary, every
-//! resolved setting (`scene`) and the version. The whole file is rewritten atomically after every frame, so a batch killed at
-//! any moment leaves the lines of its finished frames and never a partial line.
+//! resolved setting (`scene`) and the version. The whole file is rewritten atomically after
+//! every frame, so a batch killed at any moment leaves the lines of its finished frames and
+//! never a partial line.
 
 use std::path::{Path, PathBuf};
 
@@ -89,9 +90,7 @@ impl FrameStats {
             version: env!("CARGO_PKG_VERSION"),
         }
     }
-}
 
-impl FrameStats {
     /// The line of a frame rendered and written: its timings, lights and cache voxels.
     pub fn rendered(scene: &SceneFile, outcome: &super::FrameOutcome) -> Self {
         FrameStats {

@@ -13,9 +13,9 @@ use serde::Serialize;
 
 use crate::emission::BlackbodyMode;
 use crate::error::Error;
-use crate::lgh::{LevelStats, LightHierarchy, QueryParams};
+use crate::lgh::{LevelStats, LightHierarchy};
 use crate::lights::emissive_lights;
-use crate::render::{default_memory_limit, emissive_voxel_bound, lights_memory_bytes, FrameCost, FrameInputs, Limits};
+use crate::render::{emissive_voxel_bound, lights_memory_bytes, FrameCost, FrameInputs, Limits};
 use crate::scene::SceneFile;
 use crate::shadow::{ShadowLevelStats, ShadowedLighting};
 
@@ -138,7 +138,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     // The lights (one per emissive voxel) and the hierarchy must fit in memory.
     let lights_bytes = lights_memory_bytes(emissive_voxel_bound(grids, &scene.volume.emission));
     let cost = FrameCost { memory: vec![("lights", lights_bytes)], seconds: vec![] };
-    let limits = Limits { memory_bytes: default_memory_limit(), seconds: None };
+    let limits = Limits::of(&scene.render);
     limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
     let t = Instant::now();
     let model = inputs.emission();
@@ -149,7 +149,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     let hs = inputs.hierarchy_settings(&model);
     let lgh = LightHierarchy::build(lights, h0, &hs);
     let hierarchy_seconds = t.elapsed().as_secs_f64();
-    let params = QueryParams { alpha: args.alpha, l_min: 0 };
+    let params = scene.query_params(0);
     let shadows = if args.shadows {
         let ss = scene.lighting.shadows;
         let medium = inputs.medium();

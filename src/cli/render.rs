@@ -181,8 +181,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
                 )));
             }
             if shot.frames().len() > 1 || args.shot_frames.is_some() {
-                let levels = pool.install(|| shot_levels(&base, shot.frames(), offset, observer.as_ref()))?;
-                shot_caches = levels.caches.clone();
+                let mut levels = pool.install(|| shot_levels(&base, shot.frames(), offset, observer.as_ref()))?;
+                shot_caches = std::mem::take(&mut levels.caches);
                 let (fire, unreadable) = (levels.fire, &levels.unreadable);
                 // The scene's `top_level` wins over the shot's own.
                 let top = base.lighting.top_level.unwrap_or(levels.top);
