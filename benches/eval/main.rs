@@ -710,6 +710,7 @@ impl Eval {
         for (name, set) in [
             ("defaults", &[][..]),
             ("`lighting.near_shadow = false`", &["lighting.near_shadow=false"][..]),
+            ("`lighting.lattice = 0.5` (lattices of half the level spacing)", &["lighting.lattice=0.5"][..]),
             ("`lighting.lattice = 0` (every level at every voxel)", &["lighting.lattice=0"][..]),
         ] {
             let q = !full;
@@ -723,7 +724,7 @@ impl Eval {
             };
             writeln!(r, "| {name} | {} | {} | {} |", cell(&v[0]), cell(&v[1]), cell(&v[2])).unwrap();
         }
-        r += "\nWhat the defaults miss is the near shadow's seam (`src/eval/failure_cases.rs`): a coarse light's far field stops half a lattice spacing short of the lattice point and the voxel's own last stretch starts half a spacing short of the voxel, so between a lattice point and a voxel off it the two overlap or leave a gap, where a thin occluder leaks. `lighting.lattice = 0` closes it at several times the illumination cost on real frames; stopping the far field and the stretch on the same plane would close it at the defaults' cost.\n";
+        r += "\nWhat the defaults miss is the coarse lattices' interpolation (`src/eval/failure_cases.rs`): `lighting.lattice = 0.5` meets the three goals at about 2.7× the default illumination time of the res-128 dense frame (4.5 s against 1.7 s at 320×240; `lattice = 0` 13.8 s), but on the real frames it errs more than the default (res-64 frame 12 dense image against the `reference` 1.07% against 0.74%; res-128 frame 16 cached fluence against the exact twin 1.68% against 1.44%), so the default stays. Two changes aimed at the defaults were measured and not kept: ending each voxel's near-shadow stretch on the plane where each lattice corner's far field starts (sheet 1.62 → 0.87, bright voxel 21% → 18%, far field 16% → 13%, but the res-64 image 0.74% → 2.6%), and evaluating each level's rising blend part on the lattice of the level below (far field 16% → 6%, but the res-128 fluence 1.44% → 2.75%).\n";
         r += "\n";
         self.cases = r;
     }

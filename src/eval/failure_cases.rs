@@ -17,12 +17,20 @@
 //! beside the guard whether met or not; the cases take overrides (`*_with`) so that the report
 //! and the tests can show which settings meet it. Measured at the quick sizes: the defaults
 //! miss all three (sheet 1.62, bright voxel 21%, far field 16%; 4.37, 28% and 24% while the
-//! near shadow marched its bins along their axes); `lighting.lattice = 0` (every level at
-//! every voxel) meets all three (0.03, 0.9%, 1.0%), `lighting.near_shadow = false` nearly
-//! (0.68, 6.7%, 2.4%). What is left is the near shadow's seam: a coarse light's far field
-//! stops half a lattice spacing short of the lattice point, the voxel's own stretch starts
-//! half a spacing short of the voxel, and between a lattice point and a voxel off it the two
-//! overlap (the shadow counts twice) or leave a gap (light leaks through a thin occluder).
+//! near shadow marched its bins along their axes); `lighting.lattice = 0.5` meets all three
+//! (0.42, 1.1%, 0.35%) at about 2.7× the defaults' illumination time on the res-128 dense
+//! frame, `lighting.lattice = 0` (every level at every voxel) too (0.03, 0.9%, 1.0%) at about
+//! 8×. What the defaults miss is the coarse lattices' interpolation, not the hierarchy or its
+//! filtered shadows: with the slab's density × 0.01 (no shadow to speak of) the far field
+//! still errs −11% at lattice 1 against +1% at lattice 0.5. The defaults keep lattice 1
+//! because real frames err less there (res-64 frame 12 dense, image against the `reference`:
+//! 0.74% against 1.07%). Two fixes of the defaults were measured and not kept, each closing
+//! part of the gap on these cases while doubling the error on the real frames: ending each
+//! voxel's near-shadow stretch on the plane where each lattice corner's far field starts
+//! (sheet 0.87, bright voxel 18%, far field 13%; res-64 image 2.6%), and evaluating a level's
+//! rising blend part (lights nearer than r_ℓ) on the lattice of the level below, so that
+//! complementary blend weights are interpolated together (far field 6.2%, bright voxel 9.3%,
+//! sheet 1.02; res-128 frame 16 cached fluence against the exact twin 1.44% → 2.75%).
 //! Measured at the quick sizes (`cargo test --test failure_cases -- --nocapture`, LGH
 //! defaults): inside the fire 1.011; sheet 1.62; bright voxel 0.213; dim far field 0.162;
 //! moving emitter 0.160; ℓmin 20 0.712; one voxel 1e-4; empty grids 0. The full sizes

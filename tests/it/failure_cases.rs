@@ -29,18 +29,19 @@ fn one_bright_voxel_and_a_dim_far_field() {
 }
 
 /// The goals of the sheet, the bright voxel and the dim far field (issue 20: 1.5× the light,
-/// 5%, 5%) are met with every level evaluated at every voxel (`lighting.lattice = 0`): where
-/// the defaults miss them, it is the coarse lattices' near shadow (see the library's docs),
-/// not the hierarchy or its filtered shadows.
+/// 5%, 5%) are met with lattices of half the level spacing (`lighting.lattice = 0.5`) and
+/// with every level evaluated at every voxel (`lighting.lattice = 0`): where the defaults miss
+/// them, it is the coarse lattices' interpolation (see the library's docs), not the hierarchy
+/// or its filtered shadows.
 #[test]
-fn every_level_at_every_voxel_meets_the_goals() {
-    let every = ["lighting.lattice=0"];
-    for c in
-        [thin_sheet_with(true, &every), dim_far_field_with(true, true, &every), dim_far_field_with(true, false, &every)]
-    {
-        let c = c.unwrap();
-        eprintln!("{} (lattice 0): {:.4}, goal {:?}", c.name, c.value, c.goal);
-        assert!(c.goal.is_some() && c.meets_goal(), "{c:?}");
+fn finer_lattices_meet_the_goals() {
+    for set in [["lighting.lattice=0.5"], ["lighting.lattice=0"]] {
+        for c in [thin_sheet_with(true, &set), dim_far_field_with(true, true, &set), dim_far_field_with(true, false, &set)]
+        {
+            let c = c.unwrap();
+            eprintln!("{} ({}): {:.4}, goal {:?}", c.name, set[0], c.value, c.goal);
+            assert!(c.goal.is_some() && c.meets_goal(), "{}: {c:?}", set[0]);
+        }
     }
 }
 
