@@ -304,7 +304,8 @@ pub struct RenderSettings {
     /// (measured, ../shared/design/cycles-notes.md §1): 0 is single scattering; emission
     /// alone is `lighting.scattering = false`. Default 16, at most 1024.
     pub max_bounces: u32,
-    /// Camera ray-march step (voxels of the density grid). Default 0.5.
+    /// Camera ray-march step (voxels of the density grid). Default 1 (`docs/eval/march_step.md`:
+    /// about half the march time of 0.5 for +0.13 to +0.21 points of luminance error at 16 spp).
     pub step: f32,
     /// Samples per pixel (jittered). Default 4.
     pub spp: u32,
@@ -326,7 +327,7 @@ impl Default for RenderSettings {
         RenderSettings {
             method: Method::Lgh,
             max_bounces: 16,
-            step: 0.5,
+            step: 1.0,
             spp: 4,
             seed: 0,
             background: [0.0; 3],
