@@ -232,6 +232,11 @@ impl IlluminationCache {
         Vec3::new(self.f0[0].value(ijk), self.f0[1].value(ijk), self.f0[2].value(ijk))
     }
 
+    /// The index space the cache is stored in (the grid it was built on).
+    pub fn transform(&self) -> &GridTransform {
+        self.f0[0].transform()
+    }
+
     /// Voxels evaluated.
     pub fn voxels(&self) -> usize {
         self.voxels

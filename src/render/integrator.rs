@@ -150,6 +150,14 @@ impl<'a> Integrator<'a> {
         let albedo = self.medium.albedo();
         let wo = -d;
         let density = self.medium.density();
+        // The caches are read in their own index space where it is not the density's (a
+        // coarse cache, `lighting.coarse_cache`); `None`: the density's index point serves.
+        let own_space = |t: Option<&GridTransform>| t.filter(|t| density.map(|d| d.transform()) != Some(*t)).copied();
+        let cache_space = match self.lighting {
+            Lighting::Cache(c) => own_space(Some(c.transform())),
+            _ => None,
+        };
+        let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
         let mut transmittance = 1.0f32;
         let mut k = 0.0f32;
         loop {
@@ -176,10 +184,12 @@ impl<'a> Integrator<'a> {
                 let ls = match self.lighting {
                     Lighting::None => Vec3::ZERO,
                     Lighting::PerSample(src) => src.in_scattered(x, wo, g),
-                    Lighting::Cache(cache) => cache.in_scattered(idx.unwrap(), wo, g),
+                    Lighting::Cache(cache) => {
+                        cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
+                    }
                 };
                 let ms = match (self.multiple, idx) {
-                    (Some(m), Some(p)) => m.in_scattered(p),
+                    (Some(m), Some(p)) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
                     _ => Vec3::ZERO,
                 };
                 (ls, ms)

@@ -162,6 +162,11 @@ impl MultipleScattering {
         MultipleScattering { fluence: sum_fluence(density, &caches, tail), passes, tail }
     }
 
+    /// The index space the passes' fluence is stored in (the grid they were built on).
+    pub fn transform(&self) -> Option<&crate::grid::GridTransform> {
+        self.fluence.as_ref().map(IlluminationCache::transform)
+    }
+
     pub fn passes(&self) -> &[ScatteringPass] {
         &self.passes
     }
@@ -172,7 +177,8 @@ impl MultipleScattering {
         self.tail
     }
 
-    /// In-scattered radiance per unit σs of every pass at index point `p` of the density grid:
+    /// In-scattered radiance per unit σs of every pass at index point `p` of the grid the
+    /// passes were built on ([`transform`](Self::transform)):
     /// F/(4π), isotropic (see the module docs).
     #[inline]
     pub fn in_scattered(&self, p: IndexPoint) -> Vec3 {

@@ -140,6 +140,29 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize,
     )
 }
 
+/// The grid the illumination cache and the passes are evaluated on when `lighting.coarse_cache`
+/// applies: a first level ℓ ≥ 2 that `lighting.levels` raised and `first_on_lattice` put on its
+/// lattice lights the medium no finer than h_ℓ, and ρ_ℓ, the density filtered to it and stored
+/// at h_ℓ/2 (`FilterResolution::Reduced`), holds what that lighting needs at 1/8^(ℓ−1) of the
+/// voxels. `None`: the cache stays on the density's voxels.
+fn coarse_cache_grid<'a>(
+    scene: &SceneFile,
+    shadowed: &'a ShadowedLighting<'_>,
+    first: usize,
+    top: usize,
+    medium: &Medium<'_>,
+) -> Option<&'a SparseGrid> {
+    let raised = first > scene.lighting.l_min.min(top);
+    let l = &scene.lighting;
+    if !(l.coarse_cache && l.first_on_lattice && l.lattice > 0.0 && raised && first >= 2) {
+        return None;
+    }
+    let fd = shadowed.filtered()?;
+    let grid = (first <= fd.top_level()).then(|| fd.level_grid(first))?;
+    // Only a reduced level is coarser than the voxels.
+    (grid.transform().voxel_size().max_element() > 1.5 * medium.voxel_size()).then_some(grid)
+}
+
 /// Warns when the camera march's step is longer than a quarter of the density's smallest
 /// extent: the march then samples the volume a few times along a ray, and the image means
 /// little.
@@ -373,11 +396,20 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let step = scene.render.step * medium.voxel_size();
     warn_long_step(scene, &what, &medium, progress);
     let background = Vec3::from(scene.render.background);
+    // Where the lighting is cached: the density's voxels, or the density filtered to a raised
+    // first level (`lighting.coarse_cache`); the passes follow the same grid.
+    let coarse = match (&shadowed, &hierarchy) {
+        (Some(sl), Some(h)) => coarse_cache_grid(scene, sl, first, h.top_level(), &medium),
+        _ => None,
+    };
+    let cache_medium = Medium::new(coarse.or(grids.density()), ms);
+    // Levels of the cache grid's own voxel size below the density's (0 at the voxels).
+    let cache_shift = coarse.map_or(0, |_| first - 1);
     let t = Instant::now();
-    let cache = match (source, scene.lighting.placement, grids.density()) {
+    let cache = match (source, scene.lighting.placement, cache_medium.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
             let plan = match &hierarchy {
-                Some(h) => lattice_plan(scene, h, first, &medium),
+                Some(h) => lattice_plan(scene, h, first, &cache_medium),
                 None => LatticePlan::per_voxel(0..=0),
             };
             // The exact twin costs a frame's worth of shadow marches per voxel, and only the
@@ -395,7 +427,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     timings.illumination = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let multiple = match (&cache, grids.density()) {
+    let multiple = match (&cache, cache_medium.density()) {
         (Some(single), Some(density)) if scene.lighting.bounces > 0 && scene.render.method == Method::Lgh => {
             // The secondary lights fill the smoke: a first level above the level its extent
             // spans has no vertices to put them at (the passes would drop out silently).
@@ -416,9 +448,11 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
                 // passes (of lower frequency) follow it. res-256 f16 upsampled 4x (first level
                 // 3): passes 101 s -> 43 s, image vs res-256's 5.60% -> 5.71%; following it
                 // exactly, 34 s but 6.42%. The shared frames (first level 0) are unchanged.
-                l_min_ms: scene.lighting.l_min_ms.max(first.saturating_sub(1)).min(smoke_level),
+                // (Levels of the density's voxel size; the passes count theirs from the cache
+                // grid's.)
+                l_min_ms: scene.lighting.l_min_ms.max(first.saturating_sub(1)).min(smoke_level).saturating_sub(cache_shift),
                 alpha: scene.lighting.alpha,
-                top_level: scene.lighting.top_level,
+                top_level: scene.lighting.top_level.map(|t| t.saturating_sub(cache_shift)),
                 luminance: hs.luminance,
                 lattice: scene.lighting.lattice_ms,
                 near_shadow: scene.lighting.near_shadow_ms.then_some(ms.density_scale),
@@ -426,7 +460,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
                 vertex_lights: scene.lighting.lights_ms == SecondaryLights::Vertices,
                 shadows: scene.lighting.shadows,
             };
-            let passes = MultipleScattering::build(density, &medium, single, &settings, &|b, d, n| {
+            let passes = MultipleScattering::build(density, &cache_medium, single, &settings, &|b, d, n| {
                 progress.progress(&format!("multiple scattering {b}"), d, n)
             });
             timings.bounces = passes.passes().iter().map(|p| p.seconds).collect();

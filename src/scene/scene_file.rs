@@ -194,6 +194,13 @@ pub struct LightingSettings {
     /// 2.42% (see `levels`) against 33.5 s and 1.88% at every voxel (with shadow maps from
     /// level 3).
     pub first_on_lattice: bool,
+    /// With `first_on_lattice`: a first level ℓ ≥ 2 that `levels` raised lights the medium no
+    /// finer than h_ℓ, so the illumination cache and the multiple-scattering passes are
+    /// evaluated on the density filtered to that level (ρ_ℓ, stored at spacing h_ℓ/2 =
+    /// 2^(ℓ−1) voxels) instead of at every voxel, and the march interpolates them there;
+    /// density and emission are still read at the voxels. Their cost then follows the fire,
+    /// not the simulation's resolution. Default true.
+    pub coarse_cache: bool,
     /// Lights of the `merge_levels` finest levels dimmer than `merge_dim` times their level's
     /// brightest merge, per cell of the next level, into one light of their summed intensity
     /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off): measured on res-128
@@ -262,6 +269,7 @@ impl Default for LightingSettings {
             lattice: 1.0,
             near_shadow: true,
             first_on_lattice: true,
+            coarse_cache: true,
             merge_dim: 0.0,
             merge_levels: 2,
             scattering: true,

@@ -92,6 +92,39 @@ fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
     assert!(e_defaults != e_level0, "the cap changed the plan");
 }
 
+/// `lighting.coarse_cache`: a first level ℓ ≥ 2 that `levels` raised caches the lighting, single
+/// and multiple scattering, on the density filtered to ℓ (1/8^(ℓ−1) of the voxels), and the
+/// image stays close to the per-voxel cache's. res-256 frame 16, dense look, from level 2
+/// (`levels` 5): measured 0.41% luminance relative RMSE at 96×72, 340 102 → 70 531 cache
+/// voxels; bounds 1.5% and a third of the voxels. The coarse cache is bit-identical on one and
+/// two threads.
+#[test]
+fn a_raised_first_level_caches_its_lighting_on_the_filtered_grid() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("coarse_cache");
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+             resolution = [64, 48]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+             [lighting]\nlevels = 5\n\n[render]\nspp = 2\n",
+            data.join("mantaflow256/explosion.0016.vdb").display()
+        ),
+    )
+    .unwrap();
+    let scene = |c: bool| SceneFile::load(&path, &[format!("lighting.coarse_cache={c}")]).unwrap();
+    let (coarse, fine) = (common::render_on(&scene(true), 2), common::render_on(&scene(false), 2));
+    let m = ImageMetrics::of(&coarse.image, &fine.image);
+    eprintln!("coarse cache: {} voxels against {}, {m:?}", coarse.cache_voxels, fine.cache_voxels);
+    assert!(m.rel_rmse_lum < 0.015, "{m:?}");
+    assert!(coarse.image.multiple_scattering.iter().any(|p| p[0] > 0.0), "the passes run on the coarse grid");
+    assert!(coarse.cache_voxels > 0 && 3 * coarse.cache_voxels < fine.cache_voxels);
+    let one = common::render_on(&scene(true), 1).image;
+    let bits = |im: &FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&one), bits(&coarse.image));
+}
+
 /// Coarse lattices and merged lights change nothing in the determinism of the image.
 #[test]
 fn lattices_and_merged_lights_are_bit_identical_on_one_and_two_threads() {
