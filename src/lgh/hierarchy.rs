@@ -39,6 +39,12 @@ pub struct HierarchySettings {
     /// brightest are merged per cell of the next level (see `merge_dim_lights`); 0 = off.
     pub merge_dim: f32,
     pub merge_levels: usize,
+    /// Levels below this one are built only as the sums the levels above come from: their
+    /// lights are counted but neither kept nor indexed (a query never visits a level below its
+    /// first, `QueryParams::l_min`). Default 0: every level is kept. The renderer sets it to
+    /// the first level that lights the medium: on a fine simulation (first level 3) that is
+    /// 15 M level-0 lights, 370 MB and a sort of them, not kept.
+    pub stored_from: usize,
 }
 
 impl Default for HierarchySettings {
@@ -49,6 +55,7 @@ impl Default for HierarchySettings {
             luminance: Vec3::new(0.2126, 0.7152, 0.0722),
             merge_dim: 0.0,
             merge_levels: 0,
+            stored_from: 0,
         }
     }
 }
@@ -253,13 +260,20 @@ impl LightHierarchy {
         let t1 = Instant::now();
         let mut sums1 = (top >= 1).then(|| splat_lights(&level0, settings.origin, h0 * 2.0, settings.luminance));
         let splat_seconds = t1.elapsed().as_secs_f64();
-        let merged0 = merged(0, &level0);
-        let l0 = LightLevel::new(0, h0, merged0.unwrap_or(level0));
-        let total0 = sum(l0.lights());
+        let stored = |level: usize| level >= settings.stored_from;
+        let (l0, count0, total0) = if stored(0) {
+            let l0 = LightLevel::new(0, h0, merged(0, &level0).unwrap_or(level0));
+            let (n, total) = (l0.lights().len(), sum(l0.lights()));
+            (l0, n, total)
+        } else {
+            let (n, total) = (level0.len(), sum(&level0));
+            drop(level0);
+            (LightLevel::new(0, h0, Vec::new()), n, total)
+        };
         stats.push(LevelStats {
             level: 0,
             spacing: h0,
-            lights: l0.lights().len(),
+            lights: count0,
             total_intensity: total0,
             memory_bytes: l0.memory_bytes(),
             build_seconds: t0.elapsed().as_secs_f64() - splat_seconds,
@@ -270,6 +284,20 @@ impl LightHierarchy {
             let h = h0 * (1u64 << level) as f32;
             sums = if level == 1 { sums1.take().expect("splatted above") } else { coarsen(&sums) };
             let mut lights = lights_of(&sums, settings.origin, h);
+            if !stored(level) {
+                let (n, total) = (lights.len(), sum(&lights));
+                let lv = LightLevel::new(level, h, Vec::new());
+                stats.push(LevelStats {
+                    level,
+                    spacing: h,
+                    lights: n,
+                    total_intensity: total,
+                    memory_bytes: 0,
+                    build_seconds: t.elapsed().as_secs_f64() + if level == 1 { splat_seconds } else { 0.0 },
+                });
+                levels.push(lv);
+                continue;
+            }
             if let Some(m) = merged(level, &lights) {
                 lights = m;
             }

@@ -63,5 +63,6 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
         merge_dim: l.merge_dim,
         merge_levels: l.merge_levels,
         origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(IVec3::ZERO)),
+        stored_from: 0,
     }
 }

@@ -27,7 +27,7 @@ use super::path_tracer::PathTracer;
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
-use crate::lgh::LightHierarchy;
+use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
@@ -350,7 +350,8 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let (hierarchy, first, lights) = if lgh_needed {
         let top = hs.top_level.unwrap_or_else(|| LightHierarchy::natural_top_level(&lights, h0));
         let first = scene.first_level(&lights, h0, top);
-        let h = LightHierarchy::build(lights, h0, &hs);
+        // The levels below the first are never queried: only their sums are built.
+        let h = LightHierarchy::build(lights, h0, &HierarchySettings { stored_from: first, ..hs });
         debug_assert_eq!(h.top_level(), top);
         (Some(h), first, Vec::new())
     } else {
