@@ -30,6 +30,12 @@ impl Camera {
         Camera { origin, forward, right, up, half_w, half_h, width, height }
     }
 
+    /// A pixel's smaller edge per unit distance along the view direction (world units): the
+    /// footprint of a pixel at distance d is d times this.
+    pub fn pixel_footprint(&self) -> f32 {
+        (2.0 * self.half_w / self.width as f32).min(2.0 * self.half_h / self.height as f32)
+    }
+
     /// The unit direction through image position (px, py) in pixels (0,0 = top-left corner).
     pub fn direction(&self, px: f32, py: f32) -> Vec3 {
         let u = (px / self.width as f32) * 2.0 - 1.0;

@@ -55,6 +55,9 @@ pub struct Integrator<'a> {
     pub lighting: Lighting<'a>,
     /// March step (world units).
     pub step: f32,
+    /// World units per unit distance the step grows to (`render.footprint` pixels): a ray
+    /// entering the volume at distance t marches at max(`step`, t · this). 0: `step` always.
+    pub footprint: f32,
     pub background: Vec3,
     /// The hierarchy's multiple-scattering passes, read where the cache is (placement b).
     pub multiple: Option<&'a MultipleScattering>,
@@ -94,7 +97,7 @@ impl<'a> Integrator<'a> {
                 hi = hi.max(p);
             }
         }
-        Integrator { medium, emission, lighting, step, background, multiple: None, frame, bounds: (lo, hi) }
+        Integrator { medium, emission, lighting, step, footprint: 0.0, background, multiple: None, frame, bounds: (lo, hi) }
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.
@@ -145,7 +148,9 @@ impl<'a> Integrator<'a> {
             out.radiance = self.background;
             return out;
         };
-        let dt = self.step;
+        // The step grows to the pixel's footprint where the ray enters the volume (the
+        // nearest, smallest footprint along it).
+        let dt = self.step.max(self.footprint * t0);
         let g = self.medium.settings.g;
         let albedo = self.medium.albedo();
         let wo = -d;

@@ -311,7 +311,7 @@ fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let step = scene.render.step * medium.voxel_size();
     let background = Vec3::from(scene.render.background);
     let t = Instant::now();
-    let many = ManyLight::new(Integrator::new(medium, &model, Lighting::None, step, background), twin);
+    let many = ManyLight::new(march(scene, Integrator::new(medium, &model, Lighting::None, step, background)), twin);
     timings.lights += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
@@ -417,7 +417,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             // camera reads its cache (it is single scattering by definition): it is evaluated
             // where the march reads it, which gives the same image.
             let reads = matches!(src, LightSource::Reference(_)).then(|| {
-                camera_reads(scene, &Integrator::new(medium, &model, Lighting::None, step, background), density)
+                camera_reads(scene, &march(scene, Integrator::new(medium, &model, Lighting::None, step, background)), density)
             });
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
@@ -479,7 +479,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     };
 
     let t = Instant::now();
-    let mut integrator = Integrator::new(medium, &model, lighting, step, background);
+    let mut integrator = march(scene, Integrator::new(medium, &model, lighting, step, background));
     integrator.multiple = multiple.as_ref();
     let image = render_image(scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), progress);
     timings.render = t.elapsed().as_secs_f64();
@@ -491,6 +491,14 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         lights: light_count,
         cache_voxels: cache.as_ref().map_or(0, |c| c.voxels()),
     })
+}
+
+/// `integrator` with the scene's footprint rule (`render.footprint`): every camera march of a
+/// frame goes through here, so the march that finds the voxels a `reference` reads and the one
+/// that renders sample the same points.
+fn march<'a>(scene: &SceneFile, mut integrator: Integrator<'a>) -> Integrator<'a> {
+    integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
+    integrator
 }
 
 /// The voxels of `density` whose cached lighting the march of `integrator` reads: the trilinear

@@ -315,6 +315,17 @@ pub struct RenderSettings {
     /// Camera ray-march step (voxels of the density grid). Default 1 (`docs/eval/march_step.md`:
     /// about half the march time of 0.5 for +0.13 to +0.21 points of luminance error at 16 spp).
     pub step: f32,
+    /// The march step grows to this many pixel footprints (the pixel's size at the distance the
+    /// ray enters the volume) where that is longer than `step` voxels: a cache finer than the
+    /// image is marched at the image's resolution, not the cache's. Pixels; 0 = off (default).
+    /// Off by default because the march still reads the density and emission at the voxels:
+    /// on a cache with detail at the voxel scale, steps of several voxels alias it into noise
+    /// (the bundled res-128 frame at 24×18, 4 spp, steps of ~4 voxels: 8.3% luminance
+    /// relative RMSE against the march at `step`, the energy kept to 0.1%). On a smooth fine
+    /// cache it pays: res-256 f16 upsampled 4× per axis at 320×240, 16 spp (pixels ≈ 2.7
+    /// voxels): march 6.3 s → 2.6 s at 0.17%. Reading a pre-filtered density and emission at
+    /// the footprint's level would remove the aliasing (not done).
+    pub footprint: f32,
     /// Samples per pixel (jittered). Default 4.
     pub spp: u32,
     /// Seed of the per-pixel generators. Default 0.
@@ -336,6 +347,7 @@ impl Default for RenderSettings {
             method: Method::Lgh,
             max_bounces: 16,
             step: 1.0,
+            footprint: 0.0,
             spp: 4,
             seed: 0,
             background: [0.0; 3],

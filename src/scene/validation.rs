@@ -163,6 +163,9 @@ impl SceneFile {
 
         let r = &self.render;
         check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", shown(r.step)))?;
+        check(r.footprint >= 0.0 && r.footprint <= MAX_STEP_VOXELS, "render.footprint", || {
+            format!("{} must be ≥ 0 and ≤ {MAX_STEP_VOXELS} (pixels)", shown(r.footprint))
+        })?;
         check(r.step <= MAX_STEP_VOXELS, "render.step", || {
             format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", shown(r.step))
         })?;
@@ -257,6 +260,8 @@ mod tests {
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
         assert_eq!(bad_key(|s| s.lighting.levels = 0), "lighting.levels");
         assert_eq!(bad_key(|s| s.render.step = 1000.0), "render.step");
+        assert_eq!(bad_key(|s| s.render.footprint = -1.0), "render.footprint");
+        assert_eq!(bad_key(|s| s.render.footprint = f32::NAN), "render.footprint");
         assert_eq!(bad_key(|s| s.output.path = "o.{frame:0999999999}.exr".into()), "output.path");
         assert_eq!(bad_key(|s| s.output.png = Some("o.{frame:x}.png".into())), "output.png");
         assert_eq!(bad_key(|s| s.volume.path = format!("c.{}.vdb", "#".repeat(300))), "volume.path");

@@ -257,3 +257,37 @@ fn frame_ranges_render_every_frame_with_patterns() {
     assert_eq!(o.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&o.stderr).contains("volume.path"));
 }
+
+/// `render.footprint`: where a pixel is larger than a voxel where the ray enters the volume, the
+/// march steps at the pixel's footprint, keeping the energy; where pixels are smaller than
+/// voxels, nothing changes. The bundled res-128 frame at 24×18 (steps of ~4 voxels, reading
+/// full-resolution detail: aliasing, the reason it is off by default): measured 8.3% luminance
+/// relative RMSE and a mean ratio of 0.9989 against the march at `step`; at 320×240
+/// bit-identical.
+#[test]
+fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() {
+    let dir = common::scratch("footprint");
+    let path = dir.join("scene.toml");
+    let frame = common::bundled_frame();
+    let scene = |res: [u32; 2], footprint: f32| {
+        std::fs::write(
+            &path,
+            format!(
+                "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+                 resolution = {res:?}\n\n[volume]\npath = \"{}\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
+                 [lighting]\nbounces = 0\n\n[render]\nspp = 4\nfootprint = {footprint:.1}\n",
+                frame.display()
+            ),
+        )
+        .unwrap();
+        SceneFile::load(&path, &[]).unwrap()
+    };
+    let bits = |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    let (small, small_step) = (common::render_on(&scene([24, 18], 1.0), 2).image, common::render_on(&scene([24, 18], 0.0), 2).image);
+    let m = pyrolight::eval::ImageMetrics::of(&small, &small_step);
+    eprintln!("24×18, footprint against step: {m:?}");
+    assert!(bits(&small) != bits(&small_step), "the footprint rule did not engage");
+    assert!(m.rel_rmse_lum < 0.15 && (m.mean_lum_ratio - 1.0).abs() < 0.01, "{m:?}");
+    let (large, large_step) = (common::render_on(&scene([320, 240], 1.0), 2).image, common::render_on(&scene([320, 240], 0.0), 2).image);
+    assert_eq!(bits(&large), bits(&large_step), "pixels smaller than voxels keep the step");
+}
