@@ -10,7 +10,7 @@ use glam::{IVec3, Vec3};
 
 use super::block_index::BlockIndex;
 use super::index_math::{
-    box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 use super::sparse_index::{Lookup, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
@@ -260,6 +260,23 @@ impl SparseGrid {
             Some((origin, edge)) => box_exit(ip, self.transform.index_direction(dir), origin, edge),
             None => 0.0,
         }
+    }
+
+    /// If the block containing world point `p` is not [`empty_near`](Self::empty_near) (so
+    /// [`empty_run`](Self::empty_run) is 0 there), the distance along the unit world direction
+    /// `dir` to that block's exit, less a hundredth of a voxel (every point of the ray before
+    /// it lies in the same block, whatever the rounding); otherwise `None`.
+    #[inline]
+    pub fn occupied_run(&self, p: Vec3, dir: Vec3) -> Option<f32> {
+        let ip = self.transform.index_from_world(p).0;
+        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> BLOCK_SHIFT;
+        if self.empty_cell(block).is_some() {
+            return None;
+        }
+        let idir = self.transform.index_direction(dir);
+        // Index units per unit of the parameter along the ray: a hundredth of a voxel.
+        let margin = 0.01 / idir.abs().max_element().max(f32::MIN_POSITIVE);
+        Some(block_exit(ip, idir, block) - margin)
     }
 
     pub fn name(&self) -> &str {

@@ -207,24 +207,36 @@ impl IlluminationCache {
     /// Trilinear F0 at `p`: the three planes share their block slots (built from the same
     /// blocks in the same order), so one block look-up serves the three channels where the
     /// eight corners share a block; the same values as three `sample_index` calls.
+    /// Where the corners straddle blocks, each corner's block is looked up once for the three
+    /// channels (a block absent from the planes reads as their background, 0).
     #[inline]
     fn sample_f0(&self, p: IndexPoint) -> Vec3 {
         let i = floor_ivec3(p.0);
-        if self.shared_slots && (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
+        if !self.shared_slots {
+            return Vec3::new(self.f0[0].sample_index(p), self.f0[1].sample_index(p), self.f0[2].sample_index(p));
+        }
+        let f = p.0 - i.as_vec3();
+        let mut corners = [[0.0f32; 8]; 3];
+        if (i & IVec3::splat(7)).cmplt(IVec3::splat(7)).all() {
             if let Some(slot) = self.f0[0].dense_slot(i >> BLOCK_SHIFT) {
-                let f = p.0 - i.as_vec3();
                 let l = local_index(i);
-                let mut out = [0.0f32; 3];
-                for (c, o) in out.iter_mut().enumerate() {
+                for (c, corners) in corners.iter_mut().enumerate() {
                     let v = self.f0[c].dense_values(slot);
-                    let corners: [f32; 8] =
-                        std::array::from_fn(|n| v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)]);
-                    *o = trilinear(&corners, f);
+                    *corners = std::array::from_fn(|n| v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)]);
                 }
-                return Vec3::from_array(out);
+            }
+        } else {
+            for n in 0..8 {
+                let ijk = i + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
+                if let Some(slot) = self.f0[0].dense_slot(ijk >> BLOCK_SHIFT) {
+                    let l = local_index(ijk);
+                    for (c, corners) in corners.iter_mut().enumerate() {
+                        corners[n] = self.f0[c].dense_values(slot)[l];
+                    }
+                }
             }
         }
-        Vec3::new(self.f0[0].sample_index(p), self.f0[1].sample_index(p), self.f0[2].sample_index(p))
+        Vec3::new(trilinear(&corners[0], f), trilinear(&corners[1], f), trilinear(&corners[2], f))
     }
 
     /// The cached fluence F0 (per RGB channel) at voxel `ijk` of the density grid.

@@ -134,6 +134,19 @@ impl<'a> Integrator<'a> {
         }
     }
 
+    /// How far along `d` from `x` the density or the emission is known to be in a block that
+    /// is not empty ([`empty_run`](Self::empty_run) is 0 all along); 0 when neither is.
+    #[inline]
+    fn occupied_run(&self, x: Vec3, d: Vec3) -> f32 {
+        let mut run = 0.0f32;
+        for g in [self.medium.density(), self.emission.source()].into_iter().flatten() {
+            if let Some(r) = g.occupied_run(x, d) {
+                run = run.max(r);
+            }
+        }
+        run
+    }
+
     /// Marches the ray `o + t·d` (unit `d`); samples sit at t0 + (k + jitter)·step.
     pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32) -> RaySample {
         self.trace_visiting(o, d, jitter, |_| {})
@@ -165,17 +178,22 @@ impl<'a> Integrator<'a> {
         let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
         let mut transmittance = 1.0f32;
         let mut k = 0.0f32;
+        // Up to here the ray is in a block that is not empty: no empty run to look for.
+        let mut occupied_to = f32::NEG_INFINITY;
         loop {
             let t = t0 + (k + jitter) * dt;
             if t >= t1 || transmittance < T_CUTOFF {
                 break;
             }
             let x = o + d * t;
-            let run = self.empty_run(x, d);
-            if run > 0.0 {
-                // Skip to the first sample past the empty block(s).
-                k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
-                continue;
+            if !(t < occupied_to) {
+                let run = self.empty_run(x, d);
+                if run > 0.0 {
+                    // Skip to the first sample past the empty block(s).
+                    k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
+                    continue;
+                }
+                occupied_to = t + self.occupied_run(x, d);
             }
             k += 1.0;
             let idx = density.map(|g| g.transform().index_from_world(x));
