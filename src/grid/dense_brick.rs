@@ -45,10 +45,17 @@ impl<'g> DenseBrick<'g> {
             a = a.min(p);
             b = b.max(p);
         }
-        let origin = a.floor().as_ivec3() - IVec3::ONE;
-        let dim = b.ceil().as_ivec3() + IVec3::splat(2) - origin;
-        let n = dim.x as i64 * dim.y as i64 * dim.z as i64;
-        (dim.min_element() > 0 && n <= max_voxels as i64).then(|| Self::new(grid, origin, dim))
+        // In f64 first: a box beyond the index range (a coarse level's reach on a cache whose
+        // voxels lie 10⁶ apart) gets no brick instead of overflowing i32.
+        let (lo_i, hi_i) = ((a.as_dvec3().floor() - 1.0), (b.as_dvec3().ceil() + 1.0));
+        let extent = hi_i - lo_i + 1.0;
+        let n = extent.x * extent.y * extent.z;
+        let in_range = lo_i.min_element() >= i32::MIN as f64 / 2.0 && hi_i.max_element() <= i32::MAX as f64 / 2.0;
+        if !(in_range && extent.min_element() > 0.0 && n <= max_voxels as f64) {
+            return None;
+        }
+        let origin = lo_i.as_ivec3();
+        Some(Self::new(grid, origin, extent.as_ivec3()))
     }
 
     pub fn grid(&self) -> &'g SparseGrid {
