@@ -167,7 +167,33 @@ fn sorted(map: FxHashMap<IVec3, Acc>) -> VertexSums {
 /// Lights are first gathered per cell (one hash look-up per light, the cell keeping the sums of
 /// its 8 corners), then cells are scattered to their vertices.
 fn splat_lights(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> VertexSums {
-    let parts: Vec<Vec<(IVec3, [Acc; 8])>> = lights
+    let mut total: FxHashMap<IVec3, Acc> = FxHashMap::default();
+    // Chunks are gathered in parallel a batch at a time and merged in order: the same sums
+    // as gathering them all first, with only a batch's cells (448 bytes each) alive at once
+    // (15 M lights: ~0.9 GB of cells before).
+    for batch in lights.chunks(CHUNK * CHUNKS_PER_BATCH) {
+        let parts = splat_chunks(batch, origin, h, lum);
+        // Merge in chunk order, each chunk's cells in key order: a fixed summation order.
+        for part in parts {
+            for (k, corners) in part {
+                for (n, a) in corners.iter().enumerate() {
+                    if a.y != 0.0 || a.i != DVec3::ZERO {
+                        total.entry(k + corner(n)).or_default().add_scaled(a, 1.0);
+                    }
+                }
+            }
+        }
+    }
+    sorted(total)
+}
+
+/// Chunks of a splat batch merged at once (fixed, so sums do not depend on threads).
+const CHUNKS_PER_BATCH: usize = 16;
+
+/// Each chunk of `lights` gathered per cell (the cell keeping the sums of its 8 corners), the
+/// cells of a chunk in key order.
+fn splat_chunks(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> Vec<Vec<(IVec3, [Acc; 8])>> {
+    lights
         .par_chunks(CHUNK)
         .map(|chunk| {
             let mut cells: FxHashMap<IVec3, [Acc; 8]> = FxHashMap::default();
@@ -185,19 +211,7 @@ fn splat_lights(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> Verte
             v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
             v
         })
-        .collect();
-    let mut total: FxHashMap<IVec3, Acc> = FxHashMap::default();
-    // Merge in chunk order, each chunk's cells in key order: a fixed summation order.
-    for part in parts {
-        for (k, corners) in part {
-            for (n, a) in corners.iter().enumerate() {
-                if a.y != 0.0 || a.i != DVec3::ZERO {
-                    total.entry(k + corner(n)).or_default().add_scaled(a, 1.0);
-                }
-            }
-        }
-    }
-    sorted(total)
+        .collect()
 }
 
 /// Level ℓ+1 sums from level ℓ sums: the [½, 1, ½] refinement of the trilinear hat.
