@@ -82,7 +82,8 @@ fn main() {
                     m.mean_lum_ratio
                 );
             }
-            let (at_half, at_one) = (rows.iter().find(|r| r.0 == 0.5).unwrap(), rows.iter().find(|r| r.0 == 1.0).unwrap());
+            let (at_half, at_one) =
+                (rows.iter().find(|r| r.0 == 0.5).unwrap(), rows.iter().find(|r| r.0 == 1.0).unwrap());
             default_cost.push(((at_one.2.rel_rmse_lum - at_half.2.rel_rmse_lum) * 100.0, at_one.1 / at_half.1));
             let at_half = &at_half.3;
             let floor = ImageMetrics::of_rgb(&seed1, at_half).rel_rmse_lum / 2f64.sqrt();

@@ -111,7 +111,14 @@ fn main() {
         }
     }
     let r128 = data.join("mantaflow128/explosion.0016.vdb");
-    frames.push(Frame { name: "res-128 f16".into(), cache: r128.clone(), res: [320, 240], spp: 16, density_scale: 8.0, albedo: 0.8 });
+    frames.push(Frame {
+        name: "res-128 f16".into(),
+        cache: r128.clone(),
+        res: [320, 240],
+        spp: 16,
+        density_scale: 8.0,
+        albedo: 0.8,
+    });
     frames.push(Frame {
         name: "res-128 f16, 1920×1080, 4 spp, default look".into(),
         cache: r128,
@@ -154,7 +161,8 @@ fn main() {
             .map(|s| format!("{} {:.1} s", s.replace('_', " "), stage(&last, s)))
             .join(", ");
         let peak = last["peak_memory_bytes"].as_f64().unwrap_or(0.0) / (1024.0 * 1024.0);
-        let ratio = if f.res == [320, 240] { format!(" ({:.2}× res-256)", cells[2] / base_default) } else { String::new() };
+        let ratio =
+            if f.res == [320, 240] { format!(" ({:.2}× res-256)", cells[2] / base_default) } else { String::new() };
         let active = density_voxels(&f.cache).map_or("—".into(), |v| format!("{:.2} M", v as f64 / 1e6));
         report += &format!(
             "| {} | {active} | {:.1} s | {:.1} s | {:.1} s{ratio}; ÷ emission only {:.2} | {stages}; cache voxels {voxels} | {peak:.0} MiB |\n",
@@ -177,7 +185,8 @@ fn main() {
         );
         for (name, im) in images.iter().skip(1) {
             let m = ImageMetrics::of_rgb(im, base);
-            report += &format!("- {name}: {:.2}% (mean luminance ratio {:.4})\n", m.rel_rmse_lum * 100.0, m.mean_lum_ratio);
+            report +=
+                &format!("- {name}: {:.2}% (mean luminance ratio {:.4})\n", m.rel_rmse_lum * 100.0, m.mean_lum_ratio);
         }
     }
     if !notes.is_empty() {

@@ -8,7 +8,10 @@
 //! coarse levels on lattices of a few voxels' spacing, interpolated to the voxels. With the
 //! near shadow, a coarse light's shadow stops short of its lattice point and each voxel adds
 //! the last stretch through its own density, per direction bin, so self-shadowing finer than
-//! the lattice survives. Owns the evaluation and storage; knows nothing of cameras.
+//! the lattice survives. "Voxel" is the voxel of the grid the cache is built on: the density,
+//! or with `lighting.coarse_cache` the density filtered to a raised first level, whose index
+//! space the cache keeps (`transform`). Owns the evaluation and storage; knows nothing of
+//! cameras.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

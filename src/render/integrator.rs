@@ -97,7 +97,17 @@ impl<'a> Integrator<'a> {
                 hi = hi.max(p);
             }
         }
-        Integrator { medium, emission, lighting, step, footprint: 0.0, background, multiple: None, frame, bounds: (lo, hi) }
+        Integrator {
+            medium,
+            emission,
+            lighting,
+            step,
+            footprint: 0.0,
+            background,
+            multiple: None,
+            frame,
+            bounds: (lo, hi),
+        }
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.

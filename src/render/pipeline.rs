@@ -1,6 +1,7 @@
 //! The frame pipeline: scene file → loaded grids → medium, emission and lights (common to every
 //! method) → by `render.method`, one function each: `lgh` and `reference`, hierarchy → filtered
-//! density and shadows (or the exact twin) → illumination → passes → camera march; `pathtrace`,
+//! density and shadows (or the exact twin) → illumination → passes (both on the density's voxels,
+//! or on its filtered first level for a fine simulation: `coarse_cache_grid`) → camera march; `pathtrace`,
 //! pilot paths → path tracer; `manylight`, lights sampled by power → march. Each stage is
 //! timed. The film (tiles, overflow policy) is `film.rs`; the observer, `observer.rs`.
 
@@ -417,7 +418,11 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             // camera reads its cache (it is single scattering by definition): it is evaluated
             // where the march reads it, which gives the same image.
             let reads = matches!(src, LightSource::Reference(_)).then(|| {
-                camera_reads(scene, &march(scene, Integrator::new(medium, &model, Lighting::None, step, background)), density)
+                camera_reads(
+                    scene,
+                    &march(scene, Integrator::new(medium, &model, Lighting::None, step, background)),
+                    density,
+                )
             });
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
@@ -451,7 +456,12 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
                 // exactly, 34 s but 6.42%. The shared frames (first level 0) are unchanged.
                 // (Levels of the density's voxel size; the passes count theirs from the cache
                 // grid's.)
-                l_min_ms: scene.lighting.l_min_ms.max(first.saturating_sub(1)).min(smoke_level).saturating_sub(cache_shift),
+                l_min_ms: scene
+                    .lighting
+                    .l_min_ms
+                    .max(first.saturating_sub(1))
+                    .min(smoke_level)
+                    .saturating_sub(cache_shift),
                 alpha: scene.lighting.alpha,
                 top_level: scene.lighting.top_level.map(|t| t.saturating_sub(cache_shift)),
                 luminance: hs.luminance,

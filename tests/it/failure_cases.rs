@@ -36,7 +36,8 @@ fn one_bright_voxel_and_a_dim_far_field() {
 #[test]
 fn finer_lattices_meet_the_goals() {
     for set in [["lighting.lattice=0.5"], ["lighting.lattice=0"]] {
-        for c in [thin_sheet_with(true, &set), dim_far_field_with(true, true, &set), dim_far_field_with(true, false, &set)]
+        for c in
+            [thin_sheet_with(true, &set), dim_far_field_with(true, true, &set), dim_far_field_with(true, false, &set)]
         {
             let c = c.unwrap();
             eprintln!("{} ({}): {:.4}, goal {:?}", c.name, set[0], c.value, c.goal);

@@ -282,12 +282,15 @@ fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() 
         .unwrap();
         SceneFile::load(&path, &[]).unwrap()
     };
-    let bits = |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
-    let (small, small_step) = (common::render_on(&scene([24, 18], 1.0), 2).image, common::render_on(&scene([24, 18], 0.0), 2).image);
+    let bits =
+        |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    let (small, small_step) =
+        (common::render_on(&scene([24, 18], 1.0), 2).image, common::render_on(&scene([24, 18], 0.0), 2).image);
     let m = pyrolight::eval::ImageMetrics::of(&small, &small_step);
     eprintln!("24×18, footprint against step: {m:?}");
     assert!(bits(&small) != bits(&small_step), "the footprint rule did not engage");
     assert!(m.rel_rmse_lum < 0.15 && (m.mean_lum_ratio - 1.0).abs() < 0.01, "{m:?}");
-    let (large, large_step) = (common::render_on(&scene([320, 240], 1.0), 2).image, common::render_on(&scene([320, 240], 0.0), 2).image);
+    let (large, large_step) =
+        (common::render_on(&scene([320, 240], 1.0), 2).image, common::render_on(&scene([320, 240], 0.0), 2).image);
     assert_eq!(bits(&large), bits(&large_step), "pixels smaller than voxels keep the step");
 }
