@@ -249,13 +249,21 @@ impl SparseGrid {
         }
     }
 
+    /// World point `p` in index space and the block containing it, as the empty-space skip sees
+    /// it: [`empty_run`](Self::empty_run) and [`occupied_run`](Self::occupied_run) must agree
+    /// on the block.
+    #[inline]
+    fn block_containing(&self, p: Vec3) -> (Vec3, IVec3) {
+        let ip = self.transform.index_from_world(p).0;
+        (ip, floor_ivec3(ip + Vec3::splat(0.5)) >> BLOCK_SHIFT)
+    }
+
     /// If the block containing world point `p` is [`empty_near`](Self::empty_near), the
     /// distance along the unit world direction `dir` to the exit of its empty cell (see
     /// [`empty_cell`](Self::empty_cell)); otherwise 0.
     #[inline]
     pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
-        let ip = self.transform.index_from_world(p).0;
-        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> BLOCK_SHIFT;
+        let (ip, block) = self.block_containing(p);
         match self.empty_cell(block) {
             Some((origin, edge)) => box_exit(ip, self.transform.index_direction(dir), origin, edge),
             None => 0.0,
@@ -268,8 +276,7 @@ impl SparseGrid {
     /// it lies in the same block, whatever the rounding); otherwise `None`.
     #[inline]
     pub fn occupied_run(&self, p: Vec3, dir: Vec3) -> Option<f32> {
-        let ip = self.transform.index_from_world(p).0;
-        let block = floor_ivec3(ip + Vec3::splat(0.5)) >> BLOCK_SHIFT;
+        let (ip, block) = self.block_containing(p);
         if self.empty_cell(block).is_some() {
             return None;
         }

@@ -280,6 +280,8 @@ impl LightHierarchy {
             let (n, total) = (l0.lights().len(), sum(l0.lights()));
             (l0, n, total)
         } else {
+            // Counted, not kept: a query never visits a level below its first (and the lights
+            // are freed now, not when the build ends).
             let (n, total) = (level0.len(), sum(&level0));
             drop(level0);
             (LightLevel::new(0, h0, Vec::new()), n, total)
@@ -297,30 +299,20 @@ impl LightHierarchy {
             let t = Instant::now();
             let h = h0 * (1u64 << level) as f32;
             sums = if level == 1 { sums1.take().expect("splatted above") } else { coarsen(&sums) };
-            let mut lights = lights_of(&sums, settings.origin, h);
-            if !stored(level) {
-                let (n, total) = (lights.len(), sum(&lights));
-                let lv = LightLevel::new(level, h, Vec::new());
-                stats.push(LevelStats {
-                    level,
-                    spacing: h,
-                    lights: n,
-                    total_intensity: total,
-                    memory_bytes: 0,
-                    build_seconds: t.elapsed().as_secs_f64() + if level == 1 { splat_seconds } else { 0.0 },
-                });
-                levels.push(lv);
-                continue;
-            }
-            if let Some(m) = merged(level, &lights) {
-                lights = m;
-            }
-            let total = sum(&lights);
-            let lv = LightLevel::new(level, h, lights);
+            let lights = lights_of(&sums, settings.origin, h);
+            let (lv, count, total) = if stored(level) {
+                let lights = merged(level, &lights).unwrap_or(lights);
+                let total = sum(&lights);
+                let lv = LightLevel::new(level, h, lights);
+                let count = lv.lights().len();
+                (lv, count, total)
+            } else {
+                (LightLevel::new(level, h, Vec::new()), lights.len(), sum(&lights))
+            };
             stats.push(LevelStats {
                 level,
                 spacing: h,
-                lights: lv.lights().len(),
+                lights: count,
                 total_intensity: total,
                 memory_bytes: lv.memory_bytes(),
                 build_seconds: t.elapsed().as_secs_f64() + if level == 1 { splat_seconds } else { 0.0 },

@@ -128,10 +128,7 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
 /// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    // A first level raised by `lighting.levels` sits at the resolution of the levels the cap
-    // keeps: on its lattice (an `l_min` the scene asks for keeps its first level at the voxels).
-    let raised = first > scene.lighting.l_min.min(top);
-    let plan = if scene.lighting.first_on_lattice && raised { LatticePlan::smooth } else { LatticePlan::new };
+    let plan = if first_on_its_lattice(scene, first, top) { LatticePlan::smooth } else { LatticePlan::new };
     plan(
         first..=top,
         hierarchy.h0(),
@@ -139,6 +136,13 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize,
         scene.lighting.lattice,
         scene.lighting.near_shadow.then_some(medium.settings.density_scale),
     )
+}
+
+/// Whether the first level is evaluated on its lattice: one that `lighting.levels` raised sits
+/// at the resolution of the levels the cap keeps (`lighting.first_on_lattice`); an `l_min` the
+/// scene asks for keeps its first level at the voxels.
+fn first_on_its_lattice(scene: &SceneFile, first: usize, top: usize) -> bool {
+    scene.lighting.first_on_lattice && first > scene.lighting.l_min.min(top)
 }
 
 /// The grid the illumination cache and the passes are evaluated on when `lighting.coarse_cache`
@@ -153,9 +157,8 @@ fn coarse_cache_grid<'a>(
     top: usize,
     medium: &Medium<'_>,
 ) -> Option<&'a SparseGrid> {
-    let raised = first > scene.lighting.l_min.min(top);
     let l = &scene.lighting;
-    if !(l.coarse_cache && l.first_on_lattice && l.lattice > 0.0 && raised && first >= 2) {
+    if !(l.coarse_cache && l.lattice > 0.0 && first >= 2 && first_on_its_lattice(scene, first, top)) {
         return None;
     }
     let fd = shadowed.filtered()?;
@@ -309,10 +312,8 @@ fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let scattering = scatters && !lights.is_empty();
     let no_lights = [];
     let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
-    let step = scene.render.step * medium.voxel_size();
-    let background = Vec3::from(scene.render.background);
     let t = Instant::now();
-    let many = ManyLight::new(march(scene, Integrator::new(medium, &model, Lighting::None, step, background)), twin);
+    let many = ManyLight::new(march(scene, medium, &model, Lighting::None), twin);
     timings.lights += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
@@ -395,9 +396,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         _ => None,
     };
 
-    let step = scene.render.step * medium.voxel_size();
     warn_long_step(scene, &what, &medium, progress);
-    let background = Vec3::from(scene.render.background);
     // Where the lighting is cached: the density's voxels, or the density filtered to a raised
     // first level (`lighting.coarse_cache`); the passes follow the same grid.
     let coarse = match (&shadowed, &hierarchy) {
@@ -417,13 +416,8 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             // The exact twin costs a frame's worth of shadow marches per voxel, and only the
             // camera reads its cache (it is single scattering by definition): it is evaluated
             // where the march reads it, which gives the same image.
-            let reads = matches!(src, LightSource::Reference(_)).then(|| {
-                camera_reads(
-                    scene,
-                    &march(scene, Integrator::new(medium, &model, Lighting::None, step, background)),
-                    density,
-                )
-            });
+            let reads = matches!(src, LightSource::Reference(_))
+                .then(|| camera_reads(scene, &march(scene, medium, &model, Lighting::None), density));
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
             }))
@@ -489,7 +483,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     };
 
     let t = Instant::now();
-    let mut integrator = march(scene, Integrator::new(medium, &model, lighting, step, background));
+    let mut integrator = march(scene, medium, &model, lighting);
     integrator.multiple = multiple.as_ref();
     let image = render_image(scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), progress);
     timings.render = t.elapsed().as_secs_f64();
@@ -503,10 +497,18 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     })
 }
 
-/// `integrator` with the scene's footprint rule (`render.footprint`): every camera march of a
-/// frame goes through here, so the march that finds the voxels a `reference` reads and the one
-/// that renders sample the same points.
-fn march<'a>(scene: &SceneFile, mut integrator: Integrator<'a>) -> Integrator<'a> {
+/// The camera march of a frame: `render.step` voxels of the medium, the background, and the
+/// footprint rule (`render.footprint`). Every camera march of a frame is built here, so the
+/// march that finds the voxels a `reference` reads and the one that renders sample the same
+/// points.
+fn march<'a>(
+    scene: &SceneFile,
+    medium: Medium<'a>,
+    model: &'a EmissionModel<'a>,
+    lighting: Lighting<'a>,
+) -> Integrator<'a> {
+    let step = scene.render.step * medium.voxel_size();
+    let mut integrator = Integrator::new(medium, model, lighting, step, Vec3::from(scene.render.background));
     integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
     integrator
 }

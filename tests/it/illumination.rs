@@ -22,17 +22,9 @@ fn render(scene: &SceneFile, threads: usize) -> FrameImage {
 fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("levers_vs_reference");
-    let path = dir.join("scene.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-             resolution = [64, 48]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-             [lighting]\nbounces = 0\n\n[render]\nspp = 2\n",
-            data.join("mantaflow64/explosion.0012.vdb").display()
-        ),
-    )
-    .unwrap();
+    let cache = data.join("mantaflow64/explosion.0012.vdb");
+    let path =
+        common::example_view_scene(&dir, &cache, [64, 48], 8.0, "[lighting]\nbounces = 0\n\n[render]\nspp = 2\n");
     let load = |o: &[&str]| SceneFile::load(&path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
     let reference = render(&load(&["render.method=reference"]), 2);
     // (lever, overrides, bound). Measured (luminance relative RMSE, metrics.md): every level
@@ -102,17 +94,8 @@ fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
 fn a_raised_first_level_caches_its_lighting_on_the_filtered_grid() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("coarse_cache");
-    let path = dir.join("scene.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-             resolution = [64, 48]\n\n[volume]\npath = \"{}\"\ndensity_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-             [lighting]\nlevels = 5\n\n[render]\nspp = 2\n",
-            data.join("mantaflow256/explosion.0016.vdb").display()
-        ),
-    )
-    .unwrap();
+    let cache = data.join("mantaflow256/explosion.0016.vdb");
+    let path = common::example_view_scene(&dir, &cache, [64, 48], 8.0, "[lighting]\nlevels = 5\n\n[render]\nspp = 2\n");
     let scene = |c: bool| SceneFile::load(&path, &[format!("lighting.coarse_cache={c}")]).unwrap();
     let (coarse, fine) = (common::render_on(&scene(true), 2), common::render_on(&scene(false), 2));
     let m = ImageMetrics::of(&coarse.image, &fine.image);

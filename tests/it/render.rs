@@ -267,20 +267,10 @@ fn frame_ranges_render_every_frame_with_patterns() {
 #[test]
 fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() {
     let dir = common::scratch("footprint");
-    let path = dir.join("scene.toml");
     let frame = common::bundled_frame();
     let scene = |res: [u32; 2], footprint: f32| {
-        std::fs::write(
-            &path,
-            format!(
-                "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-                 resolution = {res:?}\n\n[volume]\npath = \"{}\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n\
-                 [lighting]\nbounces = 0\n\n[render]\nspp = 4\nfootprint = {footprint:.1}\n",
-                frame.display()
-            ),
-        )
-        .unwrap();
-        SceneFile::load(&path, &[]).unwrap()
+        let extra = format!("[lighting]\nbounces = 0\n\n[render]\nspp = 4\nfootprint = {footprint:.1}\n");
+        SceneFile::load(&common::example_view_scene(&dir, &frame, res, 4.0, &extra), &[]).unwrap()
     };
     let bits =
         |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();

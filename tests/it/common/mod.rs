@@ -95,6 +95,24 @@ pub fn small_scene(dir: &Path, extra: &str) -> PathBuf {
     scene
 }
 
+/// `scene.toml` in `dir`: `cache` seen by the bundled example's camera at `res`, density ×
+/// `density_scale`, albedo 0.8, with the TOML `extra` after it (its `[lighting]`, `[render]` …):
+/// the view of the tests on real frames.
+pub fn example_view_scene(dir: &Path, cache: &Path, res: [u32; 2], density_scale: f32, extra: &str) -> PathBuf {
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+             resolution = {res:?}\n\n[volume]\npath = \"{}\"\ndensity_scale = {density_scale:.1}\n\
+             albedo = [0.8, 0.8, 0.8]\n\n{extra}",
+            cache.display()
+        ),
+    )
+    .unwrap();
+    path
+}
+
 /// Renders `scene` on a pool of `threads` threads (the image must not depend on it).
 pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameRender {
     rayon::ThreadPoolBuilder::new()
