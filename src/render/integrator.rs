@@ -85,7 +85,9 @@ impl<'a> Integrator<'a> {
         let frame = grids.first().map(|g| *g.transform());
         for (g, f) in grids.iter().zip(std::iter::repeat(frame.as_ref()).flatten()) {
             let Some((a, b)) = g.voxel_bounds() else { continue };
-            let (a, b) = (a.as_vec3() - 0.5, b.as_vec3() + 0.5);
+            // Trilinear samples are non-zero up to a voxel beyond the outermost voxel centres
+            // (not half a voxel, the voxels' own extent: that clipped the data's outer shell).
+            let (a, b) = (a.as_vec3() - 1.0, b.as_vec3() + 1.0);
             for c in 0..8 {
                 let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b, a);
                 let p = if g.transform() == f {
