@@ -152,16 +152,20 @@ GridMeta describe(const openvdb::GridBase& grid) {
     return meta;
 }
 
-FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
+// Copies one scalar view of a grid (`value(v)`: the float, or one component of a vector) as
+// leaf blocks and active tiles; the statistics are over that view's active values.
+template <typename GridT, typename View>
+FloatGridData copy_view(const GridT& grid, const std::string& name, View value) {
     FloatGridData out;
-    out.name = grid.getName();
-    const float bg = grid.background();
+    out.name = name;
+    const float bg = value(grid.background());
     out.background = bg;
     const openvdb::math::Mat4d m = grid.transform().baseMap()->getAffineMap()->getMat4();
     for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c) out.world_from_index[r * 4 + c] = m(r, c);
     out.file_voxel_count = meta_voxel_count(grid);
 
+    using TreeT = typename GridT::TreeType;
     const auto& tree = grid.tree();
     const size_t leaves = tree.leafCount();
     out.leaf_origins.reserve(leaves * 3);
@@ -185,11 +189,12 @@ FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
         out.leaf_origins.push_back(o.y());
         out.leaf_origins.push_back(o.z());
         const auto& mask = leaf->getValueMask();
-        const float* data = leaf->buffer().data();
-        for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
+        const auto* data = leaf->buffer().data();
+        for (openvdb::Index i = 0; i < TreeT::LeafNodeType::SIZE; ++i) {
             if (mask.isOn(i)) {
-                out.leaf_values.push_back(data[i]);
-                account(data[i], 1);
+                const float v = value(data[i]);
+                out.leaf_values.push_back(v);
+                account(v, 1);
                 ++active;
             } else {
                 out.leaf_values.push_back(bg);
@@ -197,7 +202,7 @@ FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
         }
     }
     auto it = tree.cbeginValueOn();
-    it.setMaxDepth(openvdb::FloatTree::ValueOnCIter::LEAF_DEPTH - 1);
+    it.setMaxDepth(TreeT::ValueOnCIter::LEAF_DEPTH - 1);
     for (; it; ++it) {
         if (!it.isTileValue()) continue;
         const openvdb::CoordBBox box = it.getBoundingBox();
@@ -207,9 +212,10 @@ FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
         out.tile_origins.push_back(o.y());
         out.tile_origins.push_back(o.z());
         out.tile_sizes.push_back(edge);
-        out.tile_values.push_back(*it);
+        const float v = value(*it);
+        out.tile_values.push_back(v);
         const uint64_t n = uint64_t(edge) * edge * edge;
-        account(*it, n);
+        account(v, n);
         active += n;
     }
     out.active_voxel_count = active;
@@ -218,6 +224,45 @@ FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
     out.value_sum = vsum;
     out.non_finite_count = non_finite;
     return out;
+}
+
+FloatGridData copy_float_grid(const openvdb::FloatGrid& grid) {
+    return copy_view(grid, grid.getName(), [](float v) { return v; });
+}
+
+// The x, y and z components of a vector grid, each as a float grid of the same topology.
+template <typename GridT>
+rust::Vec<FloatGridData> copy_components(const GridT& grid) {
+    rust::Vec<FloatGridData> out;
+    const char* axes[3] = {"x", "y", "z"};
+    for (int c = 0; c < 3; ++c) {
+        out.push_back(copy_view(grid, grid.getName() + "." + axes[c],
+                                [c](const typename GridT::ValueType& v) { return float(v[c]); }));
+    }
+    return out;
+}
+
+// Opens `name` of an open file, or fails naming it.
+openvdb::GridBase::Ptr read_named(openvdb::io::File& file, const std::string& name) {
+    if (!file.hasGrid(name)) fail("grid_missing", "grid '" + name + "' not found");
+    try {
+        return file.readGrid(name);
+    } catch (const std::exception& e) {
+        fail("corrupt", "grid '" + name + "': " + e.what());
+    }
+}
+
+void check_count(const std::string& name, const FloatGridData& data) {
+    if (data.file_voxel_count >= 0 && static_cast<uint64_t>(data.file_voxel_count) != data.active_voxel_count) {
+        fail("truncated", "grid '" + name + "' has " + std::to_string(data.active_voxel_count) +
+                              " active voxels, its metadata says " + std::to_string(data.file_voxel_count));
+    }
+}
+
+void check_linear(const std::string& name, const openvdb::GridBase& grid) {
+    if (!grid.transform().isLinear()) {
+        fail("non_linear", "grid '" + name + "' has a non-linear (" + grid.transform().mapType() + ") transform");
+    }
 }
 
 }  // namespace
@@ -248,31 +293,40 @@ rust::Vec<FloatGridData> read_float_grids(rust::Str path_str,
     rust::Vec<FloatGridData> out;
     for (const auto& rname : names) {
         const std::string name(rname);
-        if (!file->hasGrid(name)) fail("grid_missing", "grid '" + name + "' not found");
-        openvdb::GridBase::Ptr base;
-        try {
-            base = file->readGrid(name);
-        } catch (const std::exception& e) {
-            fail("corrupt", "grid '" + name + "': " + e.what());
-        }
+        openvdb::GridBase::Ptr base = read_named(*file, name);
         auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
         if (!grid) {
             fail("not_float", "grid '" + name + "' has value type " + base->valueType() +
                                   ", expected float");
         }
-        if (!grid->transform().isLinear()) {
-            fail("non_linear", "grid '" + name + "' has a non-linear (" +
-                                   grid->transform().mapType() + ") transform");
-        }
+        check_linear(name, *grid);
         FloatGridData data = copy_float_grid(*grid);
-        if (data.file_voxel_count >= 0 &&
-            static_cast<uint64_t>(data.file_voxel_count) != data.active_voxel_count) {
-            fail("truncated", "grid '" + name + "' has " + std::to_string(data.active_voxel_count) +
-                                  " active voxels, its metadata says " +
-                                  std::to_string(data.file_voxel_count));
-        }
+        check_count(name, data);
         out.push_back(std::move(data));
     }
+    try {
+        file->close();
+    } catch (...) {
+    }
+    return out;
+}
+
+rust::Vec<FloatGridData> read_vector_grid(rust::Str path_str, rust::Str name_str) {
+    const std::string path(path_str), name(name_str);
+    const uint64_t size = file_size_or_fail(path);
+    AllocationBudget budget(size);
+    auto file = open_checked(path, size);
+    openvdb::GridBase::Ptr base = read_named(*file, name);
+    check_linear(name, *base);
+    rust::Vec<FloatGridData> out;
+    if (auto g = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base)) {
+        out = copy_components(*g);
+    } else if (auto g = openvdb::gridPtrCast<openvdb::Vec3DGrid>(base)) {
+        out = copy_components(*g);
+    } else {
+        fail("not_vector", "grid '" + name + "' has value type " + base->valueType() + ", expected vec3s or vec3d");
+    }
+    for (const auto& c : out) check_count(name, c);
     try {
         file->close();
     } catch (...) {

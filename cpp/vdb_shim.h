@@ -12,11 +12,13 @@ namespace vdb {
 struct GridMeta;
 struct FloatGridData;
 struct FloatGridSpec;
+struct VectorGridSpec;
 
 rust::Vec<GridMeta> list_grids(rust::Str path);
 rust::Vec<FloatGridData> read_float_grids(rust::Str path, rust::Slice<const rust::String> names);
-void write_float_grids(rust::Str path, rust::Slice<const FloatGridSpec> grids);
-void write_vector_grid(rust::Str path, rust::Str name);
+rust::Vec<FloatGridData> read_vector_grid(rust::Str path, rust::Str name);
+void write_grids(rust::Str path, rust::Slice<const FloatGridSpec> grids,
+                 rust::Slice<const VectorGridSpec> vector_grids);
 
 }  // namespace vdb
 }  // namespace pyrolight

@@ -1,4 +1,4 @@
-// Writing float grids (and one vector grid) for test fixtures. Its own translation unit: it
+// Writing float and vector grids for test fixtures. Its own translation unit: it
 // instantiates OpenVDB's writers, which are slow to compile.
 #include "pyrolight/cpp/vdb_shim.h"
 #include "pyrolight/src/vdb/bridge.rs.h"
@@ -23,7 +23,8 @@ openvdb::math::Transform::Ptr make_transform(const FloatGridSpec& spec) {
 }
 }  // namespace
 
-void write_float_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> specs) {
+void write_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> specs,
+                 rust::Slice<const VectorGridSpec> vector_specs) {
     init_once();
     openvdb::GridPtrVec grids;
     for (const auto& spec : specs) {
@@ -58,20 +59,24 @@ void write_float_grids(rust::Str path_str, rust::Slice<const FloatGridSpec> spec
         }
         grids.push_back(grid);
     }
+    for (const auto& spec : vector_specs) {
+        if (spec.voxel_coords.size() != spec.voxel_values.size()) {
+            throw std::runtime_error("invalid: coordinate and value counts differ");
+        }
+        auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+        grid->setName(std::string(spec.name));
+        grid->setGridClass(spec.staggered ? openvdb::GRID_STAGGERED : openvdb::GRID_UNKNOWN);
+        grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+        grid->setTransform(openvdb::math::Transform::createLinearTransform(spec.voxel_size));
+        auto acc = grid->getAccessor();
+        for (size_t i = 0; i + 2 < spec.voxel_values.size(); i += 3) {
+            const openvdb::Coord c(spec.voxel_coords[i], spec.voxel_coords[i + 1], spec.voxel_coords[i + 2]);
+            acc.setValueOn(c, openvdb::Vec3s(spec.voxel_values[i], spec.voxel_values[i + 1], spec.voxel_values[i + 2]));
+        }
+        grids.push_back(grid);
+    }
     try {
         openvdb::io::File(std::string(path_str)).write(grids);
-    } catch (const std::exception& e) {
-        throw std::runtime_error(std::string("write: ") + e.what());
-    }
-}
-
-void write_vector_grid(rust::Str path_str, rust::Str name) {
-    init_once();
-    auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
-    grid->setName(std::string(name));
-    grid->tree().setValueOn(openvdb::Coord(1, 2, 3), openvdb::Vec3s(1.0f, 0.0f, 0.0f));
-    try {
-        openvdb::io::File(std::string(path_str)).write(openvdb::GridPtrVec{grid});
     } catch (const std::exception& e) {
         throw std::runtime_error(std::string("write: ") + e.what());
     }

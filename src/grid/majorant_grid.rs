@@ -46,6 +46,13 @@ pub struct MajorantGrid {
 impl MajorantGrid {
     /// Bounds on the index space of `transform` from `sources` (each in its own index space).
     pub fn build(transform: GridTransform, sources: &[MajorantSource<'_>]) -> Self {
+        Self::build_dilated(transform, sources, 0.0)
+    }
+
+    /// [`build`](Self::build) with every block's bound spread `reach` world units further in
+    /// every direction: the bound then holds for samples read up to `reach` away from the
+    /// point looked up (a march that reads the medium at displaced points: motion blur).
+    pub fn build_dilated(transform: GridTransform, sources: &[MajorantSource<'_>], reach: f32) -> Self {
         let mut cells: FxHashMap<IVec3, f32> = FxHashMap::default();
         for s in sources {
             let same = s.grid.transform() == &transform;
@@ -55,11 +62,11 @@ impl MajorantGrid {
                     return;
                 }
                 let bound = (s.scale * max).max(s.floor);
-                let (lo, hi) = if same {
+                let (lo, hi) = if same && reach == 0.0 {
                     let b = origin >> BLOCK_SHIFT;
                     (b - IVec3::ONE, b + IVec3::ONE)
                 } else {
-                    reach_in(&transform, s.grid.transform(), origin)
+                    reach_in(&transform, s.grid.transform(), origin, reach)
                 };
                 for x in lo.x..=hi.x {
                     for y in lo.y..=hi.y {
@@ -104,6 +111,27 @@ impl MajorantGrid {
         }
     }
 
+    /// Whether world point `x` lies in a cell without a bound, and if so the distance along the
+    /// unit world direction `d` to that cell's exit (an absent region's, or the block's);
+    /// `None` in a bounded cell, with the distance to its exit less a hundredth of a voxel.
+    #[inline]
+    pub fn empty_run(&self, x: Vec3, d: Vec3) -> Result<f32, f32> {
+        let p = self.transform.index_from_world(x).0;
+        let d = self.transform.index_direction(d);
+        let block = floor_ivec3(p + Vec3::splat(0.5)) >> BLOCK_SHIFT;
+        match self.index.lookup(block) {
+            Lookup::Absent => {
+                let (first, edge) = self.index.absent_cell(block);
+                Ok(box_exit(p, d, first * BLOCK_DIM, edge * BLOCK_DIM))
+            }
+            Lookup::Uniform(e) | Lookup::Table(e) if e == NONE => Ok(box_exit(p, d, block * BLOCK_DIM, BLOCK_DIM)),
+            _ => {
+                let margin = 0.01 / d.abs().max_element().max(f32::MIN_POSITIVE);
+                Err(box_exit(p, d, block * BLOCK_DIM, BLOCK_DIM) - margin)
+            }
+        }
+    }
+
     /// The segments of the ray `o + t·d` (world; `d` of any length, `t` in its units) from
     /// `t = 0` to `t_max` through the cells with a bound, each with its σ̄: calls
     /// `f(t0, t1, σ̄)` in order along the ray, skipping cells without a bound, until `f`
@@ -141,8 +169,9 @@ impl MajorantGrid {
 }
 
 /// The cells of `target`'s index space that the non-zero reach (8b − 1, 8b + 8)³ of the source
-/// block at voxel `origin` (in `source`'s index space) overlaps: inclusive cell bounds.
-fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3) -> (IVec3, IVec3) {
+/// block at voxel `origin` (in `source`'s index space), grown by `reach` world units, overlaps:
+/// inclusive cell bounds.
+fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3, reach: f32) -> (IVec3, IVec3) {
     let (a, b) = (origin.as_vec3() - 1.0, origin.as_vec3() + BLOCK_DIM as f32);
     let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
     for c in 0..8 {
@@ -151,6 +180,11 @@ fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3) -> (I
         lo = lo.min(p);
         hi = hi.max(p);
     }
+    // A world ball of radius `reach` spans at most this many index units along each axis.
+    let grow = target.index_direction(Vec3::X * reach).abs()
+        + target.index_direction(Vec3::Y * reach).abs()
+        + target.index_direction(Vec3::Z * reach).abs();
+    let (lo, hi) = (lo - grow, hi + grow);
     (floor_ivec3(lo + 0.5) >> BLOCK_SHIFT, floor_ivec3(hi + 0.5) >> BLOCK_SHIFT)
 }
 

@@ -1,6 +1,7 @@
 //! Rust-owned sparse grids: the render-ready form of a VDB grid. Owns storage (8³ blocks found
 //! through a sparse two-level index), the index arithmetic they share, the index↔world transform, lookups (point, trilinear,
-//! block maxima, empty cells), the per-block majorants that tracking walks, and sets of voxels. Knows nothing of
+//! block maxima, empty cells), vector grids as three components (cell-centred or staggered), the per-block
+//! majorants that tracking walks, and sets of voxels. Knows nothing of
 //! OpenVDB (it consumes `vdb::RawFloatGrid`) nor of what the values mean.
 
 mod block_index;
@@ -10,6 +11,7 @@ mod majorant_grid;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
+mod velocity_grid;
 mod voxel_set;
 
 pub use block_index::BlockIndex;
@@ -21,4 +23,5 @@ pub use majorant_grid::{MajorantGrid, MajorantSource};
 pub use sparse_grid::{Block, SparseGrid};
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};
+pub use velocity_grid::VelocityGrid;
 pub use voxel_set::VoxelSet;

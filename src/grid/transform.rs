@@ -72,6 +72,12 @@ impl GridTransform {
         self.index_from_world.transform_vector3(d)
     }
 
+    /// An index-space direction (or displacement) in world units.
+    #[inline]
+    pub fn world_direction(&self, d: Vec3) -> Vec3 {
+        self.world_from_index.transform_vector3(d)
+    }
+
     /// World-space centre of voxel `ijk`.
     pub fn voxel_centre(&self, ijk: IVec3) -> Vec3 {
         self.world_from_index(IndexPoint(ijk.as_vec3()))

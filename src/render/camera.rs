@@ -30,6 +30,21 @@ impl Camera {
         Camera { origin, forward, right, up, half_w, half_h, width, height }
     }
 
+    /// The camera's right, up and forward axes (unit, orthogonal).
+    pub fn basis(&self) -> (Vec3, Vec3, Vec3) {
+        (self.right, self.up, self.forward)
+    }
+
+    /// Half extents of the image plane at distance 1 (horizontal, vertical).
+    pub fn half_extents(&self) -> (f32, f32) {
+        (self.half_w, self.half_h)
+    }
+
+    /// This camera's image at another pose: origin, axes and half extents.
+    pub fn with_pose(&self, origin: Vec3, right: Vec3, up: Vec3, forward: Vec3, half: (f32, f32)) -> Self {
+        Camera { origin, forward, right, up, half_w: half.0, half_h: half.1, ..*self }
+    }
+
     /// A pixel's smaller edge per unit distance along the view direction (world units): the
     /// footprint of a pixel at distance d is d times this.
     pub fn pixel_footprint(&self) -> f32 {

@@ -14,6 +14,7 @@ use super::integrator::RaySample;
 use super::observer::Progress;
 use super::pixel_rng::PixelRng;
 use super::pixel_samples::PixelSamples;
+use super::shutter_camera::ShutterCamera;
 use crate::error::Error;
 use crate::scene::SceneFile;
 
@@ -51,14 +52,27 @@ pub fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result
     Ok(())
 }
 
-/// What renders one camera sample: origin, unit direction, the march offset in [0, 1)
-/// (stratified over the pixel's samples) and the sample's own generator for everything else.
-pub type CameraSample<'t> = &'t (dyn Fn(Vec3, Vec3, f32, &mut PixelRng) -> RaySample + Sync);
+/// One camera sample's ray.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraRay {
+    pub origin: Vec3,
+    /// Unit direction.
+    pub dir: Vec3,
+    /// The march offset in [0, 1) (stratified over the pixel's samples).
+    pub jitter: f32,
+    /// Shutter time (frames from the frame; 0 without motion blur), stratified likewise.
+    pub time: f32,
+}
+
+/// What renders one camera sample: its ray and the sample's own generator for everything else.
+pub type CameraSample<'t> = &'t (dyn Fn(&CameraRay, &mut PixelRng) -> RaySample + Sync);
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
 /// seeded generator, so the image does not depend on the number of threads.
 pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
     let camera = Camera::new(&scene.camera);
+    let shutter = ShutterCamera::new(scene);
+    let blur = scene.motion_blur.blurs().then_some(&scene.motion_blur);
     let (w, h) = (camera.width, camera.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
@@ -75,8 +89,10 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                     for s in 0..spp {
                         let mut rng = PixelRng::new(scene.render.seed, x, y, s);
                         let [jx, jy, jitter] = samples.get(s);
-                        let d = camera.direction(x as f32 + jx, y as f32 + jy);
-                        let r = trace(camera.origin, d, jitter, &mut rng);
+                        let time = blur.map_or(0.0, |b| b.time(samples.time(s)));
+                        let camera = if shutter.moves() { shutter.at(time) } else { camera };
+                        let dir = camera.direction(x as f32 + jx, y as f32 + jy);
+                        let r = trace(&CameraRay { origin: camera.origin, dir, jitter, time }, &mut rng);
                         acc.radiance += r.radiance;
                         acc.alpha += r.alpha;
                         acc.emission += r.emission;

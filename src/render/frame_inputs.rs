@@ -22,7 +22,8 @@ pub struct FrameInputs<'s> {
 }
 
 impl<'s> FrameInputs<'s> {
-    /// Loads every grid the scene reads (density and its emission's grids).
+    /// Loads every grid the scene reads (density and its emission's grids, and the velocity
+    /// with motion blur).
     pub fn load(scene: &'s SceneFile) -> Result<Self, VdbError> {
         Self::load_roles(scene, &scene.volume.roles())
     }
@@ -31,7 +32,15 @@ impl<'s> FrameInputs<'s> {
     pub fn load_roles(scene: &'s SceneFile, roles: &[GridRole]) -> Result<Self, VdbError> {
         let file = scene.cache_file();
         let v = &scene.volume;
-        let grids = FrameGrids::load_placed(&file, &v.grids, roles, &v.placement())?;
+        let mut grids = FrameGrids::load_placed(&file, &v.grids, roles, &v.placement())?;
+        if scene.motion_blur.blurs() && roles.contains(&GridRole::Density) {
+            // The velocity reaches as far beyond the smoke as the shutter can carry it.
+            let units = super::pipeline::velocity_units(scene);
+            let max_time = scene.motion_blur.max_time();
+            grids.load_velocity(v.grids.velocity.as_deref(), &|max_length, voxel| {
+                (units.reach(max_length, voxel, max_time) / voxel).ceil() as u32 + 1
+            })?;
+        }
         Ok(FrameInputs { scene, file, grids })
     }
 

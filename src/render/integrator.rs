@@ -8,9 +8,10 @@ use glam::Vec3;
 
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
+use super::motion_blur::Advection;
 use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
-use crate::grid::{GridTransform, IndexPoint};
+use crate::grid::{GridTransform, IndexPoint, MajorantGrid, MajorantSource};
 use crate::medium::Medium;
 
 /// Where in-scattered light comes from during the march.
@@ -37,7 +38,15 @@ pub struct RaySample {
     pub depth: f32,
 }
 
-/// One sample of the camera march, as [`Integrator::trace_visiting`] hands it out: the point,
+/// Motion blur in the march: the advection, and where the medium can be read from a point at
+/// some shutter time (its occupancy grown by the advection's reach), for the empty-space skip.
+pub struct MarchMotion<'a> {
+    pub advection: Advection<'a>,
+    occupancy: MajorantGrid,
+}
+
+/// One sample of the camera march, as [`Integrator::trace_visiting`] hands it out: the point
+/// the medium was read at (advected back at the sample's shutter time with motion blur),
 /// the transmittance from the camera to it, σt there and the step's weight
 /// w = (1 − e^(−σt·dt))/σt, so that the step's in-scattered contribution is
 /// `transmittance · w · σs · Ls`.
@@ -61,6 +70,8 @@ pub struct Integrator<'a> {
     pub background: Vec3,
     /// The hierarchy's multiple-scattering passes, read where the cache is (placement b).
     pub multiple: Option<&'a MultipleScattering>,
+    /// Motion blur ([`with_motion`](Self::with_motion)); `None`: every sample at the frame.
+    motion: Option<MarchMotion<'a>>,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
@@ -107,9 +118,34 @@ impl<'a> Integrator<'a> {
             footprint: 0.0,
             background,
             multiple: None,
+            motion: None,
             frame,
             bounds: (lo, hi),
         }
+    }
+
+    /// This march with motion blur: samples at a shutter time read the medium advected back by
+    /// `advection`; the clip box and the empty-space skip grow by its reach. A reach of 0 (no
+    /// velocity) leaves the march as it was.
+    pub fn with_motion(mut self, advection: Advection<'a>) -> Self {
+        let reach = advection.reach();
+        let Some(frame) = self.frame.filter(|_| reach > 0.0) else { return self };
+        let sources: Vec<MajorantSource<'_>> = [self.medium.density(), self.emission.source()]
+            .into_iter()
+            .flatten()
+            .map(|grid| MajorantSource { grid, scale: 0.0, floor: 1.0 })
+            .collect();
+        let occupancy = MajorantGrid::build_dilated(frame, &sources, reach);
+        let grow = frame.index_direction(Vec3::X * reach).abs()
+            + frame.index_direction(Vec3::Y * reach).abs()
+            + frame.index_direction(Vec3::Z * reach).abs();
+        self.bounds = (self.bounds.0 - grow, self.bounds.1 + grow);
+        self.motion = Some(MarchMotion { advection, occupancy });
+        self
+    }
+
+    pub fn motion(&self) -> Option<&MarchMotion<'a>> {
+        self.motion.as_ref()
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.
@@ -159,15 +195,23 @@ impl<'a> Integrator<'a> {
         run
     }
 
-    /// Marches the ray `o + t·d` (unit `d`); samples sit at t0 + (k + jitter)·step.
-    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32) -> RaySample {
-        self.trace_visiting(o, d, jitter, |_| {})
+    /// Marches the ray `o + t·d` (unit `d`) at shutter time `time` (frames from the frame; 0
+    /// without motion blur); samples sit at t0 + (k + jitter)·step.
+    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32, time: f32) -> RaySample {
+        self.trace_visiting(o, d, jitter, time, |_| {})
     }
 
     /// [`trace`](Self::trace), handing every non-empty march sample to `visit` as well (the
     /// many-light method picks its scattering point among them).
     #[inline]
-    pub fn trace_visiting(&self, o: Vec3, d: Vec3, jitter: f32, mut visit: impl FnMut(&MarchStep)) -> RaySample {
+    pub fn trace_visiting(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        jitter: f32,
+        time: f32,
+        mut visit: impl FnMut(&MarchStep),
+    ) -> RaySample {
         let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
         let Some((t0, t1)) = self.clip(o, d) else {
             out.radiance = self.background;
@@ -192,22 +236,39 @@ impl<'a> Integrator<'a> {
         let mut k = 0.0f32;
         // Up to here the ray is in a block that is not empty: no empty run to look for.
         let mut occupied_to = f32::NEG_INFINITY;
+        // With motion blur the medium is read at the advected point (`motion`'s occupancy
+        // bounds where that can hold anything).
+        let motion = self.motion.as_ref().filter(|_| time != 0.0);
         loop {
             let t = t0 + (k + jitter) * dt;
             if t >= t1 || transmittance < T_CUTOFF {
                 break;
             }
-            let x = o + d * t;
+            let mut x = o + d * t;
             if !(t < occupied_to) {
-                let run = self.empty_run(x, d);
+                let run = match motion {
+                    None => self.empty_run(x, d),
+                    Some(m) => match m.occupancy.empty_run(x, d) {
+                        Ok(run) => run,
+                        Err(occupied) => {
+                            occupied_to = t + occupied;
+                            0.0
+                        }
+                    },
+                };
                 if run > 0.0 {
                     // Skip to the first sample past the empty block(s).
                     k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
                     continue;
                 }
-                occupied_to = t + self.occupied_run(x, d);
+                if motion.is_none() {
+                    occupied_to = t + self.occupied_run(x, d);
+                }
             }
             k += 1.0;
+            if let Some(m) = motion {
+                x = m.advection.advected(x, time);
+            }
             let idx = density.map(|g| g.transform().index_from_world(x));
             let sigma_t = match (density, idx) {
                 (Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,

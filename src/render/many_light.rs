@@ -41,11 +41,13 @@ impl<'a> ManyLight<'a> {
     }
 
     /// One camera sample from `o` along unit `d` with march offset `jitter` (in [0, 1), as for
-    /// the ray marcher); `rng` picks the scattering point and the light.
-    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32, rng: &mut PixelRng) -> RaySample {
+    /// the ray marcher) at shutter time `time`; `rng` picks the scattering point and the light
+    /// (a point where the march read the medium: with motion blur, the frame's lights and
+    /// shadows light the medium where it was at the frame).
+    pub fn trace(&self, o: Vec3, d: Vec3, jitter: f32, time: f32, rng: &mut PixelRng) -> RaySample {
         let mut total = 0.0f32;
         let mut chosen = None;
-        let mut out = self.integrator.trace_visiting(o, d, jitter, |s| {
+        let mut out = self.integrator.trace_visiting(o, d, jitter, time, |s| {
             let w = s.transmittance * s.weight * s.sigma_t;
             if w > 0.0 {
                 total += w;

@@ -14,15 +14,17 @@ mod integrator;
 mod lattice_plan;
 mod light_source;
 mod many_light;
+mod motion_blur;
 mod multiple_scattering;
 mod observer;
 mod path_tracer;
 mod pipeline;
 mod pixel_rng;
 mod pixel_samples;
+mod shutter_camera;
 
 pub use camera::Camera;
-pub use film::{render_image, CameraSample};
+pub use film::{render_image, CameraRay, CameraSample};
 pub use frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
@@ -30,13 +32,15 @@ pub use frame_cost::{
 pub use frame_image::FrameImage;
 pub use frame_inputs::{hierarchy_settings, FrameInputs};
 pub use illumination_cache::IlluminationCache;
-pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
+pub use integrator::{Integrator, Lighting, MarchMotion, MarchStep, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::LightSource;
 pub use many_light::ManyLight;
+pub use motion_blur::{advected_grid, Advection, MotionBlurSettings, ShutterPosition, VelocityUnit, VelocityUnits};
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use pipeline::{lattice_plan, render_frame, FrameRender, StageTimings};
+pub use pipeline::{advection, lattice_plan, render_frame, velocity_units, FrameRender, StageTimings};
 pub use pixel_rng::PixelRng;
 pub use pixel_samples::PixelSamples;
+pub use shutter_camera::ShutterCamera;

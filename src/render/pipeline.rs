@@ -22,19 +22,20 @@ use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
 use super::many_light::ManyLight;
+use super::motion_blur::{Advection, VelocityUnits};
 use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
+use crate::grid::{floor_ivec3, SparseGrid, VelocityGrid, VoxelSet};
 use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 use crate::vdb::{CacheFile, VdbError};
-use crate::volume::{FrameGrids, GridRole};
+use crate::volume::{FrameGrids, GridRole, VelocitySource};
 
 /// Seconds per stage.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -234,6 +235,21 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     timings.load = t.elapsed().as_secs_f64();
 
     warn_missing_grids(scene, grids, progress)?;
+    if scene.motion_blur.blurs() {
+        if grids.velocity().is_none() {
+            progress.warning(&format!(
+                "{}: motion blur is on but the file has no velocity (looked for {}): rendered without blur",
+                grids.file,
+                VelocitySource::looked_for(scene.volume.grids.velocity.as_deref())
+            ));
+        } else if scene.render.method == Method::Pathtrace {
+            progress.warning(&format!(
+                "{}: render.method = \"pathtrace\" does not blur: rendered at the frame (lgh, reference and \
+                 manylight do)",
+                grids.file
+            ));
+        }
+    }
 
     let threads = rayon::current_num_threads();
     let limits = Limits::of(&scene.render);
@@ -299,7 +315,7 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
     check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
     let t = Instant::now();
-    let image = render_image(scene, &|o, d, _, rng| tracer.trace(o, d, rng), progress);
+    let image = render_image(scene, &|r, rng| tracer.trace(r.origin, r.dir, rng), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
@@ -307,16 +323,16 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
 
 /// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
 fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup { scene, progress, file, what, medium, model, lights, h0, scatters, mut timings, .. } = f;
+    let FrameSetup { scene, progress, file, what, grids, medium, model, lights, h0, scatters, mut timings, .. } = f;
     // `lighting.bounces` is ignored here: `SceneFile::warnings` says so once per run.
     let scattering = scatters && !lights.is_empty();
     let no_lights = [];
     let twin = ExactShadowedTwin::new(if scattering { &lights } else { &no_lights }, &medium, h0);
     let t = Instant::now();
-    let many = ManyLight::new(march(scene, medium, &model, Lighting::None), twin);
+    let many = ManyLight::new(march(scene, medium, &model, Lighting::None, grids), twin);
     timings.lights += t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let image = render_image(scene, &|o, d, jitter, rng| many.trace(o, d, jitter, rng), progress);
+    let image = render_image(scene, &|r, rng| many.trace(r.origin, r.dir, r.jitter, r.time, rng), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
@@ -417,7 +433,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             // camera reads its cache (it is single scattering by definition): it is evaluated
             // where the march reads it, which gives the same image.
             let reads = matches!(src, LightSource::Reference(_))
-                .then(|| camera_reads(scene, &march(scene, medium, &model, Lighting::None), density));
+                .then(|| camera_reads(scene, &march(scene, medium, &model, Lighting::None, grids), density));
             Some(IlluminationCache::build(density, &src, &plan, ms.g != 0.0, reads.as_ref(), &|d, n| {
                 progress.progress("illumination", d, n)
             }))
@@ -483,9 +499,9 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     };
 
     let t = Instant::now();
-    let mut integrator = march(scene, medium, &model, lighting);
+    let mut integrator = march(scene, medium, &model, lighting, grids);
     integrator.multiple = multiple.as_ref();
-    let image = render_image(scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), progress);
+    let image = render_image(scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender {
@@ -497,20 +513,36 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     })
 }
 
-/// The camera march of a frame: `render.step` voxels of the medium, the background, and the
-/// footprint rule (`render.footprint`). Every camera march of a frame is built here, so the
-/// march that finds the voxels a `reference` reads and the one that renders sample the same
-/// points.
+/// The camera march of a frame: `render.step` voxels of the medium, the background, the
+/// footprint rule (`render.footprint`) and motion blur (`[motion_blur]`, by the frame's
+/// velocity). Every camera march of a frame is built here, so the march that finds the voxels
+/// a `reference` reads and the one that renders sample the same points.
 fn march<'a>(
     scene: &SceneFile,
     medium: Medium<'a>,
     model: &'a EmissionModel<'a>,
     lighting: Lighting<'a>,
+    grids: &'a FrameGrids,
 ) -> Integrator<'a> {
     let step = scene.render.step * medium.voxel_size();
     let mut integrator = Integrator::new(medium, model, lighting, step, Vec3::from(scene.render.background));
     integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
-    integrator
+    match grids.velocity().filter(|_| scene.motion_blur.blurs()) {
+        Some(velocity) => integrator.with_motion(advection(scene, velocity)),
+        None => integrator,
+    }
+}
+
+/// The advection of a frame's velocity over the scene's shutter, in the volume's velocity units.
+pub fn advection<'a>(scene: &SceneFile, velocity: &'a VelocityGrid) -> Advection<'a> {
+    Advection::new(velocity, velocity_units(scene), scene.motion_blur.max_time())
+}
+
+/// The scene's velocity units (`[volume]` and `motion_blur.fps`).
+pub fn velocity_units(scene: &SceneFile) -> VelocityUnits {
+    let (unit, scale) = scene.volume.velocity();
+    let outlier_threshold = scene.volume.velocity_outlier_threshold;
+    VelocityUnits { unit, scale, fps: scene.motion_blur.fps, outlier_threshold }
 }
 
 /// The voxels of `density` whose cached lighting the march of `integrator` reads: the trilinear
@@ -523,8 +555,8 @@ fn camera_reads(scene: &SceneFile, integrator: &Integrator<'_>, density: &Sparse
     let t = *density.transform();
     render_image(
         scene,
-        &|o, d, jitter, _| {
-            integrator.trace_visiting(o, d, jitter, |s| {
+        &|r, _| {
+            integrator.trace_visiting(r.origin, r.dir, r.jitter, r.time, |s| {
                 if s.sigma_t > 0.0 {
                     let i = floor_ivec3(t.index_from_world(s.x).0);
                     for n in 0..8 {

@@ -1,5 +1,5 @@
 //! [`PixelSamples`]: where a pixel's samples fall in (x within the pixel, y within the pixel,
-//! march offset) — the Hammersley set of the sample count (i/n, base-2 and base-3 radical
+//! march offset, and the shutter time with motion blur) — the Hammersley set of the sample count (i/n, base-2 and base-3 radical
 //! inverses) shifted toroidally by a random vector per pixel (Cranley–Patterson rotation). Each
 //! sample is uniform over the cube, so estimates stay unbiased; together the n samples are
 //! stratified (for n = 4^k, one per cell of a √n×√n grid of the pixel), so the noise of edges
@@ -12,6 +12,8 @@ use super::pixel_rng::PixelRng;
 pub struct PixelSamples {
     n: u32,
     shift: [f32; 3],
+    /// The shutter coordinate's shift (drawn after the other three, so they are unchanged).
+    time_shift: f32,
 }
 
 /// The generator stream of a pixel's shift (the per-sample streams use 0..spp).
@@ -20,12 +22,13 @@ const SHIFT_STREAM: u32 = u32::MAX;
 impl PixelSamples {
     pub fn new(seed: u64, x: u32, y: u32, n: u32) -> Self {
         let mut rng = PixelRng::new(seed, x, y, SHIFT_STREAM);
-        Self::with_shift(n, [rng.next_f32(), rng.next_f32(), rng.next_f32()])
+        let shift = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
+        PixelSamples { n: n.max(1), shift, time_shift: rng.next_f32() }
     }
 
-    /// The set shifted by `shift` (each component in [0, 1)).
+    /// The set shifted by `shift` (each component in [0, 1)); the shutter coordinate unshifted.
     pub fn with_shift(n: u32, shift: [f32; 3]) -> Self {
-        PixelSamples { n: n.max(1), shift }
+        PixelSamples { n: n.max(1), shift, time_shift: 0.0 }
     }
 
     /// Sample `s` (< n): a point of [0, 1)³.
@@ -33,6 +36,15 @@ impl PixelSamples {
     pub fn get(&self, s: u32) -> [f32; 3] {
         let u = [s as f32 / self.n as f32, radical_inverse(2, s), radical_inverse(3, s)];
         std::array::from_fn(|d| wrap(u[d] + self.shift[d]))
+    }
+}
+
+impl PixelSamples {
+    /// Sample `s`'s shutter coordinate in [0, 1): the base-5 radical inverse, shifted like the
+    /// others, so a pixel's samples spread over the shutter as they do over the pixel.
+    #[inline]
+    pub fn time(&self, s: u32) -> f32 {
+        wrap(radical_inverse(5, s) + self.time_shift)
     }
 }
 
@@ -77,6 +89,11 @@ mod tests {
         let mut eighths = [0u32; 8];
         (0..16).for_each(|s| eighths[(set.get(s)[2] * 8.0) as usize] += 1);
         assert!(eighths.iter().all(|&c| c <= 3), "{eighths:?}");
+        // The shutter times of 25 samples fall one in each 25th of the shutter.
+        let set = PixelSamples::with_shift(25, [0.0; 3]);
+        let mut slots = [0u32; 25];
+        (0..25).for_each(|s| slots[(set.time(s) * 25.0 + 1e-3) as usize] += 1);
+        assert!(slots.iter().all(|&c| c == 1), "{slots:?}");
     }
 
     #[test]

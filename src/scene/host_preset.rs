@@ -6,7 +6,14 @@
 use serde::{Deserialize, Serialize};
 
 use crate::emission::KelvinMapping;
+use crate::render::VelocityUnit;
 use crate::volume::AliasTable;
+
+/// Voxels a Mantaflow cache's smoke moves per frame per unit of its `velocity` grid: the
+/// density-weighted centroid's displacement between frames over its density-weighted mean
+/// velocity, 0.075–0.084 over mantaflow64 frames 20–46 and mantaflow128 frames 14–19 (README,
+/// "Motion blur"; `tests/it/motion_blur.rs` checks it on the data).
+pub const MANTAFLOW_VOXELS_PER_FRAME: f32 = 0.08;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -28,6 +35,16 @@ impl HostPreset {
                 [&["density", "smoke"], &["temperature", "heat"], &["flame", "flames", "fire"]]
             }
             HostPreset::HoudiniPyro => [&["density"], &["temperature"], &["flame", "heat", "burn"]],
+        }
+    }
+
+    /// What the tool's velocity grid holds: Mantaflow's staggered `velocity` moves the smoke
+    /// 0.08 voxels per frame per unit (measured on the shared bakes; README, "Motion blur"),
+    /// Houdini's `vel` is world units per second.
+    pub fn velocity(self) -> (VelocityUnit, f32) {
+        match self {
+            HostPreset::BlenderMantaflow => (VelocityUnit::VoxelsPerFrame, MANTAFLOW_VOXELS_PER_FRAME),
+            HostPreset::HoudiniPyro => (VelocityUnit::Second, 1.0),
         }
     }
 

@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::lgh::{LightHierarchy, QueryParams};
 use crate::lights::PointLight;
 use crate::medium::MediumSettings;
+use crate::render::{MotionBlurSettings, VelocityUnit};
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
 use crate::volume::{GridBinding, GridPlacement, GridRole, VolumeTransform, VoxelCenters};
@@ -90,6 +91,16 @@ pub struct VolumeSettings {
     pub g: f32,
     /// `[volume.emission]`.
     pub emission: EmissionSettings,
+    /// What the velocity grid's values are (motion blur): `second` or `frame` (world units per
+    /// second or per frame) or `voxels_per_frame` (the grid's voxels). Default: the preset's
+    /// (Blender Mantaflow `voxels_per_frame`, Houdini Pyro `second`).
+    pub velocity_unit: Option<VelocityUnit>,
+    /// Multiplies the velocity. Default: the preset's (Blender Mantaflow 0.08, measured;
+    /// Houdini Pyro 1).
+    pub velocity_scale: Option<f32>,
+    /// Velocities longer than this (the grid's own units, before the scale) are shortened to
+    /// it, as a simulation's rare spikes would smear the whole frame. 0 = none (default).
+    pub velocity_outlier_threshold: f32,
 }
 
 impl Default for VolumeSettings {
@@ -105,6 +116,9 @@ impl Default for VolumeSettings {
             albedo: m.albedo,
             g: m.g,
             emission: EmissionSettings::default(),
+            velocity_unit: None,
+            velocity_scale: None,
+            velocity_outlier_threshold: 0.0,
         }
     }
 }
@@ -126,6 +140,12 @@ impl VolumeSettings {
 
     pub fn medium(&self) -> MediumSettings {
         MediumSettings { density_scale: self.density_scale, albedo: self.albedo, g: self.g }
+    }
+
+    /// The velocity's unit and scale: as given, else the preset's.
+    pub fn velocity(&self) -> (VelocityUnit, f32) {
+        let (unit, scale) = self.preset.velocity();
+        (self.velocity_unit.unwrap_or(unit), self.velocity_scale.unwrap_or(scale))
     }
 }
 
@@ -397,6 +417,7 @@ pub struct SceneFile {
     pub volume: VolumeSettings,
     pub lighting: LightingSettings,
     pub render: RenderSettings,
+    pub motion_blur: MotionBlurSettings,
     pub output: OutputSettings,
     /// Directory relative paths resolve against (the scene file's).
     #[serde(skip)]

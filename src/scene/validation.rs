@@ -124,6 +124,21 @@ impl SceneFile {
         })?;
         check(v.g > -1.0 && v.g < 1.0, "volume.g", || format!("{} must be in (−1, 1)", shown(v.g)))?;
         v.emission.validate().map_err(|(key, why)| invalid(&format!("volume.emission.{key}"), why))?;
+        if let Some(scale) = v.velocity_scale {
+            check(scale.is_finite(), "volume.velocity_scale", || format!("{} must be finite", shown(scale)))?;
+        }
+        check(
+            v.velocity_outlier_threshold >= 0.0 && v.velocity_outlier_threshold.is_finite(),
+            "volume.velocity_outlier_threshold",
+            || format!("{} must be ≥ 0 (0 = none)", shown(v.velocity_outlier_threshold)),
+        )?;
+        let mb = &self.motion_blur;
+        check(mb.shutter >= 0.0 && mb.shutter.is_finite(), "motion_blur.shutter", || {
+            format!("{} must be ≥ 0 (frames the shutter is open)", shown(mb.shutter))
+        })?;
+        check(mb.fps > 0.0 && mb.fps.is_finite(), "motion_blur.fps", || {
+            format!("{} must be > 0 (frames per second)", shown(mb.fps))
+        })?;
 
         let l = &self.lighting;
         check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", shown(l.alpha)))?;

@@ -73,12 +73,26 @@ pub(crate) mod ffi {
         base_resolution: [i32; 3],
     }
 
+    /// A vec3s grid to write (test fixtures): active voxels and their vectors.
+    struct VectorGridSpec {
+        name: String,
+        voxel_size: f64,
+        /// OpenVDB's `staggered` grid class (a MAC grid: component c on the cell's −c face).
+        staggered: bool,
+        /// Active voxels: coordinates and vectors, 3 numbers each.
+        voxel_coords: Vec<i32>,
+        voxel_values: Vec<f32>,
+    }
+
     unsafe extern "C++" {
         include!("pyrolight/cpp/vdb_shim.h");
 
         fn list_grids(path: &str) -> Result<Vec<GridMeta>>;
         fn read_float_grids(path: &str, names: &[String]) -> Result<Vec<FloatGridData>>;
-        fn write_float_grids(path: &str, grids: &[FloatGridSpec]) -> Result<()>;
-        fn write_vector_grid(path: &str, name: &str) -> Result<()>;
+        /// The x, y and z components of a vec3s or vec3d grid, each as a float grid named
+        /// `<name>.x` etc. (same leaves and tiles).
+        fn read_vector_grid(path: &str, name: &str) -> Result<Vec<FloatGridData>>;
+        /// Writes float and vector grids to one file (test fixtures).
+        fn write_grids(path: &str, grids: &[FloatGridSpec], vector_grids: &[VectorGridSpec]) -> Result<()>;
     }
 }

@@ -1,6 +1,6 @@
 //! The OpenVDB boundary: the only module that sees cxx (`bridge`). It owns turning shim
 //! results and exceptions into typed errors that name the file, frame and grid, and hands the
-//! rest of the crate plain Rust data ([`GridMeta`], [`RawFloatGrid`]). It must not build render
+//! rest of the crate plain Rust data ([`GridMeta`], [`RawFloatGrid`]; a vector grid as three). It must not build render
 //! data structures: that is `crate::grid`'s job.
 
 mod bridge;
@@ -80,6 +80,8 @@ pub enum VdbError {
     GridMissing { file: CacheFile, grid: String, available: String },
     #[error("{file}: grid '{grid}' is not a float grid: {detail}")]
     NotFloat { file: CacheFile, grid: String, detail: String },
+    #[error("{file}: grid '{grid}' is not a vector grid: {detail}")]
+    NotVector { file: CacheFile, grid: String, detail: String },
     #[error("{file}: grid '{grid}' has a non-linear transform, which pyrolight does not support: {detail}")]
     NonLinear { file: CacheFile, grid: String, detail: String },
     #[error("{file}: grid '{grid}': {detail}")]
@@ -104,6 +106,7 @@ impl VdbError {
             "truncated" => VdbError::Truncated { file, detail },
             "grid_missing" => VdbError::GridMissing { file, grid: grid_name, available: String::new() },
             "not_float" => VdbError::NotFloat { file, grid: grid_name, detail },
+            "not_vector" => VdbError::NotVector { file, grid: grid_name, detail },
             "non_linear" => VdbError::NonLinear { file, grid: grid_name, detail },
             "write" | "invalid" => VdbError::Write { file, detail },
             "corrupt" => VdbError::Corrupt { file, detail },
@@ -116,6 +119,7 @@ impl VdbError {
         match self {
             VdbError::GridMissing { grid, .. }
             | VdbError::NotFloat { grid, .. }
+            | VdbError::NotVector { grid, .. }
             | VdbError::NonLinear { grid, .. }
             | VdbError::BadValues { grid, .. } => Some(grid),
             _ => None,
@@ -186,6 +190,22 @@ pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFlo
     Ok(data.into_iter().map(raw_from_ffi).collect())
 }
 
+/// Reads a vec3s or vec3d grid as its three components (x, y, z), each a float grid of the
+/// same leaves and tiles named `<name>.x` etc. Fails as [`read_float_grids`] does, and on a
+/// grid that is not a 3-vector.
+pub fn read_vector_grid(file: &CacheFile, name: &str) -> Result<[RawFloatGrid; 3], VdbError> {
+    let path = path_str(file)?;
+    if !file.path.exists() {
+        return Err(VdbError::Missing { file: file.clone() });
+    }
+    let data = ffi::read_vector_grid(path, name).map_err(|e| VdbError::from_shim(file, Some(name), e))?;
+    let mut it = data.into_iter().map(raw_from_ffi);
+    match (it.next(), it.next(), it.next()) {
+        (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+        _ => Err(VdbError::Corrupt { file: file.clone(), detail: format!("grid '{name}': fewer than 3 components") }),
+    }
+}
+
 fn raw_from_ffi(d: ffi::FloatGridData) -> RawFloatGrid {
     let leaf_origins = d.leaf_origins.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let tiles = d
@@ -229,6 +249,15 @@ pub struct FixtureGrid {
 
 /// Writes float grids to a VDB file (used by tests to make their own fixtures).
 pub fn write_fixture(file: &CacheFile, grids: &[FixtureGrid]) -> Result<(), VdbError> {
+    write_fixture_with_vectors(file, grids, &[])
+}
+
+/// Writes float and vec3s grids to one VDB file (fixtures with a velocity).
+pub fn write_fixture_with_vectors(
+    file: &CacheFile,
+    grids: &[FixtureGrid],
+    vectors: &[VectorFixtureGrid],
+) -> Result<(), VdbError> {
     let path = path_str(file)?;
     let specs: Vec<ffi::FloatGridSpec> = grids
         .iter()
@@ -245,13 +274,43 @@ pub fn write_fixture(file: &CacheFile, grids: &[FixtureGrid]) -> Result<(), VdbE
             base_resolution: g.base_resolution,
         })
         .collect();
-    ffi::write_float_grids(path, &specs).map_err(|e| VdbError::from_shim(file, None, e))
+    let vector_specs: Vec<ffi::VectorGridSpec> = vectors
+        .iter()
+        .map(|g| ffi::VectorGridSpec {
+            name: g.name.clone(),
+            voxel_size: g.voxel_size,
+            staggered: g.staggered,
+            voxel_coords: g.voxels.iter().flat_map(|(c, _)| *c).collect(),
+            voxel_values: g.voxels.iter().flat_map(|(_, v)| *v).collect(),
+        })
+        .collect();
+    ffi::write_grids(path, &specs, &vector_specs).map_err(|e| VdbError::from_shim(file, None, e))
 }
 
-/// Writes a file holding one vec3s grid (fixture for the wrong-type test).
+/// A vec3s grid to write as a test fixture.
+#[derive(Debug, Clone, Default)]
+pub struct VectorFixtureGrid {
+    pub name: String,
+    pub voxel_size: f64,
+    /// OpenVDB's `staggered` class (a MAC grid).
+    pub staggered: bool,
+    pub voxels: Vec<([i32; 3], [f32; 3])>,
+}
+
+/// Writes a file holding one vec3s grid with one voxel (fixture for the wrong-type tests).
 pub fn write_vector_fixture(file: &CacheFile, name: &str) -> Result<(), VdbError> {
-    let path = path_str(file)?;
-    ffi::write_vector_grid(path, name).map_err(|e| VdbError::from_shim(file, None, e))
+    let grid = VectorFixtureGrid {
+        name: name.into(),
+        voxel_size: 1.0,
+        voxels: vec![([1, 2, 3], [1.0, 0.0, 0.0])],
+        ..Default::default()
+    };
+    write_vector_fixtures(file, &[grid])
+}
+
+/// Writes vec3s grids to a VDB file.
+pub fn write_vector_fixtures(file: &CacheFile, grids: &[VectorFixtureGrid]) -> Result<(), VdbError> {
+    write_fixture_with_vectors(file, &[], grids)
 }
 
 #[cfg(test)]

@@ -1,11 +1,13 @@
-//! [`FrameGrids`]: the bound grids of one frame, loaded (only those bound) and validated.
+//! [`FrameGrids`]: the bound grids of one frame, loaded (only those bound) and validated, and
+//! its velocity when motion blur asks for it.
 
 use std::collections::BTreeMap;
 
-use crate::grid::SparseGrid;
-use crate::vdb::{self, CacheFile, VdbError};
+use crate::grid::{SparseGrid, VelocityGrid};
+use crate::vdb::{self, CacheFile, RawFloatGrid, VdbError};
 
 use super::grid_binding::{GridBinding, GridRole};
+use super::velocity_binding::VelocitySource;
 use super::GridPlacement;
 
 /// The loaded grids of one frame, by role.
@@ -16,6 +18,8 @@ pub struct FrameGrids {
     pub placement: GridPlacement,
     pub placement_reason: &'static str,
     grids: BTreeMap<GridRole, SparseGrid>,
+    /// The velocity, placed as the other grids (loaded only on request: motion blur).
+    velocity: Option<VelocityGrid>,
 }
 
 impl FrameGrids {
@@ -79,7 +83,58 @@ impl FrameGrids {
             }
             grids.insert(role, SparseGrid::from_raw(&raw));
         }
-        Ok(FrameGrids { file: file.clone(), placement, placement_reason, grids })
+        Ok(FrameGrids { file: file.clone(), placement, placement_reason, grids, velocity: None })
+    }
+
+    /// Loads the frame's velocity ([`VelocitySource`]: `explicit`, else the aliases), placed as
+    /// the other grids; a vector grid of OpenVDB's `staggered` class is read as a MAC grid.
+    /// `Ok(false)`: the file has none. Rejects non-finite values. The velocity is carried
+    /// `layers(max_length, voxel)` voxels beyond the voxels that hold it
+    /// ([`VelocityGrid::extended`]), from the largest length a value may have (the grid's units)
+    /// and the largest voxel edge (world units).
+    pub fn load_velocity(
+        &mut self,
+        explicit: Option<&str>,
+        layers: &dyn Fn(f32, f32) -> u32,
+    ) -> Result<bool, VdbError> {
+        let metas = vdb::list_grids(&self.file)?;
+        let Some(source) = VelocitySource::resolve(&self.file, &metas, explicit)? else {
+            return Ok(false);
+        };
+        let (raws, staggered): ([RawFloatGrid; 3], bool) = match &source {
+            VelocitySource::Vector(name) => {
+                let staggered = metas.iter().any(|m| &m.name == name && m.grid_class == "staggered");
+                (vdb::read_vector_grid(&self.file, name)?, staggered)
+            }
+            VelocitySource::Split(names) => {
+                let mut it = vdb::read_float_grids(&self.file, names)?.into_iter();
+                let mut next = || it.next().expect("one grid per name");
+                ([next(), next(), next()], false)
+            }
+        };
+        let components = raws.map(|mut raw| {
+            raw.world_from_index = self.placement.world_from_index(&raw.world_from_index);
+            raw
+        });
+        for raw in &components {
+            let bad = |detail: String| VdbError::BadValues { file: self.file.clone(), grid: raw.name.clone(), detail };
+            if !raw.background.is_finite() {
+                return Err(bad(format!("the velocity background is {}; it must be finite", raw.background)));
+            }
+            if raw.non_finite_count > 0 {
+                return Err(bad(format!("{} active velocity values are NaN or infinite", raw.non_finite_count)));
+            }
+        }
+        let max_abs = components.each_ref().map(|r| r.value_min.abs().max(r.value_max.abs()).max(r.background.abs()));
+        let transform = crate::grid::GridTransform::from_cols_array(&components[0].world_from_index);
+        let layers = layers(glam::Vec3::from_array(max_abs).length(), transform.voxel_size().max_element());
+        self.velocity =
+            Some(VelocityGrid::extended(components.each_ref().map(SparseGrid::from_raw), staggered, layers));
+        Ok(true)
+    }
+
+    pub fn velocity(&self) -> Option<&VelocityGrid> {
+        self.velocity.as_ref()
     }
 
     pub fn get(&self, role: GridRole) -> Option<&SparseGrid> {

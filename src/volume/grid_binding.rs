@@ -48,6 +48,9 @@ pub struct GridBinding {
     pub density: Option<String>,
     pub temperature: Option<String>,
     pub flame: Option<String>,
+    /// The velocity (motion blur): a vec3 grid or the base name of three split float grids;
+    /// `None` picks by [`VelocitySource`](super::VelocitySource)'s aliases, "" reads none.
+    pub velocity: Option<String>,
     /// The alias table used for roles without a name (a host preset's); `None`: [`GridRole::aliases`].
     #[serde(skip)]
     pub aliases: Option<AliasTable>,
@@ -139,6 +142,7 @@ mod tests {
             density: Some("heat".into()),
             temperature: Some(String::new()),
             flame: Some("nope".into()),
+            velocity: None,
             aliases: None,
         };
         assert_eq!(b.resolve(&f, &grids, GridRole::Density).unwrap().as_deref(), Some("heat"));

@@ -24,6 +24,7 @@ mod shadows;
 mod cycles;
 mod failure_cases;
 mod many_light;
+mod motion_blur;
 mod multiple_scattering;
 mod pathtrace;
 mod reference;

@@ -7,13 +7,16 @@ use std::collections::BTreeMap;
 
 /// Keys whose default is "absent" (an `Option` or a derived value): not serialized, described
 /// in words in the table. `camera.fov`'s derived 40° is checked on its own.
-const OPTIONAL: [&str; 11] = [
+const OPTIONAL: [&str; 14] = [
     "camera.fov",
     "camera.focal_length",
     "camera.file",
     "volume.grids.density",
     "volume.grids.temperature",
     "volume.grids.flame",
+    "volume.grids.velocity",
+    "volume.velocity_unit",
+    "volume.velocity_scale",
     "volume.transform.matrix",
     "volume.emission.intensity_grid",
     "lighting.top_level",

@@ -53,7 +53,7 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
     );
     let step = scene.render.step * medium.voxel_size();
     let integrator = Integrator::new(medium, &model, Lighting::Cache(&full), step, Vec3::from(scene.render.background));
-    let image = render_image(&scene, &|o, d, jitter, _| integrator.trace(o, d, jitter), &Silent);
+    let image = render_image(&scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), &Silent);
 
     assert!(
         frame.image.beauty.iter().flatten().zip(image.beauty.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits()),
