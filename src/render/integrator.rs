@@ -82,6 +82,14 @@ pub struct Integrator<'a> {
 /// Rays stop once the transmittance falls below this (the rest is invisible in half floats).
 const T_CUTOFF: f32 = 1e-4;
 
+/// With motion blur, the advection's displacement is computed exactly at march samples this
+/// many voxels apart (at least every sample) and interpolated linearly between them: the
+/// velocity varies little over a few voxels, and two velocity look-ups per sample were most of
+/// the blur's cost. mantaflow128 frame 16, dense, 320×240, 128 spp, same seed, against the
+/// displacement at every sample: 0.35% luminance relative RMSE at 2 voxels (0.62% at 3, 0.78%
+/// at 4), below the 16-spp image's own noise (1.23%); march 3.30 s → 2.27 s at 16 spp.
+const MOTION_STRIDE_VOXELS: f32 = 2.0;
+
 impl<'a> Integrator<'a> {
     pub fn new(
         medium: Medium<'a>,
@@ -239,6 +247,13 @@ impl<'a> Integrator<'a> {
         // With motion blur the medium is read at the advected point (`motion`'s occupancy
         // bounds where that can hold anything).
         let motion = self.motion.as_ref().filter(|_| time != 0.0);
+        let stride = motion.map_or(1.0, |_| (MOTION_STRIDE_VOXELS * self.medium.voxel_size() / dt).floor().max(1.0));
+        // The displacement at two lattice indices (ka, da) and (kb, db) = (ka + stride, …).
+        let mut anchors: Option<(f32, Vec3, f32, Vec3)> = None;
+        let displacement = |m: &MarchMotion<'_>, k: f32| {
+            let x = o + d * (t0 + (k + jitter) * dt);
+            m.advection.advected(x, time) - x
+        };
         loop {
             let t = t0 + (k + jitter) * dt;
             if t >= t1 || transmittance < T_CUTOFF {
@@ -265,9 +280,17 @@ impl<'a> Integrator<'a> {
                     occupied_to = t + self.occupied_run(x, d);
                 }
             }
+            let ks = k;
             k += 1.0;
             if let Some(m) = motion {
-                x = m.advection.advected(x, time);
+                let (ka, da, kb, db) = match anchors {
+                    Some(a) if ks >= a.0 && ks <= a.2 => a,
+                    // The next stretch starts where the last ended.
+                    Some((_, _, kb, db)) if ks <= kb + stride => (kb, db, kb + stride, displacement(m, kb + stride)),
+                    _ => (ks, displacement(m, ks), ks + stride, displacement(m, ks + stride)),
+                };
+                anchors = Some((ka, da, kb, db));
+                x += da.lerp(db, (ks - ka) / (kb - ka));
             }
             let idx = density.map(|g| g.transform().index_from_world(x));
             let sigma_t = match (density, idx) {

@@ -12,6 +12,7 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
 use glam::IVec3;
+use rayon::prelude::*;
 use rustc_hash::FxHashSet;
 
 use crate::grid::{local_coord, SparseGrid, VelocityGrid, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
@@ -167,9 +168,11 @@ impl<'a> Advection<'a> {
         let t = self.velocity.transform();
         let p = t.index_from_world(x);
         let mut v = self.velocity.sample_index(p);
-        let len = v.length();
-        if len > self.max_length {
-            v *= self.max_length / len;
+        if self.max_length.is_finite() {
+            let len = v.length();
+            if len > self.max_length {
+                v *= self.max_length / len;
+            }
         }
         let v = v * self.per_frame;
         if self.in_voxels {
@@ -196,20 +199,25 @@ impl<'a> Advection<'a> {
     }
 }
 
-/// The motion-blur twin's sub-frame: `grid` explicitly advected to shutter time `time` — every
-/// voxel within the advection's reach of the data takes the value at its centre's advected
-/// point, so a render of it without blur is the frame at that time (relit from scratch).
-pub fn advected_grid(grid: &SparseGrid, advection: &Advection<'_>, time: f32) -> SparseGrid {
-    let t = *grid.transform();
-    let reach_voxels = (advection.reach() / t.voxel_size().min_element()).ceil() as i32 + 1;
+/// The motion-blur twin's sub-frame: `grid` explicitly advected to shutter time `time` on a
+/// lattice `refine` times finer (voxel j of the result at `grid`'s index j / refine, so at zero
+/// displacement a refined grid holds the trilinear field exactly) — every voxel within the
+/// advection's reach of the data takes the value at its centre's advected point, so a render of
+/// it without blur is the frame at that time, relit from scratch. Resampling smooths what the
+/// lattice cannot hold; a finer lattice smooths less.
+pub fn advected_grid(grid: &SparseGrid, advection: &Advection<'_>, time: f32, refine: i32) -> SparseGrid {
+    let refine = refine.max(1);
+    let t = grid.transform().coarsened(1.0 / refine as f32);
+    let reach_voxels = (advection.reach() / t.voxel_size().min_element()).ceil() as i32 + refine;
     let grow = (reach_voxels + BLOCK_DIM - 1) / BLOCK_DIM;
     let mut blocks: FxHashSet<IVec3> = FxHashSet::default();
     grid.for_each_block(|origin, _| {
-        let b = origin >> BLOCK_SHIFT;
-        for x in -grow..=grow {
-            for y in -grow..=grow {
-                for z in -grow..=grow {
-                    blocks.insert(b + IVec3::new(x, y, z));
+        // The source block's voxels on the fine lattice, from its first to past its last.
+        let (lo, hi) = ((origin * refine) >> BLOCK_SHIFT, ((origin + BLOCK_DIM) * refine) >> BLOCK_SHIFT);
+        for x in lo.x - grow..=hi.x + grow {
+            for y in lo.y - grow..=hi.y + grow {
+                for z in lo.z - grow..=hi.z + grow {
+                    blocks.insert(IVec3::new(x, y, z));
                 }
             }
         }
@@ -217,7 +225,7 @@ pub fn advected_grid(grid: &SparseGrid, advection: &Advection<'_>, time: f32) ->
     let mut keys: Vec<IVec3> = blocks.into_iter().collect();
     keys.sort_unstable_by_key(|k| (k.x, k.y, k.z));
     let out: Vec<(IVec3, Vec<f32>)> = keys
-        .into_iter()
+        .into_par_iter()
         .filter_map(|b| {
             let origin = b * BLOCK_DIM;
             let values: Vec<f32> = (0..BLOCK_VOXELS)

@@ -201,7 +201,7 @@ fn the_mantaflow_velocity_unit_moves_the_smoke_as_the_next_frame_shows() {
             let scene = scene_at(frame, scale);
             let inputs = FrameInputs::load(&scene).unwrap();
             let advection = Advection::new(inputs.grids.velocity().unwrap(), velocity_units(&scene), 1.0);
-            let moved = advected_grid(inputs.grids.density().unwrap(), &advection, 1.0);
+            let moved = advected_grid(inputs.grids.density().unwrap(), &advection, 1.0, 1);
             (centroid(&moved) - goal).length()
         };
         let (still, half, unit, double) = (error(0.0), error(0.04), error(0.08), error(0.16));
