@@ -24,6 +24,7 @@ use glam::Vec3;
 
 use super::camera::Camera;
 use super::integrator::RaySample;
+use super::motion_blur::Advection;
 use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
@@ -42,6 +43,9 @@ pub struct PathTracer<'a> {
     medium: Medium<'a>,
     emission: &'a EmissionModel<'a>,
     majorants: MajorantGrid,
+    /// Motion blur ([`with_motion`](Self::with_motion)): the advection and the majorants grown
+    /// by its reach, which bound σt wherever a point of a cell reads the medium.
+    motion: Option<(Advection<'a>, MajorantGrid)>,
     /// Most scattering events on a path (0: emission only).
     orders: u32,
     background: Vec3,
@@ -50,6 +54,14 @@ pub struct PathTracer<'a> {
 impl<'a> PathTracer<'a> {
     /// A tracer rendering scattering orders 0…`orders`.
     pub fn new(medium: Medium<'a>, emission: &'a EmissionModel<'a>, orders: u32, background: Vec3) -> Self {
+        let sources = Self::sources(&medium, emission);
+        let transform = medium.density().or(emission.source()).map_or(GridTransform::uniform(1.0), |g| *g.transform());
+        let majorants = MajorantGrid::build(transform, &sources);
+        PathTracer { medium, emission, majorants, motion: None, orders, background }
+    }
+
+    /// Majorant sources: σ̄ ≥ σt, and the emission's floor where it is non-zero.
+    fn sources(medium: &Medium<'a>, emission: &'a EmissionModel<'a>) -> Vec<MajorantSource<'a>> {
         let mut sources = Vec::new();
         if let Some(d) = medium.density() {
             sources.push(MajorantSource { grid: d, scale: medium.settings.density_scale, floor: 0.0 });
@@ -58,24 +70,40 @@ impl<'a> PathTracer<'a> {
             let floor = EMISSION_SAMPLES_PER_VOXEL / s.transform().voxel_size().min_element();
             sources.push(MajorantSource { grid: s, scale: 0.0, floor });
         }
-        let transform = medium.density().or(emission.source()).map_or(GridTransform::uniform(1.0), |g| *g.transform());
-        let majorants = MajorantGrid::build(transform, &sources);
-        PathTracer { medium, emission, majorants, orders, background }
+        sources
     }
 
-    /// One path from `o` along unit `d`; `depth` is the distance of the camera ray's first
-    /// real collision (+∞ if none) and `alpha` 1 if it had one, so that their means over
-    /// samples estimate 1 − T.
-    pub fn trace(&self, o: Vec3, d: Vec3, rng: &mut PixelRng) -> RaySample {
-        self.trace_counted(o, d, rng, u64::MAX).0
+    /// This tracer with motion blur: a path at shutter time τ reads the medium and the emission
+    /// at every point advected back by `advection` (exactly, at every tentative collision: the
+    /// whole path, its scattering included, sees the medium of its time — the twin of the
+    /// march's blur, whose lighting is the frame's). A reach of 0 leaves the tracer as it was.
+    pub fn with_motion(mut self, advection: Advection<'a>) -> Self {
+        if advection.reach() > 0.0 {
+            let sources = Self::sources(&self.medium, self.emission);
+            let grown = MajorantGrid::build_dilated(*self.majorants.transform(), &sources, advection.reach());
+            self.motion = Some((advection, grown));
+        }
+        self
+    }
+
+    /// One path from `o` along unit `d` at shutter time `time` (frames from the frame; 0
+    /// without motion blur); `depth` is the distance of the camera ray's first real collision
+    /// (+∞ if none) and `alpha` 1 if it had one, so that their means over samples estimate
+    /// 1 − T.
+    pub fn trace(&self, o: Vec3, d: Vec3, time: f32, rng: &mut PixelRng) -> RaySample {
+        self.trace_counted(o, d, time, rng, u64::MAX).0
     }
 
     /// [`trace`](Self::trace) that also counts the path's tentative collisions, the path
     /// tracer's unit of work, and stops the path after `cap` of them: then the count adds the
     /// collisions the segment it stopped in would still take at its σ̄ (a lower bound of the
     /// rest of the path, +∞ when σ̄ overflows the segment).
-    pub fn trace_counted(&self, o: Vec3, d: Vec3, rng: &mut PixelRng, cap: u64) -> (RaySample, f64) {
+    pub fn trace_counted(&self, o: Vec3, d: Vec3, time: f32, rng: &mut PixelRng, cap: u64) -> (RaySample, f64) {
         let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
+        let (advection, majorants) = match &self.motion {
+            Some((a, m)) if time != 0.0 => (Some(a), m),
+            _ => (None, &self.majorants),
+        };
         let albedo = self.medium.albedo();
         let g = self.medium.settings.g;
         let (mut x, mut dir) = (o, d);
@@ -86,7 +114,7 @@ impl<'a> PathTracer<'a> {
         loop {
             let mut hit = None;
             let mut collected = Vec3::ZERO;
-            self.majorants.walk(x, dir, f32::INFINITY, |t0, t1, sigma_bar| {
+            majorants.walk(x, dir, f32::INFINITY, |t0, t1, sigma_bar| {
                 let mut t = t0;
                 loop {
                     let next = t - (1.0 - rng.next_f32()).ln() / sigma_bar;
@@ -101,6 +129,7 @@ impl<'a> PathTracer<'a> {
                         return false;
                     }
                     let p = x + dir * t;
+                    let p = advection.map_or(p, |a| a.advected(p, time));
                     collected += self.emission.emission(p) / sigma_bar;
                     if rng.next_f32() * sigma_bar < self.medium.sigma_t(p) {
                         hit = Some(t);
@@ -164,7 +193,7 @@ impl<'a> PathTracer<'a> {
                 let (x, y) = ((px * camera.width as f32) as u32, (py * camera.height as f32) as u32);
                 let mut rng = PixelRng::new(seed, x, y, 0);
                 let d = camera.direction(px * camera.width as f32, py * camera.height as f32);
-                total += self.trace_counted(camera.origin, d, &mut rng, PILOT_CAP).1;
+                total += self.trace_counted(camera.origin, d, 0.0, &mut rng, PILOT_CAP).1;
             }
         }
         total / (n * n) as f64

@@ -242,12 +242,6 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
                 grids.file,
                 VelocitySource::looked_for(scene.volume.grids.velocity.as_deref())
             ));
-        } else if scene.render.method == Method::Pathtrace {
-            progress.warning(&format!(
-                "{}: render.method = \"pathtrace\" does not blur: rendered at the frame (lgh, reference and \
-                 manylight do)",
-                grids.file
-            ));
         }
     }
 
@@ -299,6 +293,7 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         progress,
         file,
         what,
+        grids,
         medium,
         model,
         lights,
@@ -311,11 +306,14 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     } = f;
     // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
     let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
-    let tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
+    let mut tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
+    if let Some(velocity) = grids.velocity().filter(|_| scene.motion_blur.blurs()) {
+        tracer = tracer.with_motion(advection(scene, velocity));
+    }
     let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
     check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
     let t = Instant::now();
-    let image = render_image(scene, &|r, rng| tracer.trace(r.origin, r.dir, rng), progress);
+    let image = render_image(scene, &|r, rng| tracer.trace(r.origin, r.dir, r.time, rng), progress);
     timings.render = t.elapsed().as_secs_f64();
     check_finite(scene, &what, &image)?;
     Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })

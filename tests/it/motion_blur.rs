@@ -116,6 +116,15 @@ fn a_translating_emitter_blurs_into_the_analytic_streak() {
     assert!(((c2 - c0) / (l / 4.0) - 1.0).abs() < 0.02, "start: centre {c0} -> {c2}, expected +{}", l / 4.0);
     // 1 and 2 threads agree bit for bit.
     assert_eq!(bits(&common::render_on(&blurred, 1).image), bits(&moving));
+    // The path tracer reads every point of a path at its time: the same streak.
+    let traced = load(
+        &scene,
+        &["motion_blur.enabled=true", "motion_blur.shutter=1.0", "render.method=pathtrace", "render.spp=256"],
+    );
+    let (e3, c3, v3) = moments(&common::render_on(&traced, 2).image);
+    eprintln!("path tracer: energy {e3:.4}, centre {c3:.3}, variance {v3:.3}");
+    assert!((e3 / e1 - 1.0).abs() < 0.02 && (c3 - c1).abs() < 0.3, "path tracer: {e3} at {c3}; march {e1} at {c1}");
+    assert!((v3 / v1 - 1.0).abs() < 0.03, "path tracer variance {v3}, march {v1}");
 }
 
 /// A camera file whose camera translates by −0.8 per frame past a still emitter: the same
