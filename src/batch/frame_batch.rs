@@ -134,6 +134,7 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
             &img.multiple_scattering[..],
             &img.depth[..],
         )),
+        motion: img.motion.as_deref(),
     };
     // Both files are complete before either replaces its target.
     let exr_file = AtomicFile::new(&exr)?;

@@ -1,6 +1,7 @@
 //! The production EXR: one part with channels R, G, B, A (beauty, half by default), the AOVs
 //! `emission.{R,G,B}`, `scattering.{R,G,B}` (single), `multiple_scattering.{R,G,B}` (same precision) and `Z` (float, camera distance at
-//! which the transmittance falls below ½; +∞ where it never does), plus metadata attributes
+//! which the transmittance falls below ½; +∞ where it never does), with `output.motion_vectors`
+//! `motion.u`/`motion.v` (screen motion in pixels per frame, Nuke's convention), plus metadata attributes
 //! and `chromaticities`. Writes the file it is given: callers stage it through an
 //! [`AtomicFile`](super::AtomicFile).
 
@@ -46,6 +47,8 @@ pub struct ExrPlanes<'a> {
     pub height: usize,
     pub beauty: &'a [[f32; 4]],
     pub aovs: Option<AovPlanes<'a>>,
+    /// `motion.u`, `motion.v` (pixels per frame; same precision as the colour).
+    pub motion: Option<&'a [[f32; 2]]>,
 }
 
 pub fn write_exr(
@@ -74,6 +77,10 @@ pub fn write_exr(
             channels.push(plane(&format!("multiple_scattering.{c}"), &|i| multiple[i][k]));
         }
         channels.push(AnyChannel::new("Z", FlatSamples::F32(depth.to_vec())));
+    }
+    if let Some(motion) = planes.motion {
+        channels.push(plane("motion.u", &|i| motion[i][0]));
+        channels.push(plane("motion.v", &|i| motion[i][1]));
     }
     let encoding = Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
     let layer = Layer::new(

@@ -51,6 +51,19 @@ impl Camera {
         (2.0 * self.half_w / self.width as f32).min(2.0 * self.half_h / self.height as f32)
     }
 
+    /// The image position (pixels, 0,0 = top-left corner) world point `p` projects to, if it is
+    /// in front of the camera.
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let d = p - self.origin;
+        let z = d.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let u = d.dot(self.right) / (z * self.half_w);
+        let v = d.dot(self.up) / (z * self.half_h);
+        Some(((u + 1.0) * 0.5 * self.width as f32, (1.0 - v) * 0.5 * self.height as f32))
+    }
+
     /// The unit direction through image position (px, py) in pixels (0,0 = top-left corner).
     pub fn direction(&self, px: f32, py: f32) -> Vec3 {
         let u = (px / self.width as f32) * 2.0 - 1.0;
@@ -73,5 +86,9 @@ mod tests {
         let left = c.direction(0.0, 50.0);
         assert!((left.angle_between(d).to_degrees() - 45.0).abs() < 1e-3);
         assert!(c.direction(100.0, 0.0).z > d.z, "top of the image is up (+Z)");
+        // A point along a pixel's ray projects back to that pixel.
+        let (px, py) = c.project(c.origin + c.direction(37.5, 81.25) * 3.0).unwrap();
+        assert!((px - 37.5).abs() < 1e-3 && (py - 81.25).abs() < 1e-3, "{px} {py}");
+        assert!(c.project(c.origin - d).is_none());
     }
 }

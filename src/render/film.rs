@@ -99,6 +99,9 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                         acc.scattering += r.scattering;
                         acc.multiple += r.multiple;
                         acc.depth = acc.depth.min(r.depth);
+                        acc.motion_weight += r.motion_weight;
+                        acc.motion_point += r.motion_point;
+                        acc.motion_velocity += r.motion_velocity;
                     }
                     let inv = 1.0 / spp as f32;
                     acc.radiance *= inv;
@@ -114,6 +117,9 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
         })
         .collect();
     let mut image = FrameImage::new(w, h);
+    if scene.output.motion_vectors {
+        image.motion = Some(vec![[0.0; 2]; (w * h) as usize]);
+    }
     for (x, y, s) in results.into_iter().flatten() {
         let i = (y * w + x) as usize;
         image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
@@ -121,6 +127,23 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
         image.scattering[i] = s.scattering.to_array();
         image.multiple_scattering[i] = s.multiple.to_array();
         image.depth[i] = s.depth;
+        if let Some(motion) = &mut image.motion {
+            motion[i] = screen_motion(&camera, &s);
+        }
     }
     image
+}
+
+/// The `motion` AOV of a pixel: where the weighted mean point its samples saw moves in one
+/// frame at their weighted mean velocity, in pixels (x right, y up); 0 where nothing was seen.
+fn screen_motion(camera: &Camera, s: &RaySample) -> [f32; 2] {
+    if !(s.motion_weight > 0.0) {
+        return [0.0; 2];
+    }
+    let p = s.motion_point / s.motion_weight;
+    let v = s.motion_velocity / s.motion_weight;
+    match (camera.project(p), camera.project(p + v)) {
+        (Some(a), Some(b)) => [b.0 - a.0, a.1 - b.1],
+        _ => [0.0; 2],
+    }
 }

@@ -16,6 +16,9 @@ pub struct FrameImage {
     pub multiple_scattering: Vec<[f32; 3]>,
     /// Distance at which the transmittance falls below ½ (+∞ where it never does).
     pub depth: Vec<f32>,
+    /// Screen-space motion (pixels per frame, x right, y up: Nuke's forward vectors) of what
+    /// each pixel sees, when asked for (`output.motion_vectors`).
+    pub motion: Option<Vec<[f32; 2]>>,
 }
 
 impl FrameImage {
@@ -29,6 +32,7 @@ impl FrameImage {
             scattering: vec![[0.0; 3]; n],
             multiple_scattering: vec![[0.0; 3]; n],
             depth: vec![f32::INFINITY; n],
+            motion: None,
         }
     }
 

@@ -33,7 +33,7 @@ impl<'s> FrameInputs<'s> {
         let file = scene.cache_file();
         let v = &scene.volume;
         let mut grids = FrameGrids::load_placed(&file, &v.grids, roles, &v.placement())?;
-        if scene.motion_blur.blurs() && roles.contains(&GridRole::Density) {
+        if (scene.motion_blur.blurs() || scene.output.motion_vectors) && roles.contains(&GridRole::Density) {
             // The velocity reaches as far beyond the smoke as the shutter can carry it.
             let units = super::pipeline::velocity_units(scene);
             let max_time = scene.motion_blur.max_time();

@@ -36,6 +36,12 @@ pub struct RaySample {
     /// Scattering orders ≥ 2.
     pub multiple: Vec3,
     pub depth: f32,
+    /// With motion vectors ([`Integrator::with_motion_vectors`]): the sum of the march samples'
+    /// weights (their contribution to the pixel, summed over RGB), and of weight × point and
+    /// weight × velocity (world units per frame), for the `motion` AOV.
+    pub motion_weight: f32,
+    pub motion_point: Vec3,
+    pub motion_velocity: Vec3,
 }
 
 /// Motion blur in the march: the advection, and where the medium can be read from a point at
@@ -72,6 +78,8 @@ pub struct Integrator<'a> {
     pub multiple: Option<&'a MultipleScattering>,
     /// Motion blur ([`with_motion`](Self::with_motion)); `None`: every sample at the frame.
     motion: Option<MarchMotion<'a>>,
+    /// The velocity the `motion` AOV reads ([`with_motion_vectors`](Self::with_motion_vectors)).
+    vectors: Option<Advection<'a>>,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
@@ -127,6 +135,7 @@ impl<'a> Integrator<'a> {
             background,
             multiple: None,
             motion: None,
+            vectors: None,
             frame,
             bounds: (lo, hi),
         }
@@ -149,6 +158,13 @@ impl<'a> Integrator<'a> {
             + frame.index_direction(Vec3::Z * reach).abs();
         self.bounds = (self.bounds.0 - grow, self.bounds.1 + grow);
         self.motion = Some(MarchMotion { advection, occupancy });
+        self
+    }
+
+    /// This march, also returning the velocity its samples see, weighted by what they add to
+    /// the pixel (`RaySample::motion_*`), for the `motion` AOV.
+    pub fn with_motion_vectors(mut self, velocity: Advection<'a>) -> Self {
+        self.vectors = Some(velocity);
         self
     }
 
@@ -282,6 +298,7 @@ impl<'a> Integrator<'a> {
             }
             let ks = k;
             k += 1.0;
+            let seen = x;
             if let Some(m) = motion {
                 let (ka, da, kb, db) = match anchors {
                     Some(a) if ks >= a.0 && ks <= a.2 => a,
@@ -318,6 +335,14 @@ impl<'a> Integrator<'a> {
             let w = if sigma_t > 1e-8 { (1.0 - (-sigma_t * dt).exp()) / sigma_t } else { dt };
             visit(&MarchStep { x, transmittance, sigma_t, weight: w });
             let scatter = sigma_s * ls;
+            if let Some(v) = &self.vectors {
+                let weight = (transmittance * w * (e + scatter + sigma_s * ms)).element_sum();
+                if weight > 0.0 {
+                    out.motion_weight += weight;
+                    out.motion_point += weight * seen;
+                    out.motion_velocity += weight * v.velocity(x);
+                }
+            }
             out.emission += transmittance * w * e;
             out.scattering += transmittance * w * scatter;
             out.multiple += transmittance * w * (sigma_s * ms);

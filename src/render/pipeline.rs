@@ -235,14 +235,17 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     timings.load = t.elapsed().as_secs_f64();
 
     warn_missing_grids(scene, grids, progress)?;
-    if scene.motion_blur.blurs() {
-        if grids.velocity().is_none() {
-            progress.warning(&format!(
-                "{}: motion blur is on but the file has no velocity (looked for {}): rendered without blur",
-                grids.file,
-                VelocitySource::looked_for(scene.volume.grids.velocity.as_deref())
-            ));
-        }
+    if (scene.motion_blur.blurs() || scene.output.motion_vectors) && grids.velocity().is_none() {
+        let wanted = match (scene.motion_blur.blurs(), scene.output.motion_vectors) {
+            (true, true) => "motion blur and motion vectors are on",
+            (true, false) => "motion blur is on",
+            _ => "output.motion_vectors is on",
+        };
+        progress.warning(&format!(
+            "{}: {wanted} but the file has no velocity (looked for {}): rendered without blur, motion vectors 0",
+            grids.file,
+            VelocitySource::looked_for(scene.volume.grids.velocity.as_deref())
+        ));
     }
 
     let threads = rayon::current_num_threads();
@@ -525,6 +528,9 @@ fn march<'a>(
     let step = scene.render.step * medium.voxel_size();
     let mut integrator = Integrator::new(medium, model, lighting, step, Vec3::from(scene.render.background));
     integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
+    if let Some(velocity) = grids.velocity().filter(|_| scene.output.motion_vectors) {
+        integrator = integrator.with_motion_vectors(Advection::new(velocity, velocity_units(scene), 0.0));
+    }
     match grids.velocity().filter(|_| scene.motion_blur.blurs()) {
         Some(velocity) => integrator.with_motion(advection(scene, velocity)),
         None => integrator,

@@ -394,6 +394,9 @@ pub struct OutputSettings {
     pub png: Option<String>,
     /// Preview exposure in stops. Default 0.
     pub exposure: f32,
+    /// Write the `motion` AOV (`motion.u`, `motion.v`: screen motion in pixels per frame, x
+    /// right, y up, Nuke VectorBlur's forward vectors) from the cache's velocity. Default false.
+    pub motion_vectors: bool,
 }
 
 impl Default for OutputSettings {
@@ -405,6 +408,7 @@ impl Default for OutputSettings {
             compression: "zip".into(),
             png: None,
             exposure: 0.0,
+            motion_vectors: false,
         }
     }
 }

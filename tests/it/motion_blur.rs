@@ -288,3 +288,42 @@ fn bad_velocity_input_is_refused_or_warned() {
     assert_eq!(o.status.code(), Some(4), "{err}");
     assert!(err.contains("motion_blur.shutter") && err.contains("≥ 0"), "{err}");
 }
+
+/// `output.motion_vectors`: every pixel that sees the emitter moving 0.8 world units per frame
+/// along x holds its screen motion, 0.8 × (pixels per world unit at its depth) right and none
+/// up; pixels that see nothing hold 0; the beauty does not change; the EXR has `motion.u/.v`.
+#[test]
+fn motion_vectors_give_the_screen_motion_of_what_a_pixel_sees() {
+    let dir = common::scratch("mb_vectors");
+    write_blob(&dir.join("blob.0010.vdb"), 0.8);
+    let scene = blob_scene(&dir, "blob.0010.vdb", "");
+    let plain = common::render_on(&load(&scene, &[]), 2).image;
+    let with = common::render_on(&load(&scene, &["output.motion_vectors=true"]), 2).image;
+    assert_eq!(bits(&with), bits(&plain), "the vectors change no pixel of the beauty");
+    assert!(plain.motion.is_none());
+    let motion = with.motion.as_ref().unwrap();
+    // The blob's centre lies 19.95 from the camera.
+    let expect = (0.8 * 96.0 / (2.0 * 2f64.to_radians().tan() * 19.95)) as f32;
+    let brightest = with.beauty.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    let mut seen = 0;
+    for (p, m) in with.beauty.iter().zip(motion) {
+        if p[0] > 0.1 * brightest {
+            seen += 1;
+            assert!((m[0] / expect - 1.0).abs() < 0.02 && m[1].abs() < 0.01 * expect, "{m:?}, expected [{expect}, 0]");
+        } else if p[0] == 0.0 {
+            assert_eq!(*m, [0.0, 0.0]);
+        }
+    }
+    assert!(seen > 20, "{seen} pixels see the blob");
+    // The EXR carries them as motion.u and motion.v.
+    let out = dir.join("vectors.exr");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .args(["render", scene.to_str().unwrap(), "-q", "-o", out.to_str().unwrap()])
+        .args(["--set", "output.motion_vectors=true", "--set", "render.spp=1", "--set", "output.png=\"\""])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let image = exr::prelude::read_all_data_from_file(&out).unwrap();
+    let names: Vec<String> = image.layer_data[0].channel_data.list.iter().map(|c| c.name.to_string()).collect();
+    assert!(names.contains(&"motion.u".to_string()) && names.contains(&"motion.v".to_string()), "{names:?}");
+}
