@@ -15,7 +15,7 @@ use glam::IVec3;
 use rayon::prelude::*;
 use rustc_hash::FxHashSet;
 
-use crate::grid::{local_coord, SparseGrid, VelocityGrid, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
+use crate::grid::{local_coord, IndexPoint, SparseGrid, VelocityGrid, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
 
 /// Where the shutter interval sits about the frame (Cycles' "Position").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -162,12 +162,10 @@ impl<'a> Advection<'a> {
         Advection { velocity, per_frame, in_voxels, max_length, reach }
     }
 
-    /// The velocity at world point `x` in world units per frame.
+    /// The velocity at index point `p` of the velocity grid, in its index units per frame.
     #[inline]
-    pub fn velocity(&self, x: Vec3) -> Vec3 {
-        let t = self.velocity.transform();
-        let p = t.index_from_world(x);
-        let mut v = self.velocity.sample_index(p);
+    fn index_velocity(&self, p: Vec3) -> Vec3 {
+        let mut v = self.velocity.sample_index(IndexPoint(p));
         if self.max_length.is_finite() {
             let len = v.length();
             if len > self.max_length {
@@ -176,21 +174,30 @@ impl<'a> Advection<'a> {
         }
         let v = v * self.per_frame;
         if self.in_voxels {
-            t.world_direction(v)
-        } else {
             v
+        } else {
+            self.velocity.transform().index_direction(v)
         }
     }
 
+    /// The velocity at world point `x` in world units per frame.
+    #[inline]
+    pub fn velocity(&self, x: Vec3) -> Vec3 {
+        let t = self.velocity.transform();
+        t.world_direction(self.index_velocity(t.index_from_world(x).0))
+    }
+
     /// Where the medium seen at `x` at shutter time `time` (frames from the frame) was at the
-    /// frame: x − τ·v(x − τ·v(x)).
+    /// frame: x − τ·v(x − τ·v(x)), computed in the velocity grid's index space.
     #[inline]
     pub fn advected(&self, x: Vec3, time: f32) -> Vec3 {
         if time == 0.0 {
             return x;
         }
-        let first = x - time * self.velocity(x);
-        x - time * self.velocity(first)
+        let t = self.velocity.transform();
+        let p = t.index_from_world(x).0;
+        let first = p - time * self.index_velocity(p);
+        t.world_from_index(IndexPoint(p - time * self.index_velocity(first)))
     }
 
     /// Bound on |advected(x, τ) − x| over the shutter (world units).
