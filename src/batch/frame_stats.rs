@@ -30,6 +30,9 @@ pub struct SettingsSummary {
     pub bounces: usize,
     pub density_scale: f32,
     pub albedo: [f32; 3],
+    /// `[motion_blur]` when it blurs (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion_blur: Option<crate::render::MotionBlurSettings>,
 }
 
 impl SettingsSummary {
@@ -46,6 +49,7 @@ impl SettingsSummary {
             bounces: scene.lighting.bounces,
             density_scale: scene.volume.density_scale,
             albedo: scene.volume.albedo,
+            motion_blur: scene.motion_blur.blurs().then_some(scene.motion_blur),
         }
     }
 }

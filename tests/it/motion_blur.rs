@@ -327,3 +327,21 @@ fn motion_vectors_give_the_screen_motion_of_what_a_pixel_sees() {
     let names: Vec<String> = image.layer_data[0].channel_data.list.iter().map(|c| c.name.to_string()).collect();
     assert!(names.contains(&"motion.u".to_string()) && names.contains(&"motion.v".to_string()), "{names:?}");
 }
+
+/// The frame estimate that refuses frames counts the velocity grid and the blurred march.
+#[test]
+fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
+    let dir = common::scratch("mb_estimate");
+    let scene = common::example_view_scene(&dir, &common::bundled_frame(), [64, 36], 4.0, "");
+    let cost = |o: &[&str]| {
+        let s = load(&scene, o);
+        let inputs = FrameInputs::load(&s).unwrap();
+        pyrolight::render::estimate_frame_cost(&s, &inputs.grids, 1000, 2)
+    };
+    let row = |rows: &[(&'static str, f64)], name: &str| rows.iter().find(|r| r.0 == name).map(|r| r.1);
+    let (off, on) = (cost(&[]), cost(&["motion_blur.enabled=true"]));
+    assert_eq!(row(&off.memory, "velocity"), None);
+    assert!(row(&on.memory, "velocity").unwrap() > 60447.0 * 12.0, "{:?}", on.memory);
+    let ratio = row(&on.seconds, "render").unwrap() / row(&off.seconds, "render").unwrap();
+    assert!((ratio - 1.75).abs() < 1e-9, "{ratio}");
+}
