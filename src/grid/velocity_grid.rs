@@ -139,9 +139,23 @@ impl VelocityGrid {
                 values.push(v);
             }
         }
-        let index = BlockIndex::build(builder, NONE);
+        let mut index = BlockIndex::build(builder, NONE);
         for _ in 0..layers {
             extend_one_layer(&index, &keys, &mut values, &mut known);
+        }
+        if layers > 0 {
+            // Blocks the layers did not reach hold nothing: keep only those that hold a vector.
+            let mut builder = SparseIndexBuilder::new(NONE);
+            let mut kept = Vec::with_capacity(values.len());
+            for (slot, &b) in keys.iter().enumerate() {
+                let range = slot * BLOCK_VOXELS..(slot + 1) * BLOCK_VOXELS;
+                if known[range.clone()].iter().any(|&k| k) {
+                    builder.set(b, (kept.len() / BLOCK_VOXELS) as u32);
+                    kept.extend_from_slice(&values[range]);
+                }
+            }
+            values = kept;
+            index = BlockIndex::build(builder, NONE);
         }
         let mut max_abs = [0.0f32; 3];
         for v in &values {
