@@ -78,6 +78,11 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
     let done = AtomicUsize::new(0);
     let spp = scene.render.spp;
+    // Adaptive sampling: a pixel stops once its mean's standard error is below this fraction
+    // of the mean, checked every `ADAPTIVE_BATCH` samples (0: every pixel takes `spp`).
+    let threshold = scene.render.adaptive_threshold as f64;
+    let batch = if threshold > 0.0 { ADAPTIVE_BATCH.min(spp) } else { spp };
+    let weights = scene.volume.emission.color_space.luminance_weights();
     let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
         .par_iter()
         .map(|&(tx, ty)| {
@@ -86,6 +91,9 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
                     let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
                     let samples = PixelSamples::new(scene.render.seed, x, y, spp);
+                    let samples = if threshold > 0.0 { samples.progressive() } else { samples };
+                    // Luminance sums of the even and the odd samples.
+                    let (mut n, mut even, mut odd) = (0u32, 0.0f64, 0.0f64);
                     for s in 0..spp {
                         let mut rng = PixelRng::new(scene.render.seed, x, y, s);
                         let [jx, jy, jitter] = samples.get(s);
@@ -102,8 +110,20 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                         acc.motion_weight += r.motion_weight;
                         acc.motion_point += r.motion_point;
                         acc.motion_velocity += r.motion_velocity;
+                        n += 1;
+                        if threshold > 0.0 {
+                            let l = r.radiance.dot(weights) as f64;
+                            if n % 2 == 1 {
+                                even += l;
+                            } else {
+                                odd += l;
+                            }
+                            if n % batch == 0 && n < spp && converged(n, even, odd, threshold) {
+                                break;
+                            }
+                        }
                     }
-                    let inv = 1.0 / spp as f32;
+                    let inv = 1.0 / n as f32;
                     acc.radiance *= inv;
                     acc.alpha *= inv;
                     acc.emission *= inv;
@@ -132,6 +152,21 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
         }
     }
     image
+}
+
+/// Samples between adaptive sampling's checks (and the fewest a pixel takes; even).
+const ADAPTIVE_BATCH: u32 = 8;
+
+/// Whether the mean of `n` samples (even) is known to within `threshold` of itself: the means
+/// of its even and its odd samples — each a stratified half of the progressive set — differ
+/// by at most `threshold` × the mean (the difference of two half estimates stands for the
+/// error of their average, as Cycles' adaptive sampling reads it; the samples' own variance
+/// would count the pixel's detail as noise). A pixel that sees nothing stops too.
+fn converged(n: u32, even: f64, odd: f64, threshold: f64) -> bool {
+    let half = (n / 2) as f64;
+    let (a, b) = (even / half, odd / half);
+    let mean = 0.5 * (a + b);
+    (a - b).abs() <= threshold * mean.abs() || (a == 0.0 && b == 0.0)
 }
 
 /// The `motion` AOV of a pixel: where the weighted mean point its samples saw moves in one

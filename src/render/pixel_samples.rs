@@ -14,6 +14,8 @@ pub struct PixelSamples {
     shift: [f32; 3],
     /// The shutter coordinate's shift (drawn after the other three, so they are unchanged).
     time_shift: f32,
+    /// Every prefix stratified ([`progressive`](Self::progressive)).
+    progressive: bool,
 }
 
 /// The generator stream of a pixel's shift (the per-sample streams use 0..spp).
@@ -23,18 +25,30 @@ impl PixelSamples {
     pub fn new(seed: u64, x: u32, y: u32, n: u32) -> Self {
         let mut rng = PixelRng::new(seed, x, y, SHIFT_STREAM);
         let shift = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
-        PixelSamples { n: n.max(1), shift, time_shift: rng.next_f32() }
+        PixelSamples { n: n.max(1), shift, time_shift: rng.next_f32(), progressive: false }
     }
 
     /// The set shifted by `shift` (each component in [0, 1)); the shutter coordinate unshifted.
     pub fn with_shift(n: u32, shift: [f32; 3]) -> Self {
-        PixelSamples { n: n.max(1), shift, time_shift: 0.0 }
+        PixelSamples { n: n.max(1), shift, time_shift: 0.0, progressive: false }
+    }
+
+    /// The same shifts over a progressive set (adaptive sampling): the Halton points — base-2,
+    /// 3 and 5 radical inverses, base 7 for the shutter — so that every prefix 0…k of the
+    /// samples is stratified, not only the whole set.
+    pub fn progressive(mut self) -> Self {
+        self.progressive = true;
+        self
     }
 
     /// Sample `s` (< n): a point of [0, 1)³.
     #[inline]
     pub fn get(&self, s: u32) -> [f32; 3] {
-        let u = [s as f32 / self.n as f32, radical_inverse(2, s), radical_inverse(3, s)];
+        let u = if self.progressive {
+            [radical_inverse(2, s), radical_inverse(3, s), radical_inverse(5, s)]
+        } else {
+            [s as f32 / self.n as f32, radical_inverse(2, s), radical_inverse(3, s)]
+        };
         std::array::from_fn(|d| wrap(u[d] + self.shift[d]))
     }
 }
@@ -44,7 +58,7 @@ impl PixelSamples {
     /// others, so a pixel's samples spread over the shutter as they do over the pixel.
     #[inline]
     pub fn time(&self, s: u32) -> f32 {
-        wrap(radical_inverse(5, s) + self.time_shift)
+        wrap(radical_inverse(if self.progressive { 7 } else { 5 }, s) + self.time_shift)
     }
 }
 

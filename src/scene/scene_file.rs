@@ -346,8 +346,12 @@ pub struct RenderSettings {
     /// voxels): march 6.3 s → 2.6 s at 0.17%. Reading a pre-filtered density and emission at
     /// the footprint's level would remove the aliasing (not done).
     pub footprint: f32,
-    /// Samples per pixel (jittered). Default 4.
+    /// Samples per pixel (jittered). Default 4. With `adaptive_threshold`, the most a pixel takes.
     pub spp: u32,
+    /// Adaptive sampling: a pixel stops (after at least 4 samples, checked every 4) once the
+    /// standard error of its mean luminance is below this fraction of the mean. 0 = off
+    /// (default): every pixel takes `spp`.
+    pub adaptive_threshold: f32,
     /// Seed of the per-pixel generators. Default 0.
     pub seed: u64,
     /// Background radiance (linear RGB) seen through the volume. Default black.
@@ -369,6 +373,7 @@ impl Default for RenderSettings {
             step: 1.0,
             footprint: 0.0,
             spp: 4,
+            adaptive_threshold: 0.0,
             seed: 0,
             background: [0.0; 3],
             threads: 0,

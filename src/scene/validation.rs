@@ -132,6 +132,10 @@ impl SceneFile {
             "volume.velocity_outlier_threshold",
             || format!("{} must be ≥ 0 (0 = none)", shown(v.velocity_outlier_threshold)),
         )?;
+        let at = self.render.adaptive_threshold;
+        check(at >= 0.0 && at.is_finite(), "render.adaptive_threshold", || {
+            format!("{} must be ≥ 0 (a fraction of the pixel's mean; 0 = off)", shown(at))
+        })?;
         let mb = &self.motion_blur;
         check(mb.shutter >= 0.0 && mb.shutter.is_finite(), "motion_blur.shutter", || {
             format!("{} must be ≥ 0 (frames the shutter is open)", shown(mb.shutter))

@@ -284,3 +284,26 @@ fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() 
         (common::render_on(&scene([320, 240], 1.0), 2).image, common::render_on(&scene([320, 240], 0.0), 2).image);
     assert_eq!(bits(&large), bits(&large_step), "pixels smaller than voxels keep the step");
 }
+
+/// Adaptive sampling (`render.adaptive_threshold`): a threshold no pixel can miss stops every
+/// pixel at its first check (8 samples of the progressive set), the same image as 8 samples
+/// with the threshold; a threshold no pixel meets takes `spp` samples, unlike the
+/// non-adaptive set (which is stratified only as a whole); 1 and 2 threads agree.
+#[test]
+fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
+    let dir = common::scratch("adaptive");
+    let scene = common::example_view_scene(&dir, &common::bundled_frame(), [48, 27], 4.0, "");
+    let with = |o: &[&str], threads: usize| {
+        let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+        render(&SceneFile::load(&scene, &o).unwrap(), threads)
+    };
+    let bits = |im: &FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    let early = with(&["render.spp=64", "render.adaptive_threshold=1e9"], 2);
+    let eight = with(&["render.spp=8", "render.adaptive_threshold=1e9"], 2);
+    assert_eq!(bits(&early), bits(&eight));
+    let strict = with(&["render.spp=16", "render.adaptive_threshold=1e-9"], 2);
+    assert_ne!(bits(&strict), bits(&with(&["render.spp=16"], 2)), "the progressive set, not Hammersley's");
+    assert_ne!(bits(&strict), bits(&with(&["render.spp=8", "render.adaptive_threshold=1e-9"], 2)));
+    let some = ["render.spp=32", "render.adaptive_threshold=0.02"];
+    assert_eq!(bits(&with(&some, 1)), bits(&with(&some, 2)));
+}
