@@ -91,12 +91,18 @@ pub struct Integrator<'a> {
 const T_CUTOFF: f32 = 1e-4;
 
 /// With motion blur, the advection's displacement is computed exactly at march samples this
-/// many voxels apart (at least every sample) and interpolated linearly between them: the
+/// many voxels apart (at least every sample) and interpolated linearly between them — or half
+/// as far apart where it changes by more than [`MOTION_SPLIT_VOXELS`] over the stretch: the
 /// velocity varies little over a few voxels, and two velocity look-ups per sample were most of
-/// the blur's cost. mantaflow128 frame 16, dense, 320×240, 128 spp, same seed, against the
-/// displacement at every sample: 0.35% luminance relative RMSE at 2 voxels (0.62% at 3, 0.78%
-/// at 4), below the 16-spp image's own noise (1.23%); march 3.30 s → 2.27 s at 16 spp.
-const MOTION_STRIDE_VOXELS: f32 = 2.0;
+/// the blur's cost. mantaflow128 frame 16, dense, 320×240, against the displacement at every
+/// sample (128 spp, same seed): 4 voxels split at 0.1 differ by 0.36% luminance (a fixed 2
+/// voxels 0.35%, 3 voxels 0.62%, 4 voxels 0.78%), below the 16-spp image's own noise (1.23%);
+/// the frame at 16 spp costs 1.26× blur off (every sample 1.69×, a fixed 2 voxels 1.33×).
+const MOTION_STRIDE_VOXELS: f32 = 4.0;
+
+/// A stretch whose displacement changes by more than this (voxels) over a stride is split in
+/// two at its middle.
+const MOTION_SPLIT_VOXELS: f32 = 0.1;
 
 impl<'a> Integrator<'a> {
     pub fn new(
@@ -264,11 +270,27 @@ impl<'a> Integrator<'a> {
         // bounds where that can hold anything).
         let motion = self.motion.as_ref().filter(|_| time != 0.0);
         let stride = motion.map_or(1.0, |_| (MOTION_STRIDE_VOXELS * self.medium.voxel_size() / dt).floor().max(1.0));
-        // The displacement at two lattice indices (ka, da) and (kb, db) = (ka + stride, …).
+        // The displacement at two lattice indices (ka, da) and (kb, db) (kb − ka = stride, or
+        // half of it where the displacement changes by more than `MOTION_SPLIT_VOXELS` over a
+        // stride: then `pending` holds the stretch's far end).
         let mut anchors: Option<(f32, Vec3, f32, Vec3)> = None;
+        let mut pending: Option<(f32, Vec3)> = None;
+        let split = MOTION_SPLIT_VOXELS * self.medium.voxel_size();
         let displacement = |m: &MarchMotion<'_>, k: f32| {
             let x = o + d * (t0 + (k + jitter) * dt);
             m.advection.advected(x, time) - x
+        };
+        // The stretch from (ka, da): to ka + stride, or to its middle where it bends.
+        let stretch = |m: &MarchMotion<'_>, ka: f32, da: Vec3, pending: &mut Option<(f32, Vec3)>| {
+            let (kc, dc) = (ka + stride, displacement(m, ka + stride));
+            let half = (stride * 0.5).floor();
+            if half >= 1.0 && (dc - da).length() > split {
+                *pending = Some((kc, dc));
+                (ka, da, ka + half, displacement(m, ka + half))
+            } else {
+                *pending = None;
+                (ka, da, kc, dc)
+            }
         };
         loop {
             let t = t0 + (k + jitter) * dt;
@@ -300,11 +322,16 @@ impl<'a> Integrator<'a> {
             k += 1.0;
             let seen = x;
             if let Some(m) = motion {
-                let (ka, da, kb, db) = match anchors {
-                    Some(a) if ks >= a.0 && ks <= a.2 => a,
+                let (ka, da, kb, db) = match (anchors, pending) {
+                    (Some(a), _) if ks >= a.0 && ks <= a.2 => a,
+                    // The second half of a split stretch.
+                    (Some((_, _, kb, db)), Some((kc, dc))) if ks <= kc => {
+                        pending = None;
+                        (kb, db, kc, dc)
+                    }
                     // The next stretch starts where the last ended.
-                    Some((_, _, kb, db)) if ks <= kb + stride => (kb, db, kb + stride, displacement(m, kb + stride)),
-                    _ => (ks, displacement(m, ks), ks + stride, displacement(m, ks + stride)),
+                    (Some((_, _, kb, db)), None) if ks <= kb + stride => stretch(m, kb, db, &mut pending),
+                    _ => stretch(m, ks, displacement(m, ks), &mut pending),
                 };
                 anchors = Some((ka, da, kb, db));
                 x += da.lerp(db, (ks - ka) / (kb - ka));
