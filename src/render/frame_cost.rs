@@ -166,8 +166,8 @@ pub fn format_seconds(s: f64) -> String {
 }
 
 /// The camera march's time with motion blur over its time without (`docs/eval/motion_blur.md`:
-/// 1.69–1.74× on mantaflow128 frame 16, dense, 320×240, 16 spp).
-const MOTION_BLUR_MARCH_FACTOR: f64 = 1.75;
+/// 1.52× on mantaflow128 frame 16, dense, 320×240, 16 spp).
+const MOTION_BLUR_MARCH_FACTOR: f64 = 1.5;
 
 /// The frame's cost before anything but the grids is built. `lights` is the number of
 /// emissive voxels (an upper bound of the level-0 lights); `threads` the worker threads.
@@ -188,7 +188,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let diag_voxels = bounds.map_or(0.0, |(lo, hi)| ((hi - lo).length() / voxel) as f64);
     // Rays cross about half the box diagonal; empty-space skipping leaves about half the steps.
     let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5;
-    // Motion blur: the velocity grid, and the march's two velocity look-ups every other step.
+    // Motion blur: the velocity grid, and the march's velocity look-ups.
     let blurred = scene.motion_blur.blurs() && grids.velocity().is_some();
     if let Some(v) = grids.velocity() {
         memory.push(("velocity", v.memory_bytes() as f64));

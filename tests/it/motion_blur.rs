@@ -343,5 +343,5 @@ fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
     assert_eq!(row(&off.memory, "velocity"), None);
     assert!(row(&on.memory, "velocity").unwrap() > 60447.0 * 12.0, "{:?}", on.memory);
     let ratio = row(&on.seconds, "render").unwrap() / row(&off.seconds, "render").unwrap();
-    assert!((ratio - 1.75).abs() < 1e-9, "{ratio}");
+    assert!((ratio - 1.5).abs() < 1e-9, "{ratio}");
 }
