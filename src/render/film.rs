@@ -68,8 +68,20 @@ pub struct CameraRay {
 pub type CameraSample<'t> = &'t (dyn Fn(&CameraRay, &mut PixelRng) -> RaySample + Sync);
 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
-/// seeded generator, so the image does not depend on the number of threads.
+/// seeded generator, so the image does not depend on the number of threads. With adaptive
+/// sampling (`render.adaptive_threshold`) a pixel may stop before `render.spp`.
 pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+    render_samples(scene, trace, progress, true)
+}
+
+/// [`render_image`] with every pixel taking all `render.spp` samples of the set adaptive
+/// sampling draws from: a pass that must see every sample the image may take (the voxels a
+/// `reference` cache must hold).
+pub fn render_image_every_sample(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+    render_samples(scene, trace, progress, false)
+}
+
+fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>, may_stop: bool) -> FrameImage {
     let camera = Camera::new(&scene.camera);
     let shutter = ShutterCamera::new(scene);
     let blur = scene.motion_blur.blurs().then_some(&scene.motion_blur);
@@ -78,10 +90,8 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
     let done = AtomicUsize::new(0);
     let spp = scene.render.spp;
-    // Adaptive sampling: a pixel stops once its mean's standard error is below this fraction
-    // of the mean, checked every `ADAPTIVE_BATCH` samples (0: every pixel takes `spp`).
+    // Adaptive sampling ([`converged`]; 0: every pixel takes `spp`).
     let threshold = scene.render.adaptive_threshold as f64;
-    let batch = if threshold > 0.0 { ADAPTIVE_BATCH.min(spp) } else { spp };
     let weights = scene.volume.emission.color_space.luminance_weights();
     let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
         .par_iter()
@@ -92,8 +102,9 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                     let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
                     let samples = PixelSamples::new(scene.render.seed, x, y, spp);
                     let samples = if threshold > 0.0 { samples.progressive() } else { samples };
-                    // Luminance sums of the even and the odd samples.
-                    let (mut n, mut even, mut odd) = (0u32, 0.0f64, 0.0f64);
+                    // Samples, their luminance and alpha sums, and the sums at the last power of two.
+                    let (mut n, mut sum, mut alpha) = (0u32, 0.0f64, 0.0f64);
+                    let mut half = (0u32, 0.0f64);
                     for s in 0..spp {
                         let mut rng = PixelRng::new(scene.render.seed, x, y, s);
                         let [jx, jy, jitter] = samples.get(s);
@@ -112,14 +123,17 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
                         acc.motion_velocity += r.motion_velocity;
                         n += 1;
                         if threshold > 0.0 {
-                            let l = r.radiance.dot(weights) as f64;
-                            if n % 2 == 1 {
-                                even += l;
-                            } else {
-                                odd += l;
-                            }
-                            if n % batch == 0 && n < spp && converged(n, even, odd, threshold) {
-                                break;
+                            sum += r.radiance.dot(weights) as f64;
+                            alpha += r.alpha as f64;
+                            if n.is_power_of_two() {
+                                if may_stop
+                                    && n >= ADAPTIVE_MIN
+                                    && n < spp
+                                    && converged(half, (n, sum), alpha, threshold)
+                                {
+                                    break;
+                                }
+                                half = (n, sum);
                             }
                         }
                     }
@@ -154,19 +168,19 @@ pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progre
     image
 }
 
-/// Samples between adaptive sampling's checks (and the fewest a pixel takes; even).
-const ADAPTIVE_BATCH: u32 = 8;
+/// The fewest samples an adaptive pixel takes; it is checked at every power of two from here.
+const ADAPTIVE_MIN: u32 = 8;
 
-/// Whether the mean of `n` samples (even) is known to within `threshold` of itself: the means
-/// of its even and its odd samples — each a stratified half of the progressive set — differ
-/// by at most `threshold` × the mean (the difference of two half estimates stands for the
-/// error of their average, as Cycles' adaptive sampling reads it; the samples' own variance
-/// would count the pixel's detail as noise). A pixel that sees nothing stops too.
-fn converged(n: u32, even: f64, odd: f64, threshold: f64) -> bool {
-    let half = (n / 2) as f64;
-    let (a, b) = (even / half, odd / half);
-    let mean = 0.5 * (a + b);
-    (a - b).abs() <= threshold * mean.abs() || (a == 0.0 && b == 0.0)
+/// Whether a pixel's mean luminance over `n` samples (sum `sum`) is known to within
+/// `threshold` of itself: its mean over the first n/2 samples (`half`: count and sum) differs
+/// from it by at most `threshold` × the mean. Every prefix of the progressive set is
+/// stratified over the pixel, so the two differ by their noise, not by the pixel's detail (the
+/// samples' own variance, or two interleaved halves, would count detail as noise). A pixel
+/// whose samples saw nothing at all (luminance and alpha 0) stops too.
+fn converged(half: (u32, f64), (n, sum): (u32, f64), alpha: f64, threshold: f64) -> bool {
+    let mean = sum / n as f64;
+    let early = half.1 / half.0.max(1) as f64;
+    (early - mean).abs() <= threshold * mean.abs() || (sum == 0.0 && alpha == 0.0)
 }
 
 /// The `motion` AOV of a pixel: where the weighted mean point its samples saw moves in one

@@ -322,7 +322,7 @@ impl<'a> Integrator<'a> {
             k += 1.0;
             let seen = x;
             if let Some(m) = motion {
-                let (ka, da, kb, db) = match (anchors, pending) {
+                let (mut ka, mut da, mut kb, mut db) = match (anchors, pending) {
                     (Some(a), _) if ks >= a.0 && ks <= a.2 => a,
                     // The second half of a split stretch.
                     (Some((_, _, kb, db)), Some((kc, dc))) if ks <= kc => {
@@ -333,6 +333,12 @@ impl<'a> Integrator<'a> {
                     (Some((_, _, kb, db)), None) if ks <= kb + stride => stretch(m, kb, db, &mut pending),
                     _ => stretch(m, ks, displacement(m, ks), &mut pending),
                 };
+                // A skip may land past a split stretch's first half: its second half holds it.
+                if ks > kb {
+                    if let Some((kc, dc)) = pending.take() {
+                        (ka, da, kb, db) = (kb, db, kc, dc);
+                    }
+                }
                 anchors = Some((ka, da, kb, db));
                 x += da.lerp(db, (ks - ka) / (kb - ka));
             }

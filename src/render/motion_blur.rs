@@ -148,18 +148,38 @@ pub struct Advection<'a> {
     max_length: f32,
     /// No advected point lies further than this from its point at any shutter time (world).
     reach: f32,
+    clamped: bool,
 }
+
+/// The furthest (voxels) the blur moves the smoke: the march's empty-space skip and the
+/// tracer's majorants grow by the reach, and their cost with its cube.
+pub const MAX_REACH_VOXELS: f32 = 32.0;
 
 impl<'a> Advection<'a> {
     /// The advection by `velocity` whose values are in `unit` × `scale`, at `fps` frames per
     /// second, outliers above `outlier_threshold` (the grid's units; 0: none) clamped, over
     /// shutter times up to `max_time` frames away from the frame.
+    /// A velocity that would move the smoke further than [`MAX_REACH_VOXELS`] during the
+    /// shutter (a simulation's spike with no outlier threshold) is shortened to that reach:
+    /// [`clamped`](Self::clamped) says so.
     pub fn new(velocity: &'a VelocityGrid, units: VelocityUnits, max_time: f32) -> Self {
         let per_frame = units.per_frame();
         let in_voxels = units.unit == VelocityUnit::VoxelsPerFrame;
-        let max_length = units.max_length();
-        let reach = units.reach(velocity.max_length(), velocity.transform().voxel_size().max_element(), max_time);
-        Advection { velocity, per_frame, in_voxels, max_length, reach }
+        let (voxel, longest) = (velocity.transform().voxel_size(), velocity.max_length().min(units.max_length()));
+        let mut max_length = units.max_length();
+        let mut reach = units.reach(longest, voxel.max_element(), max_time);
+        let cap = MAX_REACH_VOXELS * voxel.min_element();
+        let clamped = !(reach <= cap);
+        if clamped {
+            max_length = if reach.is_finite() && reach > 0.0 { longest * cap / reach } else { 0.0 };
+            reach = cap;
+        }
+        Advection { velocity, per_frame, in_voxels, max_length, reach, clamped }
+    }
+
+    /// Whether the velocity was shortened to keep the reach within [`MAX_REACH_VOXELS`].
+    pub fn clamped(&self) -> bool {
+        self.clamped
     }
 
     /// The velocity at index point `p` of the velocity grid, in its index units per frame.

@@ -11,7 +11,7 @@ use glam::{IVec3, Vec3};
 use serde::Serialize;
 
 use super::camera::Camera;
-use super::film::{check_finite, render_image};
+use super::film::{check_finite, render_image, render_image_every_sample};
 use super::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
 };
@@ -235,6 +235,23 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     timings.load = t.elapsed().as_secs_f64();
 
     warn_missing_grids(scene, grids, progress)?;
+    if let Some(velocity) = grids.velocity().filter(|_| scene.motion_blur.blurs()) {
+        if advection(scene, velocity).clamped() {
+            progress.warning(&format!(
+                "{}: the velocity (up to {} of the grid's units) would move the smoke more than {} voxels during the \
+                 shutter: it is shortened to that; set volume.velocity_outlier_threshold to choose the limit",
+                grids.file,
+                velocity.max_length(),
+                super::motion_blur::MAX_REACH_VOXELS
+            ));
+        }
+    }
+    if scene.output.motion_vectors && scene.render.method == Method::Pathtrace {
+        progress.warning(&format!(
+            "{}: render.method = \"pathtrace\" writes no motion vectors (motion.u/v are 0)",
+            grids.file
+        ));
+    }
     if (scene.motion_blur.blurs() || scene.output.motion_vectors) && grids.velocity().is_none() {
         let wanted = match (scene.motion_blur.blurs(), scene.output.motion_vectors) {
             (true, true) => "motion blur and motion vectors are on",
@@ -557,7 +574,8 @@ fn camera_reads(scene: &SceneFile, integrator: &Integrator<'_>, density: &Sparse
     let (lo, hi) = density.voxel_bounds().unwrap_or((IVec3::ZERO, IVec3::splat(-1)));
     let set = VoxelSet::new(lo - IVec3::ONE, hi + IVec3::ONE);
     let t = *density.transform();
-    render_image(
+    // Every sample the image may take: adaptive sampling stops on the image's own light.
+    render_image_every_sample(
         scene,
         &|r, _| {
             integrator.trace_visiting(r.origin, r.dir, r.jitter, r.time, |s| {

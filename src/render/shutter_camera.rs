@@ -19,7 +19,9 @@ pub struct ShutterCamera {
 impl ShutterCamera {
     pub fn new(scene: &SceneFile) -> Self {
         let still = Camera::new(&scene.camera);
-        let moving = (scene.motion_blur.blurs()).then_some(()).and(scene.camera_track.as_ref()).zip(scene.frame);
+        // A single render's frame is the one its cache's name carries (as its camera is).
+        let frame = scene.frame.or(scene.cache_file().frame);
+        let moving = (scene.motion_blur.blurs()).then_some(()).and(scene.camera_track.as_ref()).zip(frame);
         let Some((track, frame)) = moving else {
             return ShutterCamera { still, keys: Vec::new(), start: 0 };
         };

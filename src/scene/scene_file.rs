@@ -348,9 +348,9 @@ pub struct RenderSettings {
     pub footprint: f32,
     /// Samples per pixel (jittered). Default 4. With `adaptive_threshold`, the most a pixel takes.
     pub spp: u32,
-    /// Adaptive sampling: a pixel stops (after at least 4 samples, checked every 4) once the
-    /// standard error of its mean luminance is below this fraction of the mean. 0 = off
-    /// (default): every pixel takes `spp`.
+    /// Adaptive sampling: a pixel stops (checked at 8, 16, 32 … samples of a progressive set)
+    /// once its mean luminance over the first half of its samples differs from the mean over
+    /// all by at most this fraction of it. 0 = off (default): every pixel takes `spp`.
     pub adaptive_threshold: f32,
     /// Seed of the per-pixel generators. Default 0.
     pub seed: u64,

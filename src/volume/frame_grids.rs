@@ -112,6 +112,13 @@ impl FrameGrids {
                 ([next(), next(), next()], false)
             }
         };
+        if raws.iter().any(|r| r.world_from_index != raws[0].world_from_index) {
+            return Err(VdbError::BadValues {
+                file: self.file.clone(),
+                grid: raws[1..].iter().find(|r| r.world_from_index != raws[0].world_from_index).unwrap().name.clone(),
+                detail: format!("the velocity's components must share one transform (that of '{}')", raws[0].name),
+            });
+        }
         let components = raws.map(|mut raw| {
             raw.world_from_index = self.placement.world_from_index(&raw.world_from_index);
             raw

@@ -282,6 +282,16 @@ fn bad_velocity_input_is_refused_or_warned() {
     let err = common::stderr(&o);
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("'vel.x'") && err.contains("NaN"), "{err}");
+    // A velocity spike that would carry the smoke across the world: shortened, with a warning,
+    // in the time of an ordinary frame.
+    write_blob(&dir.join("spike.0010.vdb"), 1.0e6);
+    let o = run(
+        &blob_scene(&dir, "spike.0010.vdb", ""),
+        &["motion_blur.enabled=true", "render.spp=2", "output.path=\"spike.exr\""],
+    );
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("shortened") && err.contains("velocity_outlier_threshold"), "{err}");
     // A negative shutter: a scene error naming the key.
     let o = run(&scene, &["motion_blur.shutter=-1"]);
     let err = common::stderr(&o);
