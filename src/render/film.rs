@@ -151,6 +151,9 @@ fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress
         })
         .collect();
     let mut image = FrameImage::new(w, h);
+    // Motion vectors see the camera's own motion too: where a point is one frame later, seen
+    // by the next frame's camera.
+    let next = ShutterCamera::next_frame(scene).unwrap_or(camera);
     if scene.output.motion_vectors {
         image.motion = Some(vec![[0.0; 2]; (w * h) as usize]);
     }
@@ -162,7 +165,7 @@ fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress
         image.multiple_scattering[i] = s.multiple.to_array();
         image.depth[i] = s.depth;
         if let Some(motion) = &mut image.motion {
-            motion[i] = screen_motion(&camera, &s);
+            motion[i] = screen_motion(&camera, &next, &s);
         }
     }
     image
@@ -184,14 +187,15 @@ fn converged(half: (u32, f64), (n, sum): (u32, f64), alpha: f64, threshold: f64)
 }
 
 /// The `motion` AOV of a pixel: where the weighted mean point its samples saw moves in one
-/// frame at their weighted mean velocity, in pixels (x right, y up); 0 where nothing was seen.
-fn screen_motion(camera: &Camera, s: &RaySample) -> [f32; 2] {
+/// frame at their weighted mean velocity, seen by the next frame's camera (`next`), in pixels
+/// (x right, y up); 0 where nothing was seen.
+fn screen_motion(camera: &Camera, next: &Camera, s: &RaySample) -> [f32; 2] {
     if !(s.motion_weight > 0.0) {
         return [0.0; 2];
     }
     let p = s.motion_point / s.motion_weight;
     let v = s.motion_velocity / s.motion_weight;
-    match (camera.project(p), camera.project(p + v)) {
+    match (camera.project(p), next.project(p + v)) {
         (Some(a), Some(b)) => [b.0 - a.0, a.1 - b.1],
         _ => [0.0; 2],
     }

@@ -50,6 +50,16 @@ impl ShutterCamera {
         ShutterCamera { still, keys, start }
     }
 
+    /// The camera one frame after the scene's (a `camera.file` camera that has that frame), for
+    /// motion vectors; `None` when the camera is still or the file lacks the frame.
+    pub fn next_frame(scene: &SceneFile) -> Option<Camera> {
+        let frame = scene.frame.or(scene.cache_file().frame)?;
+        let mut c = scene.camera_track.as_ref()?.camera(frame + 1, &scene.camera).ok()?;
+        c.resolution = scene.camera.resolution;
+        c.pixel_aspect = scene.camera.pixel_aspect;
+        Some(Camera::new(&c))
+    }
+
     /// Whether the camera moves during the shutter.
     pub fn moves(&self) -> bool {
         !self.keys.is_empty()

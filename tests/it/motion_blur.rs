@@ -146,6 +146,16 @@ fn a_moving_camera_blurs_a_still_emitter_by_its_travel() {
     };
     let still = with(&[]);
     let moving = with(&["motion_blur.enabled=true", "motion_blur.shutter=1.0"]);
+    // The motion vectors carry the camera's motion: the still emitter moves right on screen as
+    // the camera moves left, 0.8 units per frame.
+    let vectors = with(&["output.motion_vectors=true"]);
+    let expect = (0.8 * 96.0 / (2.0 * 2f64.to_radians().tan() * 19.95)) as f32;
+    let brightest = vectors.beauty.iter().map(|p| p[0]).fold(0.0f32, f32::max);
+    for (p, m) in vectors.beauty.iter().zip(vectors.motion.as_ref().unwrap()) {
+        if p[0] > 0.1 * brightest {
+            assert!((m[0] / expect - 1.0).abs() < 0.02 && m[1].abs() < 0.01 * expect, "{m:?}, expected [{expect}, 0]");
+        }
+    }
     let (e0, _, v0) = moments(&still);
     let (e1, _, v1) = moments(&moving);
     let l2 = streak_squared(0.8, NEAR, FAR, 96.0);
