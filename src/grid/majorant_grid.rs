@@ -180,10 +180,7 @@ fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3, reach
         lo = lo.min(p);
         hi = hi.max(p);
     }
-    // A world ball of radius `reach` spans at most this many index units along each axis.
-    let grow = target.index_direction(Vec3::X * reach).abs()
-        + target.index_direction(Vec3::Y * reach).abs()
-        + target.index_direction(Vec3::Z * reach).abs();
+    let grow = target.index_reach(reach);
     let (lo, hi) = (lo - grow, hi + grow);
     (floor_ivec3(lo + 0.5) >> BLOCK_SHIFT, floor_ivec3(hi + 0.5) >> BLOCK_SHIFT)
 }

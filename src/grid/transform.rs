@@ -72,6 +72,15 @@ impl GridTransform {
         self.index_from_world.transform_vector3(d)
     }
 
+    /// Half extents, in index units along each axis, of the box that holds every world point
+    /// within `reach` world units of a point.
+    #[inline]
+    pub fn index_reach(&self, reach: f32) -> Vec3 {
+        self.index_direction(Vec3::X * reach).abs()
+            + self.index_direction(Vec3::Y * reach).abs()
+            + self.index_direction(Vec3::Z * reach).abs()
+    }
+
     /// An index-space direction (or displacement) in world units.
     #[inline]
     pub fn world_direction(&self, d: Vec3) -> Vec3 {

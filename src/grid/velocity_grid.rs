@@ -25,7 +25,6 @@ pub struct VelocityGrid {
     index: BlockIndex,
     /// 512 vectors per stored block, in the order of [`local_index`].
     values: Vec<[f32; 3]>,
-    staggered: bool,
     /// Bound on the length of any sample (the vector of the components' largest magnitudes).
     max_length: f32,
 }
@@ -163,16 +162,11 @@ impl VelocityGrid {
                 max_abs[axis] = max_abs[axis].max(v[axis].abs());
             }
         }
-        VelocityGrid { transform, index, values, staggered, max_length: Vec3::from_array(max_abs).length() }
+        VelocityGrid { transform, index, values, max_length: Vec3::from_array(max_abs).length() }
     }
 
     pub fn transform(&self) -> &GridTransform {
         &self.transform
-    }
-
-    /// Whether the file's grid was staggered (it is stored cell-centred either way).
-    pub fn is_staggered(&self) -> bool {
-        self.staggered
     }
 
     /// No sample is longer than this (the grid's own units).
@@ -218,12 +212,6 @@ impl VelocityGrid {
         let y0 = x00.lerp(x10, f.y);
         let y1 = x01.lerp(x11, f.y);
         y0.lerp(y1, f.z)
-    }
-
-    /// The vector at world point `x`.
-    #[inline]
-    pub fn sample_world(&self, x: Vec3) -> Vec3 {
-        self.sample_index(self.transform.index_from_world(x))
     }
 
     pub fn memory_bytes(&self) -> usize {

@@ -46,8 +46,8 @@ pub struct RaySample {
 
 /// Motion blur in the march: the advection, and where the medium can be read from a point at
 /// some shutter time (its occupancy grown by the advection's reach), for the empty-space skip.
-pub struct MarchMotion<'a> {
-    pub advection: Advection<'a>,
+struct MarchMotion<'a> {
+    advection: Advection<'a>,
     occupancy: MajorantGrid,
 }
 
@@ -159,9 +159,7 @@ impl<'a> Integrator<'a> {
             .map(|grid| MajorantSource { grid, scale: 0.0, floor: 1.0 })
             .collect();
         let occupancy = MajorantGrid::build_dilated(frame, &sources, reach);
-        let grow = frame.index_direction(Vec3::X * reach).abs()
-            + frame.index_direction(Vec3::Y * reach).abs()
-            + frame.index_direction(Vec3::Z * reach).abs();
+        let grow = frame.index_reach(reach);
         self.bounds = (self.bounds.0 - grow, self.bounds.1 + grow);
         self.motion = Some(MarchMotion { advection, occupancy });
         self
@@ -172,10 +170,6 @@ impl<'a> Integrator<'a> {
     pub fn with_motion_vectors(mut self, velocity: Advection<'a>) -> Self {
         self.vectors = Some(velocity);
         self
-    }
-
-    pub fn motion(&self) -> Option<&MarchMotion<'a>> {
-        self.motion.as_ref()
     }
 
     /// Parameter range [t0, t1] of the ray inside the volume bounds, if it meets them.

@@ -33,7 +33,7 @@ pub use frame_cost::{
 pub use frame_image::FrameImage;
 pub use frame_inputs::{hierarchy_settings, FrameInputs};
 pub use illumination_cache::IlluminationCache;
-pub use integrator::{Integrator, Lighting, MarchMotion, MarchStep, RaySample};
+pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::LightSource;
 pub use many_light::ManyLight;

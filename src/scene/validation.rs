@@ -132,10 +132,6 @@ impl SceneFile {
             "volume.velocity_outlier_threshold",
             || format!("{} must be ≥ 0 (0 = none)", shown(v.velocity_outlier_threshold)),
         )?;
-        let at = self.render.adaptive_threshold;
-        check(at >= 0.0 && at.is_finite(), "render.adaptive_threshold", || {
-            format!("{} must be ≥ 0 (a fraction of the pixel's mean; 0 = off)", shown(at))
-        })?;
         let mb = &self.motion_blur;
         check(mb.shutter >= 0.0 && mb.shutter.is_finite(), "motion_blur.shutter", || {
             format!("{} must be ≥ 0 (frames the shutter is open)", shown(mb.shutter))
@@ -182,6 +178,9 @@ impl SceneFile {
 
         let r = &self.render;
         check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", shown(r.step)))?;
+        check(r.adaptive_threshold >= 0.0 && r.adaptive_threshold.is_finite(), "render.adaptive_threshold", || {
+            format!("{} must be ≥ 0 (a fraction of the pixel's mean; 0 = off)", shown(r.adaptive_threshold))
+        })?;
         check(r.footprint >= 0.0 && r.footprint <= MAX_STEP_VOXELS, "render.footprint", || {
             format!("{} must be ≥ 0 and ≤ {MAX_STEP_VOXELS} (pixels)", shown(r.footprint))
         })?;
