@@ -152,8 +152,15 @@ impl<'a> EmissionModel<'a> {
     /// grid's value added.
     #[inline]
     pub fn emission(&self, x: Vec3) -> Vec3 {
-        let e = match self.source {
-            Some(s) => self.emission_of_value(s.sample_world(x), x),
+        self.emission_with_source(self.source.map(|s| s.sample_world(x)), x)
+    }
+
+    /// [`emission`](Self::emission) at `x` given the source grid's trilinear sample there
+    /// (`None` without a source), for a caller that sampled it already.
+    #[inline]
+    pub fn emission_with_source(&self, source_value: Option<f32>, x: Vec3) -> Vec3 {
+        let e = match source_value {
+            Some(v) => self.emission_of_value(v, x),
             None => Vec3::ZERO,
         };
         match self.added {

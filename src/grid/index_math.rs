@@ -18,6 +18,22 @@ pub fn local_index(ijk: IVec3) -> usize {
     (l.x * 64 + l.y * 8 + l.z) as usize
 }
 
+/// The offset of trilinear corner `n` (bits x, y, z = n >> 2, (n >> 1) & 1, n & 1) from the
+/// lower corner: the corner order of [`trilinear`].
+#[inline(always)]
+pub fn corner_offset(n: usize) -> IVec3 {
+    IVec3::new((n >> 2) as i32, ((n >> 1) & 1) as i32, (n & 1) as i32)
+}
+
+/// The axes along which the eight trilinear corners from voxel `i` cross into the next block,
+/// as a corner mask (x 4, y 2, z 1): corner `n` lies in the block `(i >> BLOCK_SHIFT) +
+/// corner_offset(n & mask)`.
+#[inline(always)]
+pub fn straddled_axes(i: IVec3) -> usize {
+    let last = (i & IVec3::splat(BLOCK_DIM - 1)).cmpeq(IVec3::splat(BLOCK_DIM - 1));
+    ((last.x as usize) << 2) | ((last.y as usize) << 1) | (last.z as usize)
+}
+
 /// Ray parameter from index-space point `p` along `dir` (index units per unit of the
 /// parameter) to the exit of the voxel box of `edge` voxels starting at voxel `origin` (voxel i
 /// covers [i − ½, i + ½]).
@@ -85,5 +101,28 @@ mod tests {
         for p in [Vec3::new(-0.5, 0.0, 2.999), Vec3::new(-3.0, 1e6, -1e-7)] {
             assert_eq!(floor_ivec3(p), IVec3::new(p.x.floor() as i32, p.y.floor() as i32, p.z.floor() as i32));
         }
+    }
+
+    #[test]
+    fn straddled_axes_name_each_corners_block() {
+        // Every lower corner of a 3-block span, negative coordinates included.
+        for x in -9..9 {
+            for y in [-1, 0, 6, 7, 8] {
+                for z in [-8, -1, 3, 7, 15] {
+                    let i = IVec3::new(x, y, z);
+                    let mask = straddled_axes(i);
+                    for n in 0..8 {
+                        let corner = i + corner_offset(n);
+                        assert_eq!(
+                            corner >> BLOCK_SHIFT,
+                            (i >> BLOCK_SHIFT) + corner_offset(n & mask),
+                            "{i} corner {n}"
+                        );
+                    }
+                }
+            }
+        }
+        assert_eq!(straddled_axes(IVec3::new(7, 7, 7)), 7);
+        assert_eq!(straddled_axes(IVec3::new(6, -1, 0)), 2);
     }
 }

@@ -1,6 +1,7 @@
 //! Rust-owned sparse grids: the render-ready form of a VDB grid. Owns storage (8³ blocks found
 //! through a sparse two-level index), the index arithmetic they share, the index↔world transform, lookups (point, trilinear,
-//! block maxima, empty cells), vector grids as three components (cell-centred or staggered), the per-block
+//! block maxima, empty cells), vector grids as three components (cell-centred or staggered), grids packed eight
+//! values a voxel for lookups that read them together, the per-block
 //! majorants that tracking walks, and sets of voxels. Knows nothing of
 //! OpenVDB (it consumes `vdb::RawFloatGrid`) nor of what the values mean.
 
@@ -8,6 +9,7 @@ mod block_index;
 mod dense_brick;
 mod index_math;
 mod majorant_grid;
+mod packed_grid;
 mod sparse_grid;
 mod sparse_index;
 mod transform;
@@ -17,9 +19,11 @@ mod voxel_set;
 pub use block_index::BlockIndex;
 pub use dense_brick::DenseBrick;
 pub use index_math::{
-    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+    block_exit, box_exit, corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, BLOCK_DIM,
+    BLOCK_SHIFT, BLOCK_VOXELS,
 };
 pub use majorant_grid::{MajorantGrid, MajorantSource};
+pub use packed_grid::{Packed, PackedGrid, PACKED_CHANNELS};
 pub use sparse_grid::{Block, SparseGrid};
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};

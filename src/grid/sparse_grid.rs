@@ -10,7 +10,8 @@ use glam::{IVec3, Vec3};
 
 use super::block_index::BlockIndex;
 use super::index_math::{
-    block_exit, box_exit, floor_ivec3, local_coord, local_index, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+    block_exit, box_exit, corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, BLOCK_DIM,
+    BLOCK_SHIFT, BLOCK_VOXELS,
 };
 use super::sparse_index::{Lookup, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
@@ -374,9 +375,17 @@ impl SparseGrid {
                 }
             }
         } else {
+            // The corners straddle 2, 4 or 8 blocks: each is looked up once.
+            let base = i >> BLOCK_SHIFT;
+            let cross = straddled_axes(i);
+            let mut blocks: [Option<Option<Block<'_>>>; 8] = [None; 8];
             for (n, cn) in c.iter_mut().enumerate() {
-                let d = IVec3::new((n >> 2) as i32, ((n >> 1) & 1) as i32, (n & 1) as i32);
-                *cn = self.value(i + d);
+                let key = n & cross;
+                let block = *blocks[key].get_or_insert_with(|| self.block(base + corner_offset(key)));
+                *cn = match block {
+                    Some(b) => b.value(local_index(i + corner_offset(n))),
+                    None => self.background,
+                };
             }
         }
         trilinear(&c, f)
@@ -454,6 +463,11 @@ impl SparseGrid {
             + self.constants.len() * 4
             + self.small_tiles.len() * 16
             + self.large_tiles.len() * 20
+    }
+
+    /// Whether the grid holds tiles of 128³ voxels or more (stored per region, not per block).
+    pub fn has_large_tiles(&self) -> bool {
+        !self.large_tiles.is_empty()
     }
 
     /// Number of stored blocks (dense and constant; a large tile counts each of its blocks).

@@ -23,8 +23,8 @@ use rustc_hash::FxHashMap;
 use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{
-    floor_ivec3, local_coord, local_index, trilinear, DenseBrick, GridTransform, IndexPoint, SparseGrid, VoxelSet,
-    BLOCK_SHIFT, BLOCK_VOXELS,
+    corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, DenseBrick, GridTransform,
+    IndexPoint, SparseGrid, VoxelSet, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 
 pub struct IlluminationCache {
@@ -229,10 +229,15 @@ impl IlluminationCache {
                 }
             }
         } else {
+            // The corners straddle 2, 4 or 8 blocks: each is looked up once.
+            let base = i >> BLOCK_SHIFT;
+            let cross = straddled_axes(i);
+            let mut slots: [Option<Option<usize>>; 8] = [None; 8];
             for n in 0..8 {
-                let ijk = i + IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1);
-                if let Some(slot) = self.f0[0].dense_slot(ijk >> BLOCK_SHIFT) {
-                    let l = local_index(ijk);
+                let key = n & cross;
+                let slot = *slots[key].get_or_insert_with(|| self.f0[0].dense_slot(base + corner_offset(key)));
+                if let Some(slot) = slot {
+                    let l = local_index(i + corner_offset(n));
                     for (c, corners) in corners.iter_mut().enumerate() {
                         corners[n] = self.f0[c].dense_values(slot)[l];
                     }
@@ -245,6 +250,12 @@ impl IlluminationCache {
     /// The cached fluence F0 (per RGB channel) at voxel `ijk` of the density grid.
     pub fn fluence(&self, ijk: IVec3) -> Vec3 {
         Vec3::new(self.f0[0].value(ijk), self.f0[1].value(ijk), self.f0[2].value(ijk))
+    }
+
+    /// The three F0 planes (R, G, B) when the cache is isotropic (no F1): then
+    /// [`in_scattered`](Self::in_scattered) is max(F0, 0)/4π of their trilinear samples.
+    pub fn isotropic_planes(&self) -> Option<&[SparseGrid; 3]> {
+        self.f1.is_none().then_some(&self.f0)
     }
 
     /// The index space the cache is stored in (the grid it was built on).

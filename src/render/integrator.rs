@@ -11,7 +11,7 @@ use super::light_source::LightSource;
 use super::motion_blur::Advection;
 use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
-use crate::grid::{GridTransform, IndexPoint, MajorantGrid, MajorantSource};
+use crate::grid::{GridTransform, IndexPoint, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid};
 use crate::medium::Medium;
 
 /// Where in-scattered light comes from during the march.
@@ -93,11 +93,32 @@ pub struct Integrator<'a> {
     motion: Option<MarchMotion<'a>>,
     /// The velocity the `motion` AOV reads ([`with_motion_vectors`](Self::with_motion_vectors)).
     vectors: Option<Advection<'a>>,
+    /// The fields read at a sample, packed ([`with_packed_fields`](Self::with_packed_fields)).
+    packed: Option<PackedFields>,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
     frame: Option<GridTransform>,
     bounds: (Vec3, Vec3),
+}
+
+/// What the march reads at a sample, packed into one grid on the density's index space
+/// ([`Integrator::with_packed_fields`]): channel 0 the density, 1 the emission source, 2–4 the
+/// single scattering's cached F0 (RGB), 5–7 the passes' summed fluence, so one block look-up
+/// and one set of trilinear weights serve them all. Which of the optional fields it holds:
+struct PackedFields {
+    grid: PackedGrid,
+    source: bool,
+    single: bool,
+    multiple: bool,
+}
+
+/// F/(4π) of the RGB fluence in channels `c`…`c + 2` of a packed sample, as
+/// [`IlluminationCache::in_scattered`] computes it for an isotropic cache.
+#[inline(always)]
+fn packed_in_scattered(f: &Packed, c: usize) -> Vec3 {
+    let lane = |k: usize| f[k / 4][k % 4];
+    Vec3::new(lane(c), lane(c + 1), lane(c + 2)).max(Vec3::ZERO) / (4.0 * std::f32::consts::PI)
 }
 
 /// Rays stop once the transmittance falls below this (the rest is invisible in half floats).
@@ -155,6 +176,7 @@ impl<'a> Integrator<'a> {
             multiple: None,
             motion: None,
             vectors: None,
+            packed: None,
             frame,
             bounds: (lo, hi),
         }
@@ -183,6 +205,52 @@ impl<'a> Integrator<'a> {
     pub fn with_motion_vectors(mut self, velocity: Advection<'a>) -> Self {
         self.vectors = Some(velocity);
         self
+    }
+
+    /// This march reading its density, emission source and cached lighting (single scattering
+    /// and the passes, set before) from one [`PackedGrid`] — the same image bit for bit, at
+    /// one block look-up and one set of trilinear weights a sample. Left as it is when they do
+    /// not all sit on the density's index space (a coarse cache, a flame grid of its own
+    /// resolution) or the cache is anisotropic.
+    pub fn with_packed_fields(mut self) -> Self {
+        let Some(density) = self.medium.density() else { return self };
+        let same = |g: &SparseGrid| g.transform() == density.transform();
+        let source = self.emission.source();
+        let single = match self.lighting {
+            Lighting::Cache(c) => match c.isotropic_planes() {
+                Some(p) => Some(p),
+                None => return self,
+            },
+            _ => None,
+        };
+        let multiple = self.multiple.and_then(MultipleScattering::fluence_planes);
+        let grids = [source, single.map(|p| &p[0]), multiple.map(|p| &p[0])];
+        if grids.into_iter().flatten().any(|g| !same(g)) {
+            return self;
+        }
+        let plane = |p: Option<&'a [SparseGrid; 3]>, c: usize| p.map(|p| &p[c]);
+        let channels = [
+            Some(density),
+            source,
+            plane(single, 0),
+            plane(single, 1),
+            plane(single, 2),
+            plane(multiple, 0),
+            plane(multiple, 1),
+            plane(multiple, 2),
+        ];
+        self.packed = PackedGrid::pack(channels).map(|grid| PackedFields {
+            grid,
+            source: source.is_some(),
+            single: single.is_some(),
+            multiple: multiple.is_some(),
+        });
+        self
+    }
+
+    /// Bytes held by the packed fields (0 without them).
+    pub fn packed_bytes(&self) -> usize {
+        self.packed.as_ref().map_or(0, |p| p.grid.memory_bytes())
     }
 
     /// Where the ray `o + t·d` is inside the volume's bounds (grown by the trilinear support),
@@ -300,6 +368,7 @@ impl<'a> Integrator<'a> {
             _ => None,
         };
         let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
+        let packed = self.packed.as_ref();
         let mut transmittance = 1.0f32;
         let mut k = 0.0f32;
         // Up to here the ray is in a block that is not empty: no empty run to look for.
@@ -381,22 +450,32 @@ impl<'a> Integrator<'a> {
                 x += da.lerp(db, (ks - ka) / (kb - ka));
             }
             let idx = density.map(|g| g.transform().index_from_world(x));
-            let sigma_t = match (density, idx) {
-                (Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
+            let fields = match (packed, idx) {
+                (Some(pk), Some(p)) => Some((pk, pk.grid.sample_index(p))),
+                _ => None,
+            };
+            let sigma_t = match (fields, density, idx) {
+                (Some((_, f)), _, _) => f[0].x * self.medium.settings.density_scale,
+                (None, Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
                 _ => 0.0,
             };
-            let e = self.emission.emission(x);
+            let e = match fields {
+                Some((pk, f)) => self.emission.emission_with_source(pk.source.then_some(f[0].y), x),
+                None => self.emission.emission(x),
+            };
             let sigma_s = albedo * sigma_t;
             let (ls, ms) = if sigma_s.max_element() > 0.0 {
-                let ls = match self.lighting {
-                    Lighting::None => Vec3::ZERO,
-                    Lighting::PerSample(src) => src.in_scattered(x, wo, g),
-                    Lighting::Cache(cache) => {
+                let ls = match (self.lighting, fields) {
+                    (Lighting::None, _) => Vec3::ZERO,
+                    (Lighting::PerSample(src), _) => src.in_scattered(x, wo, g),
+                    (Lighting::Cache(_), Some((pk, f))) if pk.single => packed_in_scattered(&f, 2),
+                    (Lighting::Cache(cache), _) => {
                         cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
                     }
                 };
-                let ms = match (self.multiple, idx) {
-                    (Some(m), Some(p)) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
+                let ms = match (self.multiple, idx, fields) {
+                    (Some(_), _, Some((pk, f))) if pk.multiple => packed_in_scattered(&f, 5),
+                    (Some(m), Some(p), _) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
                     _ => Vec3::ZERO,
                 };
                 (ls, ms)

@@ -47,7 +47,8 @@ pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, Sc
 pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
 pub use pipeline::{
-    advection, bake_frame, check_bake_method, lattice_plan, render_frame, velocity_units, FrameBake, FrameRender, StageTimings,
+    advection, bake_frame, check_bake_method, lattice_plan, render_frame, velocity_units, FrameBake, FrameRender,
+    StageTimings,
 };
 pub use pixel_rng::PixelRng;
 pub use pixel_samples::PixelSamples;

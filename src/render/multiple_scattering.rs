@@ -177,6 +177,12 @@ impl MultipleScattering {
         self.tail
     }
 
+    /// The summed fluence's three planes (R, G, B; always isotropic, see
+    /// [`IlluminationCache::isotropic_planes`]), if any pass ran.
+    pub fn fluence_planes(&self) -> Option<&[SparseGrid; 3]> {
+        self.fluence.as_ref().and_then(IlluminationCache::isotropic_planes)
+    }
+
     /// In-scattered radiance per unit σs of every pass at index point `p` of the grid the
     /// passes were built on ([`transform`](Self::transform)):
     /// F/(4π), isotropic (see the module docs).

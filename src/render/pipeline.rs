@@ -471,6 +471,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         let t = Instant::now();
         let mut integrator = march(scene, medium, model, lighting, grids);
         integrator.multiple = multiple;
+        let integrator = integrator.with_packed_fields();
         let surfaces = surface_lighting(scene, source, medium, progress);
         let image = match &surfaces {
             None => render_image(scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), progress),

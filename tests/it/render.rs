@@ -307,3 +307,74 @@ fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
     let some = ["render.spp=32", "render.adaptive_threshold=0.02"];
     assert_eq!(bits(&with(&some, 1)), bits(&with(&some, 2)));
 }
+
+/// The march reads its density, emission source and cached lighting (single scattering and the
+/// passes) from one packed grid (`Integrator::with_packed_fields`, one block look-up and one set
+/// of trilinear weights a sample): every ray returns what reading each grid on its own returns,
+/// bit for bit, on the bundled frame.
+#[test]
+fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
+    use glam::Vec3;
+    use pyrolight::grid::BLOCK_VOXELS;
+    use pyrolight::render::{
+        FrameInputs, IlluminationCache, Integrator, Lighting, MultipleScattering, MultipleScatteringSettings,
+    };
+
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/example.toml");
+    let scene = SceneFile::load(&example, &[]).unwrap();
+    let inputs = FrameInputs::load(&scene).unwrap();
+    let medium = inputs.medium();
+    let model = inputs.emission();
+    let density = medium.density().unwrap();
+    // A single-scattering cache of made-up fluence on the density's blocks (what it holds does
+    // not matter, only that every channel differs), and real passes from it.
+    let mut blocks = Vec::new();
+    density.for_each_block(|o, _| {
+        let planes = (0..3)
+            .map(|c| {
+                (0..BLOCK_VOXELS).map(|i| ((i * 7 + c * 131 + (o.x + 3 * o.y + 5 * o.z) as usize) % 97) as f32).collect()
+            })
+            .collect();
+        blocks.push((o, planes));
+    });
+    let single = IlluminationCache::from_fluence(*density.transform(), blocks);
+    let settings = MultipleScatteringSettings {
+        bounces: 1,
+        l_min_ms: 1,
+        alpha: 2.0,
+        top_level: None,
+        luminance: Vec3::new(0.2126, 0.7152, 0.0722),
+        lattice: 2.0,
+        near_shadow: None,
+        tail: true,
+        vertex_lights: true,
+        shadows: Default::default(),
+    };
+    let passes = MultipleScattering::build(density, &medium, &single, &settings, &|_, _, _| {});
+    assert!(passes.fluence_planes().is_some(), "no pass ran: the test shows nothing");
+
+    let mut plain = Integrator::new(medium, &model, Lighting::Cache(&single), 0.5 * medium.voxel_size(), Vec3::ZERO);
+    plain.multiple = Some(&passes);
+    let mut packed = Integrator::new(medium, &model, Lighting::Cache(&single), 0.5 * medium.voxel_size(), Vec3::ZERO);
+    packed.multiple = Some(&passes);
+    let packed = packed.with_packed_fields();
+    assert!(packed.packed_bytes() > 0, "the fields were not packed");
+    assert_eq!(plain.packed_bytes(), 0);
+
+    let (lo, hi) = density.world_bounds().unwrap();
+    let mut seen = 0;
+    for n in 0..4000u32 {
+        let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
+        let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
+        let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
+        let d = (target - origin).normalize();
+        let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
+        let bits = |s: &pyrolight::render::RaySample| {
+            [s.radiance, s.emission, s.scattering, s.multiple].map(|v| v.to_array().map(f32::to_bits))
+        };
+        assert_eq!(bits(&a), bits(&b), "ray {n}");
+        assert_eq!((a.alpha.to_bits(), a.depth.to_bits()), (b.alpha.to_bits(), b.depth.to_bits()), "ray {n}");
+        seen += (a.scattering.max_element() > 0.0 && a.multiple.max_element() > 0.0) as usize;
+    }
+    assert!(seen > 100, "only {seen} rays scattered: the test shows little");
+}

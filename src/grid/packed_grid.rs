@@ -1,0 +1,202 @@
+//! [`PackedGrid`]: up to eight float grids of one index space packed voxel by voxel (eight
+//! values a voxel, one brick per 8³ block of any of them), so that one block look-up and one
+//! set of trilinear weights serve them all: the camera march reads its density, emission
+//! source and cached lighting this way. A sample is bit-identical to sampling each grid on its
+//! own (the same eight corners, the same lerps, lane by lane). Built once, immutable, `Sync`;
+//! knows nothing of what the channels mean.
+
+use glam::{IVec3, Vec3, Vec4};
+use rayon::prelude::*;
+
+use super::block_index::BlockIndex;
+use super::index_math::{
+    corner_offset, floor_ivec3, local_index, straddled_axes, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+};
+use super::sparse_grid::SparseGrid;
+use super::sparse_index::SparseIndexBuilder;
+use super::transform::{GridTransform, IndexPoint};
+
+/// Channels of a packed voxel.
+pub const PACKED_CHANNELS: usize = 8;
+
+/// The eight channels of one voxel (or of a sample): channels 0–3, then 4–7.
+pub type Packed = [Vec4; 2];
+
+/// No block is stored here.
+const NO_SLOT: u32 = u32::MAX;
+
+/// A block-sparse grid of [`PACKED_CHANNELS`] floats a voxel.
+pub struct PackedGrid {
+    transform: GridTransform,
+    /// Block coordinate → slot in `values`.
+    index: BlockIndex,
+    /// 512 voxels a slot.
+    values: Vec<Packed>,
+    /// Every channel's background (what a voxel outside the stored blocks reads).
+    background: Packed,
+}
+
+impl PackedGrid {
+    /// Packs `channels` (`None`: a channel of zeros), each block any of them stores holding
+    /// all eight. `None` when the grids do not share one transform, or one holds a tile of
+    /// 128³ voxels or more (packing it would store every voxel of the tile eight times).
+    pub fn pack(channels: [Option<&SparseGrid>; PACKED_CHANNELS]) -> Option<Self> {
+        let grids: Vec<&SparseGrid> = channels.iter().flatten().copied().collect();
+        let transform = *grids.first()?.transform();
+        if grids.iter().any(|g| *g.transform() != transform || g.has_large_tiles()) {
+            return None;
+        }
+        let mut blocks: Vec<IVec3> = Vec::new();
+        for g in &grids {
+            g.for_each_block(|origin, _| blocks.push(origin >> BLOCK_SHIFT));
+        }
+        blocks.sort_unstable_by_key(|b| (b.x, b.y, b.z));
+        blocks.dedup();
+        let lanes: [f32; PACKED_CHANNELS] = std::array::from_fn(|c| channels[c].map_or(0.0, SparseGrid::background));
+        let background = split(&lanes);
+        let mut values = vec![background; blocks.len() * BLOCK_VOXELS];
+        values.par_chunks_mut(BLOCK_VOXELS).zip(&blocks).for_each(|(brick, &b)| {
+            for (c, grid) in channels.iter().enumerate() {
+                let Some(block) = grid.and_then(|g| g.block(b)) else { continue };
+                for (i, v) in brick.iter_mut().enumerate() {
+                    v[c / 4][c % 4] = block.value(i);
+                }
+            }
+        });
+        let mut index = SparseIndexBuilder::new(NO_SLOT);
+        for (slot, &b) in blocks.iter().enumerate() {
+            index.set(b, slot as u32);
+        }
+        Some(PackedGrid { transform, index: BlockIndex::build(index, NO_SLOT), values, background })
+    }
+
+    pub fn transform(&self) -> &GridTransform {
+        &self.transform
+    }
+
+    /// Bytes held: the bricks and the block index.
+    pub fn memory_bytes(&self) -> usize {
+        self.values.len() * std::mem::size_of::<Packed>() + self.index.memory_bytes()
+    }
+
+    /// The voxel `ijk`'s eight values (the backgrounds outside the stored blocks).
+    #[inline(always)]
+    fn voxel(&self, slot: u32, ijk: IVec3) -> Packed {
+        match slot {
+            NO_SLOT => self.background,
+            s => self.values[s as usize * BLOCK_VOXELS + local_index(ijk)],
+        }
+    }
+
+    /// Trilinear interpolation of every channel in index space (voxel centres at integers):
+    /// channel c equals the `sample_index` of the grid packed into it.
+    #[inline]
+    pub fn sample_index(&self, p: IndexPoint) -> Packed {
+        let i = floor_ivec3(p.0);
+        let f = p.0 - i.as_vec3();
+        let base = i >> BLOCK_SHIFT;
+        let mut c = [self.background; 8];
+        if (i & IVec3::splat(BLOCK_DIM - 1)).cmplt(IVec3::splat(BLOCK_DIM - 1)).all() {
+            // All eight corners share one block.
+            let slot = self.index.get(base);
+            if slot == NO_SLOT {
+                return self.background;
+            }
+            let v = &self.values[slot as usize * BLOCK_VOXELS..(slot as usize + 1) * BLOCK_VOXELS];
+            let l = local_index(i);
+            for (n, cn) in c.iter_mut().enumerate() {
+                *cn = v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)];
+            }
+        } else {
+            // The corners straddle 2, 4 or 8 blocks: each is looked up once.
+            let cross = straddled_axes(i);
+            let mut slots = [None; 8];
+            for (n, cn) in c.iter_mut().enumerate() {
+                let key = n & cross;
+                let slot = *slots[key].get_or_insert_with(|| self.index.get(base + corner_offset(key)));
+                *cn = self.voxel(slot, i + corner_offset(n));
+            }
+        }
+        [trilinear4(&c, f, 0), trilinear4(&c, f, 1)]
+    }
+}
+
+/// Eight values as two lanes of four.
+fn split(v: &[f32; PACKED_CHANNELS]) -> Packed {
+    [Vec4::new(v[0], v[1], v[2], v[3]), Vec4::new(v[4], v[5], v[6], v[7])]
+}
+
+/// [`trilinear`](super::trilinear) of half `h` of the packed corners, four channels at once:
+/// the same lerps in the same order per lane.
+#[inline(always)]
+fn trilinear4(c: &[Packed; 8], f: Vec3, h: usize) -> Vec4 {
+    let lerp = |a: Vec4, b: Vec4, t: f32| a + (b - a) * t;
+    let x00 = lerp(c[0][h], c[4][h], f.x);
+    let x01 = lerp(c[1][h], c[5][h], f.x);
+    let x10 = lerp(c[2][h], c[6][h], f.x);
+    let x11 = lerp(c[3][h], c[7][h], f.x);
+    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(name: &str, t: GridTransform, background: f32, blocks: &[(IVec3, u32)]) -> SparseGrid {
+        let blocks = blocks
+            .iter()
+            .map(|&(o, seed)| {
+                let v = (0..BLOCK_VOXELS)
+                    .map(|i| ((i as u32).wrapping_mul(2654435761).wrapping_add(seed) % 1000) as f32 * 0.01)
+                    .collect();
+                (o, v)
+            })
+            .collect();
+        SparseGrid::from_blocks(name, background, t, blocks)
+    }
+
+    #[test]
+    fn every_channel_samples_as_its_grid_bit_for_bit() {
+        let t = GridTransform::from_cols_array(&[
+            0.5, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 1.0, 2.0, 3.0, 1.0,
+        ]);
+        let a = grid("a", t, 0.0, &[(IVec3::new(0, 0, 0), 1), (IVec3::new(8, 0, 0), 2), (IVec3::new(0, 8, 8), 3)]);
+        let b = grid("b", t, 0.25, &[(IVec3::new(8, 0, 0), 4), (IVec3::new(-8, -8, 0), 5)]);
+        let c = grid("c", t, 0.0, &[(IVec3::new(0, 0, 8), 6)]);
+        let packed =
+            PackedGrid::pack([Some(&a), Some(&b), None, Some(&c), None, Some(&a), Some(&c), Some(&b)]).unwrap();
+        let channels = [Some(&a), Some(&b), None, Some(&c), None, Some(&a), Some(&c), Some(&b)];
+        // Points inside blocks, on their faces, edges and corners, and outside every block.
+        let mut state = 12345u32;
+        let mut next = || {
+            state = state.wrapping_mul(1664525).wrapping_add(1013904223);
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for n in 0..20000 {
+            let p = if n % 4 == 0 {
+                Vec3::new(7.0 + next(), 7.0 + next(), 7.0 + next()) + Vec3::new(-8.0, -8.0, 0.0) * (n % 3) as f32
+            } else {
+                Vec3::new(next() * 28.0 - 10.0, next() * 28.0 - 10.0, next() * 28.0 - 4.0)
+            };
+            let s = packed.sample_index(IndexPoint(p));
+            for (k, ch) in channels.iter().enumerate() {
+                let want = ch.map_or(0.0, |g| g.sample_index(IndexPoint(p)));
+                assert_eq!(s[k / 4][k % 4].to_bits(), want.to_bits(), "channel {k} at {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn grids_of_different_spaces_are_not_packed() {
+        let t = GridTransform::from_cols_array(&[
+            1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ]);
+        let u = GridTransform::from_cols_array(&[
+            2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ]);
+        let a = grid("a", t, 0.0, &[(IVec3::ZERO, 1)]);
+        let b = grid("b", u, 0.0, &[(IVec3::ZERO, 2)]);
+        assert!(PackedGrid::pack([Some(&a), Some(&b), None, None, None, None, None, None]).is_none());
+        assert!(PackedGrid::pack([None; 8]).is_none());
+    }
+}
