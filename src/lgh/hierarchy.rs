@@ -167,24 +167,58 @@ fn sorted(map: FxHashMap<IVec3, Acc>) -> VertexSums {
 /// Lights are first gathered per cell (one hash look-up per light, the cell keeping the sums of
 /// its 8 corners), then cells are scattered to their vertices.
 fn splat_lights(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> VertexSums {
-    let mut total: FxHashMap<IVec3, Acc> = FxHashMap::default();
+    sorted_partitions(splat_lights_unsorted(lights, origin, h, lum))
+}
+
+/// The vertex sums of a splat, split among [`PARTITIONS`] maps by [`partition`].
+type PartitionedSums = Vec<FxHashMap<IVec3, Acc>>;
+
+/// Vertex partitions of a splat's merge (fixed, so sums do not depend on threads). A vertex's
+/// sums are added in the same order whichever partition holds it, so the partitions merge in
+/// parallel, and a growing map copies one partition's table at a time, not the whole map's
+/// (15 M lights: 150 MB less at the frame's peak).
+const PARTITIONS: usize = 8;
+
+/// The partition of vertex `k` (neighbouring vertices in different ones).
+#[inline]
+fn partition(k: IVec3) -> usize {
+    (k.x.wrapping_add(k.y.wrapping_mul(3)).wrapping_add(k.z.wrapping_mul(5)) & (PARTITIONS as i32 - 1)) as usize
+}
+
+/// The partitions' vertex sums in key order, each map freed as it is drained.
+fn sorted_partitions(parts: PartitionedSums) -> VertexSums {
+    let mut v: VertexSums = Vec::with_capacity(parts.iter().map(|m| m.len()).sum());
+    for m in parts {
+        v.extend(m);
+    }
+    v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
+    v
+}
+
+/// [`splat_lights`] before its vertices are sorted (the caller may free the lights first).
+fn splat_lights_unsorted(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> PartitionedSums {
+    let mut total: PartitionedSums = (0..PARTITIONS).map(|_| FxHashMap::default()).collect();
     // Chunks are gathered in parallel a batch at a time and merged in order: the same sums
     // as gathering them all first, with only a batch's cells (448 bytes each) alive at once
     // (15 M lights: ~0.9 GB of cells before).
     for batch in lights.chunks(CHUNK * CHUNKS_PER_BATCH) {
         let parts = splat_chunks(batch, origin, h, lum);
-        // Merge in chunk order, each chunk's cells in key order: a fixed summation order.
-        for part in parts {
-            for (k, corners) in part {
-                for (n, a) in corners.iter().enumerate() {
-                    if a.y != 0.0 || a.i != DVec3::ZERO {
-                        total.entry(k + corner(n)).or_default().add_scaled(a, 1.0);
+        // Each partition merges in chunk order, each chunk's cells in key order: a fixed
+        // summation order per vertex.
+        total.par_iter_mut().enumerate().for_each(|(p, map)| {
+            for part in &parts {
+                for (k, corners) in part {
+                    for (n, a) in corners.iter().enumerate() {
+                        let v = *k + corner(n);
+                        if partition(v) == p && (a.y != 0.0 || a.i != DVec3::ZERO) {
+                            map.entry(v).or_default().add_scaled(a, 1.0);
+                        }
                     }
                 }
             }
-        }
+        });
     }
-    sorted(total)
+    total
 }
 
 /// Chunks of a splat batch merged at once (fixed, so sums do not depend on threads).
@@ -252,6 +286,61 @@ fn lights_of(sums: &VertexSums, origin: Vec3, h: f32) -> Vec<PointLight> {
         .collect()
 }
 
+/// [`LightHierarchy::fire_top_level`]: at most this many distinct coordinates per axis are
+/// gathered by value (lights on a lattice: a few thousand); beyond, the lights are sorted.
+const MAX_DISTINCT_COORDINATES: usize = 1 << 16;
+
+/// The lights' distinct coordinates along `axis`, ascending, each with the summed weight of its
+/// lights; `None` when there are more than [`MAX_DISTINCT_COORDINATES`] (lights off a lattice).
+/// Memory follows the lattice's extent, not the lights (15 M lights: a sort of 15 M pairs and
+/// their weights, 250 MB and 1.4 s, before).
+fn distinct_coordinates(
+    lights: &[PointLight],
+    axis: usize,
+    weight: &dyn Fn(&PointLight) -> f64,
+) -> Option<Vec<(f32, f64)>> {
+    let mut by_value: FxHashMap<u32, f64> = FxHashMap::default();
+    for l in lights {
+        // +0.0 and −0.0 are one coordinate.
+        let x = l.position[axis] + 0.0;
+        *by_value.entry(x.to_bits()).or_default() += weight(l);
+        if by_value.len() > MAX_DISTINCT_COORDINATES {
+            return None;
+        }
+    }
+    let mut v: Vec<(f32, f64)> = by_value.into_iter().map(|(b, w)| (f32::from_bits(b), w)).collect();
+    v.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    Some(v)
+}
+
+/// [`distinct_coordinates`] for lights off a lattice: every light's coordinate and weight,
+/// ascending (ties in light order), sorted in place and in parallel.
+fn sorted_coordinates(lights: &[PointLight], axis: usize, weight: &dyn Fn(&PointLight) -> f64) -> Vec<(f32, f64)> {
+    let mut order: Vec<(f32, u32)> =
+        lights.iter().enumerate().map(|(i, l)| (l.position[axis] + 0.0, i as u32)).collect();
+    order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    order.into_iter().map(|(x, i)| (x, weight(&lights[i as usize]))).collect()
+}
+
+/// The fire's edge seen from one end of an axis, walking its coordinates (and their weights)
+/// from that end: the coordinate past the last gap wider than `gap` before the walked weight
+/// exceeds `cut`; the first coordinate when there is none.
+fn fire_edge(mut coordinates: impl Iterator<Item = (f32, f64)>, cut: f64, gap: f32) -> f32 {
+    let Some((first, w)) = coordinates.next() else { return 0.0 };
+    let (mut x, mut acc, mut edge) = (first, w, first);
+    for (next, w) in coordinates {
+        if acc > cut {
+            break;
+        }
+        if (next - x).abs() > gap {
+            edge = next;
+        }
+        x = next;
+        acc += w;
+    }
+    edge
+}
+
 impl LightHierarchy {
     /// Builds levels 0…ℓmax from the level-0 lights (voxel size `h0`).
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
@@ -272,8 +361,8 @@ impl LightHierarchy {
         // Level 1 is splatted from the level-0 lights in their given order before they move
         // into their level (which sorts them): no copy of them is made.
         let t1 = Instant::now();
-        let mut sums1 = (top >= 1).then(|| splat_lights(&level0, settings.origin, h0 * 2.0, settings.luminance));
-        let splat_seconds = t1.elapsed().as_secs_f64();
+        let splat1 = (top >= 1).then(|| splat_lights_unsorted(&level0, settings.origin, h0 * 2.0, settings.luminance));
+        let mut splat_seconds = t1.elapsed().as_secs_f64();
         let stored = |level: usize| level >= settings.stored_from;
         let (l0, count0, total0) = if stored(0) {
             let l0 = LightLevel::new(0, h0, merged(0, &level0).unwrap_or(level0));
@@ -286,6 +375,11 @@ impl LightHierarchy {
             drop(level0);
             (LightLevel::new(0, h0, Vec::new()), n, total)
         };
+        // Sorted once the level-0 lights are freed (or stored): the splat's map and its sorted
+        // copy are not alive beside them (15 M lights: 370 MB).
+        let t1 = Instant::now();
+        let mut sums1 = splat1.map(sorted_partitions);
+        splat_seconds += t1.elapsed().as_secs_f64();
         stats.push(LevelStats {
             level: 0,
             spacing: h0,
@@ -357,38 +451,20 @@ impl LightHierarchy {
         if lights.len() < 2 {
             return natural;
         }
-        let mut w: Vec<f64> = lights.iter().map(|l| luminance.dot(l.intensity).max(0.0) as f64).collect();
-        if !(w.iter().sum::<f64>() > 0.0) {
-            w.iter_mut().for_each(|x| *x = 1.0);
-        }
-        let cut = w.iter().sum::<f64>() * FIRE_STRAY_SHARE;
+        let lum = |l: &PointLight| luminance.dot(l.intensity).max(0.0) as f64;
+        let total: f64 = lights.iter().map(lum).sum();
+        // Lights without luminance count by number.
+        let weight = |l: &PointLight| if total > 0.0 { lum(l) } else { 1.0 };
+        let cut = if total > 0.0 { total } else { lights.len() as f64 } * FIRE_STRAY_SHARE;
         let gap = FIRE_GAP_VOXELS * h0;
         let mut extent = 0.0f32;
-        // Per axis, the lights ordered by coordinate (then index): (coordinate, index) pairs
-        // sorted in place and in parallel — an index sort reading the lights through its
-        // comparator took 6 s at 15 M lights. The order is total, so any thread count gives it.
-        let mut order: Vec<(f32, u32)> = Vec::with_capacity(lights.len());
         for axis in 0..3 {
-            order.clear();
-            order.extend(lights.iter().enumerate().map(|(i, l)| (l.position[axis], i as u32)));
-            order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            // The fire's edge seen from one end: past the last gap before `cut` of the weight.
-            let edge = |sorted: &mut dyn Iterator<Item = &(f32, u32)>| {
-                let mut it = sorted.peekable();
-                let (mut acc, mut edge) = (0.0, it.peek().expect("two lights or more").0);
-                while let Some(&(x, i)) = it.next() {
-                    acc += w[i as usize];
-                    let Some(&&(next, _)) = it.peek() else { break };
-                    if acc > cut {
-                        break;
-                    }
-                    if (next - x).abs() > gap {
-                        edge = next;
-                    }
-                }
-                edge
-            };
-            let (lo, hi) = (edge(&mut order.iter()), edge(&mut order.iter().rev()));
+            let coordinates = distinct_coordinates(lights, axis, &weight)
+                .unwrap_or_else(|| sorted_coordinates(lights, axis, &weight));
+            let (lo, hi) = (
+                fire_edge(coordinates.iter().copied(), cut, gap),
+                fire_edge(coordinates.iter().rev().copied(), cut, gap),
+            );
             extent = extent.max(hi - lo);
         }
         Self::level_spanning(extent.max(0.0) + h0, h0).min(natural)
@@ -487,6 +563,48 @@ impl LightHierarchy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `fire_top_level` walks each axis's distinct coordinates with their summed weights; the
+    /// walk over every light sorted by coordinate (the fallback off a lattice) finds the same
+    /// edges: a fire block, a dim straggler beyond a gap, a bright one, ties on every value.
+    #[test]
+    fn the_fire_edge_is_the_same_over_distinct_coordinates_and_over_every_light() {
+        let h0 = 0.25;
+        let mut lights = Vec::new();
+        for i in 0..2000u32 {
+            let ijk = IVec3::new((i % 13) as i32, ((i / 13) % 11) as i32, (i / 143) as i32);
+            let y = 1.0 + (i.wrapping_mul(2654435761) >> 24) as f32 / 64.0;
+            lights.push(PointLight { position: ijk.as_vec3() * h0 + 0.125, intensity: Vec3::splat(y) });
+        }
+        for (at, y) in [(IVec3::new(40, 3, 3), 0.5), (IVec3::new(-30, 2, 2), 300.0), (IVec3::new(5, 5, 60), 2.0)] {
+            lights.push(PointLight { position: at.as_vec3() * h0 + 0.125, intensity: Vec3::splat(y) });
+        }
+        let weight = |l: &PointLight| l.intensity.x as f64;
+        let total: f64 = lights.iter().map(weight).sum();
+        for share in [0.0, 0.001, 0.01, 0.3] {
+            let cut = total * share;
+            for axis in 0..3 {
+                let grouped = distinct_coordinates(&lights, axis, &weight).unwrap();
+                let every = sorted_coordinates(&lights, axis, &weight);
+                assert!(grouped.len() < every.len() / 10);
+                for forward in [true, false] {
+                    let edge = |c: &[(f32, f64)]| {
+                        if forward {
+                            fire_edge(c.iter().copied(), cut, FIRE_GAP_VOXELS * h0)
+                        } else {
+                            fire_edge(c.iter().rev().copied(), cut, FIRE_GAP_VOXELS * h0)
+                        }
+                    };
+                    assert_eq!(edge(&grouped), edge(&every), "axis {axis} share {share} forward {forward}");
+                }
+            }
+        }
+        // The dim x straggler (beyond a gap, 0.5 of ~5000) is left out at 1%; the bright one
+        // (300, over 1%) is kept.
+        let xs = distinct_coordinates(&lights, 0, &weight).unwrap();
+        assert_eq!(fire_edge(xs.iter().rev().copied(), total * 0.01, 1.0), 12.0 * h0 + 0.125);
+        assert_eq!(fire_edge(xs.iter().copied(), total * 0.01, 1.0), -30.0 * h0 + 0.125);
+    }
 
     #[test]
     fn eq1_weights_sum_to_one_and_reproduce_the_point() {

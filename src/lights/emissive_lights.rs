@@ -11,7 +11,9 @@ pub fn emissive_lights(model: &EmissionModel) -> Vec<PointLight> {
     let Some(source) = model.source() else { return Vec::new() };
     let t = *source.transform();
     let dv = t.voxel_volume();
-    let mut lights = Vec::new();
+    // Sized once for every active voxel: growing by doubling copied the lights at every step
+    // (at 15 M lights the last copy alone held 580 MB at once).
+    let mut lights = Vec::with_capacity(usize::try_from(source.active_voxels()).unwrap_or(0));
     source.for_each_voxel(|ijk, value| {
         let e = model.voxel_emission(ijk, value);
         if e.max_element() > 0.0 {

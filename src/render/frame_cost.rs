@@ -8,7 +8,7 @@
 use glam::Vec3;
 
 use crate::emission::EmissionSettings;
-use crate::lgh::LightHierarchy;
+use crate::lgh::{LightHierarchy, MAX_TOP_LEVEL};
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowSettings};
 use crate::volume::FrameGrids;
@@ -18,6 +18,10 @@ use crate::volume::FrameGrids;
 const IMAGE_BYTES_PER_PIXEL: f64 = 96.0;
 /// Bytes per level-0 light: the light (24) and the hierarchy's vertex sums while it is built.
 const BYTES_PER_LIGHT: f64 = 128.0;
+/// The same when level 0 is below the first level used and only summed (not stored): res-256
+/// frame 16 upsampled 4× per axis (15.4 M lights, first level 3) peaks 43 bytes a light above
+/// its grids.
+const BYTES_PER_SUMMED_LIGHT: f64 = 48.0;
 /// Seconds of one thread per camera march step (trilinear look-ups, emission, cache).
 const SECONDS_PER_MARCH_STEP: f64 = 20e-9;
 /// Seconds of one thread per illumination-cache voxel at α = 2 (res-128 dense look: ~270 µs).
@@ -172,6 +176,13 @@ const MOTION_BLUR_MARCH_FACTOR: f64 = 1.5;
 /// The frame's cost before anything but the grids is built. `lights` is the number of
 /// emissive voxels (an upper bound of the level-0 lights); `threads` the worker threads.
 pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, threads: usize) -> FrameCost {
+    // The first level the hierarchy will light from (`lighting.levels`), bounded from below
+    // from the emitting grid's extent before any light exists: the cache, the passes and the
+    // stored lights follow it.
+    let first = first_level_bound(scene, grids);
+    let coarse = scene.lighting.coarse_cache_applies(first, MAX_TOP_LEVEL);
+    // A coarse cache holds 1/8 of the voxels per level above 1 (ρ_ℓ stored at 2^(ℓ−1) voxels).
+    let cache_share = if coarse { 0.125f64.powi(first as i32 - 1) } else { 1.0 };
     let threads = threads.max(1) as f64;
     let [w, h] = scene.camera.resolution;
     let pixels = w as f64 * h as f64;
@@ -206,17 +217,23 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let lights = lights as f64;
     let density = density.expect("scattering needs density");
     let blocks = density.block_count() as f64;
-    let cache_voxels = density.active_voxels() as f64 * 1.5;
+    let cache_blocks = (blocks * cache_share).max(1.0);
+    let cache_voxels = density.active_voxels() as f64 * 1.5 * cache_share;
     match scene.render.method {
         Method::Lgh => {
-            memory.push(("lights", lights_memory_bytes(lights as u64)));
+            let per_light = if first > 0 { BYTES_PER_SUMMED_LIGHT } else { BYTES_PER_LIGHT };
+            memory.push(("lights", lights * per_light));
             // Filtered densities: about a third of the density's blocks over all levels.
             memory.push(("filtered density", blocks * 2048.0 * 0.35));
             let a = scene.lighting.alpha as f64 / 2.0;
             match scene.lighting.placement {
                 Placement::Cache => {
                     let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
-                    memory.push(("illumination cache", blocks * 2048.0 * channels));
+                    memory.push(("illumination cache", cache_blocks * 2048.0 * channels));
+                    if !coarse && scene.volume.g == 0.0 {
+                        // The march's packed fields: 8 floats a voxel of the density's blocks.
+                        memory.push(("march fields", blocks * 16384.0));
+                    }
                     // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
                     // about a sixth of the per-voxel time).
                     let lattice = if scene.lighting.lattice >= 1.0 {
@@ -320,6 +337,23 @@ fn shadow_ray_samples(density: &crate::grid::SparseGrid) -> f64 {
     let h = density.transform().voxel_size().max_element();
     let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
     ((hi - lo).length() / 3.0 / (0.5 * h) * 0.5) as f64
+}
+
+/// The first hierarchy level an `lgh` frame is expected to light from
+/// (`LightingSettings::first_level`), before any light exists: from the level the emitting
+/// grid's active voxels span (the shot's fire level in a batch), one level lower for the
+/// fire's voxels below the emission threshold. A stray emissive voxel far from the fire widens
+/// the grid's extent but not the fire's, so such a frame is expected coarser than it is. 0
+/// without an emitting grid.
+pub fn first_level_bound(scene: &SceneFile, grids: &FrameGrids) -> usize {
+    let source = grids.get(scene.volume.emission.kelvin.source());
+    let Some((lo, hi)) = source.and_then(|g| g.voxel_bounds()) else { return 0 };
+    let h0 = source.map_or(1.0, |g| g.transform().voxel_size().max_element());
+    let extent = (hi - lo).max_element() as f32 * h0 + h0;
+    let spanned = LightHierarchy::level_spanning(extent, h0);
+    let fire = scene.lighting.shot_fire_level.unwrap_or(spanned);
+    let top = scene.lighting.top_level.unwrap_or(spanned).max(fire);
+    scene.lighting.first_level(fire, top).saturating_sub(1).max(scene.lighting.l_min.min(top))
 }
 
 /// An upper bound of a frame's level-0 lights: the active voxels of the largest grid its

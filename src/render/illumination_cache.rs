@@ -308,15 +308,22 @@ fn block_world_box(t: &GridTransform, origin: IVec3) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-/// Dense copies of `grids` (filtered levels 0, 1, …) over a block's box grown by the reach of
-/// its lights; none when the reach is unbounded, `None` entries when a copy would be too big.
-fn bricks_around<'g>(grids: &[&'g SparseGrid], (lo, hi): (Vec3, Vec3), reach: f32) -> Vec<Option<DenseBrick<'g>>> {
+/// Dense copies of `grids` (filtered levels 0, 1, …; `None`: a level not read) over a block's
+/// box grown by the reach of its lights; none when the reach is unbounded, `None` entries when
+/// a copy would be too big.
+fn bricks_around<'g>(
+    grids: &[Option<&'g SparseGrid>],
+    (lo, hi): (Vec3, Vec3),
+    reach: f32,
+) -> Vec<Option<DenseBrick<'g>>> {
     if !reach.is_finite() {
         return Vec::new();
     }
     grids
         .iter()
-        .map(|g| DenseBrick::covering(g, lo - Vec3::splat(reach), hi + Vec3::splat(reach), MAX_BRICK_VOXELS))
+        .map(|g| {
+            g.and_then(|g| DenseBrick::covering(g, lo - Vec3::splat(reach), hi + Vec3::splat(reach), MAX_BRICK_VOXELS))
+        })
         .collect()
 }
 

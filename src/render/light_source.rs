@@ -27,7 +27,7 @@ pub enum LightSource<'a> {
 impl LightSource<'_> {
     /// The filtered grids whose dense copies serve the shadow marches of `level`'s lights
     /// (none for the reference or mapped levels).
-    pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
+    pub fn marched_grids(&self, level: usize) -> Vec<Option<&SparseGrid>> {
         match self {
             LightSource::Lgh(sl) => sl.marched_grids(level),
             LightSource::Reference(_) => Vec::new(),

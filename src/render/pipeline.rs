@@ -133,7 +133,7 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
 /// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize, medium: &Medium<'_>) -> LatticePlan {
     let top = hierarchy.top_level();
-    let plan = if first_on_its_lattice(scene, first, top) { LatticePlan::smooth } else { LatticePlan::new };
+    let plan = if scene.lighting.first_on_its_lattice(first, top) { LatticePlan::smooth } else { LatticePlan::new };
     plan(
         first..=top,
         hierarchy.h0(),
@@ -141,13 +141,6 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize,
         scene.lighting.lattice,
         scene.lighting.near_shadow.then_some(medium.settings.density_scale),
     )
-}
-
-/// Whether the first level is evaluated on its lattice: one that `lighting.levels` raised sits
-/// at the resolution of the levels the cap keeps (`lighting.first_on_lattice`); an `l_min` the
-/// scene asks for keeps its first level at the voxels.
-fn first_on_its_lattice(scene: &SceneFile, first: usize, top: usize) -> bool {
-    scene.lighting.first_on_lattice && first > scene.lighting.l_min.min(top)
 }
 
 /// The grid the illumination cache and the passes are evaluated on when `lighting.coarse_cache`
@@ -162,8 +155,7 @@ fn coarse_cache_grid<'a>(
     top: usize,
     medium: &Medium<'_>,
 ) -> Option<&'a SparseGrid> {
-    let l = &scene.lighting;
-    if !(l.coarse_cache && l.lattice > 0.0 && first >= 2 && first_on_its_lattice(scene, first, top)) {
+    if !scene.lighting.coarse_cache_applies(first, top) {
         return None;
     }
     let fd = shadowed.filtered()?;
@@ -576,7 +568,7 @@ fn light_marched<R>(
     }
 
     let t = Instant::now();
-    let shadowed = hierarchy.as_ref().map(|h| {
+    let mut shadowed = hierarchy.as_ref().map(|h| {
         let params = scene.query_params(first);
         // Surfaces query with their own α: the maps reach as far as it looks.
         let map_alpha = if scene.surface.is_empty() { params.alpha } else { scene.lighting.surface_alpha };
@@ -584,6 +576,14 @@ fn light_marched<R>(
             progress.progress("shadows", d, n)
         })
     });
+    // A coarse cache's receivers sit on its grid: their shadows end at its spacing.
+    if let (Some(sl), Some(h)) = (&mut shadowed, &hierarchy) {
+        let spacing = coarse_cache_grid(scene, sl, first, h.top_level(), &medium)
+            .map(|g| g.transform().voxel_size().max_element());
+        if let Some(spacing) = spacing {
+            sl.set_receiver_spacing(spacing);
+        }
+    }
     let shadow_seconds = t.elapsed().as_secs_f64();
     if let Some(sl) = &shadowed {
         timings.filtered_density = sl.filtered().map_or(0.0, |f| f.stats().iter().map(|s| s.build_seconds).sum());
@@ -649,19 +649,15 @@ fn light_marched<R>(
             }
             let settings = MultipleScatteringSettings {
                 bounces: scene.lighting.bounces,
-                // At most one level finer than the single scattering's own first level: on a
-                // cache whose fire spans many levels `lighting.levels` raises that level, and the
-                // passes (of lower frequency) follow it. res-256 f16 upsampled 4x (first level
-                // 3): passes 101 s -> 43 s, image vs res-256's 5.60% -> 5.71%; following it
-                // exactly, 34 s but 6.42%. The shared frames (first level 0) are unchanged.
-                // (Levels of the density's voxel size; the passes count theirs from the cache
-                // grid's.)
-                l_min_ms: scene
-                    .lighting
-                    .l_min_ms
-                    .max(first.saturating_sub(1))
-                    .min(smoke_level)
-                    .saturating_sub(cache_shift),
+                // No finer than the single scattering's own first level: on a cache whose fire
+                // spans many levels `lighting.levels` raises that level, and the passes (of
+                // lower frequency) follow it, at the world spacing the fire's extent gives
+                // them. res-256 f16 upsampled 2x / 4x (first levels 2 / 3, dense, 320x240):
+                // passes 4.6 -> 1.9 s / 5.4 -> 2.6 s (one level finer, as before), images vs
+                // res-256's 6.82% -> 7.02% / 3.51% -> 3.80%. Frames whose first level is 0 or
+                // 1 (the shared caches up to res-256) are unchanged. (Levels of the density's
+                // voxel size; the passes count theirs from the cache grid's.)
+                l_min_ms: scene.lighting.l_min_ms.max(first).min(smoke_level).saturating_sub(cache_shift),
                 alpha: scene.lighting.alpha,
                 top_level: scene.lighting.top_level.map(|t| t.saturating_sub(cache_shift)),
                 luminance: hs.luminance,

@@ -288,6 +288,20 @@ impl LightingSettings {
     pub fn first_level(&self, fire: usize, top: usize) -> usize {
         self.l_min.max((fire.min(top) + 1).saturating_sub(self.levels.max(1))).min(top)
     }
+
+    /// Whether the first level `first` (of a hierarchy whose top level is `top`) is evaluated
+    /// on its lattice: one that `levels` raised above `l_min` sits at the resolution of the
+    /// levels kept (`first_on_lattice`); an `l_min` the scene asks for stays at the voxels.
+    pub fn first_on_its_lattice(&self, first: usize, top: usize) -> bool {
+        self.first_on_lattice && first > self.l_min.min(top)
+    }
+
+    /// Whether the illumination cache and the passes live on the density filtered to the first
+    /// level (`coarse_cache`): a first level ≥ 2 on its lattice lights the medium no finer than
+    /// h_ℓ.
+    pub fn coarse_cache_applies(&self, first: usize, top: usize) -> bool {
+        self.coarse_cache && self.lattice > 0.0 && first >= 2 && self.first_on_its_lattice(first, top)
+    }
 }
 
 impl Default for LightingSettings {

@@ -6,8 +6,8 @@ use glam::Vec3;
 use super::filtered_density::FilteredDensity;
 use crate::grid::{DenseBrick, IndexPoint, SparseGrid};
 
-/// Filter width at distance `t` from the light on a shadow ray of length `d`:
-/// δ(t) = h0 + (h_ℓ − h0)·(1 − t/d).
+/// Filter width at distance `t` from the light on a shadow ray of length `d`, narrowing to
+/// `h0` (the receiver's width) at the receiver: δ(t) = h0 + (h_ℓ − h0)·(1 − t/d).
 ///
 /// A width that varies along the ray does not conserve the optical depth of thin dense
 /// features (the Eq. 7 blend weight changes across them, and a wide filter spreads them past
@@ -55,6 +55,10 @@ fn level0_march(sample: impl Fn(IndexPoint) -> f32, o: Vec3, dv: Vec3, d: f32, h
 /// its own index space, and the filter width only shrinks along the ray, so the Eq. 7 level
 /// pair is found by stepping down, not by a logarithm per sample.
 ///
+/// The width narrows to `h_end` at the receiver (at least h0; at most h_ℓ): h0 for a receiver
+/// at the voxels, the spacing of the grid it lives on for a cache coarser than the voxels
+/// (`ShadowedLighting::set_receiver_spacing`), whose values are no sharper than that.
+///
 /// Level ℓ's filtered density is read from `bricks[ℓ]` where given (a dense copy of that
 /// level's grid around the receivers; the same values, no block look-ups), else from `fd`.
 #[allow(clippy::too_many_arguments)]
@@ -66,6 +70,7 @@ pub fn cone_optical_depth(
     light: Vec3,
     x: Vec3,
     h_level: f32,
+    h_end: f32,
     step_factor: f32,
 ) -> f32 {
     // Where level l's density is read: its dense copy, else its grid (resolved once per level).
@@ -80,6 +85,7 @@ pub fn cone_optical_depth(
     }
     let dir = v / d;
     let h0 = fd.h0();
+    let h_end = h_end.min(h_level).max(h0);
     let top = fd.top_level();
     // Index-space ray of level l's grid: origin and direction per unit of t.
     let ray = |l: usize| {
@@ -100,10 +106,10 @@ pub fn cone_optical_depth(
     let mut t = 0.0f32;
     let mut sum = 0.0f32;
     while t < d {
-        let delta = cone_width(t, d, h_level, h0);
+        let delta = cone_width(t, d, h_level, h_end);
         let dt = (step_factor * delta).min(d - t);
         let tm = t + 0.5 * dt;
-        let dm = cone_width(tm, d, h_level, h0);
+        let dm = cone_width(tm, d, h_level, h_end);
         let mut hl = h0 * (1u64 << l) as f32;
         while l > 0 && dm < hl {
             l -= 1;

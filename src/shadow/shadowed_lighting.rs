@@ -90,6 +90,9 @@ pub struct ShadowedLighting<'a> {
     /// ball rule. For the fire's lights and the secondary lights of multiple scattering alike,
     /// as for their twin (`ExactShadowedTwin`).
     cells: Option<Vec<f32>>,
+    /// The filter width every marched shadow narrows to at its receiver (world units): h0, or
+    /// the spacing of a coarse cache's grid ([`set_receiver_spacing`](Self::set_receiver_spacing)).
+    receiver_width: f32,
 }
 
 impl<'a> ShadowedLighting<'a> {
@@ -190,7 +193,27 @@ impl<'a> ShadowedLighting<'a> {
             let grid = fd.level_grid(first.min(fd.top_level()));
             lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * density_scale * r).collect()
         });
-        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells }
+        let receiver_width = filtered.as_ref().map_or(0.0, FilteredDensity::h0);
+        ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells, receiver_width }
+    }
+
+    /// Receivers live on a grid of spacing `h` (world units), coarser than the voxels (a coarse
+    /// cache, `lighting.coarse_cache`): the marched shadows narrow to h, not h0, at them (their
+    /// values hold nothing finer), and read the filtered levels from the one h falls in — no
+    /// march step or dense copy finer than the receivers. A spacing at or below h0 changes
+    /// nothing.
+    pub fn set_receiver_spacing(&mut self, h: f32) {
+        if let Some(fd) = &self.filtered {
+            self.receiver_width = h.max(fd.h0());
+        }
+    }
+
+    /// The filtered level the marches end in at their receivers: ⌊log2(receiver width / h0)⌋.
+    fn receiver_level(&self) -> usize {
+        match &self.filtered {
+            Some(fd) => ((self.receiver_width / fd.h0()).log2() + 1e-4).floor().max(0.0) as usize,
+            None => 0,
+        }
     }
 
     pub fn stats(&self) -> &[ShadowLevelStats] {
@@ -220,7 +243,7 @@ impl<'a> ShadowedLighting<'a> {
             None => {
                 let h = self.hierarchy.levels()[visit.level].spacing();
                 let (p, sf) = (visit.light.position, self.settings.step_factor);
-                cone_optical_depth(fd, bricks, self.density_scale, p, x, h, sf)
+                cone_optical_depth(fd, bricks, self.density_scale, p, x, h, self.receiver_width, sf)
             }
         };
         (-tau).exp()
@@ -248,12 +271,16 @@ impl<'a> ShadowedLighting<'a> {
         }
     }
 
-    /// Whether shadows are marched (not mapped) at `level` and through which filtered grids
-    /// (levels 0…): the grids worth copying densely around receivers.
-    pub fn marched_grids(&self, level: usize) -> Vec<&SparseGrid> {
+    /// Whether shadows are marched (not mapped) at `level` and through which filtered grids,
+    /// by level (0…): the grids worth copying densely around receivers — the two finest a
+    /// march reads near its receiver; `None` for the finer ones it never reads.
+    pub fn marched_grids(&self, level: usize) -> Vec<Option<&SparseGrid>> {
         match &self.filtered {
             Some(fd) if level < self.settings.map_from_level => {
-                (0..=level.min(1).min(fd.top_level())).map(|l| fd.level_grid(l)).collect()
+                let finest = self.receiver_level().min(level);
+                (0..=(finest + 1).min(level).min(fd.top_level()))
+                    .map(|l| (l >= finest).then(|| fd.level_grid(l)))
+                    .collect()
             }
             _ => Vec::new(),
         }

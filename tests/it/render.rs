@@ -332,7 +332,9 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
     density.for_each_block(|o, _| {
         let planes = (0..3)
             .map(|c| {
-                (0..BLOCK_VOXELS).map(|i| ((i * 7 + c * 131 + (o.x + 3 * o.y + 5 * o.z) as usize) % 97) as f32).collect()
+                (0..BLOCK_VOXELS)
+                    .map(|i| ((i * 7 + c * 131 + (o.x + 3 * o.y + 5 * o.z) as usize) % 97) as f32)
+                    .collect()
             })
             .collect();
         blocks.push((o, planes));

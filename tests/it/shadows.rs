@@ -101,7 +101,7 @@ fn homogeneous_slab_transmittance() {
         let hl = h * (1 << level) as f32;
         for receiver in [Vec3::new(2.5, 0.0, 0.0), Vec3::new(2.3, 0.1, -0.1)] {
             let exact = medium.optical_depth(light, receiver);
-            let approx = cone_optical_depth(&fd, &[], 1.5, light, receiver, hl, 0.5);
+            let approx = cone_optical_depth(&fd, &[], 1.5, light, receiver, hl, fd.h0(), 0.5);
             let rel = (approx / exact - 1.0).abs();
             eprintln!("level {level}: rel {rel:.5}");
             // The slab is 40 h thick = 40/2^ℓ h_ℓ: the error shrinks with thickness/h_ℓ. See the
