@@ -366,14 +366,16 @@ pub struct RenderSettings {
     pub step: f32,
     /// The march step grows to this many pixel footprints (the pixel's size at the distance the
     /// ray enters the volume) where that is longer than `step` voxels: a cache finer than the
-    /// image is marched at the image's resolution, not the cache's. Pixels; 0 = off (default).
-    /// Off by default because the march still reads the density and emission at the voxels:
-    /// on a cache with detail at the voxel scale, steps of several voxels alias it into noise
-    /// (the bundled res-128 frame at 24×18, 4 spp, steps of ~4 voxels: 8.3% luminance
-    /// relative RMSE against the march at `step`, the energy kept to 0.1%). On a smooth fine
-    /// cache it pays: res-256 f16 upsampled 4× per axis at 320×240, 16 spp (pixels ≈ 2.7
-    /// voxels): march 6.3 s → 2.6 s at 0.17%. Reading a pre-filtered density and emission at
-    /// the footprint's level would remove the aliasing (not done).
+    /// image is marched at the image's resolution, not the cache's. Pixels; 0 = off. Default 1:
+    /// where pixels are smaller than `step` voxels (the shared caches at 320×240 and up, any
+    /// 1080p frame of them) the march is unchanged bit for bit. res-256 f16 upsampled 4× per axis
+    /// at 320×240, 16 spp (pixels ≈ 2.7 voxels): march 5.6 s → 2.4 s at 0.16% luminance
+    /// relative RMSE against 0 (same seed); res-256 at 160×120, 16 spp, against 256 spp: 0.86%
+    /// → 0.89%; res-128 at 60×45, 4 spp: 6.39% → 6.69% (the image's own noise). The march still
+    /// reads the density and emission at the voxels, so steps of several voxels alias detail at
+    /// the voxel scale into noise (the bundled frame at 24×18, 4 spp, steps of ~4 voxels: 8.3%
+    /// against 0, the energy kept to 0.1%); reading a pre-filtered density and emission at the
+    /// footprint's level would remove that (not done).
     pub footprint: f32,
     /// Samples per pixel (jittered). Default 4. With `adaptive_threshold`, the most a pixel takes.
     pub spp: u32,
@@ -400,7 +402,7 @@ impl Default for RenderSettings {
             method: Method::Lgh,
             max_bounces: 16,
             step: 1.0,
-            footprint: 0.0,
+            footprint: 1.0,
             spp: 4,
             adaptive_threshold: 0.0,
             seed: 0,

@@ -10,7 +10,7 @@ use pyrolight::emission::EmissionModel;
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::Medium;
 use pyrolight::render::{
-    render_frame, render_image, IlluminationCache, Integrator, LatticePlan, LightSource, Lighting, Silent,
+    render_frame, render_image, Camera, IlluminationCache, Integrator, LatticePlan, LightSource, Lighting, Silent,
 };
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::ExactShadowedTwin;
@@ -52,7 +52,10 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
         &|_, _| {},
     );
     let step = scene.render.step * medium.voxel_size();
-    let integrator = Integrator::new(medium, &model, Lighting::Cache(&full), step, Vec3::from(scene.render.background));
+    let mut integrator =
+        Integrator::new(medium, &model, Lighting::Cache(&full), step, Vec3::from(scene.render.background));
+    // The march the pipeline builds: its step grows to the pixel footprint (`render.footprint`).
+    integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
     let image = render_image(&scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), &Silent);
 
     assert!(
