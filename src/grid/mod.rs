@@ -23,7 +23,7 @@ pub use index_math::{
     BLOCK_SHIFT, BLOCK_VOXELS,
 };
 pub use majorant_grid::{MajorantGrid, MajorantSource};
-pub use packed_grid::{Packed, PackedGrid, PACKED_CHANNELS};
+pub use packed_grid::{Lanes, Packed, PackedGrid, PACKED_CHANNELS};
 pub use sparse_grid::{Block, SparseGrid};
 pub use sparse_index::{Lookup, SparseIndex, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 pub use transform::{GridTransform, IndexPoint};

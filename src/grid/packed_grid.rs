@@ -1,11 +1,11 @@
-//! [`PackedGrid`]: up to eight float grids of one index space packed voxel by voxel (eight
-//! values a voxel, one brick per 8³ block of any of them), so that one block look-up and one
-//! set of trilinear weights serve them all: the camera march reads its density, emission
-//! source and cached lighting this way. A sample is bit-identical to sampling each grid on its
-//! own (the same eight corners, the same lerps, lane by lane). Built once, immutable, `Sync`;
-//! knows nothing of what the channels mean.
+//! [`PackedGrid`]: several float grids of one index space packed voxel by voxel (the
+//! channels of a [`Lanes`] value a voxel, one brick per 8³ block of any of them), so that one
+//! block look-up and one set of trilinear weights serve them all: the camera march reads its
+//! density, emission source and cached lighting this way. A sample is bit-identical to
+//! sampling each grid on its own (the same eight corners, the same lerps, lane by lane). Built
+//! once, immutable, `Sync`; knows nothing of what the channels mean.
 
-use glam::{IVec3, Vec3, Vec4};
+use glam::{IVec3, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::block_index::BlockIndex;
@@ -16,31 +16,81 @@ use super::sparse_grid::SparseGrid;
 use super::sparse_index::SparseIndexBuilder;
 use super::transform::{GridTransform, IndexPoint};
 
-/// Channels of a packed voxel.
+/// Channels of the wide packed voxel.
 pub const PACKED_CHANNELS: usize = 8;
 
-/// The eight channels of one voxel (or of a sample): channels 0–3, then 4–7.
+/// Eight channels of one voxel (or of a sample): channels 0–3, then 4–7.
 pub type Packed = [Vec4; 2];
+
+/// What a packed voxel holds: a fixed number of float channels, interpolated lane by lane
+/// with the scalar lerp a + (b − a)·t.
+pub trait Lanes: Copy + Send + Sync + 'static {
+    const CHANNELS: usize;
+    fn set(&mut self, channel: usize, value: f32);
+    fn get(&self, channel: usize) -> f32;
+    fn lerp(a: Self, b: Self, t: f32) -> Self;
+    fn splat_channels(values: &[f32]) -> Self;
+}
+
+impl Lanes for Packed {
+    const CHANNELS: usize = PACKED_CHANNELS;
+    #[inline(always)]
+    fn set(&mut self, c: usize, v: f32) {
+        self[c / 4][c % 4] = v;
+    }
+    #[inline(always)]
+    fn get(&self, c: usize) -> f32 {
+        self[c / 4][c % 4]
+    }
+    #[inline(always)]
+    fn lerp(a: Self, b: Self, t: f32) -> Self {
+        [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]
+    }
+    fn splat_channels(v: &[f32]) -> Self {
+        [Vec4::new(v[0], v[1], v[2], v[3]), Vec4::new(v[4], v[5], v[6], v[7])]
+    }
+}
+
+/// Two channels (a medium's density and emission source): 8 bytes a voxel.
+impl Lanes for Vec2 {
+    const CHANNELS: usize = 2;
+    #[inline(always)]
+    fn set(&mut self, c: usize, v: f32) {
+        self[c] = v;
+    }
+    #[inline(always)]
+    fn get(&self, c: usize) -> f32 {
+        self[c]
+    }
+    #[inline(always)]
+    fn lerp(a: Self, b: Self, t: f32) -> Self {
+        a + (b - a) * t
+    }
+    fn splat_channels(v: &[f32]) -> Self {
+        Vec2::new(v[0], v[1])
+    }
+}
 
 /// No block is stored here.
 const NO_SLOT: u32 = u32::MAX;
 
-/// A block-sparse grid of [`PACKED_CHANNELS`] floats a voxel.
-pub struct PackedGrid {
+/// A block-sparse grid of `T::CHANNELS` floats a voxel.
+pub struct PackedGrid<T: Lanes> {
     transform: GridTransform,
     /// Block coordinate → slot in `values`.
     index: BlockIndex,
     /// 512 voxels a slot.
-    values: Vec<Packed>,
+    values: Vec<T>,
     /// Every channel's background (what a voxel outside the stored blocks reads).
-    background: Packed,
+    background: T,
 }
 
-impl PackedGrid {
+impl<T: Lanes> PackedGrid<T> {
     /// Packs `channels` (`None`: a channel of zeros), each block any of them stores holding
     /// all eight. `None` when the grids do not share one transform, or one holds a tile of
     /// 128³ voxels or more (packing it would store every voxel of the tile eight times).
-    pub fn pack(channels: [Option<&SparseGrid>; PACKED_CHANNELS]) -> Option<Self> {
+    pub fn pack(channels: &[Option<&SparseGrid>]) -> Option<Self> {
+        assert_eq!(channels.len(), T::CHANNELS, "one grid (or none) per channel");
         let grids: Vec<&SparseGrid> = channels.iter().flatten().copied().collect();
         let transform = *grids.first()?.transform();
         if grids.iter().any(|g| *g.transform() != transform || g.has_large_tiles()) {
@@ -52,14 +102,14 @@ impl PackedGrid {
         }
         blocks.sort_unstable_by_key(|b| (b.x, b.y, b.z));
         blocks.dedup();
-        let lanes: [f32; PACKED_CHANNELS] = std::array::from_fn(|c| channels[c].map_or(0.0, SparseGrid::background));
-        let background = split(&lanes);
+        let lanes: Vec<f32> = channels.iter().map(|g| g.map_or(0.0, SparseGrid::background)).collect();
+        let background = T::splat_channels(&lanes);
         let mut values = vec![background; blocks.len() * BLOCK_VOXELS];
         values.par_chunks_mut(BLOCK_VOXELS).zip(&blocks).for_each(|(brick, &b)| {
             for (c, grid) in channels.iter().enumerate() {
                 let Some(block) = grid.and_then(|g| g.block(b)) else { continue };
                 for (i, v) in brick.iter_mut().enumerate() {
-                    v[c / 4][c % 4] = block.value(i);
+                    v.set(c, block.value(i));
                 }
             }
         });
@@ -76,12 +126,12 @@ impl PackedGrid {
 
     /// Bytes held: the bricks and the block index.
     pub fn memory_bytes(&self) -> usize {
-        self.values.len() * std::mem::size_of::<Packed>() + self.index.memory_bytes()
+        self.values.len() * std::mem::size_of::<T>() + self.index.memory_bytes()
     }
 
     /// The voxel `ijk`'s eight values (the backgrounds outside the stored blocks).
     #[inline(always)]
-    fn voxel(&self, slot: u32, ijk: IVec3) -> Packed {
+    fn voxel(&self, slot: u32, ijk: IVec3) -> T {
         match slot {
             NO_SLOT => self.background,
             s => self.values[s as usize * BLOCK_VOXELS + local_index(ijk)],
@@ -91,7 +141,7 @@ impl PackedGrid {
     /// Trilinear interpolation of every channel in index space (voxel centres at integers):
     /// channel c equals the `sample_index` of the grid packed into it.
     #[inline]
-    pub fn sample_index(&self, p: IndexPoint) -> Packed {
+    pub fn sample_index(&self, p: IndexPoint) -> T {
         let i = floor_ivec3(p.0);
         let f = p.0 - i.as_vec3();
         let base = i >> BLOCK_SHIFT;
@@ -117,25 +167,19 @@ impl PackedGrid {
                 *cn = self.voxel(slot, i + corner_offset(n));
             }
         }
-        [trilinear4(&c, f, 0), trilinear4(&c, f, 1)]
+        trilinear_lanes(&c, f)
     }
 }
 
-/// Eight values as two lanes of four.
-fn split(v: &[f32; PACKED_CHANNELS]) -> Packed {
-    [Vec4::new(v[0], v[1], v[2], v[3]), Vec4::new(v[4], v[5], v[6], v[7])]
-}
-
-/// [`trilinear`](super::trilinear) of half `h` of the packed corners, four channels at once:
-/// the same lerps in the same order per lane.
+/// [`trilinear`](super::trilinear) of the packed corners, every channel at once: the same
+/// lerps in the same order per lane.
 #[inline(always)]
-fn trilinear4(c: &[Packed; 8], f: Vec3, h: usize) -> Vec4 {
-    let lerp = |a: Vec4, b: Vec4, t: f32| a + (b - a) * t;
-    let x00 = lerp(c[0][h], c[4][h], f.x);
-    let x01 = lerp(c[1][h], c[5][h], f.x);
-    let x10 = lerp(c[2][h], c[6][h], f.x);
-    let x11 = lerp(c[3][h], c[7][h], f.x);
-    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+fn trilinear_lanes<T: Lanes>(c: &[T; 8], f: Vec3) -> T {
+    let x00 = T::lerp(c[0], c[4], f.x);
+    let x01 = T::lerp(c[1], c[5], f.x);
+    let x10 = T::lerp(c[2], c[6], f.x);
+    let x11 = T::lerp(c[3], c[7], f.x);
+    T::lerp(T::lerp(x00, x10, f.y), T::lerp(x01, x11, f.y), f.z)
 }
 
 #[cfg(test)]
@@ -163,9 +207,9 @@ mod tests {
         let a = grid("a", t, 0.0, &[(IVec3::new(0, 0, 0), 1), (IVec3::new(8, 0, 0), 2), (IVec3::new(0, 8, 8), 3)]);
         let b = grid("b", t, 0.25, &[(IVec3::new(8, 0, 0), 4), (IVec3::new(-8, -8, 0), 5)]);
         let c = grid("c", t, 0.0, &[(IVec3::new(0, 0, 8), 6)]);
-        let packed =
-            PackedGrid::pack([Some(&a), Some(&b), None, Some(&c), None, Some(&a), Some(&c), Some(&b)]).unwrap();
         let channels = [Some(&a), Some(&b), None, Some(&c), None, Some(&a), Some(&c), Some(&b)];
+        let packed = PackedGrid::<Packed>::pack(&channels).unwrap();
+        let pair = PackedGrid::<Vec2>::pack(&[Some(&b), Some(&a)]).unwrap();
         // Points inside blocks, on their faces, edges and corners, and outside every block.
         let mut state = 12345u32;
         let mut next = || {
@@ -181,8 +225,11 @@ mod tests {
             let s = packed.sample_index(IndexPoint(p));
             for (k, ch) in channels.iter().enumerate() {
                 let want = ch.map_or(0.0, |g| g.sample_index(IndexPoint(p)));
-                assert_eq!(s[k / 4][k % 4].to_bits(), want.to_bits(), "channel {k} at {p}");
+                assert_eq!(s.get(k).to_bits(), want.to_bits(), "channel {k} at {p}");
             }
+            let s = pair.sample_index(IndexPoint(p));
+            assert_eq!(s.x.to_bits(), b.sample_index(IndexPoint(p)).to_bits(), "pair channel 0 at {p}");
+            assert_eq!(s.y.to_bits(), a.sample_index(IndexPoint(p)).to_bits(), "pair channel 1 at {p}");
         }
     }
 
@@ -196,7 +243,8 @@ mod tests {
         ]);
         let a = grid("a", t, 0.0, &[(IVec3::ZERO, 1)]);
         let b = grid("b", u, 0.0, &[(IVec3::ZERO, 2)]);
-        assert!(PackedGrid::pack([Some(&a), Some(&b), None, None, None, None, None, None]).is_none());
-        assert!(PackedGrid::pack([None; 8]).is_none());
+        assert!(PackedGrid::<Packed>::pack(&[Some(&a), Some(&b), None, None, None, None, None, None]).is_none());
+        assert!(PackedGrid::<Packed>::pack(&[None; 8]).is_none());
+        assert!(PackedGrid::<Vec2>::pack(&[Some(&a), Some(&b)]).is_none());
     }
 }

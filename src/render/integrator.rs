@@ -4,14 +4,14 @@
 //! Within a step of length dt with constant coefficients the contribution is exact:
 //! T · (ε + σs·Ls) · (1 − e^(−σt·dt)) / σt.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
 use super::motion_blur::Advection;
 use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
-use crate::grid::{GridTransform, IndexPoint, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid};
+use crate::grid::{GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid};
 use crate::medium::Medium;
 
 /// Where in-scattered light comes from during the march.
@@ -103,22 +103,61 @@ pub struct Integrator<'a> {
 }
 
 /// What the march reads at a sample, packed into one grid on the density's index space
-/// ([`Integrator::with_packed_fields`]): channel 0 the density, 1 the emission source, 2–4 the
-/// single scattering's cached F0 (RGB), 5–7 the passes' summed fluence, so one block look-up
-/// and one set of trilinear weights serve them all. Which of the optional fields it holds:
-struct PackedFields {
-    grid: PackedGrid,
-    source: bool,
-    single: bool,
-    multiple: bool,
+/// ([`Integrator::with_packed_fields`]), so one block look-up and one set of trilinear weights
+/// serve them all.
+enum PackedFields {
+    /// Channel 0 the density, 1 the emission source, 2–4 the single scattering's cached F0
+    /// (RGB), 5–7 the passes' summed fluence; which of the optional ones it holds.
+    All { grid: PackedGrid<Packed>, source: bool, single: bool, multiple: bool },
+    /// The density and the emission source alone (8 bytes a voxel), where the caches live on
+    /// a grid of their own (a coarse cache).
+    Medium { grid: PackedGrid<Vec2>, source: bool },
+}
+
+/// One sample of the packed fields: the density, the emission source's value (`None`: the
+/// frame has no source grid) and, where packed, the in-scattered radiance per unit σs of the
+/// single-scattering cache and of the passes.
+#[derive(Clone, Copy)]
+struct FieldSample {
+    density: f32,
+    source: Option<f32>,
+    single: Option<Vec3>,
+    multiple: Option<Vec3>,
+}
+
+impl PackedFields {
+    #[inline(always)]
+    fn sample(&self, p: IndexPoint) -> FieldSample {
+        match self {
+            PackedFields::All { grid, source, single, multiple } => {
+                let f = grid.sample_index(p);
+                FieldSample {
+                    density: f.get(0),
+                    source: source.then_some(f.get(1)),
+                    single: single.then(|| packed_in_scattered(&f, 2)),
+                    multiple: multiple.then(|| packed_in_scattered(&f, 5)),
+                }
+            }
+            PackedFields::Medium { grid, source } => {
+                let f = grid.sample_index(p);
+                FieldSample { density: f.x, source: source.then_some(f.y), single: None, multiple: None }
+            }
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        match self {
+            PackedFields::All { grid, .. } => grid.memory_bytes(),
+            PackedFields::Medium { grid, .. } => grid.memory_bytes(),
+        }
+    }
 }
 
 /// F/(4π) of the RGB fluence in channels `c`…`c + 2` of a packed sample, as
 /// [`IlluminationCache::in_scattered`] computes it for an isotropic cache.
 #[inline(always)]
 fn packed_in_scattered(f: &Packed, c: usize) -> Vec3 {
-    let lane = |k: usize| f[k / 4][k % 4];
-    Vec3::new(lane(c), lane(c + 1), lane(c + 2)).max(Vec3::ZERO) / (4.0 * std::f32::consts::PI)
+    Vec3::new(f.get(c), f.get(c + 1), f.get(c + 2)).max(Vec3::ZERO) / (4.0 * std::f32::consts::PI)
 }
 
 /// Rays stop once the transmittance falls below this (the rest is invisible in half floats).
@@ -209,48 +248,56 @@ impl<'a> Integrator<'a> {
 
     /// This march reading its density, emission source and cached lighting (single scattering
     /// and the passes, set before) from one [`PackedGrid`] — the same image bit for bit, at
-    /// one block look-up and one set of trilinear weights a sample. Left as it is when they do
-    /// not all sit on the density's index space (a coarse cache, a flame grid of its own
-    /// resolution) or the cache is anisotropic.
+    /// one block look-up and one set of trilinear weights a sample. Where the caches live on a
+    /// grid of their own (a coarse cache) or the cache is anisotropic, the density and the
+    /// source alone are packed; with a source of its own resolution, nothing is.
     pub fn with_packed_fields(mut self) -> Self {
         let Some(density) = self.medium.density() else { return self };
         let same = |g: &SparseGrid| g.transform() == density.transform();
         let source = self.emission.source();
-        let single = match self.lighting {
-            Lighting::Cache(c) => match c.isotropic_planes() {
-                Some(p) => Some(p),
-                None => return self,
-            },
-            _ => None,
-        };
-        let multiple = self.multiple.and_then(MultipleScattering::fluence_planes);
-        let grids = [source, single.map(|p| &p[0]), multiple.map(|p| &p[0])];
-        if grids.into_iter().flatten().any(|g| !same(g)) {
+        if source.is_some_and(|g| !same(g)) {
             return self;
         }
-        let plane = |p: Option<&'a [SparseGrid; 3]>, c: usize| p.map(|p| &p[c]);
-        let channels = [
-            Some(density),
-            source,
-            plane(single, 0),
-            plane(single, 1),
-            plane(single, 2),
-            plane(multiple, 0),
-            plane(multiple, 1),
-            plane(multiple, 2),
-        ];
-        self.packed = PackedGrid::pack(channels).map(|grid| PackedFields {
-            grid,
-            source: source.is_some(),
-            single: single.is_some(),
-            multiple: multiple.is_some(),
-        });
+        // The caches' planes where the packed grid can hold them; `Err`: a cache it cannot
+        // (anisotropic, or on a grid of its own).
+        let on_density = |p: Option<&'a [SparseGrid; 3]>| p.filter(|p| same(&p[0])).map(Some).ok_or(());
+        let single = match self.lighting {
+            Lighting::Cache(c) => on_density(c.isotropic_planes()),
+            _ => Ok(None),
+        };
+        let multiple = match self.multiple.and_then(MultipleScattering::fluence_planes) {
+            Some(p) => on_density(Some(p)),
+            None => Ok(None),
+        };
+        self.packed = match (single, multiple) {
+            (Ok(single), Ok(multiple)) => {
+                let plane = |p: Option<&'a [SparseGrid; 3]>, c: usize| p.map(|p| &p[c]);
+                let channels = [
+                    Some(density),
+                    source,
+                    plane(single, 0),
+                    plane(single, 1),
+                    plane(single, 2),
+                    plane(multiple, 0),
+                    plane(multiple, 1),
+                    plane(multiple, 2),
+                ];
+                PackedGrid::pack(&channels).map(|grid| PackedFields::All {
+                    grid,
+                    source: source.is_some(),
+                    single: single.is_some(),
+                    multiple: multiple.is_some(),
+                })
+            }
+            _ => PackedGrid::pack(&[Some(density), source])
+                .map(|grid| PackedFields::Medium { grid, source: source.is_some() }),
+        };
         self
     }
 
     /// Bytes held by the packed fields (0 without them).
     pub fn packed_bytes(&self) -> usize {
-        self.packed.as_ref().map_or(0, |p| p.grid.memory_bytes())
+        self.packed.as_ref().map_or(0, PackedFields::memory_bytes)
     }
 
     /// Where the ray `o + t·d` is inside the volume's bounds (grown by the trilinear support),
@@ -451,16 +498,16 @@ impl<'a> Integrator<'a> {
             }
             let idx = density.map(|g| g.transform().index_from_world(x));
             let fields = match (packed, idx) {
-                (Some(pk), Some(p)) => Some((pk, pk.grid.sample_index(p))),
+                (Some(pk), Some(p)) => Some(pk.sample(p)),
                 _ => None,
             };
             let sigma_t = match (fields, density, idx) {
-                (Some((_, f)), _, _) => f[0].x * self.medium.settings.density_scale,
+                (Some(f), _, _) => f.density * self.medium.settings.density_scale,
                 (None, Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
                 _ => 0.0,
             };
             let e = match fields {
-                Some((pk, f)) => self.emission.emission_with_source(pk.source.then_some(f[0].y), x),
+                Some(f) => self.emission.emission_with_source(f.source, x),
                 None => self.emission.emission(x),
             };
             let sigma_s = albedo * sigma_t;
@@ -468,13 +515,13 @@ impl<'a> Integrator<'a> {
                 let ls = match (self.lighting, fields) {
                     (Lighting::None, _) => Vec3::ZERO,
                     (Lighting::PerSample(src), _) => src.in_scattered(x, wo, g),
-                    (Lighting::Cache(_), Some((pk, f))) if pk.single => packed_in_scattered(&f, 2),
+                    (Lighting::Cache(_), Some(FieldSample { single: Some(ls), .. })) => ls,
                     (Lighting::Cache(cache), _) => {
                         cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
                     }
                 };
                 let ms = match (self.multiple, idx, fields) {
-                    (Some(_), _, Some((pk, f))) if pk.multiple => packed_in_scattered(&f, 5),
+                    (Some(_), _, Some(FieldSample { multiple: Some(ms), .. })) => ms,
                     (Some(m), Some(p), _) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
                     _ => Vec3::ZERO,
                 };
