@@ -1,6 +1,8 @@
 //! [`PackedGrid`]: several float grids of one index space packed voxel by voxel (the
-//! channels of a [`Lanes`] value a voxel, one brick per 8³ block of any of them), so that one
-//! block look-up and one set of trilinear weights serve them all: the camera march reads its
+//! channels of a [`Lanes`] value a voxel), one 9³ brick per 8³ block: the block and the first
+//! voxels of its +x, +y, +z neighbours, so the eight corners of every trilinear sample lie in
+//! one brick — one block look-up and one set of weights serve every channel, with no branch
+//! for samples that straddle blocks (a third of them). The camera march reads its
 //! density, emission source and cached lighting this way. A sample is bit-identical to
 //! sampling each grid on its own (the same eight corners, the same lerps, lane by lane). Built
 //! once, immutable, `Sync`; knows nothing of what the channels mean.
@@ -9,9 +11,7 @@ use glam::{IVec3, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::block_index::BlockIndex;
-use super::index_math::{
-    corner_offset, floor_ivec3, local_index, straddled_axes, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
-};
+use super::index_math::{corner_offset, floor_ivec3, local_index, BLOCK_DIM, BLOCK_SHIFT};
 use super::sparse_grid::SparseGrid;
 use super::sparse_index::SparseIndexBuilder;
 use super::transform::{GridTransform, IndexPoint};
@@ -74,6 +74,29 @@ impl Lanes for Vec2 {
 /// No block is stored here.
 const NO_SLOT: u32 = u32::MAX;
 
+/// Edge of a brick: a block and one voxel of apron along +x, +y and +z.
+const BRICK_DIM: i32 = BLOCK_DIM + 1;
+/// Voxels of a brick.
+const BRICK_VOXELS: usize = (BRICK_DIM * BRICK_DIM * BRICK_DIM) as usize;
+
+/// The place of local coordinate `l` (each 0…8) in a brick.
+#[inline(always)]
+fn brick_index(l: IVec3) -> usize {
+    ((l.x * BRICK_DIM + l.y) * BRICK_DIM + l.z) as usize
+}
+
+/// A brick's offset of trilinear corner `n` (bits x, y, z).
+const CORNER_OFFSETS: [usize; 8] = {
+    let mut o = [0usize; 8];
+    let mut n = 0;
+    while n < 8 {
+        let d = BRICK_DIM as usize;
+        o[n] = (n >> 2) * d * d + ((n >> 1) & 1) * d + (n & 1);
+        n += 1;
+    }
+    o
+};
+
 /// A block-sparse grid of `T::CHANNELS` floats a voxel.
 pub struct PackedGrid<T: Lanes> {
     transform: GridTransform,
@@ -96,20 +119,43 @@ impl<T: Lanes> PackedGrid<T> {
         if grids.iter().any(|g| *g.transform() != transform || g.has_large_tiles()) {
             return None;
         }
+        // Every block a grid stores, and the blocks whose apron reaches one (−1 along any
+        // axis): a sample's lower corner's block holds all its corners.
         let mut blocks: Vec<IVec3> = Vec::new();
         for g in &grids {
-            g.for_each_block(|origin, _| blocks.push(origin >> BLOCK_SHIFT));
+            g.for_each_block(|origin, _| {
+                let b = origin >> BLOCK_SHIFT;
+                blocks.extend((0..8).map(|n| b - corner_offset(n)));
+            });
         }
         blocks.sort_unstable_by_key(|b| (b.x, b.y, b.z));
         blocks.dedup();
         let lanes: Vec<f32> = channels.iter().map(|g| g.map_or(0.0, SparseGrid::background)).collect();
         let background = T::splat_channels(&lanes);
-        let mut values = vec![background; blocks.len() * BLOCK_VOXELS];
-        values.par_chunks_mut(BLOCK_VOXELS).zip(&blocks).for_each(|(brick, &b)| {
+        let mut values = vec![background; blocks.len() * BRICK_VOXELS];
+        values.par_chunks_mut(BRICK_VOXELS).zip(&blocks).for_each(|(brick, &b)| {
             for (c, grid) in channels.iter().enumerate() {
-                let Some(block) = grid.and_then(|g| g.block(b)) else { continue };
-                for (i, v) in brick.iter_mut().enumerate() {
-                    v.set(c, block.value(i));
+                let Some(grid) = grid else { continue };
+                // The brick's eight 8³-or-smaller parts, each from one block of the grid.
+                for n in 0..8 {
+                    let d = corner_offset(n);
+                    let Some(block) = grid.block(b + d) else { continue };
+                    let lo = d * BLOCK_DIM;
+                    let hi = IVec3::new(
+                        if d.x == 1 { BRICK_DIM } else { BLOCK_DIM },
+                        if d.y == 1 { BRICK_DIM } else { BLOCK_DIM },
+                        if d.z == 1 { BRICK_DIM } else { BLOCK_DIM },
+                    );
+                    for x in lo.x..hi.x {
+                        for y in lo.y..hi.y {
+                            for z in lo.z..hi.z {
+                                let l = IVec3::new(x, y, z);
+                                let inner = l - lo;
+                                let value = block.value(local_index(inner));
+                                brick[brick_index(l)].set(c, value);
+                            }
+                        }
+                    }
                 }
             }
         });
@@ -129,44 +175,19 @@ impl<T: Lanes> PackedGrid<T> {
         self.values.len() * std::mem::size_of::<T>() + self.index.memory_bytes()
     }
 
-    /// The voxel `ijk`'s eight values (the backgrounds outside the stored blocks).
-    #[inline(always)]
-    fn voxel(&self, slot: u32, ijk: IVec3) -> T {
-        match slot {
-            NO_SLOT => self.background,
-            s => self.values[s as usize * BLOCK_VOXELS + local_index(ijk)],
-        }
-    }
-
     /// Trilinear interpolation of every channel in index space (voxel centres at integers):
     /// channel c equals the `sample_index` of the grid packed into it.
     #[inline]
     pub fn sample_index(&self, p: IndexPoint) -> T {
         let i = floor_ivec3(p.0);
         let f = p.0 - i.as_vec3();
-        let base = i >> BLOCK_SHIFT;
-        let mut c = [self.background; 8];
-        if (i & IVec3::splat(BLOCK_DIM - 1)).cmplt(IVec3::splat(BLOCK_DIM - 1)).all() {
-            // All eight corners share one block.
-            let slot = self.index.get(base);
-            if slot == NO_SLOT {
-                return self.background;
-            }
-            let v = &self.values[slot as usize * BLOCK_VOXELS..(slot as usize + 1) * BLOCK_VOXELS];
-            let l = local_index(i);
-            for (n, cn) in c.iter_mut().enumerate() {
-                *cn = v[l + (n >> 2) * 64 + ((n >> 1) & 1) * 8 + (n & 1)];
-            }
-        } else {
-            // The corners straddle 2, 4 or 8 blocks: each is looked up once.
-            let cross = straddled_axes(i);
-            let mut slots = [None; 8];
-            for (n, cn) in c.iter_mut().enumerate() {
-                let key = n & cross;
-                let slot = *slots[key].get_or_insert_with(|| self.index.get(base + corner_offset(key)));
-                *cn = self.voxel(slot, i + corner_offset(n));
-            }
+        let slot = self.index.get(i >> BLOCK_SHIFT);
+        if slot == NO_SLOT {
+            return self.background;
         }
+        let v = &self.values[slot as usize * BRICK_VOXELS..(slot as usize + 1) * BRICK_VOXELS];
+        let l = brick_index(i & IVec3::splat(BLOCK_DIM - 1));
+        let c: [T; 8] = std::array::from_fn(|n| v[l + CORNER_OFFSETS[n]]);
         trilinear_lanes(&c, f)
     }
 }
@@ -185,6 +206,7 @@ fn trilinear_lanes<T: Lanes>(c: &[T; 8], f: Vec3) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::BLOCK_VOXELS;
 
     fn grid(name: &str, t: GridTransform, background: f32, blocks: &[(IVec3, u32)]) -> SparseGrid {
         let blocks = blocks

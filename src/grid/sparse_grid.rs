@@ -264,11 +264,7 @@ impl SparseGrid {
     /// [`empty_cell`](Self::empty_cell)); otherwise 0.
     #[inline]
     pub fn empty_run(&self, p: Vec3, dir: Vec3) -> f32 {
-        let (ip, block) = self.block_containing(p);
-        match self.empty_cell(block) {
-            Some((origin, edge)) => box_exit(ip, self.transform.index_direction(dir), origin, edge),
-            None => 0.0,
-        }
+        self.skip_run(p, dir).unwrap_or(0.0)
     }
 
     /// If the block containing world point `p` is not [`empty_near`](Self::empty_near) (so
@@ -277,14 +273,24 @@ impl SparseGrid {
     /// it lies in the same block, whatever the rounding); otherwise `None`.
     #[inline]
     pub fn occupied_run(&self, p: Vec3, dir: Vec3) -> Option<f32> {
+        self.skip_run(p, dir).err()
+    }
+
+    /// [`empty_run`](Self::empty_run) as `Ok` where the block containing `p` is empty near,
+    /// else [`occupied_run`](Self::occupied_run) as `Err`: one transform and one look-up for
+    /// both (the camera march asks at every block it enters).
+    #[inline]
+    pub fn skip_run(&self, p: Vec3, dir: Vec3) -> Result<f32, f32> {
         let (ip, block) = self.block_containing(p);
-        if self.empty_cell(block).is_some() {
-            return None;
-        }
         let idir = self.transform.index_direction(dir);
-        // Index units per unit of the parameter along the ray: a hundredth of a voxel.
-        let margin = 0.01 / idir.abs().max_element().max(f32::MIN_POSITIVE);
-        Some(block_exit(ip, idir, block) - margin)
+        match self.empty_cell(block) {
+            Some((origin, edge)) => Ok(box_exit(ip, idir, origin, edge)),
+            None => {
+                // Index units per unit of the parameter along the ray: a hundredth of a voxel.
+                let margin = 0.01 / idir.abs().max_element().max(f32::MIN_POSITIVE);
+                Err(block_exit(ip, idir, block) - margin)
+            }
+        }
     }
 
     pub fn name(&self) -> &str {

@@ -230,10 +230,11 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                 Placement::Cache => {
                     let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
                     memory.push(("illumination cache", cache_blocks * 2048.0 * channels));
-                    if !coarse && scene.volume.g == 0.0 {
-                        // The march's packed fields: 8 floats a voxel of the density's blocks.
-                        memory.push(("march fields", blocks * 16384.0));
-                    }
+                    // The march's packed fields: 9³ voxels a brick over the density's blocks and
+                    // those just below them (about 1.3× as many), 8 floats a voxel, or the
+                    // density and the source alone (2 floats) beside a coarse or anisotropic cache.
+                    let floats = if !coarse && scene.volume.g == 0.0 { 8.0 } else { 2.0 };
+                    memory.push(("march fields", blocks * 1.3 * 729.0 * 4.0 * floats));
                     // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
                     // about a sixth of the per-voxel time).
                     let lattice = if scene.lighting.lattice >= 1.0 {

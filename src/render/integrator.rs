@@ -318,34 +318,25 @@ impl<'a> Integrator<'a> {
         (t0 < t1).then_some((t0, t1))
     }
 
-    /// Distance over which both the density and the emission are zero from `x` along `d`.
+    /// Where the ray stands from `x` along `d` for the empty-space skip: `Ok(run)`, the
+    /// distance over which both the density and the emission are zero (0 without either
+    /// grid), or `Err(run)`, how far the density or the emission is known to be in a block
+    /// that is not empty — one transform and one look-up per grid.
     #[inline]
-    fn empty_run(&self, x: Vec3, d: Vec3) -> f32 {
-        let mut run = f32::INFINITY;
+    fn skip_run(&self, x: Vec3, d: Vec3) -> Result<f32, f32> {
+        let mut empty = f32::INFINITY;
+        let mut occupied: Option<f32> = None;
         for g in [self.medium.density(), self.emission.source()].into_iter().flatten() {
-            run = run.min(g.empty_run(x, d));
-            if run == 0.0 {
-                return 0.0;
+            match g.skip_run(x, d) {
+                Ok(run) => empty = empty.min(run),
+                Err(run) => occupied = Some(occupied.map_or(run, |o| o.max(run))),
             }
         }
-        if run.is_finite() {
-            run
-        } else {
-            0.0
+        match occupied {
+            Some(run) => Err(run.max(0.0)),
+            None if empty.is_finite() => Ok(empty),
+            None => Ok(0.0),
         }
-    }
-
-    /// How far along `d` from `x` the density or the emission is known to be in a block that
-    /// is not empty ([`empty_run`](Self::empty_run) is 0 all along); 0 when neither is.
-    #[inline]
-    fn occupied_run(&self, x: Vec3, d: Vec3) -> f32 {
-        let mut run = 0.0f32;
-        for g in [self.medium.density(), self.emission.source()].into_iter().flatten() {
-            if let Some(r) = g.occupied_run(x, d) {
-                run = run.max(r);
-            }
-        }
-        run
     }
 
     /// Marches the ray `o + t·d` (unit `d`) at shutter time `time` (frames from the frame; 0
@@ -453,23 +444,18 @@ impl<'a> Integrator<'a> {
             }
             let mut x = o + d * t;
             if !(t < occupied_to) {
-                let run = match motion {
-                    None => self.empty_run(x, d),
-                    Some(m) => match m.occupancy.empty_run(x, d) {
-                        Ok(run) => run,
-                        Err(occupied) => {
-                            occupied_to = t + occupied;
-                            0.0
-                        }
-                    },
+                let skip = match motion {
+                    None => self.skip_run(x, d),
+                    Some(m) => m.occupancy.empty_run(x, d),
                 };
-                if run > 0.0 {
-                    // Skip to the first sample past the empty block(s).
-                    k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
-                    continue;
-                }
-                if motion.is_none() {
-                    occupied_to = t + self.occupied_run(x, d);
+                match skip {
+                    Ok(run) if run > 0.0 => {
+                        // Skip to the first sample past the empty block(s).
+                        k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
+                        continue;
+                    }
+                    Ok(_) => {}
+                    Err(occupied) => occupied_to = t + occupied,
                 }
             }
             let ks = k;
@@ -529,7 +515,9 @@ impl<'a> Integrator<'a> {
             } else {
                 (Vec3::ZERO, Vec3::ZERO)
             };
-            let w = if sigma_t > 1e-8 { (1.0 - (-sigma_t * dt).exp()) / sigma_t } else { dt };
+            // The step's transmittance, once (e^0 = 1 exactly where the step holds no density).
+            let step_t = if sigma_t == 0.0 { 1.0 } else { (-sigma_t * dt).exp() };
+            let w = if sigma_t > 1e-8 { (1.0 - step_t) / sigma_t } else { dt };
             let scatter = sigma_s * ls;
             visit(&MarchStep {
                 x,
@@ -538,7 +526,7 @@ impl<'a> Integrator<'a> {
                 weight: w,
                 t,
                 radiance: transmittance * w * (e + scatter + sigma_s * ms),
-                transmittance_after: transmittance * (-sigma_t * dt).exp(),
+                transmittance_after: transmittance * step_t,
             });
             if let Some(v) = &self.vectors {
                 let weight = (transmittance * w * (e + scatter + sigma_s * ms)).element_sum();
@@ -551,7 +539,7 @@ impl<'a> Integrator<'a> {
             out.emission += transmittance * w * e;
             out.scattering += transmittance * w * scatter;
             out.multiple += transmittance * w * (sigma_s * ms);
-            transmittance *= (-sigma_t * dt).exp();
+            transmittance *= step_t;
             if transmittance < 0.5 && out.depth.is_infinite() {
                 out.depth = t;
             }
