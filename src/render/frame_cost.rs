@@ -176,10 +176,10 @@ const MOTION_BLUR_MARCH_FACTOR: f64 = 1.5;
 /// The frame's cost before anything but the grids is built. `lights` is the number of
 /// emissive voxels (an upper bound of the level-0 lights); `threads` the worker threads.
 pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, threads: usize) -> FrameCost {
-    // The first level the hierarchy will light from (`lighting.levels`), bounded from below
-    // from the emitting grid's extent before any light exists: the cache, the passes and the
-    // stored lights follow it.
-    let first = first_level_bound(scene, grids);
+    // The first level the hierarchy is expected to light from (`lighting.levels`), read from
+    // the emitting grid's extent before any light exists: the cache, the passes and the stored
+    // lights follow it.
+    let first = expected_first_level(scene, grids);
     let coarse = scene.lighting.coarse_cache_applies(first, MAX_TOP_LEVEL);
     // A coarse cache holds 1/8 of the voxels per level above 1 (ρ_ℓ stored at 2^(ℓ−1) voxels).
     let cache_share = if coarse { 0.125f64.powi(first as i32 - 1) } else { 1.0 };
@@ -346,7 +346,7 @@ fn shadow_ray_samples(density: &crate::grid::SparseGrid) -> f64 {
 /// fire's voxels below the emission threshold. A stray emissive voxel far from the fire widens
 /// the grid's extent but not the fire's, so such a frame is expected coarser than it is. 0
 /// without an emitting grid.
-pub fn first_level_bound(scene: &SceneFile, grids: &FrameGrids) -> usize {
+pub fn expected_first_level(scene: &SceneFile, grids: &FrameGrids) -> usize {
     let source = grids.get(scene.volume.emission.kelvin.source());
     let Some((lo, hi)) = source.and_then(|g| g.voxel_bounds()) else { return 0 };
     let h0 = source.map_or(1.0, |g| g.transform().voxel_size().max_element());
