@@ -71,7 +71,13 @@ pub fn floor_ivec3(p: Vec3) -> IVec3 {
 /// offsets) at fractions `f`: the one formula every sampler of the grids uses.
 #[inline(always)]
 pub fn trilinear(c: &[f32; 8], f: Vec3) -> f32 {
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+    trilinear_with(c, f, |a, b, t| a + (b - a) * t)
+}
+
+/// [`trilinear`] of corners of any kind with their `lerp`: the one order of lerps every sampler
+/// uses, so samplers of packed channels return each channel's scalar sample bit for bit.
+#[inline(always)]
+pub fn trilinear_with<T: Copy>(c: &[T; 8], f: Vec3, lerp: impl Fn(T, T, f32) -> T) -> T {
     let x00 = lerp(c[0], c[4], f.x);
     let x01 = lerp(c[1], c[5], f.x);
     let x10 = lerp(c[2], c[6], f.x);

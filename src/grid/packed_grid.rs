@@ -7,11 +7,11 @@
 //! sampling each grid on its own (the same eight corners, the same lerps, lane by lane). Built
 //! once, immutable, `Sync`; knows nothing of what the channels mean.
 
-use glam::{IVec3, Vec2, Vec3, Vec4};
+use glam::{IVec3, Vec2, Vec4};
 use rayon::prelude::*;
 
 use super::block_index::BlockIndex;
-use super::index_math::{corner_offset, floor_ivec3, local_index, BLOCK_DIM, BLOCK_SHIFT};
+use super::index_math::{corner_offset, floor_ivec3, local_index, trilinear_with, BLOCK_DIM, BLOCK_SHIFT};
 use super::sparse_grid::SparseGrid;
 use super::sparse_index::SparseIndexBuilder;
 use super::transform::{GridTransform, IndexPoint};
@@ -188,25 +188,15 @@ impl<T: Lanes> PackedGrid<T> {
         let v = &self.values[slot as usize * BRICK_VOXELS..(slot as usize + 1) * BRICK_VOXELS];
         let l = brick_index(i & IVec3::splat(BLOCK_DIM - 1));
         let c: [T; 8] = std::array::from_fn(|n| v[l + CORNER_OFFSETS[n]]);
-        trilinear_lanes(&c, f)
+        trilinear_with(&c, f, T::lerp)
     }
-}
-
-/// [`trilinear`](super::trilinear) of the packed corners, every channel at once: the same
-/// lerps in the same order per lane.
-#[inline(always)]
-fn trilinear_lanes<T: Lanes>(c: &[T; 8], f: Vec3) -> T {
-    let x00 = T::lerp(c[0], c[4], f.x);
-    let x01 = T::lerp(c[1], c[5], f.x);
-    let x10 = T::lerp(c[2], c[6], f.x);
-    let x11 = T::lerp(c[3], c[7], f.x);
-    T::lerp(T::lerp(x00, x10, f.y), T::lerp(x01, x11, f.y), f.z)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::grid::BLOCK_VOXELS;
+    use glam::Vec3;
 
     fn grid(name: &str, t: GridTransform, background: f32, blocks: &[(IVec3, u32)]) -> SparseGrid {
         let blocks = blocks

@@ -250,9 +250,8 @@ impl SparseGrid {
         }
     }
 
-    /// World point `p` in index space and the block containing it, as the empty-space skip sees
-    /// it: [`empty_run`](Self::empty_run) and [`occupied_run`](Self::occupied_run) must agree
-    /// on the block.
+    /// World point `p` in index space and the block containing it, as the empty-space skip
+    /// ([`skip_run`](Self::skip_run)) sees it.
     #[inline]
     fn block_containing(&self, p: Vec3) -> (Vec3, IVec3) {
         let ip = self.transform.index_from_world(p).0;
@@ -267,18 +266,10 @@ impl SparseGrid {
         self.skip_run(p, dir).unwrap_or(0.0)
     }
 
-    /// If the block containing world point `p` is not [`empty_near`](Self::empty_near) (so
-    /// [`empty_run`](Self::empty_run) is 0 there), the distance along the unit world direction
-    /// `dir` to that block's exit, less a hundredth of a voxel (every point of the ray before
-    /// it lies in the same block, whatever the rounding); otherwise `None`.
-    #[inline]
-    pub fn occupied_run(&self, p: Vec3, dir: Vec3) -> Option<f32> {
-        self.skip_run(p, dir).err()
-    }
-
-    /// [`empty_run`](Self::empty_run) as `Ok` where the block containing `p` is empty near,
-    /// else [`occupied_run`](Self::occupied_run) as `Err`: one transform and one look-up for
-    /// both (the camera march asks at every block it enters).
+    /// [`empty_run`](Self::empty_run) as `Ok` where the block containing `p` is empty near;
+    /// otherwise `Err` of the distance along `dir` to that block's exit, less a hundredth of a
+    /// voxel (every point of the ray before it lies in the same block, whatever the rounding).
+    /// One transform and one look-up for both (the camera march asks at every block it enters).
     #[inline]
     pub fn skip_run(&self, p: Vec3, dir: Vec3) -> Result<f32, f32> {
         let (ip, block) = self.block_containing(p);

@@ -19,6 +19,7 @@ use rustc_hash::FxHashMap;
 use super::blend;
 use super::dim_light_merge::merge_dim_lights;
 use super::light_level::LightLevel;
+use crate::grid::corner_offset;
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
 /// The highest hierarchy level: spacings h_ℓ = 2^ℓ·h0 stay exact in `u64` and in f32 range,
@@ -152,11 +153,6 @@ pub fn eq1_weights(p: Vec3, origin: Vec3, h: f32) -> (IVec3, [f32; 8]) {
     (k.as_ivec3(), w)
 }
 
-#[inline]
-fn corner(n: usize) -> IVec3 {
-    IVec3::new((n >> 2) as i32 & 1, (n >> 1) as i32 & 1, n as i32 & 1)
-}
-
 fn sorted(map: FxHashMap<IVec3, Acc>) -> VertexSums {
     let mut v: VertexSums = map.into_iter().collect();
     v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
@@ -209,7 +205,7 @@ fn splat_lights_unsorted(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3)
             for part in &parts {
                 for (k, corners) in part {
                     for (n, a) in corners.iter().enumerate() {
-                        let v = *k + corner(n);
+                        let v = *k + corner_offset(n);
                         if partition(v) == p && (a.y != 0.0 || a.i != DVec3::ZERO) {
                             map.entry(v).or_default().add_scaled(a, 1.0);
                         }
@@ -616,7 +612,7 @@ mod tests {
             let (k, w) = eq1_weights(p, origin, h);
             let s: f32 = w.iter().sum();
             assert!((s - 1.0).abs() < 1e-5, "{s}");
-            let q: Vec3 = (0..8).map(|c| (origin + (k + corner(c)).as_vec3() * h) * w[c]).sum();
+            let q: Vec3 = (0..8).map(|c| (origin + (k + corner_offset(c)).as_vec3() * h) * w[c]).sum();
             assert!((q - p).length() < 1e-4 * (1.0 + p.length()), "{q} vs {p}");
             assert!(w.iter().all(|&x| (0.0..=1.0).contains(&x)));
         }

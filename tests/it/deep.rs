@@ -12,13 +12,7 @@ use pyrolight::vdb::read_deep_exr;
 fn the_deep_image_flattens_to_the_beauty() {
     let dir = common::scratch("deep_flatten");
     let scene_path = common::small_scene(&dir, "deep_samples = 6\n");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
-        .arg("render")
-        .arg(&scene_path)
-        .arg("-q")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    common::render_quietly(&scene_path);
     let deep_path = dir.join("out/small.deep.exr");
     let deep = read_deep_exr(&deep_path).unwrap();
     // The same frame rendered in memory: its beauty (black background) is what the deep

@@ -199,13 +199,7 @@ fn a_ground_under_a_real_frame_is_lit_as_its_twin_lights_it() {
 fn the_exr_carries_the_surface_aovs_and_the_camera() {
     let dir = common::scratch("surface_exr");
     let scene = common::small_scene(&dir, "\n[[surface]]\nposition = [2.0, 2.0, 0.9]\nnormal = [0.0, 0.0, 1.0]\n");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
-        .arg("render")
-        .arg(&scene)
-        .arg("-q")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    common::render_quietly(&scene);
     let meta = exr::meta::MetaData::read_from_file(dir.join("out/small.exr"), false).unwrap();
     let header = &meta.headers[0];
     let names: Vec<String> = header.channels.list.iter().map(|c| c.name.to_string()).collect();

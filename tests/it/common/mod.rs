@@ -122,6 +122,17 @@ pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolig
         .install(|| pyrolight::render::render_frame(scene, &pyrolight::render::Silent).unwrap())
 }
 
+/// `pyrolight render SCENE -q` as a process, asserted to succeed (its stderr if not).
+pub fn render_quietly(scene: &Path) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .arg("render")
+        .arg(scene)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 /// A finished command's stderr as text.
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
