@@ -8,7 +8,8 @@ mod support;
 use glam::Vec3;
 use pyrolight::lgh::{BruteForce, HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
-use pyrolight::render::{FrameInputs, PixelRng};
+use pyrolight::render::FrameInputs;
+use pyrolight::sampling::PixelRng;
 
 struct Rng(PixelRng);
 impl Rng {

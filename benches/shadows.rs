@@ -11,7 +11,8 @@ use glam::Vec3;
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
 use pyrolight::medium::{Medium, MediumSettings};
-use pyrolight::render::{FrameInputs, PixelRng};
+use pyrolight::render::FrameInputs;
+use pyrolight::sampling::PixelRng;
 use pyrolight::shadow::{ExactShadowedTwin, FilterResolution, ShadowSettings, ShadowedLighting};
 use rayon::prelude::*;
 

@@ -6,8 +6,9 @@
 //! (one light per emissive voxel) → `lgh` (the hierarchy and its twin) → `shadow` (filtered
 //! density, shadow maps, exact twin) → `render` (camera, integrator, illumination cache) →
 //! `output` (EXR, PNG) → `batch` (frames of a shot) → `cli` (commands); `eval` (image metrics)
-//! sits beside `batch`. `scene` parses scene
-//! files; `error` holds the crate error and the exit codes.
+//! sits beside `batch`. `scene` parses scene files into the editable scene (every table's
+//! settings), which `render` lowers; `sampling` holds the per-pixel random streams; `error`
+//! holds the crate error and the exit codes.
 
 // Negated comparisons (`!(x >= 0.0)`) are deliberate: they also reject NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -25,6 +26,7 @@ pub mod lights;
 pub mod medium;
 pub mod output;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shadow;
 pub mod vdb;

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::lights::LightsArgs;
+use super::lights_args::LightsArgs;
 use crate::batch::FrameSpec;
 use crate::error::Error;
 use crate::lgh::{FrameLevels, LightRig};

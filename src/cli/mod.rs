@@ -30,6 +30,7 @@ mod farm_args;
 mod info;
 mod light_rig;
 mod lights;
+mod lights_args;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -48,7 +49,7 @@ pub enum Command {
     /// Show the grids of one or more VDB files (one row per grid).
     Info(info::InfoArgs),
     /// Show what a cache turns into: the lights of each hierarchy level.
-    Lights(lights::LightsArgs),
+    Lights(lights_args::LightsArgs),
     /// Render one frame of a scene file to EXR and a PNG preview.
     Render(render::RenderArgs),
     /// Bake the light the smoke scatters into a VDB beside the cache's grids (grid `scatter`),

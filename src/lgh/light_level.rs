@@ -117,7 +117,7 @@ mod tests {
     #[test]
     fn shell_query_matches_a_linear_scan() {
         let mut lights = Vec::new();
-        let mut rng = crate::render::PixelRng::new(12345, 0, 0, 0);
+        let mut rng = crate::sampling::PixelRng::new(12345, 0, 0, 0);
         let mut rnd = || rng.next_f32();
         for _ in 0..3000 {
             lights.push(PointLight { position: Vec3::new(rnd(), rnd(), rnd()) * 3.0 - 1.0, intensity: Vec3::ONE });

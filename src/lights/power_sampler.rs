@@ -89,7 +89,7 @@ mod tests {
         let s = PowerSampler::new(&lights);
         let n = 1u64 << 20;
         let mut counts = vec![0u64; lights.len()];
-        let mut rng = crate::render::PixelRng::new(5, 0, 0, 0);
+        let mut rng = crate::sampling::PixelRng::new(5, 0, 0, 0);
         for _ in 0..n {
             counts[s.sample(rng.next_u64())] += 1;
         }

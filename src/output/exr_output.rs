@@ -124,3 +124,17 @@ pub fn write_exr(
     let image = Image::new(attributes, layer);
     image.write().to_file(path).map_err(|e| Error::Output { path: path.display().to_string(), detail: e.to_string() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every name the scene accepts is one `write_exr` can write, and nothing else is.
+    #[test]
+    fn every_scene_compression_name_has_a_compression() {
+        for name in crate::scene::EXR_COMPRESSIONS {
+            assert!(compression_by_name(name).is_some(), "{name}");
+        }
+        assert!(compression_by_name("b44").is_none());
+    }
+}

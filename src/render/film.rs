@@ -13,10 +13,10 @@ use super::deep_pixels::DeepPixel;
 use super::frame_image::{FrameImage, SurfacePlanes};
 use super::integrator::RaySample;
 use super::observer::Progress;
-use super::pixel_rng::PixelRng;
 use super::pixel_samples::PixelSamples;
 use super::shutter_camera::ShutterCamera;
 use crate::error::Error;
+use crate::sampling::PixelRng;
 use crate::scene::{Method, SceneFile};
 
 const TILE: u32 = 16;
@@ -89,7 +89,7 @@ pub fn render_image_every_sample(scene: &SceneFile, trace: CameraSample<'_>, pro
 struct SampleRays<'s> {
     camera: Camera,
     shutter: ShutterCamera,
-    blur: Option<&'s crate::render::MotionBlurSettings>,
+    blur: Option<&'s crate::scene::MotionBlurSettings>,
 }
 
 impl<'s> SampleRays<'s> {

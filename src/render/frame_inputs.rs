@@ -1,12 +1,14 @@
 //! [`FrameInputs`]: a frame's scene lowered once into what every consumer opens a frame with —
 //! the cache's grids loaded and placed as the scene binds and places them — and, from those,
-//! the frame's medium, emission model and hierarchy layout. The renderer, the shot's levels,
+//! the frame's medium, emission model, hierarchy layout and velocity units. The renderer, the shot's levels,
 //! `pyrolight lights` and the reference's estimate open a frame through it, so that each sees
 //! the frame `render` sees (the same preset, grid names, voxel placement and lattice origin).
 
 use glam::{IVec3, Vec3};
 
+use super::motion_blur::{Advection, VelocityUnits};
 use crate::emission::EmissionModel;
+use crate::grid::VelocityGrid;
 use crate::lgh::HierarchySettings;
 use crate::medium::Medium;
 use crate::scene::SceneFile;
@@ -35,7 +37,7 @@ impl<'s> FrameInputs<'s> {
         let mut grids = FrameGrids::load_placed(&file, &v.grids, roles, &v.placement())?;
         if (scene.motion_blur.blurs() || scene.output.motion_vectors) && roles.contains(&GridRole::Density) {
             // The velocity reaches as far beyond the smoke as the shutter can carry it.
-            let units = super::pipeline::velocity_units(scene);
+            let units = velocity_units(scene);
             let max_time = scene.motion_blur.max_time();
             grids.load_velocity(v.grids.velocity.as_deref(), &|max_length, voxel| {
                 (units.reach(max_length, voxel, max_time) / voxel).ceil() as u32 + 1
@@ -88,4 +90,16 @@ pub fn hierarchy_settings(scene: &SceneFile, model: &EmissionModel<'_>) -> Hiera
         origin: model.source().map_or(Vec3::ZERO, |s| s.transform().voxel_centre(IVec3::ZERO)),
         stored_from: 0,
     }
+}
+
+/// The advection of a frame's velocity over the scene's shutter, in the volume's velocity units.
+pub fn advection<'a>(scene: &SceneFile, velocity: &'a VelocityGrid) -> Advection<'a> {
+    Advection::new(velocity, velocity_units(scene), scene.motion_blur.max_time())
+}
+
+/// The scene's velocity units (`[volume]` and `motion_blur.fps`).
+pub fn velocity_units(scene: &SceneFile) -> VelocityUnits {
+    let (unit, scale) = scene.volume.velocity();
+    let outlier_threshold = scene.volume.velocity_outlier_threshold;
+    VelocityUnits { unit, scale, fps: scene.motion_blur.fps, outlier_threshold }
 }

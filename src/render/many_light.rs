@@ -20,9 +20,9 @@
 use glam::Vec3;
 
 use super::integrator::{Integrator, RaySample};
-use super::pixel_rng::PixelRng;
 use crate::lights::PowerSampler;
 use crate::medium::henyey_greenstein_from;
+use crate::sampling::PixelRng;
 use crate::shadow::ExactShadowedTwin;
 
 pub struct ManyLight<'a> {

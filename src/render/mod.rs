@@ -21,7 +21,6 @@ mod multiple_scattering;
 mod observer;
 mod path_tracer;
 mod pipeline;
-mod pixel_rng;
 mod pixel_samples;
 mod scatter_field;
 mod shutter_camera;
@@ -36,23 +35,19 @@ pub use frame_cost::{
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
 };
 pub use frame_image::{FrameImage, SurfacePlanes};
-pub use frame_inputs::{frame_emission, frame_medium, hierarchy_settings, FrameInputs};
+pub use frame_inputs::{advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs};
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
 pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_SPACING};
 pub use light_source::{LightSource, SurfaceQuery};
 pub use many_light::ManyLight;
-pub use motion_blur::{advected_grid, Advection, MotionBlurSettings, ShutterPosition, VelocityUnit, VelocityUnits};
+pub use motion_blur::{advected_grid, Advection, VelocityUnits};
 pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use pipeline::{
-    advection, bake_frame, check_bake_method, lattice_plan, render_frame, velocity_units, FrameBake, FrameRender,
-    StageTimings,
-};
-pub use pixel_rng::PixelRng;
+pub use pipeline::{bake_frame, check_bake_method, lattice_plan, render_frame, FrameBake, FrameRender, StageTimings};
 pub use pixel_samples::PixelSamples;
 pub use scatter_field::{scattered_emission, ScatterField};
 pub use shutter_camera::ShutterCamera;
-pub use surface::{lambertian_radiance, nearest_hit, Surface, SurfaceHit, SurfaceSettings};
+pub use surface::{lambertian_radiance, nearest_hit, Surface, SurfaceHit};
 pub use surface_lighting::SurfaceLighting;

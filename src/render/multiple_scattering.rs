@@ -57,6 +57,7 @@ use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
 use crate::lights::{scattered_lights, scattered_vertex_lights};
 use crate::medium::Medium;
+use crate::scene::{LightingSettings, SecondaryLights};
 use crate::shadow::{FilteredDensity, ShadowSettings, ShadowedLighting};
 
 /// How the passes are made (from `[lighting]`).
@@ -79,6 +80,35 @@ pub struct MultipleScatteringSettings {
     /// Secondary lights at the vertices of level ℓmin_ms (`lighting.lights_ms = "vertices"`).
     pub vertex_lights: bool,
     pub shadows: ShadowSettings,
+}
+
+impl MultipleScatteringSettings {
+    /// The passes' settings from the scene's `[lighting]` keys (the `*_ms` keys and those the
+    /// passes share with single scattering): the one place they are lowered. `first_ms` is the
+    /// passes' first level in the density's voxel levels (the pipeline raises `l_min_ms` to the
+    /// single scattering's first level and caps it at the level the smoke spans); on a coarse
+    /// cache the passes count their levels from that cache's grid, `cache_shift` levels up.
+    /// σt per unit density is `density_scale`; `luminance` weighs the channels.
+    pub fn of_lighting(
+        l: &LightingSettings,
+        first_ms: usize,
+        cache_shift: usize,
+        luminance: Vec3,
+        density_scale: f32,
+    ) -> Self {
+        MultipleScatteringSettings {
+            bounces: l.bounces,
+            l_min_ms: first_ms.saturating_sub(cache_shift),
+            alpha: l.alpha,
+            top_level: l.top_level.map(|t| t.saturating_sub(cache_shift)),
+            luminance,
+            lattice: l.lattice_ms,
+            near_shadow: l.near_shadow_ms.then_some(density_scale),
+            tail: l.tail_ms,
+            vertex_lights: l.lights_ms == SecondaryLights::Vertices,
+            shadows: l.shadows,
+        }
+    }
 }
 
 /// One pass: its secondary lights and its time.

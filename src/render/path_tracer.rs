@@ -25,10 +25,10 @@ use glam::Vec3;
 use super::camera::Camera;
 use super::integrator::RaySample;
 use super::motion_blur::Advection;
-use super::pixel_rng::PixelRng;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
 use crate::medium::{direction_about, sample_henyey_greenstein, Medium};
+use crate::sampling::PixelRng;
 
 /// Tentative collisions per voxel of the emission grid where it is non-zero (the floor of σ̄
 /// there): emission in smoke-free fire is sampled at least this densely. Measured on the small

@@ -16,14 +16,14 @@ use super::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
 };
 use super::frame_image::FrameImage;
-use super::frame_inputs::{hierarchy_settings, FrameInputs};
+use super::frame_inputs::{advection, hierarchy_settings, velocity_units, FrameInputs};
 use super::illumination_cache::IlluminationCache;
 use super::integrator::RaySample;
 use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
-use super::motion_blur::{Advection, VelocityUnits};
+use super::motion_blur::Advection;
 use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
@@ -32,11 +32,11 @@ use super::surface::{nearest_hit, Surface};
 use super::surface_lighting::SurfaceLighting;
 use crate::emission::EmissionModel;
 use crate::error::Error;
-use crate::grid::{floor_ivec3, SparseGrid, VelocityGrid, VoxelSet};
+use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
-use crate::scene::{Method, Placement, SceneFile, SecondaryLights};
+use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 use crate::vdb::{CacheFile, VdbError};
 use crate::volume::{FrameGrids, GridRole, VelocitySource};
@@ -198,16 +198,22 @@ fn check_and_announce(
     Ok(())
 }
 
-/// What every method starts from: the frame's grids lowered into its medium, emission model and
-/// level-0 lights, the cost estimate with the limits it is checked against, and the stage
-/// times so far.
-struct FrameSetup<'a> {
+/// The frame being rendered, as every stage after the load names and reads it: its scene, the
+/// observer, its cache file, its name for messages and its grids.
+struct FrameContext<'a> {
     scene: &'a SceneFile,
     progress: Progress<'a>,
     file: CacheFile,
     /// "frame 16 (explosion.0016.vdb)", for messages.
     what: String,
     grids: &'a FrameGrids,
+}
+
+/// What every method starts from: the frame's grids lowered into its medium, emission model and
+/// level-0 lights, the cost estimate with the limits it is checked against, and the stage
+/// times so far.
+struct FrameSetup<'a> {
+    frame: FrameContext<'a>,
     medium: Medium<'a>,
     model: EmissionModel<'a>,
     lights: Vec<PointLight>,
@@ -271,7 +277,7 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake
     timings.load = t.elapsed().as_secs_f64();
     let setup = frame_setup(scene, &inputs, progress, timings)?;
     let sigma_s_per_density = setup.medium.settings.density_scale * setup.medium.albedo();
-    let grid = setup.grids.density().or(setup.model.source()).map(|g| g.name().to_string());
+    let grid = setup.frame.grids.density().or(setup.model.source()).map(|g| g.name().to_string());
     light_marched(setup, false, |lit| {
         let t = Instant::now();
         let scatter = match lit.medium.density() {
@@ -282,7 +288,7 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake
         };
         let mut timings = lit.timings;
         timings.render = t.elapsed().as_secs_f64();
-        Ok(FrameBake { scatter, timings, file: lit.file, lights: lit.lights, grid })
+        Ok(FrameBake { scatter, timings, file: lit.frame.file, lights: lit.lights, grid })
     })
 }
 
@@ -345,11 +351,7 @@ fn frame_setup<'a>(
 
     let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
     Ok(FrameSetup {
-        scene,
-        progress,
-        file,
-        what,
-        grids,
+        frame: FrameContext { scene, progress, file, what, grids },
         medium,
         model,
         lights,
@@ -365,11 +367,7 @@ fn frame_setup<'a>(
 /// `pathtrace`: pilot paths for the time estimate, then every pixel path traced.
 fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     let FrameSetup {
-        scene,
-        progress,
-        file,
-        what,
-        grids,
+        frame: FrameContext { scene, progress, file, what, grids },
         medium,
         model,
         lights,
@@ -397,7 +395,16 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
 
 /// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
 fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup { scene, progress, file, what, grids, medium, model, lights, h0, scatters, mut timings, .. } = f;
+    let FrameSetup {
+        frame: FrameContext { scene, progress, file, what, grids },
+        medium,
+        model,
+        lights,
+        h0,
+        scatters,
+        mut timings,
+        ..
+    } = f;
     // `lighting.bounces` is ignored here: `SceneFile::warnings` says so once per run.
     let scattering = scatters && !lights.is_empty();
     let no_lights = [];
@@ -415,11 +422,7 @@ fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
 /// What the camera march of an `lgh` or `reference` frame reads: the medium, its emission and
 /// its lighting (cache or per sample, and the passes), with the frame's stage times so far.
 struct LitFrame<'b> {
-    scene: &'b SceneFile,
-    progress: Progress<'b>,
-    file: CacheFile,
-    what: String,
-    grids: &'b FrameGrids,
+    frame: FrameContext<'b>,
     medium: Medium<'b>,
     model: &'b EmissionModel<'b>,
     lighting: Lighting<'b>,
@@ -458,7 +461,14 @@ impl LitFrame<'_> {
 fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     light_marched(f, true, |lit| {
         let LitFrame {
-            scene, progress, file, what, grids, medium, model, lighting, multiple, source, mut timings, ..
+            frame: FrameContext { scene, progress, file, what, grids },
+            medium,
+            model,
+            lighting,
+            multiple,
+            source,
+            mut timings,
+            ..
         } = lit;
         let t = Instant::now();
         let mut integrator = march(scene, medium, model, lighting, grids);
@@ -515,22 +525,9 @@ fn light_marched<R>(
     for_camera: bool,
     then: impl for<'b> FnOnce(LitFrame<'b>) -> Result<R, Error>,
 ) -> Result<R, Error> {
-    let FrameSetup {
-        scene,
-        progress,
-        file,
-        what,
-        grids,
-        medium,
-        model,
-        lights,
-        h0,
-        scatters,
-        cost,
-        limits,
-        mut timings,
-        ..
-    } = f;
+    let FrameSetup { frame, medium, model, lights, h0, scatters, cost, limits, mut timings, .. } = f;
+    let FrameContext { scene, progress, grids, .. } = frame;
+    let what = &frame.what;
     let ms = medium.settings;
     let scattering = scatters && !lights.is_empty();
     let hs = hierarchy_settings(scene, &model);
@@ -647,26 +644,21 @@ fn light_marched<R>(
                     scene.lighting.l_min_ms
                 ));
             }
-            let settings = MultipleScatteringSettings {
-                bounces: scene.lighting.bounces,
-                // No finer than the single scattering's own first level: on a cache whose fire
-                // spans many levels `lighting.levels` raises that level, and the passes (of
-                // lower frequency) follow it, at the world spacing the fire's extent gives
-                // them. res-256 f16 upsampled 2x / 4x (first levels 2 / 3, dense, 320x240):
-                // passes 4.6 -> 1.9 s / 5.4 -> 2.6 s (one level finer, as before), images vs
-                // res-256's 6.82% -> 7.02% / 3.51% -> 3.80%. Frames whose first level is 0 or
-                // 1 (the shared caches up to res-256) are unchanged. (Levels of the density's
-                // voxel size; the passes count theirs from the cache grid's.)
-                l_min_ms: scene.lighting.l_min_ms.max(first).min(smoke_level).saturating_sub(cache_shift),
-                alpha: scene.lighting.alpha,
-                top_level: scene.lighting.top_level.map(|t| t.saturating_sub(cache_shift)),
-                luminance: hs.luminance,
-                lattice: scene.lighting.lattice_ms,
-                near_shadow: scene.lighting.near_shadow_ms.then_some(ms.density_scale),
-                tail: scene.lighting.tail_ms,
-                vertex_lights: scene.lighting.lights_ms == SecondaryLights::Vertices,
-                shadows: scene.lighting.shadows,
-            };
+            // No finer than the single scattering's own first level: on a cache whose fire spans
+            // many levels `lighting.levels` raises that level, and the passes (of lower
+            // frequency) follow it, at the world spacing the fire's extent gives them. res-256
+            // f16 upsampled 2x / 4x (first levels 2 / 3, dense, 320x240): passes 4.6 -> 1.9 s /
+            // 5.4 -> 2.6 s (one level finer, as before), images vs res-256's 6.82% -> 7.02% /
+            // 3.51% -> 3.80%. Frames whose first level is 0 or 1 (the shared caches up to
+            // res-256) are unchanged.
+            let first_ms = scene.lighting.l_min_ms.max(first).min(smoke_level);
+            let settings = MultipleScatteringSettings::of_lighting(
+                &scene.lighting,
+                first_ms,
+                cache_shift,
+                hs.luminance,
+                ms.density_scale,
+            );
             let passes = MultipleScattering::build(density, &cache_medium, single, &settings, &|b, d, n| {
                 progress.progress(&format!("multiple scattering {b}"), d, n)
             });
@@ -686,11 +678,7 @@ fn light_marched<R>(
 
     let cache_voxels = cache.as_ref().map_or(0, |c| c.voxels());
     then(LitFrame {
-        scene,
-        progress,
-        file,
-        what,
-        grids,
+        frame,
         medium,
         model: &model,
         lighting,
@@ -748,18 +736,6 @@ fn march<'a>(
         Some(velocity) => integrator.with_motion(advection(scene, velocity)),
         None => integrator,
     }
-}
-
-/// The advection of a frame's velocity over the scene's shutter, in the volume's velocity units.
-pub fn advection<'a>(scene: &SceneFile, velocity: &'a VelocityGrid) -> Advection<'a> {
-    Advection::new(velocity, velocity_units(scene), scene.motion_blur.max_time())
-}
-
-/// The scene's velocity units (`[volume]` and `motion_blur.fps`).
-pub fn velocity_units(scene: &SceneFile) -> VelocityUnits {
-    let (unit, scale) = scene.volume.velocity();
-    let outlier_threshold = scene.volume.velocity_outlier_threshold;
-    VelocityUnits { unit, scale, fps: scene.motion_blur.fps, outlier_threshold }
 }
 
 /// The voxels of `density` whose cached lighting the march of `integrator` reads: the trilinear

@@ -6,7 +6,7 @@
 //! and fine structure falls much faster than with independent samples. Seeded per pixel, so
 //! results do not depend on thread count or tile order.
 
-use super::pixel_rng::PixelRng;
+use crate::sampling::PixelRng;
 
 #[derive(Debug, Clone, Copy)]
 pub struct PixelSamples {

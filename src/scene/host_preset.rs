@@ -6,8 +6,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::emission::KelvinMapping;
-use crate::render::VelocityUnit;
 use crate::volume::AliasTable;
+use crate::volume::VelocityUnit;
 
 /// Voxels a Mantaflow cache's smoke moves per frame per unit of its `velocity` grid: the
 /// density-weighted centroid's displacement between frames over its density-weighted mean

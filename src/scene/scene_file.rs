@@ -4,16 +4,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{CameraTrack, HostPreset, KeyOrigin};
+use super::{CameraTrack, HostPreset, KeyOrigin, MotionBlurSettings, SurfaceSettings};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::lgh::{LightHierarchy, QueryParams};
 use crate::lights::PointLight;
 use crate::medium::MediumSettings;
-use crate::render::{MotionBlurSettings, VelocityUnit};
 use crate::shadow::ShadowSettings;
 use crate::vdb::CacheFile;
-use crate::volume::{GridBinding, GridPlacement, GridRole, VolumeTransform, VoxelCenters};
+use crate::volume::{GridBinding, GridPlacement, GridRole, VelocityUnit, VolumeTransform, VoxelCenters};
 
 /// `[camera]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -424,7 +423,7 @@ pub struct OutputSettings {
     pub aovs: bool,
     /// Half-float colour channels (default true); false writes 32-bit float. Depth is float.
     pub half: bool,
-    /// `none`, `rle`, `zips`, `zip` (default), `piz` or `pxr24`.
+    /// One of [`EXR_COMPRESSIONS`]: `none`, `rle`, `zips`, `zip` (default), `piz` or `pxr24`.
     pub compression: String,
     /// PNG preview path; default the EXR's path with `.png`; "" writes none.
     pub png: Option<String>,
@@ -454,6 +453,9 @@ impl Default for OutputSettings {
     }
 }
 
+/// The names `output.compression` takes (OpenEXR's compressions that `output` writes).
+pub const EXR_COMPRESSIONS: [&str; 6] = ["none", "rle", "zips", "zip", "piz", "pxr24"];
+
 /// A whole scene file.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -465,7 +467,7 @@ pub struct SceneFile {
     pub motion_blur: MotionBlurSettings,
     pub output: OutputSettings,
     /// `[[surface]]`: planes the camera sees behind and under the volume, lit by the fire.
-    pub surface: Vec<crate::render::SurfaceSettings>,
+    pub surface: Vec<SurfaceSettings>,
     /// Directory relative paths resolve against (the scene file's).
     #[serde(skip)]
     pub base_dir: PathBuf,

@@ -4,7 +4,7 @@
 
 use std::fmt;
 
-use super::SceneFile;
+use super::{SceneFile, EXR_COMPRESSIONS};
 use crate::error::shown;
 use crate::lgh::MAX_TOP_LEVEL;
 
@@ -241,8 +241,8 @@ impl SceneFile {
 
         let o = &self.output;
         check(!o.path.is_empty(), "output.path", || "required".into())?;
-        check(crate::output::compression_by_name(&o.compression).is_some(), "output.compression", || {
-            format!("'{}' is not one of none, rle, zips, zip, piz, pxr24", o.compression)
+        check(EXR_COMPRESSIONS.contains(&o.compression.as_str()), "output.compression", || {
+            format!("'{}' is not one of {}", o.compression, EXR_COMPRESSIONS.join(", "))
         })?;
         check(o.exposure.is_finite(), "output.exposure", || format!("{} must be finite (stops)", shown(o.exposure)))?;
         Ok(())

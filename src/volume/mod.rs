@@ -7,6 +7,7 @@ mod frame_grids;
 mod grid_binding;
 mod grid_placement;
 mod velocity_binding;
+mod velocity_unit;
 mod volume_transform;
 pub(crate) mod voxel_centers;
 
@@ -14,5 +15,6 @@ pub use frame_grids::FrameGrids;
 pub use grid_binding::{AliasTable, GridBinding, GridRole};
 pub use grid_placement::GridPlacement;
 pub use velocity_binding::{VelocitySource, VELOCITY_ALIASES};
+pub use velocity_unit::VelocityUnit;
 pub use volume_transform::{Scale, VolumeTransform};
 pub use voxel_centers::{blender_mantaflow_evidence, VoxelCenters};

@@ -7,7 +7,7 @@ use glam::{DVec3, Vec3};
 use pyrolight::emission::{EmissionModel, EmissionSettings};
 use pyrolight::lgh::{BruteForce, HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
-use pyrolight::render::PixelRng;
+use pyrolight::sampling::PixelRng;
 use pyrolight::vdb::CacheFile;
 use pyrolight::volume::{FrameGrids, GridBinding, GridRole};
 

@@ -9,7 +9,7 @@ use pyrolight::grid::{GridTransform, SparseGrid, BLOCK_VOXELS};
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::{emissive_lights, PointLight};
 use pyrolight::medium::{Medium, MediumSettings};
-use pyrolight::render::PixelRng;
+use pyrolight::sampling::PixelRng;
 use pyrolight::shadow::{
     cone_optical_depth, ExactShadowedTwin, FilterResolution, FilteredDensity, ShadowSettings, ShadowedLighting,
 };
