@@ -209,6 +209,23 @@ struct FrameContext<'a> {
     grids: &'a FrameGrids,
 }
 
+impl FrameContext<'_> {
+    /// The frame's image, checked (no NaN or infinite pixel), with its stage times: the render
+    /// stage is the time since `render_start`.
+    fn finish(
+        self,
+        image: FrameImage,
+        mut timings: StageTimings,
+        render_start: Instant,
+        lights: usize,
+        cache_voxels: usize,
+    ) -> Result<FrameRender, Error> {
+        timings.render = render_start.elapsed().as_secs_f64();
+        check_finite(self.scene, &self.what, &image)?;
+        Ok(FrameRender { image, timings, file: self.file, lights, cache_voxels })
+    }
+}
+
 /// What every method starts from: the frame's grids lowered into its medium, emission model and
 /// level-0 lights, the cost estimate with the limits it is checked against, and the stage
 /// times so far.
@@ -366,18 +383,8 @@ fn frame_setup<'a>(
 
 /// `pathtrace`: pilot paths for the time estimate, then every pixel path traced.
 fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup {
-        frame: FrameContext { scene, progress, file, what, grids },
-        medium,
-        model,
-        lights,
-        scatters,
-        cost,
-        limits,
-        threads,
-        mut timings,
-        ..
-    } = f;
+    let FrameSetup { frame, medium, model, lights, scatters, cost, limits, threads, timings, .. } = f;
+    let FrameContext { scene, progress, grids, .. } = frame;
     // render.max_bounces N renders N + 1 scattering orders, as Cycles' "volume bounces N".
     let orders = if scatters { scene.render.max_bounces.saturating_add(1) } else { 0 };
     let mut tracer = PathTracer::new(medium, &model, orders, Vec3::from(scene.render.background));
@@ -385,26 +392,16 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         tracer = tracer.with_motion(advection(scene, velocity));
     }
     let collisions = tracer.pilot_collisions(&Camera::new(&scene.camera), scene.render.seed);
-    check_and_announce(&limits, &what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
+    check_and_announce(&limits, &frame.what, &path_tracer_cost(cost, scene, collisions, threads), threads, progress)?;
     let t = Instant::now();
     let image = render_image(scene, &|r, rng| tracer.trace(r.origin, r.dir, r.time, rng), progress);
-    timings.render = t.elapsed().as_secs_f64();
-    check_finite(scene, &what, &image)?;
-    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
+    frame.finish(image, timings, t, lights.len(), 0)
 }
 
 /// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
 fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup {
-        frame: FrameContext { scene, progress, file, what, grids },
-        medium,
-        model,
-        lights,
-        h0,
-        scatters,
-        mut timings,
-        ..
-    } = f;
+    let FrameSetup { frame, medium, model, lights, h0, scatters, mut timings, .. } = f;
+    let FrameContext { scene, progress, grids, .. } = frame;
     // `lighting.bounces` is ignored here: `SceneFile::warnings` says so once per run.
     let scattering = scatters && !lights.is_empty();
     let no_lights = [];
@@ -414,9 +411,7 @@ fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     timings.lights += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let image = render_image(scene, &|r, rng| many.trace(r.origin, r.dir, r.jitter, r.time, rng), progress);
-    timings.render = t.elapsed().as_secs_f64();
-    check_finite(scene, &what, &image)?;
-    Ok(FrameRender { image, timings, file, lights: lights.len(), cache_voxels: 0 })
+    frame.finish(image, timings, t, lights.len(), 0)
 }
 
 /// What the camera march of an `lgh` or `reference` frame reads: the medium, its emission and
@@ -460,16 +455,8 @@ impl LitFrame<'_> {
 /// lit by the same light source).
 fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     light_marched(f, true, |lit| {
-        let LitFrame {
-            frame: FrameContext { scene, progress, file, what, grids },
-            medium,
-            model,
-            lighting,
-            multiple,
-            source,
-            mut timings,
-            ..
-        } = lit;
+        let LitFrame { frame, medium, model, lighting, multiple, source, timings, lights, cache_voxels } = lit;
+        let FrameContext { scene, progress, grids, .. } = frame;
         let t = Instant::now();
         let mut integrator = march(scene, medium, model, lighting, grids);
         integrator.multiple = multiple;
@@ -511,9 +498,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
                 progress,
             ));
         }
-        timings.render = t.elapsed().as_secs_f64();
-        check_finite(scene, &what, &image)?;
-        Ok(FrameRender { image, timings, file, lights: lit.lights, cache_voxels: lit.cache_voxels })
+        frame.finish(image, timings, t, lights, cache_voxels)
     })
 }
 
