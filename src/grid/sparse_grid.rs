@@ -419,7 +419,7 @@ impl SparseGrid {
     }
 
     /// Visits every stored block: its origin voxel and contents (large tiles block by block).
-    pub fn for_each_block(&self, mut f: impl FnMut(IVec3, Block<'_>)) {
+    pub fn for_each_block<'a>(&'a self, mut f: impl FnMut(IVec3, Block<'a>)) {
         for (n, &origin) in self.dense_origins.iter().enumerate() {
             f(origin, Block::Dense(&self.values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS]));
         }

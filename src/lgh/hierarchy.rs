@@ -40,11 +40,15 @@ pub struct HierarchySettings {
     /// brightest are merged per cell of the next level (see `merge_dim_lights`); 0 = off.
     pub merge_dim: f32,
     pub merge_levels: usize,
-    /// Levels below this one are built only as the sums the levels above come from: their
-    /// lights are counted but neither kept nor indexed (a query never visits a level below its
-    /// first, `QueryParams::l_min`). Default 0: every level is kept. The renderer sets it to
-    /// the first level that lights the medium: on a fine simulation (first level 3) that is
-    /// 15 M level-0 lights, 370 MB and a sort of them, not kept.
+    /// Levels below this one are not kept (a query never visits a level below its first,
+    /// `QueryParams::l_min`): level 1 is built only as the sums the levels above come from, its
+    /// lights counted but neither kept nor indexed; from 2 up, this level is splatted directly
+    /// from the level-0 lights (lgh.md §2) and the levels between it and level 0 are not built
+    /// at all (their [`LevelStats`] count no lights and carry level 0's total). Default 0:
+    /// every level is kept. The renderer sets it to the first level that lights the medium: on
+    /// a fine simulation (first level 3) that is 15 M level-0 lights, 370 MB and a sort of
+    /// them, not kept, and one splat onto the 1/512 as many vertices of level 3 instead of one
+    /// onto level 1's and two coarsenings.
     pub stored_from: usize,
 }
 
@@ -354,10 +358,16 @@ impl LightHierarchy {
                 merge_dim_lights(lights, settings.merge_dim, settings.origin, cell, settings.luminance)
             })
         };
-        // Level 1 is splatted from the level-0 lights in their given order before they move
-        // into their level (which sorts them): no copy of them is made.
+        // The lowest level built above level 0: level 1, or a stored-from level ≥ 2 itself (Eq. 1
+        // splats every level directly from the level-0 lights; `coarsen` refines the hat of the
+        // level below to the same sums, so only rounding tells the two apart).
+        let first_built = if settings.stored_from >= 2 { settings.stored_from.min(top) } else { 1 };
+        // It is splatted from the level-0 lights in their given order before they move into
+        // their level (which sorts them): no copy of them is made.
         let t1 = Instant::now();
-        let splat1 = (top >= 1).then(|| splat_lights_unsorted(&level0, settings.origin, h0 * 2.0, settings.luminance));
+        let splat1 = (top >= 1).then(|| {
+            splat_lights_unsorted(&level0, settings.origin, h0 * (1u64 << first_built) as f32, settings.luminance)
+        });
         let mut splat_seconds = t1.elapsed().as_secs_f64();
         let stored = |level: usize| level >= settings.stored_from;
         let (l0, count0, total0) = if stored(0) {
@@ -388,7 +398,20 @@ impl LightHierarchy {
         for level in 1..=top {
             let t = Instant::now();
             let h = h0 * (1u64 << level) as f32;
-            sums = if level == 1 { sums1.take().expect("splatted above") } else { coarsen(&sums) };
+            if level < first_built {
+                // Below the first stored level and not needed by it: not built.
+                stats.push(LevelStats {
+                    level,
+                    spacing: h,
+                    lights: 0,
+                    total_intensity: total0,
+                    memory_bytes: 0,
+                    build_seconds: 0.0,
+                });
+                levels.push(LightLevel::new(level, h, Vec::new()));
+                continue;
+            }
+            sums = if level == first_built { sums1.take().expect("splatted above") } else { coarsen(&sums) };
             let lights = lights_of(&sums, settings.origin, h);
             let (lv, count, total) = if stored(level) {
                 let lights = merged(level, &lights).unwrap_or(lights);
@@ -405,7 +428,7 @@ impl LightHierarchy {
                 lights: count,
                 total_intensity: total,
                 memory_bytes: lv.memory_bytes(),
-                build_seconds: t.elapsed().as_secs_f64() + if level == 1 { splat_seconds } else { 0.0 },
+                build_seconds: t.elapsed().as_secs_f64() + if level == first_built { splat_seconds } else { 0.0 },
             });
             levels.push(lv);
         }
@@ -453,16 +476,16 @@ impl LightHierarchy {
         let weight = |l: &PointLight| if total > 0.0 { lum(l) } else { 1.0 };
         let cut = if total > 0.0 { total } else { lights.len() as f64 } * FIRE_STRAY_SHARE;
         let gap = FIRE_GAP_VOXELS * h0;
-        let mut extent = 0.0f32;
-        for axis in 0..3 {
-            let coordinates = distinct_coordinates(lights, axis, &weight)
-                .unwrap_or_else(|| sorted_coordinates(lights, axis, &weight));
-            let (lo, hi) = (
-                fire_edge(coordinates.iter().copied(), cut, gap),
-                fire_edge(coordinates.iter().rev().copied(), cut, gap),
-            );
-            extent = extent.max(hi - lo);
-        }
+        // The three axes are walked on their own threads (each walk as it is alone).
+        let extent = (0..3)
+            .into_par_iter()
+            .map(|axis| {
+                let coordinates = distinct_coordinates(lights, axis, &weight)
+                    .unwrap_or_else(|| sorted_coordinates(lights, axis, &weight));
+                fire_edge(coordinates.iter().rev().copied(), cut, gap)
+                    - fire_edge(coordinates.iter().copied(), cut, gap)
+            })
+            .reduce(|| 0.0f32, f32::max);
         Self::level_spanning(extent.max(0.0) + h0, h0).min(natural)
     }
 
@@ -600,6 +623,54 @@ mod tests {
         let xs = distinct_coordinates(&lights, 0, &weight).unwrap();
         assert_eq!(fire_edge(xs.iter().rev().copied(), total * 0.01, 1.0), 12.0 * h0 + 0.125);
         assert_eq!(fire_edge(xs.iter().copied(), total * 0.01, 1.0), -30.0 * h0 + 0.125);
+    }
+
+    /// lgh.md §2: every level is Eq. 1 applied to the level-0 lights. A hierarchy stored from
+    /// level 2 or 3 splats that level directly; the full build reaches it by coarsening level 1.
+    /// Both give the same lights (to rounding) on every stored level, and the levels below are
+    /// empty and carry level 0's total.
+    #[test]
+    fn a_level_splatted_directly_equals_the_level_coarsened_from_level_one() {
+        let h0 = 0.25;
+        let origin = Vec3::new(-0.5, 0.25, 0.0);
+        let lights: Vec<PointLight> = (0..6000u32)
+            .filter_map(|i| {
+                let ijk = IVec3::new((i % 23) as i32, ((i / 23) % 17) as i32, (i / 391) as i32 - 3);
+                let hash = i.wrapping_mul(2654435761) >> 20;
+                (hash % 5 != 0).then(|| PointLight {
+                    position: (ijk.as_vec3() + 0.5) * h0,
+                    intensity: Vec3::new(1.0 + (hash % 97) as f32, 0.5 + (hash % 13) as f32, (hash % 7) as f32),
+                })
+            })
+            .collect();
+        let full = LightHierarchy::build(lights.clone(), h0, &HierarchySettings { origin, ..Default::default() });
+        for stored_from in [2, 3] {
+            let settings = HierarchySettings { origin, stored_from, ..Default::default() };
+            let direct = LightHierarchy::build(lights.clone(), h0, &settings);
+            assert_eq!(direct.top_level(), full.top_level());
+            for level in 0..=full.top_level() {
+                let (a, b) = (full.levels()[level].lights(), direct.levels()[level].lights());
+                if level < stored_from {
+                    assert!(b.is_empty(), "level {level} below {stored_from} is not kept");
+                    if level > 1 {
+                        assert_eq!(direct.stats()[level].lights, 0);
+                    }
+                    assert_eq!(direct.stats()[level].total_intensity, full.stats()[0].total_intensity);
+                    continue;
+                }
+                assert_eq!(a.len(), b.len(), "level {level} from {stored_from}");
+                let mut sort = |v: &[PointLight]| {
+                    let mut v = v.to_vec();
+                    v.sort_by(|p, q| p.position.to_array().partial_cmp(&q.position.to_array()).unwrap());
+                    v
+                };
+                for (p, q) in sort(a).iter().zip(&sort(b)) {
+                    assert!((p.position - q.position).length() < 1e-5 * h0, "level {level}: {p:?} {q:?}");
+                    let scale = p.intensity.max_element().max(1.0);
+                    assert!((p.intensity - q.intensity).abs().max_element() < 1e-5 * scale, "level {level}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -3,6 +3,8 @@
 
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
+
 use crate::grid::{SparseGrid, VelocityGrid};
 use crate::vdb::{self, CacheFile, RawFloatGrid, VdbError};
 
@@ -51,40 +53,50 @@ impl FrameGrids {
         }
         let names: Vec<String> = bound.iter().map(|(_, n)| n.clone()).collect();
         let raws = vdb::read_float_grids(file, &names)?;
+        // Each grid is checked and converted on its own thread; the first failure in role order
+        // is reported, as a serial loop would.
+        let converted: Vec<Result<(GridRole, SparseGrid), VdbError>> = bound
+            .into_par_iter()
+            .zip(raws)
+            .map(|((role, name), mut raw)| {
+                raw.world_from_index = placement.world_from_index(&raw.world_from_index);
+                if !raw.background.is_finite() {
+                    return Err(VdbError::BadValues {
+                        file: file.clone(),
+                        grid: name,
+                        detail: format!("the background value is {}; it must be finite", raw.background),
+                    });
+                }
+                if matches!(role, GridRole::Density | GridRole::Flame) && raw.background != 0.0 {
+                    // Outside its active voxels a grid holds its background; density or flame there
+                    // would fill all of space, which no renderer (nor the empty-space skipping) models.
+                    return Err(VdbError::BadValues {
+                        file: file.clone(),
+                        grid: name,
+                        detail: format!("{} background is {}; it must be 0", role.as_str(), raw.background),
+                    });
+                }
+                if raw.non_finite_count > 0 {
+                    return Err(VdbError::BadValues {
+                        file: file.clone(),
+                        grid: name,
+                        detail: format!("{} active voxels are NaN or infinite", raw.non_finite_count),
+                    });
+                }
+                if matches!(role, GridRole::Density | GridRole::Flame) && raw.value_min < 0.0 {
+                    return Err(VdbError::BadValues {
+                        file: file.clone(),
+                        grid: name,
+                        detail: format!("{} values must not be negative (minimum {})", role.as_str(), raw.value_min),
+                    });
+                }
+                Ok((role, SparseGrid::from_raw(&raw)))
+            })
+            .collect();
         let mut grids = BTreeMap::new();
-        for ((role, name), mut raw) in bound.into_iter().zip(raws) {
-            raw.world_from_index = placement.world_from_index(&raw.world_from_index);
-            if !raw.background.is_finite() {
-                return Err(VdbError::BadValues {
-                    file: file.clone(),
-                    grid: name,
-                    detail: format!("the background value is {}; it must be finite", raw.background),
-                });
-            }
-            if matches!(role, GridRole::Density | GridRole::Flame) && raw.background != 0.0 {
-                // Outside its active voxels a grid holds its background; density or flame there
-                // would fill all of space, which no renderer (nor the empty-space skipping) models.
-                return Err(VdbError::BadValues {
-                    file: file.clone(),
-                    grid: name,
-                    detail: format!("{} background is {}; it must be 0", role.as_str(), raw.background),
-                });
-            }
-            if raw.non_finite_count > 0 {
-                return Err(VdbError::BadValues {
-                    file: file.clone(),
-                    grid: name,
-                    detail: format!("{} active voxels are NaN or infinite", raw.non_finite_count),
-                });
-            }
-            if matches!(role, GridRole::Density | GridRole::Flame) && raw.value_min < 0.0 {
-                return Err(VdbError::BadValues {
-                    file: file.clone(),
-                    grid: name,
-                    detail: format!("{} values must not be negative (minimum {})", role.as_str(), raw.value_min),
-                });
-            }
-            grids.insert(role, SparseGrid::from_raw(&raw));
+        for c in converted {
+            let (role, grid) = c?;
+            grids.insert(role, grid);
         }
         Ok(FrameGrids { file: file.clone(), placement, placement_reason, grids, velocity: None, emission_vector: None })
     }
