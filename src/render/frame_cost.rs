@@ -22,6 +22,9 @@ const BYTES_PER_LIGHT: f64 = 128.0;
 /// frame 16 upsampled 4× per axis (15.4 M lights, first level 3) peaks 43 bytes a light above
 /// its grids.
 const BYTES_PER_SUMMED_LIGHT: f64 = 48.0;
+/// The same when the first level used is 2 or above, splatted directly from the lights (no
+/// level-1 sums): the same frame peaks about 26 bytes a light above its grids (the light's 24).
+const BYTES_PER_SPLATTED_LIGHT: f64 = 28.0;
 /// Seconds of one thread per camera march step (trilinear look-ups, emission, cache).
 const SECONDS_PER_MARCH_STEP: f64 = 20e-9;
 /// Seconds of one thread per illumination-cache voxel at α = 2 (res-128 dense look: ~270 µs).
@@ -221,7 +224,11 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let cache_voxels = density.active_voxels() as f64 * 1.5 * cache_share;
     match scene.render.method {
         Method::Lgh => {
-            let per_light = if first > 0 { BYTES_PER_SUMMED_LIGHT } else { BYTES_PER_LIGHT };
+            let per_light = match first {
+                0 => BYTES_PER_LIGHT,
+                1 => BYTES_PER_SUMMED_LIGHT,
+                _ => BYTES_PER_SPLATTED_LIGHT,
+            };
             memory.push(("lights", lights * per_light));
             // Filtered densities: about a third of the density's blocks over all levels.
             memory.push(("filtered density", blocks * 2048.0 * 0.35));
