@@ -95,6 +95,9 @@ pub struct Integrator<'a> {
     vectors: Option<Advection<'a>>,
     /// The fields read at a sample, packed ([`with_packed_fields`](Self::with_packed_fields)).
     packed: Option<PackedFields>,
+    /// The caches' fluence packed on their own grid, where they do not sit on the density's
+    /// (a coarse cache).
+    packed_lighting: Option<PackedLighting>,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
@@ -112,6 +115,16 @@ enum PackedFields {
     /// The density and the emission source alone (8 bytes a voxel), where the caches live on
     /// a grid of their own (a coarse cache).
     Medium { grid: PackedGrid<Vec2>, source: bool },
+}
+
+/// The isotropic single-scattering cache's F0 (channels 0–2) and the passes' fluence (3–5),
+/// RGB each, packed on the grid they share when it is not the density's
+/// ([`Integrator::with_packed_fields`]): one transform, one look-up and one set of weights for
+/// both instead of one of each per cache.
+struct PackedLighting {
+    grid: PackedGrid<Packed>,
+    single: bool,
+    multiple: bool,
 }
 
 /// One sample of the packed fields: the density, the emission source's value (`None`: the
@@ -150,6 +163,15 @@ impl PackedFields {
             PackedFields::All { grid, .. } => grid.memory_bytes(),
             PackedFields::Medium { grid, .. } => grid.memory_bytes(),
         }
+    }
+}
+
+impl PackedLighting {
+    /// F/(4π) of each packed cache at world point `x` (`None` for a cache not packed).
+    #[inline]
+    fn sample(&self, x: Vec3) -> (Option<Vec3>, Option<Vec3>) {
+        let f = self.grid.sample_index(self.grid.transform().index_from_world(x));
+        (self.single.then(|| packed_in_scattered(&f, 0)), self.multiple.then(|| packed_in_scattered(&f, 3)))
     }
 }
 
@@ -216,6 +238,7 @@ impl<'a> Integrator<'a> {
             motion: None,
             vectors: None,
             packed: None,
+            packed_lighting: None,
             frame,
             bounds: (lo, hi),
         }
@@ -289,15 +312,53 @@ impl<'a> Integrator<'a> {
                     multiple: multiple.is_some(),
                 })
             }
-            _ => PackedGrid::pack(&[Some(density), source])
-                .map(|grid| PackedFields::Medium { grid, source: source.is_some() }),
+            _ => {
+                // The caches on a grid of their own (a coarse cache): packed there, where every
+                // cache the march reads is isotropic and on that one grid.
+                let single = match self.lighting {
+                    Lighting::Cache(c) => c.isotropic_planes().ok_or(()).map(Some),
+                    _ => Ok(None),
+                };
+                let multiple = self.multiple.and_then(MultipleScattering::fluence_planes);
+                self.packed_lighting = single.ok().and_then(|single| {
+                    let grid = single.or(multiple).map(|p| *p[0].transform())?;
+                    if [single, multiple].iter().flatten().any(|p| *p[0].transform() != grid) {
+                        return None;
+                    }
+                    let plane = |p: Option<&'a [SparseGrid; 3]>, c: usize| p.map(|p| &p[c]);
+                    let (s, m) = (single, multiple);
+                    let channels =
+                        [plane(s, 0), plane(s, 1), plane(s, 2), plane(m, 0), plane(m, 1), plane(m, 2), None, None];
+                    PackedGrid::pack(&channels).map(|grid| PackedLighting {
+                        grid,
+                        single: s.is_some(),
+                        multiple: m.is_some(),
+                    })
+                });
+                PackedGrid::pack(&[Some(density), source])
+                    .map(|grid| PackedFields::Medium { grid, source: source.is_some() })
+            }
         };
         self
+    }
+
+    /// Whether the march reads every cache it reads from packed grids (with the medium's, or on
+    /// their own grid).
+    pub fn reads_packed_caches(&self) -> bool {
+        let cached = matches!(self.lighting, Lighting::Cache(_));
+        match (&self.packed, &self.packed_lighting) {
+            (Some(PackedFields::All { single, multiple, .. }), _) => {
+                *single == cached && *multiple == self.multiple.is_some()
+            }
+            (_, Some(p)) => p.single == cached && p.multiple == self.multiple.is_some(),
+            _ => false,
+        }
     }
 
     /// Bytes held by the packed fields (0 without them).
     pub fn packed_bytes(&self) -> usize {
         self.packed.as_ref().map_or(0, PackedFields::memory_bytes)
+            + self.packed_lighting.as_ref().map_or(0, |p| p.grid.memory_bytes())
     }
 
     /// Where the ray `o + t·d` is inside the volume's bounds (grown by the trilinear support),
@@ -498,17 +559,20 @@ impl<'a> Integrator<'a> {
             };
             let sigma_s = albedo * sigma_t;
             let (ls, ms) = if sigma_s.max_element() > 0.0 {
-                let ls = match (self.lighting, fields) {
-                    (Lighting::None, _) => Vec3::ZERO,
-                    (Lighting::PerSample(src), _) => src.in_scattered(x, wo, g),
-                    (Lighting::Cache(_), Some(FieldSample { single: Some(ls), .. })) => ls,
-                    (Lighting::Cache(cache), _) => {
+                let (packed_ls, packed_ms) = self.packed_lighting.as_ref().map_or((None, None), |pl| pl.sample(x));
+                let ls = match (self.lighting, fields, packed_ls) {
+                    (Lighting::None, ..) => Vec3::ZERO,
+                    (Lighting::PerSample(src), ..) => src.in_scattered(x, wo, g),
+                    (Lighting::Cache(_), Some(FieldSample { single: Some(ls), .. }), _) => ls,
+                    (Lighting::Cache(_), _, Some(ls)) => ls,
+                    (Lighting::Cache(cache), ..) => {
                         cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
                     }
                 };
-                let ms = match (self.multiple, idx, fields) {
-                    (Some(_), _, Some(FieldSample { multiple: Some(ms), .. })) => ms,
-                    (Some(m), Some(p), _) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
+                let ms = match (self.multiple, idx, fields, packed_ms) {
+                    (Some(_), _, Some(FieldSample { multiple: Some(ms), .. }), _) => ms,
+                    (Some(_), _, _, Some(ms)) => ms,
+                    (Some(m), Some(p), ..) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
                     _ => Vec3::ZERO,
                 };
                 (ls, ms)

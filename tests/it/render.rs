@@ -309,16 +309,20 @@ fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
 }
 
 /// The march reads its density, emission source and cached lighting (single scattering and the
-/// passes) from one packed grid (`Integrator::with_packed_fields`, one block look-up and one set
-/// of trilinear weights a sample): every ray returns what reading each grid on its own returns,
-/// bit for bit, on the bundled frame.
+/// passes) from packed grids (`Integrator::with_packed_fields`, one block look-up and one set of
+/// trilinear weights a sample): every ray returns what reading each grid on its own returns,
+/// bit for bit, on the bundled frame — with the caches on the density's grid (one packed grid)
+/// and on a coarse grid of their own, as `lighting.coarse_cache` puts them (the medium packed
+/// on the density's grid, the caches on theirs).
 #[test]
 fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
     use glam::Vec3;
-    use pyrolight::grid::BLOCK_VOXELS;
+    use pyrolight::grid::{SparseGrid, BLOCK_VOXELS};
+    use pyrolight::medium::Medium;
     use pyrolight::render::{
         FrameInputs, IlluminationCache, Integrator, Lighting, MultipleScattering, MultipleScatteringSettings,
     };
+    use pyrolight::shadow::{FilterResolution, FilteredDensity};
 
     let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/example.toml");
     let scene = SceneFile::load(&example, &[]).unwrap();
@@ -326,57 +330,67 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
     let medium = inputs.medium();
     let model = inputs.emission();
     let density = medium.density().unwrap();
-    // A single-scattering cache of made-up fluence on the density's blocks (what it holds does
-    // not matter, only that every channel differs), and real passes from it.
-    let mut blocks = Vec::new();
-    density.for_each_block(|o, _| {
-        let planes = (0..3)
-            .map(|c| {
-                (0..BLOCK_VOXELS)
-                    .map(|i| ((i * 7 + c * 131 + (o.x + 3 * o.y + 5 * o.z) as usize) % 97) as f32)
-                    .collect()
-            })
-            .collect();
-        blocks.push((o, planes));
-    });
-    let single = IlluminationCache::from_fluence(*density.transform(), blocks);
-    let settings = MultipleScatteringSettings {
-        bounces: 1,
-        l_min_ms: 1,
-        alpha: 2.0,
-        top_level: None,
-        luminance: Vec3::new(0.2126, 0.7152, 0.0722),
-        lattice: 2.0,
-        near_shadow: None,
-        tail: true,
-        vertex_lights: true,
-        shadows: Default::default(),
-    };
-    let passes = MultipleScattering::build(density, &medium, &single, &settings, &|_, _, _| {});
-    assert!(passes.fluence_planes().is_some(), "no pass ran: the test shows nothing");
-
-    let mut plain = Integrator::new(medium, &model, Lighting::Cache(&single), 0.5 * medium.voxel_size(), Vec3::ZERO);
-    plain.multiple = Some(&passes);
-    let mut packed = Integrator::new(medium, &model, Lighting::Cache(&single), 0.5 * medium.voxel_size(), Vec3::ZERO);
-    packed.multiple = Some(&passes);
-    let packed = packed.with_packed_fields();
-    assert!(packed.packed_bytes() > 0, "the fields were not packed");
-    assert_eq!(plain.packed_bytes(), 0);
-
-    let (lo, hi) = density.world_bounds().unwrap();
-    let mut seen = 0;
-    for n in 0..4000u32 {
-        let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
-        let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
-        let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
-        let d = (target - origin).normalize();
-        let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
-        let bits = |s: &pyrolight::render::RaySample| {
-            [s.radiance, s.emission, s.scattering, s.multiple].map(|v| v.to_array().map(f32::to_bits))
+    let filtered = FilteredDensity::build(density, 2, FilterResolution::Reduced);
+    // The caches on the density's grid, then on the density filtered to level 2 (a grid of
+    // twice the spacing), as a coarse cache is.
+    for cache_grid in [density, filtered.level_grid(2)] {
+        let cache_medium = Medium::new(Some(cache_grid), medium.settings);
+        // A single-scattering cache of made-up fluence on the cache grid's blocks (what it
+        // holds does not matter, only that every channel differs), and real passes from it.
+        let mut blocks = Vec::new();
+        cache_grid.for_each_block(|o, _| {
+            let planes = (0..3)
+                .map(|c| {
+                    (0..BLOCK_VOXELS)
+                        .map(|i| ((i * 7 + c * 131 + (o.x + 3 * o.y + 5 * o.z) as usize) % 97) as f32)
+                        .collect()
+                })
+                .collect();
+            blocks.push((o, planes));
+        });
+        let single = IlluminationCache::from_fluence(*cache_grid.transform(), blocks);
+        let settings = MultipleScatteringSettings {
+            bounces: 1,
+            l_min_ms: 1,
+            alpha: 2.0,
+            top_level: None,
+            luminance: Vec3::new(0.2126, 0.7152, 0.0722),
+            lattice: 2.0,
+            near_shadow: None,
+            tail: true,
+            vertex_lights: true,
+            shadows: Default::default(),
         };
-        assert_eq!(bits(&a), bits(&b), "ray {n}");
-        assert_eq!((a.alpha.to_bits(), a.depth.to_bits()), (b.alpha.to_bits(), b.depth.to_bits()), "ray {n}");
-        seen += (a.scattering.max_element() > 0.0 && a.multiple.max_element() > 0.0) as usize;
+        let passes = MultipleScattering::build(cache_grid, &cache_medium, &single, &settings, &|_, _, _| {});
+        assert!(passes.fluence_planes().is_some(), "no pass ran: the test shows nothing");
+        let on_density = std::ptr::eq::<SparseGrid>(cache_grid, density);
+
+        let march = || {
+            let mut m =
+                Integrator::new(medium, &model, Lighting::Cache(&single), 0.5 * medium.voxel_size(), Vec3::ZERO);
+            m.multiple = Some(&passes);
+            m
+        };
+        let (plain, packed) = (march(), march().with_packed_fields());
+        assert_eq!(plain.packed_bytes(), 0);
+        assert!(packed.packed_bytes() > 0, "the fields were not packed");
+        assert!(packed.reads_packed_caches(), "the caches were not packed (on the density's grid: {on_density})");
+
+        let (lo, hi) = density.world_bounds().unwrap();
+        let mut seen = 0;
+        for n in 0..4000u32 {
+            let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
+            let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
+            let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
+            let d = (target - origin).normalize();
+            let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
+            let bits = |s: &pyrolight::render::RaySample| {
+                [s.radiance, s.emission, s.scattering, s.multiple].map(|v| v.to_array().map(f32::to_bits))
+            };
+            assert_eq!(bits(&a), bits(&b), "ray {n} (caches on the density's grid: {on_density})");
+            assert_eq!((a.alpha.to_bits(), a.depth.to_bits()), (b.alpha.to_bits(), b.depth.to_bits()), "ray {n}");
+            seen += (a.scattering.max_element() > 0.0 && a.multiple.max_element() > 0.0) as usize;
+        }
+        assert!(seen > 100, "only {seen} rays scattered: the test shows little");
     }
-    assert!(seen > 100, "only {seen} rays scattered: the test shows little");
 }
