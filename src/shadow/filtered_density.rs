@@ -90,6 +90,20 @@ fn gather_window(input: &SparseGrid, lo: IVec3, w: usize, win: &mut [f32]) -> bo
     any
 }
 
+/// `row += wt · src` element by element (`row = wt · src` when `first`).
+#[inline(always)]
+fn axpy(row: &mut [f32], wt: f32, src: &[f32], first: bool) {
+    if first {
+        for (r, &v) in row.iter_mut().zip(src) {
+            *r = wt * v;
+        }
+    } else {
+        for (r, &v) in row.iter_mut().zip(src) {
+            *r += wt * v;
+        }
+    }
+}
+
 /// One separable filter pass set: output voxel j reads input samples `factor·j + o` for the
 /// taps (o, w) of `kernel` on each axis.
 fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: String) -> SparseGrid {
@@ -120,24 +134,27 @@ fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: Str
             if !gather_window(input, in_origin, w, &mut win) {
                 return None;
             }
-            let tap = |j: usize, o: i32| (factor as usize * j) as i32 + kw + o;
-            // Pass x: [8][w][w].
-            let mut a = vec![0.0f32; 8 * w * w];
+            let tap = |j: usize, o: i32| ((factor as usize * j) as i32 + kw + o) as usize;
+            // Each output is its taps' products added in kernel order, the first assigned (the
+            // sum `Iterator::sum` makes); a pass runs tap by tap over contiguous rows, so the
+            // rows vectorise. Pass x: [8][w][w].
+            let ww = w * w;
+            let mut a = vec![0.0f32; 8 * ww];
             for j in 0..8 {
-                for y in 0..w {
-                    for z in 0..w {
-                        a[(j * w + y) * w + z] =
-                            kernel.iter().map(|&(o, wt)| wt * win[(tap(j, o) as usize * w + y) * w + z]).sum();
-                    }
+                let row = &mut a[j * ww..(j + 1) * ww];
+                for (n, &(o, wt)) in kernel.iter().enumerate() {
+                    let src = &win[tap(j, o) * ww..(tap(j, o) + 1) * ww];
+                    axpy(row, wt, src, n == 0);
                 }
             }
             // Pass y: [8][8][w].
             let mut bb = vec![0.0f32; 8 * 8 * w];
             for i in 0..8 {
                 for j in 0..8 {
-                    for z in 0..w {
-                        bb[(i * 8 + j) * w + z] =
-                            kernel.iter().map(|&(o, wt)| wt * a[(i * w + tap(j, o) as usize) * w + z]).sum();
+                    let row = &mut bb[(i * 8 + j) * w..(i * 8 + j + 1) * w];
+                    for (n, &(o, wt)) in kernel.iter().enumerate() {
+                        let at = (i * w + tap(j, o)) * w;
+                        axpy(row, wt, &a[at..at + w], n == 0);
                     }
                 }
             }
@@ -147,7 +164,7 @@ fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: Str
             for i in 0..8 {
                 for j in 0..8 {
                     for k in 0..8 {
-                        let v: f32 = kernel.iter().map(|&(o, wt)| wt * bb[(i * 8 + j) * w + tap(k, o) as usize]).sum();
+                        let v: f32 = kernel.iter().map(|&(o, wt)| wt * bb[(i * 8 + j) * w + tap(k, o)]).sum();
                         nonzero |= v != 0.0;
                         out[i * 64 + j * 8 + k] = v;
                     }
