@@ -343,6 +343,11 @@ impl SparseGrid {
         }
     }
 
+    /// The largest value anywhere: of the stored blocks and tiles, and the background.
+    pub fn max_value(&self) -> f32 {
+        self.dense_max.iter().chain(&self.constants).fold(self.background, |m, &v| m.max(v))
+    }
+
     /// The value of voxel `ijk` (the background outside stored blocks).
     #[inline(always)]
     pub fn value(&self, ijk: IVec3) -> f32 {

@@ -42,7 +42,7 @@ pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, MAX_LATTICE_S
 pub use light_source::{LightSource, SurfaceQuery};
 pub use many_light::ManyLight;
 pub use motion_blur::{advected_grid, Advection, VelocityUnits};
-pub use multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
+pub use multiple_scattering::{thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use observer::{Observer, Progress, Silent};
 pub use path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
 pub use pipeline::{bake_frame, check_bake_method, lattice_plan, render_frame, FrameBake, FrameRender, StageTimings};

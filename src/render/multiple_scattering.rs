@@ -225,6 +225,28 @@ impl MultipleScattering {
     }
 }
 
+/// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`:
+/// mantaflow64 frame 12 against the path tracer, mean luminance LGH / path tracer): `tau` is the
+/// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. Light
+/// passed on between cells that are opaque within themselves is lost by the centre-to-centre
+/// transport: at albedo 1, τ 1 → 0.87, τ 2.5 → 0.69, τ 64 → 0.28; at albedo 0.5–0.8 the smoke
+/// absorbs most of it and only τ 64 errs (0.90–0.91). `None` where the passes held the sweep's
+/// few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈ 0.4).
+pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
+    let measured = if albedo >= 0.95 && tau >= 1.0 {
+        "at albedo 1 the image's mean was 13% low at \u{3c4} 1, 31% at 2.5 and 72% at 64"
+    } else if albedo > 0.0 && tau >= 30.0 {
+        "the image's mean was 9-10% low at \u{3c4} 64 (albedo 0.5-0.8)"
+    } else {
+        return None;
+    };
+    Some(format!(
+        "the densest voxels are optically thick (\u{3c3}t\u{b7}h = {tau:.1}) and scatter up to {albedo:.2} of the light they stop: \
+         multiple scattering misses light passed on between such cells ({measured}, against the path \
+         tracer); render.method = \"pathtrace\" renders it unbiased"
+    ))
+}
+
 /// Largest per-pass energy ratio the tail extrapolates with (r/(1 − r) ≤ 9).
 const MAX_TAIL_RATIO: f64 = 0.9;
 
@@ -296,6 +318,20 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: Vec3) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rule follows the sweep's measurements: the thick, near-white looks that missed the
+    /// bound warn; the looks that held it (the bundled dense frame: τ ≈ 0.25, albedo 0.8;
+    /// mantaflow64 ×40 at albedo 0.8: τ 2.5) do not.
+    #[test]
+    fn thick_near_white_smoke_is_warned_where_the_sweep_missed() {
+        for (tau, albedo) in [(1.0, 1.0), (2.5, 1.0), (64.0, 1.0), (64.0, 0.8), (64.0, 0.5)] {
+            let m = thick_smoke_shortfall(tau, albedo);
+            assert!(m.as_deref().is_some_and(|m| m.contains("pathtrace")), "τ {tau}, albedo {albedo}: {m:?}");
+        }
+        for (tau, albedo) in [(0.25, 0.8), (2.5, 0.8), (16.0, 0.5), (0.4, 1.0), (64.0, 0.0)] {
+            assert_eq!(thick_smoke_shortfall(tau, albedo), None, "τ {tau}, albedo {albedo}");
+        }
+    }
     use crate::grid::GridTransform;
 
     fn uniform_cache(t: GridTransform, f: f32) -> IlluminationCache {

@@ -24,7 +24,7 @@ use super::lattice_plan::LatticePlan;
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
 use super::motion_blur::Advection;
-use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
+use super::multiple_scattering::{thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
@@ -628,6 +628,12 @@ fn light_marched<R>(
                      there",
                     scene.lighting.l_min_ms
                 ));
+            }
+            // Smoke the passes are known to get wrong is said so (issue 20's sweep), once a frame:
+            // the optical depth across the densest cell of the grid they live on.
+            let tau = density.max_value() * ms.density_scale * density.transform().voxel_size().max_element();
+            if let Some(why) = thick_smoke_shortfall(tau, ms.albedo.iter().copied().fold(0.0, f32::max)) {
+                progress.warning(&format!("{what}: {why}"));
             }
             // No finer than the single scattering's own first level: on a cache whose fire spans
             // many levels `lighting.levels` raises that level, and the passes (of lower

@@ -236,3 +236,32 @@ fn bounds_for(density: f32, albedo: f32) -> (f64, f64) {
         _ => (0.2, 1.05),
     }
 }
+
+/// Smoke the passes are known to get wrong (the sweep above: thick and near-white) renders with
+/// a warning naming the frame and the unbiased method; the same thickness at albedo 0.8, which
+/// the sweep found right, renders without one. Bundled frame (densest voxel 0.66, h = 1/32):
+/// density ×64 gives σt·h ≈ 1.3.
+#[test]
+fn thick_near_white_smoke_is_warned() {
+    let dir = common::scratch("ms_thick_warning");
+    let scene = common::example_view_scene(&dir, &common::bundled_frame(), [12, 8], 64.0, "[render]\nspp = 1\n");
+    let run = |albedo: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+            .arg("render")
+            .arg(&scene)
+            .args(["-o"])
+            .arg(dir.join("out.exr"))
+            .args(["--set", &format!("volume.albedo=[{albedo}, {albedo}, {albedo}]")])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        common::stderr(&o)
+    };
+    let white = run("1.0");
+    assert!(
+        white.contains("explosion.0016.vdb") && white.contains("optically thick") && white.contains("pathtrace"),
+        "{white}"
+    );
+    let grey = run("0.8");
+    assert!(!grey.contains("optically thick"), "{grey}");
+}
