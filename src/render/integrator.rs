@@ -167,8 +167,10 @@ impl PackedFields {
 }
 
 impl PackedLighting {
-    /// F/(4π) of each packed cache at world point `x` (`None` for a cache not packed).
-    #[inline]
+    /// F/(4π) of each packed cache at world point `x` (`None` for a cache not packed). Not
+    /// inlined: the march of a frame without a coarse cache keeps its loop as it was (inlined,
+    /// it cost the res-128 frame at 1920×1080 3% of its march).
+    #[inline(never)]
     fn sample(&self, x: Vec3) -> (Option<Vec3>, Option<Vec3>) {
         let f = self.grid.sample_index(self.grid.transform().index_from_world(x));
         (self.single.then(|| packed_in_scattered(&f, 0)), self.multiple.then(|| packed_in_scattered(&f, 3)))
