@@ -18,7 +18,8 @@ mod support;
 use std::path::Path;
 
 use pyrolight::eval::ImageMetrics;
-use pyrolight::render::{advected_grid, advection, FrameInputs};
+use pyrolight::motion::advected_grid;
+use pyrolight::render::{advection, FrameInputs};
 use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
 use support::exr_rgb::read_exr_rgb;
 

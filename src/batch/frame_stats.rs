@@ -32,7 +32,7 @@ pub struct SettingsSummary {
     pub albedo: [f32; 3],
     /// `[motion_blur]` when it blurs (absent otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub motion_blur: Option<crate::scene::MotionBlurSettings>,
+    pub motion_blur: Option<crate::motion::MotionBlurSettings>,
 }
 
 impl SettingsSummary {

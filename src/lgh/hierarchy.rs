@@ -678,7 +678,7 @@ mod tests {
                     continue;
                 }
                 assert_eq!(a.len(), b.len(), "level {level} from {stored_from}");
-                let mut sort = |v: &[PointLight]| {
+                let sort = |v: &[PointLight]| {
                     let mut v = v.to_vec();
                     v.sort_by(|p, q| p.position.to_array().partial_cmp(&q.position.to_array()).unwrap());
                     v

@@ -89,7 +89,7 @@ pub fn render_image_every_sample(scene: &SceneFile, trace: CameraSample<'_>, pro
 struct SampleRays<'s> {
     camera: Camera,
     shutter: ShutterCamera,
-    blur: Option<&'s crate::scene::MotionBlurSettings>,
+    blur: Option<&'s crate::motion::MotionBlurSettings>,
 }
 
 impl<'s> SampleRays<'s> {

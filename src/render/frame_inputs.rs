@@ -6,11 +6,11 @@
 
 use glam::{IVec3, Vec3};
 
-use super::motion_blur::{Advection, VelocityUnits};
 use crate::emission::EmissionModel;
 use crate::grid::VelocityGrid;
 use crate::lgh::HierarchySettings;
 use crate::medium::Medium;
+use crate::motion::{Advection, VelocityUnits};
 use crate::scene::SceneFile;
 use crate::vdb::{CacheFile, VdbError};
 use crate::volume::{FrameGrids, GridRole};

@@ -8,11 +8,11 @@ use glam::{Vec2, Vec3};
 
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
-use super::motion_blur::Advection;
 use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid};
 use crate::medium::Medium;
+use crate::motion::Advection;
 
 /// Where in-scattered light comes from during the march.
 #[derive(Clone, Copy)]

@@ -24,10 +24,10 @@ use glam::Vec3;
 
 use super::camera::Camera;
 use super::integrator::RaySample;
-use super::motion_blur::Advection;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
 use crate::medium::{direction_about, sample_henyey_greenstein, Medium};
+use crate::motion::Advection;
 use crate::sampling::PixelRng;
 
 /// Tentative collisions per voxel of the emission grid where it is non-zero (the floor of σ̄

@@ -23,12 +23,10 @@ use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
-use super::motion_blur::Advection;
 use super::multiple_scattering::{thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
-use super::surface::{nearest_hit, Surface};
 use super::surface_lighting::SurfaceLighting;
 use crate::emission::EmissionModel;
 use crate::error::Error;
@@ -36,8 +34,10 @@ use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
+use crate::motion::Advection;
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
+use crate::surface::{nearest_hit, Surface};
 use crate::vdb::{CacheFile, VdbError};
 use crate::volume::{FrameGrids, GridRole, VelocitySource};
 
@@ -326,7 +326,7 @@ fn frame_setup<'a>(
                  shutter: it is shortened to that; set volume.velocity_outlier_threshold to choose the limit",
                 grids.file,
                 velocity.max_length(),
-                super::motion_blur::MAX_REACH_VOXELS
+                crate::motion::MAX_REACH_VOXELS
             ));
         }
     }

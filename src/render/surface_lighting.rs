@@ -11,8 +11,8 @@ use rayon::prelude::*;
 
 use super::camera::Camera;
 use super::light_source::{LightSource, SurfaceQuery};
-use super::surface::{nearest_hit, Surface, SurfaceHit};
 use crate::medium::Medium;
+use crate::surface::{nearest_hit, Surface, SurfaceHit};
 
 /// One pixel centre's view of the surfaces: which surface, and its irradiance there.
 #[derive(Debug, Clone, Copy)]

@@ -1,8 +1,9 @@
 //! The editable scene: the TOML scene file ([`SceneFile`]) with its defaults, validation (range
 //! errors located at their key's line, [`KeyOrigin`]) and `--set key=value` overrides, paths
 //! resolved against the scene file, and per-frame cameras from a camera file ([`CameraTrack`]).
-//! Every table's settings struct is here (the editable scene); `render` lowers them into
-//! render-ready objects, so nothing here imports `render`.
+//! The settings of the render's own tables are here; components below the renderer keep theirs
+//! beside their code (`medium`, `emission`, `shadow`, `motion`, `surface`) and the scene file
+//! assembles them. Nothing here imports `render`.
 //! Parsing only: loading caches and building render data
 //! belong to `render`.
 
@@ -10,17 +11,13 @@ mod camera_track;
 mod frame_pattern;
 mod host_preset;
 mod key_origin;
-mod motion_blur_settings;
 mod scene_file;
-mod surface_settings;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
 pub use frame_pattern::{expand_frame_pattern, frame_pattern_problem, MAX_FRAME_PAD};
 pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
-pub use motion_blur_settings::{MotionBlurSettings, ShutterPosition};
-pub use surface_settings::SurfaceSettings;
 pub use validation::Invalid;
 
 pub use scene_file::{

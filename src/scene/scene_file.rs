@@ -4,13 +4,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{CameraTrack, HostPreset, KeyOrigin, MotionBlurSettings, SurfaceSettings};
+use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::lgh::{LightHierarchy, QueryParams};
 use crate::lights::PointLight;
 use crate::medium::MediumSettings;
+use crate::motion::MotionBlurSettings;
 use crate::shadow::ShadowSettings;
+use crate::surface::SurfaceSettings;
 use crate::vdb::CacheFile;
 use crate::volume::{GridBinding, GridPlacement, GridRole, VelocityUnit, VolumeTransform, VoxelCenters};
 

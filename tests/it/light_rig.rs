@@ -189,7 +189,8 @@ fn rig_irradiance(rig: &Rig, x: Vec3, normal: Vec3) -> Vec3 {
 
 #[test]
 fn the_rig_lights_a_wall_as_pyrolights_own_surface_lighting_does() {
-    use pyrolight::render::{nearest_hit, Camera, Surface};
+    use pyrolight::render::Camera;
+    use pyrolight::surface::{nearest_hit, Surface};
     let dir = common::scratch("rig_wall");
     let pattern = sequence(&dir);
     // A wall beside the fire (x = 0.5, facing +x) seen from the other side through the fire;

@@ -9,7 +9,8 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use pyrolight::eval::luminance;
-use pyrolight::render::{advected_grid, velocity_units, Advection, FrameImage, FrameInputs};
+use pyrolight::motion::{advected_grid, Advection};
+use pyrolight::render::{velocity_units, FrameImage, FrameInputs};
 use pyrolight::scene::SceneFile;
 use pyrolight::vdb::{write_fixture, write_fixture_with_vectors, CacheFile, FixtureGrid, VectorFixtureGrid};
 

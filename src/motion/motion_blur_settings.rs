@@ -1,5 +1,6 @@
-//! [`MotionBlurSettings`]: the scene's `[motion_blur]` table (shutter length, its position about
-//! the frame, the shot's frame rate), read by the render's motion blur (`render/motion_blur.rs`).
+//! [`MotionBlurSettings`]: the `[motion_blur]` table (shutter length, its position about
+//! the frame, the shot's frame rate), read by the advection (`advection.rs`) and by the film's
+//! shutter times.
 
 use serde::{Deserialize, Serialize};
 

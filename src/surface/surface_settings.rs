@@ -1,5 +1,5 @@
 //! [`SurfaceSettings`]: one `[[surface]]` table of the scene (a plane's position, normal, albedo
-//! and optional size), lowered into the render's `Surface`.
+//! and optional size), lowered into a [`Surface`](super::Surface).
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -16,7 +16,7 @@ pub struct SurfaceSettings {
     #[serde(default = "default_albedo")]
     pub albedo: [f32; 3],
     /// Optional bounds: edge lengths (world units) of a rectangle centred at `position`, along
-    /// the plane's axes u and v (`render::Surface::axes`). Default: unbounded.
+    /// the plane's axes u and v ([`Surface::axes`](super::Surface::axes)). Default: unbounded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub size: Option<[f32; 2]>,
 }

@@ -4,7 +4,7 @@
 //! not cast shadows onto the smoke. Owns the geometry (intersection, bounds); its lighting is
 //! `surface_lighting.rs`'s.
 
-use crate::scene::SurfaceSettings;
+use super::SurfaceSettings;
 use glam::Vec3;
 
 /// A plane, render-ready.

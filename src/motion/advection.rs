@@ -5,9 +5,9 @@
 //! at the first step's point, as Cycles does). The lighting is the frame's: it moves with the
 //! smoke but is not re-lit per shutter time.
 //!
-//! Owns the velocity's units ([`VelocityUnits`]) and [`Advection`], read with the scene's
-//! `[motion_blur]` ([`MotionBlurSettings`](crate::scene::MotionBlurSettings)); the grids, the medium and the lighting never learn
-//! of shutters.
+//! Owns the velocity's units ([`VelocityUnits`]) and [`Advection`], read with `[motion_blur]`
+//! ([`MotionBlurSettings`](super::MotionBlurSettings)); the grids, the medium and the lighting
+//! never learn of shutters.
 
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
