@@ -45,6 +45,18 @@ impl Block<'_> {
             Block::Constant(c) => *c,
         }
     }
+
+    /// Visits every voxel of the block at `origin` whose value differs from `background`, in
+    /// local index order.
+    #[inline]
+    pub fn for_each_voxel(&self, origin: IVec3, background: f32, mut f: impl FnMut(IVec3, f32)) {
+        for i in 0..BLOCK_VOXELS {
+            let v = self.value(i);
+            if v != background {
+                f(origin + local_coord(i), v);
+            }
+        }
+    }
 }
 
 /// A block-sparse float grid in index space with its world transform.
@@ -445,15 +457,7 @@ impl SparseGrid {
 
     /// Visits every voxel whose value differs from the background (tiles expanded).
     pub fn for_each_voxel(&self, mut f: impl FnMut(IVec3, f32)) {
-        let bg = self.background;
-        self.for_each_block(|origin, block| {
-            for i in 0..BLOCK_VOXELS {
-                let v = block.value(i);
-                if v != bg {
-                    f(origin + local_coord(i), v);
-                }
-            }
-        });
+        self.for_each_block(|origin, block| block.for_each_voxel(origin, self.background, &mut f));
     }
 
     /// Bytes held by this grid.

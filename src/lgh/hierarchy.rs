@@ -300,29 +300,13 @@ fn distinct_coordinates(
     weight: &dyn Fn(&PointLight) -> f64,
 ) -> Option<Vec<(f32, f64)>> {
     let mut by_value: FxHashMap<u32, f64> = FxHashMap::default();
-    // A run of lights at one coordinate (a block's lights share x over 64 voxels, y over 8) adds
-    // to one running sum, read from the map when the run starts and written back when it ends:
-    // the same additions in the same order as one look-up a light.
-    let mut run: Option<(u32, f64)> = None;
-    for l in lights {
-        // +0.0 and −0.0 are one coordinate.
-        let bits = (l.position[axis] + 0.0).to_bits();
-        match &mut run {
-            Some((b, sum)) if *b == bits => *sum += weight(l),
-            _ => {
-                if let Some((b, sum)) = run.take() {
-                    by_value.insert(b, sum);
-                    if by_value.len() > MAX_DISTINCT_COORDINATES {
-                        return None;
-                    }
-                }
-                let start = by_value.get(&bits).copied().unwrap_or_default();
-                run = Some((bits, start + weight(l)));
-            }
-        }
-    }
-    if let Some((b, sum)) = run {
-        by_value.insert(b, sum);
+    // +0.0 and −0.0 are one coordinate.
+    let bits = |l: &PointLight| (l.position[axis] + 0.0).to_bits();
+    // A run of lights at one coordinate (a block's lights share x over 64 voxels, y over 8) is
+    // added to its sum with one look-up: the same additions in the same order as one a light.
+    for run in lights.chunk_by(|a, b| bits(a) == bits(b)) {
+        let sum = by_value.entry(bits(&run[0])).or_default();
+        *sum = run.iter().fold(*sum, |s, l| s + weight(l));
         if by_value.len() > MAX_DISTINCT_COORDINATES {
             return None;
         }

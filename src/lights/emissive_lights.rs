@@ -1,10 +1,11 @@
 //! The level-0 lights of a frame: every emissive voxel (ε > 0) at its centre with intensity
 //! I = ε · ΔV (lgh.md §1). No threshold, no culling.
 
+use glam::IVec3;
 use rayon::prelude::*;
 
 use crate::emission::EmissionModel;
-use crate::grid::{local_coord, Block, BLOCK_VOXELS};
+use crate::grid::Block;
 
 use super::point_light::PointLight;
 
@@ -19,20 +20,16 @@ pub fn emissive_lights(model: &EmissionModel) -> Vec<PointLight> {
     let t = *source.transform();
     let dv = t.voxel_volume();
     let background = source.background();
-    let mut blocks: Vec<(glam::IVec3, Block<'_>)> = Vec::new();
+    let mut blocks: Vec<(IVec3, Block<'_>)> = Vec::new();
     source.for_each_block(|origin, block| blocks.push((origin, block)));
-    let block_lights = |&(origin, block): &(glam::IVec3, Block<'_>)| {
+    let block_lights = |&(origin, block): &(IVec3, Block<'_>)| {
         let mut lights = Vec::new();
-        for i in 0..BLOCK_VOXELS {
-            let value = block.value(i);
-            if value != background {
-                let ijk = origin + local_coord(i);
-                let e = model.voxel_emission(ijk, value);
-                if e.max_element() > 0.0 {
-                    lights.push(PointLight { position: t.voxel_centre(ijk), intensity: e * dv });
-                }
+        block.for_each_voxel(origin, background, |ijk, value| {
+            let e = model.voxel_emission(ijk, value);
+            if e.max_element() > 0.0 {
+                lights.push(PointLight { position: t.voxel_centre(ijk), intensity: e * dv });
             }
-        }
+        });
         lights
     };
     // Sized once for every active voxel: growing by doubling copied the lights at every step

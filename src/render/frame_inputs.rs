@@ -1,8 +1,9 @@
 //! [`FrameInputs`]: a frame's scene lowered once into what every consumer opens a frame with —
 //! the cache's grids loaded and placed as the scene binds and places them — and, from those,
-//! the frame's medium, emission model, hierarchy layout and velocity units. The renderer, the shot's levels,
-//! `pyrolight lights` and the reference's estimate open a frame through it, so that each sees
-//! the frame `render` sees (the same preset, grid names, voxel placement and lattice origin).
+//! the frame's medium, emission model, hierarchy layout and velocity units. The renderer, the
+//! shot's levels, `pyrolight lights` and the reference's estimate open a frame through it, so
+//! that each sees the frame `render` sees (the same preset, grid names, voxel placement and
+//! lattice origin).
 
 use glam::{IVec3, Vec3};
 

@@ -234,14 +234,14 @@ impl MultipleScattering {
 /// few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈ 0.4).
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     let measured = if albedo >= 0.95 && tau >= 1.0 {
-        "at albedo 1 the image's mean was 13% low at \u{3c4} 1, 31% at 2.5 and 72% at 64"
+        "at albedo 1 the image's mean was 13% low at τ 1, 31% at 2.5 and 72% at 64"
     } else if albedo > 0.0 && tau >= 30.0 {
-        "the image's mean was 9-10% low at \u{3c4} 64 (albedo 0.5-0.8)"
+        "the image's mean was 9-10% low at τ 64 (albedo 0.5-0.8)"
     } else {
         return None;
     };
     Some(format!(
-        "the densest voxels are optically thick (\u{3c3}t\u{b7}h = {tau:.1}) and scatter up to {albedo:.2} of the light they stop: \
+        "the densest voxels are optically thick (σt·h = {tau:.1}) and scatter up to {albedo:.2} of the light they stop: \
          multiple scattering misses light passed on between such cells ({measured}, against the path \
          tracer); render.method = \"pathtrace\" renders it unbiased"
     ))

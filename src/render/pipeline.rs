@@ -632,7 +632,7 @@ fn light_marched<R>(
             // Smoke the passes are known to get wrong is said so (issue 20's sweep), once a frame:
             // the optical depth across the densest cell of the grid they live on.
             let tau = density.max_value() * ms.density_scale * density.transform().voxel_size().max_element();
-            if let Some(why) = thick_smoke_shortfall(tau, ms.albedo.iter().copied().fold(0.0, f32::max)) {
+            if let Some(why) = thick_smoke_shortfall(tau, cache_medium.albedo().max_element()) {
                 progress.warning(&format!("{what}: {why}"));
             }
             // No finer than the single scattering's own first level: on a cache whose fire spans

@@ -27,6 +27,27 @@ pub struct FrameGrids {
     emission_vector: Option<[SparseGrid; 3]>,
 }
 
+/// Rejects values a grid of `role` must not hold (named `name` in messages): a non-finite
+/// background or value; for density and flame, a background other than 0 or a negative value.
+fn check_values(file: &CacheFile, role: GridRole, name: &str, raw: &RawFloatGrid) -> Result<(), VdbError> {
+    let bad = |detail: String| VdbError::BadValues { file: file.clone(), grid: name.to_string(), detail };
+    if !raw.background.is_finite() {
+        return Err(bad(format!("the background value is {}; it must be finite", raw.background)));
+    }
+    if matches!(role, GridRole::Density | GridRole::Flame) && raw.background != 0.0 {
+        // Outside its active voxels a grid holds its background; density or flame there would
+        // fill all of space, which no renderer (nor the empty-space skipping) models.
+        return Err(bad(format!("{} background is {}; it must be 0", role.as_str(), raw.background)));
+    }
+    if raw.non_finite_count > 0 {
+        return Err(bad(format!("{} active voxels are NaN or infinite", raw.non_finite_count)));
+    }
+    if matches!(role, GridRole::Density | GridRole::Flame) && raw.value_min < 0.0 {
+        return Err(bad(format!("{} values must not be negative (minimum {})", role.as_str(), raw.value_min)));
+    }
+    Ok(())
+}
+
 impl FrameGrids {
     /// Loads the grids bound to `roles` where the file puts them ([`GridPlacement::FILE`]).
     pub fn load(file: &CacheFile, binding: &GridBinding, roles: &[GridRole]) -> Result<Self, VdbError> {
@@ -60,44 +81,11 @@ impl FrameGrids {
             .zip(raws)
             .map(|((role, name), mut raw)| {
                 raw.world_from_index = placement.world_from_index(&raw.world_from_index);
-                if !raw.background.is_finite() {
-                    return Err(VdbError::BadValues {
-                        file: file.clone(),
-                        grid: name,
-                        detail: format!("the background value is {}; it must be finite", raw.background),
-                    });
-                }
-                if matches!(role, GridRole::Density | GridRole::Flame) && raw.background != 0.0 {
-                    // Outside its active voxels a grid holds its background; density or flame there
-                    // would fill all of space, which no renderer (nor the empty-space skipping) models.
-                    return Err(VdbError::BadValues {
-                        file: file.clone(),
-                        grid: name,
-                        detail: format!("{} background is {}; it must be 0", role.as_str(), raw.background),
-                    });
-                }
-                if raw.non_finite_count > 0 {
-                    return Err(VdbError::BadValues {
-                        file: file.clone(),
-                        grid: name,
-                        detail: format!("{} active voxels are NaN or infinite", raw.non_finite_count),
-                    });
-                }
-                if matches!(role, GridRole::Density | GridRole::Flame) && raw.value_min < 0.0 {
-                    return Err(VdbError::BadValues {
-                        file: file.clone(),
-                        grid: name,
-                        detail: format!("{} values must not be negative (minimum {})", role.as_str(), raw.value_min),
-                    });
-                }
+                check_values(file, role, &name, &raw)?;
                 Ok((role, SparseGrid::from_raw(&raw)))
             })
             .collect();
-        let mut grids = BTreeMap::new();
-        for c in converted {
-            let (role, grid) = c?;
-            grids.insert(role, grid);
-        }
+        let grids = converted.into_iter().collect::<Result<BTreeMap<_, _>, _>>()?;
         Ok(FrameGrids { file: file.clone(), placement, placement_reason, grids, velocity: None, emission_vector: None })
     }
 
