@@ -74,6 +74,13 @@ impl<'a> Medium<'a> {
     /// of it) where the brick holds the samples: the same samples and sum, bit for bit, without
     /// a block look-up per sample. Emptiness is looked up once per block the ray enters.
     pub fn optical_depth_through(&self, a: Vec3, b: Vec3, brick: Option<&DenseBrick>) -> f32 {
+        self.optical_depth_capped(a, b, brick, f32::INFINITY)
+    }
+
+    /// [`optical_depth_through`](Self::optical_depth_through) that stops once the depth
+    /// reaches `cap` (then returns at least `cap`): a ray whose light is as good as stopped
+    /// (e^(−cap)) is not marched further. With `cap` ∞ the same samples and sum.
+    pub fn optical_depth_capped(&self, a: Vec3, b: Vec3, brick: Option<&DenseBrick>, cap: f32) -> f32 {
         let Some(grid) = self.density else { return 0.0 };
         let len = (b - a).length();
         if len <= 0.0 {
@@ -87,6 +94,8 @@ impl<'a> Medium<'a> {
         let ib = t.index_from_world(b).0;
         let dir = (ib - ia) / len; // index units per world unit
         let mut sum = 0.0f32;
+        // The cap in units of the summed density samples.
+        let cap_sum = cap / (dt * self.settings.density_scale);
         let mut k = 0usize;
         // The last block found not empty: its samples need no look-up.
         let mut occupied = IVec3::MAX;
@@ -108,6 +117,9 @@ impl<'a> Medium<'a> {
                 Some(brick) => brick.sample_index(IndexPoint(p)),
                 None => grid.sample_index(IndexPoint(p)),
             };
+            if sum >= cap_sum {
+                break;
+            }
             k += 1;
         }
         sum * dt * self.settings.density_scale

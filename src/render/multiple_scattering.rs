@@ -31,6 +31,18 @@
 //! than the one before at any optical thickness (`tests/it/multiple_scattering.rs` sweeps
 //! density ×1…×1000 and albedo 0…1 against the path tracer).
 //!
+//! **Energy balance** (`lighting.balance_ms`, default on): in cells a mean free path thick
+//! and more, the centre-to-centre transport loses light a pass should have passed on (2–7%
+//! of each pass on mantaflow64 frame 12 ×16–×40), and the losses compound over the orders.
+//! Energy conservation says what a pass must stop in the smoke: its lights' power less what
+//! leaves the smoke, Σ 4π·I·(1 − e), e the escape of each light's footprint (the exact
+//! transmittance to the edge of the volume along 32 directions, from the 8 points that match
+//! the footprint's spread, `shadow::footprint_escape`; found once per light position, a voxel
+//! a step). Each pass's fluence is scaled per RGB channel so that the light it stops,
+//! Σ σt·F·ΔV, is that ([`balance_factor`]) — one factor a pass for the whole frame, so light
+//! lost in one region is restored over all of it. It is applied where it was measured to help
+//! ([`balance_weight`]: densest cell's σt·h from 0.5 to 8); thinner smoke is left bit for bit.
+//!
 //! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken
 //! as a geometric series, F_last · r/(1 − r) per voxel and RGB channel, r the ratio of the
 //! light the last pass's fluence scatters to the light the pass before scattered, capped at
@@ -49,16 +61,17 @@ use std::time::Instant;
 
 use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use super::illumination_cache::IlluminationCache;
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
-use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
+use crate::grid::{floor_ivec3, local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
-use crate::lights::{scattered_lights, scattered_vertex_lights};
+use crate::lights::{scattered_lights, scattered_vertex_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{LightingSettings, SecondaryLights};
-use crate::shadow::{FilteredDensity, ShadowSettings, ShadowedLighting};
+use crate::shadow::{footprint_escape, sphere_directions, FilteredDensity, ShadowSettings, ShadowedLighting};
 
 /// How the passes are made (from `[lighting]`).
 #[derive(Debug, Clone, Copy)]
@@ -79,6 +92,9 @@ pub struct MultipleScatteringSettings {
     pub tail: bool,
     /// Secondary lights at the vertices of level ℓmin_ms (`lighting.lights_ms = "vertices"`).
     pub vertex_lights: bool,
+    /// Each pass's energy balanced against its lights' escape in thick smoke
+    /// (`lighting.balance_ms`, [`balance_weight`]).
+    pub balance: bool,
     pub shadows: ShadowSettings,
 }
 
@@ -106,15 +122,18 @@ impl MultipleScatteringSettings {
             near_shadow: l.near_shadow_ms.then_some(density_scale),
             tail: l.tail_ms,
             vertex_lights: l.lights_ms == SecondaryLights::Vertices,
+            balance: l.balance_ms,
             shadows: l.shadows,
         }
     }
 }
 
-/// One pass: its secondary lights and its time.
+/// One pass: its secondary lights, the factor per RGB channel its fluence was scaled by to
+/// balance its energy (1 where not balanced) and its time.
 #[derive(Debug, Clone, Copy)]
 pub struct ScatteringPass {
     pub lights: usize,
+    pub balance: Vec3,
     pub seconds: f64,
 }
 
@@ -146,12 +165,19 @@ impl MultipleScattering {
         let vertex_level = s.l_min_ms.min(MAX_TOP_LEVEL);
         let filtered = (s.vertex_lights && vertex_level > 0)
             .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
+        // The energy balance where cells are optically thick: the optical depth across the
+        // densest cell of the grid the passes live on.
+        let tau = density.max_value() * medium.settings.density_scale * h;
+        let balance = if s.balance { balance_weight(tau) } else { 0.0 };
+        let light_level = if filtered.is_some() { vertex_level } else { 0 };
+        let mut escapes = LightEscapes::new(density, medium, footprint_spread(h, light_level));
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
-        let mut caches: Vec<IlluminationCache> = Vec::with_capacity(s.bounces);
+        // Each pass's cache and the factor its fluence is read with.
+        let mut caches: Vec<(IlluminationCache, Vec3)> = Vec::with_capacity(s.bounces);
         for bounce in 1..=s.bounces {
             let t = Instant::now();
-            let previous = caches.last().unwrap_or(single);
-            let fluence = |ijk| previous.fluence(ijk);
+            let (previous, scale) = caches.last().map_or((single, Vec3::ONE), |(c, k)| (c, *k));
+            let fluence = |ijk| previous.fluence(ijk) * scale;
             let lights = match &filtered {
                 Some(fd) => scattered_vertex_lights(
                     density,
@@ -166,6 +192,8 @@ impl MultipleScattering {
                 break;
             }
             let count = lights.len();
+            // What the lights do not lose out of the smoke, before they move into the hierarchy.
+            let kept = (balance > 0.0).then(|| escapes.kept_power(&lights));
             // At least the lights' own top level: a shot's fixed top level (the fire's, from
             // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
             // frame and the same frame alone agree.
@@ -179,13 +207,19 @@ impl MultipleScattering {
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
                 progress(bounce, d, n)
             });
-            caches.push(cache);
-            passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64() });
+            let factor = match kept {
+                Some(kept) => {
+                    balance_factor(kept, stopped_power(density, medium.settings.density_scale, &cache), balance)
+                }
+                None => Vec3::ONE,
+            };
+            caches.push((cache, factor));
+            passes.push(ScatteringPass { lights: count, balance: factor, seconds: t.elapsed().as_secs_f64() });
         }
         let tail = match (s.tail, caches.len()) {
             (true, n) if n > 0 => {
-                let before = if n > 1 { &caches[n - 2] } else { single };
-                tail_factor(density, medium.albedo(), before, &caches[n - 1])
+                let before = if n > 1 { (&caches[n - 2].0, caches[n - 2].1) } else { (single, Vec3::ONE) };
+                tail_factor(density, medium.albedo(), before, (&caches[n - 1].0, caches[n - 1].1))
             }
             _ => Vec3::ZERO,
         };
@@ -227,16 +261,18 @@ impl MultipleScattering {
 
 /// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`:
 /// mantaflow64 frame 12 against the path tracer, mean luminance LGH / path tracer): `tau` is the
-/// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. Light
-/// passed on between cells that are opaque within themselves is lost by the centre-to-centre
-/// transport: at albedo 1, τ 1 → 0.87, τ 2.5 → 0.69, τ 64 → 0.28; at albedo 0.5–0.8 the smoke
-/// absorbs most of it and only τ 64 errs (0.90–0.91). `None` where the passes held the sweep's
-/// few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈ 0.4).
+/// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. At
+/// albedo 1 light is passed on through hundreds of orders, over which the geometric tail and
+/// the energy balance (one factor a pass) do not follow where it goes: τ 1 → 0.91, τ 2.5 →
+/// 0.75, τ 64 → 0.27; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
+/// (0.86–0.87: the light is born in a skin much thinner than a voxel). `None` where the passes
+/// held the sweep's few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈
+/// 0.4).
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     let measured = if albedo >= 0.95 && tau >= 1.0 {
-        "at albedo 1 the image's mean was 13% low at τ 1, 31% at 2.5 and 72% at 64"
+        "at albedo 1 the image's mean was 9% low at τ 1, 25% at 2.5 and 73% at 64"
     } else if albedo > 0.0 && tau >= 30.0 {
-        "the image's mean was 9-10% low at τ 64 (albedo 0.5-0.8)"
+        "the image's mean was 13-14% low at τ 64 (albedo 0.5-0.8)"
     } else {
         return None;
     };
@@ -252,11 +288,17 @@ const MAX_TAIL_RATIO: f64 = 0.9;
 
 /// The geometric tail of the orders after the last pass, per RGB channel: with r the ratio of
 /// the light the last pass's fluence scatters to the light the one before scattered (Σ over
-/// voxels of ρ·F, ρ the density), the orders left sum to F_last · r/(1 − r). Returns
-/// r/(1 − r). Each order scatters at most the albedo's share of what the order before
-/// scattered (the rest is absorbed or leaves the medium), so r is bounded by the channel's
-/// albedo as well as by `MAX_TAIL_RATIO`: the tail can never turn a gain into a blow-up.
-fn tail_factor(density: &SparseGrid, albedo: Vec3, before: &IlluminationCache, last: &IlluminationCache) -> Vec3 {
+/// voxels of ρ·F, ρ the density; each pass's fluence read with its balance factor), the orders
+/// left sum to F_last · r/(1 − r). Returns r/(1 − r). Each order scatters at most the albedo's
+/// share of what the order before scattered (the rest is absorbed or leaves the medium), so r
+/// is bounded by the channel's albedo as well as by `MAX_TAIL_RATIO`: the tail can never turn
+/// a gain into a blow-up.
+fn tail_factor(
+    density: &SparseGrid,
+    albedo: Vec3,
+    (before, k_before): (&IlluminationCache, Vec3),
+    (last, k_last): (&IlluminationCache, Vec3),
+) -> Vec3 {
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
     let (p_before, p_last) = origins
@@ -267,8 +309,8 @@ fn tail_factor(density: &SparseGrid, albedo: Vec3, before: &IlluminationCache, l
                 let ijk = o + local_coord(i);
                 let rho = density.value(ijk) as f64;
                 if rho > 0.0 {
-                    a += before.fluence(ijk).as_dvec3() * rho;
-                    b += last.fluence(ijk).as_dvec3() * rho;
+                    a += (before.fluence(ijk) * k_before).as_dvec3() * rho;
+                    b += (last.fluence(ijk) * k_last).as_dvec3() * rho;
                 }
             }
             (a, b)
@@ -285,11 +327,11 @@ fn tail_factor(density: &SparseGrid, albedo: Vec3, before: &IlluminationCache, l
     factor
 }
 
-/// Σ of the caches' fluence at every voxel of `density`'s blocks, in pass order (so that one
-/// more pass never lowers a voxel), plus `tail` × the last pass's, as one isotropic cache on
-/// its index space; `None` without passes.
-fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: Vec3) -> Option<IlluminationCache> {
-    let last = caches.last()?;
+/// Σ of the caches' fluence (each × its balance factor) at every voxel of `density`'s blocks,
+/// in pass order (so that one more pass never lowers a voxel), plus `tail` × the last pass's,
+/// as one isotropic cache on its index space; `None` without passes.
+fn sum_fluence(density: &SparseGrid, caches: &[(IlluminationCache, Vec3)], tail: Vec3) -> Option<IlluminationCache> {
+    let (last, k_last) = caches.last()?;
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
     let blocks: Vec<(IVec3, Vec<Vec<f32>>)> = origins
@@ -299,11 +341,11 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: Vec3) -
             for i in 0..BLOCK_VOXELS {
                 let ijk = o + local_coord(i);
                 let mut f = Vec3::ZERO;
-                for c in caches {
-                    f += c.fluence(ijk);
+                for (c, k) in caches {
+                    f += c.fluence(ijk) * *k;
                 }
                 if tail != Vec3::ZERO {
-                    f += last.fluence(ijk) * tail;
+                    f += last.fluence(ijk) * *k_last * tail;
                 }
                 for k in 0..3 {
                     planes[k][i] = f[k];
@@ -313,6 +355,137 @@ fn sum_fluence(density: &SparseGrid, caches: &[IlluminationCache], tail: Vec3) -
         })
         .collect();
     Some(IlluminationCache::from_fluence(*density.transform(), blocks))
+}
+
+/// How much of the energy balance a frame gets from the optical depth `tau` = σt·h across the
+/// densest cell of the passes' grid: none up to 0.5, all from 1 to 3, none again from 8,
+/// smoothly between — where it was measured to help (mantaflow64 frame 12 at 32×24 against the
+/// path tracer, mean luminance, albedo 0.8; unbalanced → balanced in full):
+/// - thin cells conserve energy already (res-128 frame 16 ×8, τ 0.25: the balance would scale
+///   its passes by 0.996–1.002; ×8, τ 0.5: 0.997 → 1.002), and the balance's own estimate is
+///   least sure where little of the light is stopped;
+/// - from τ 1 the centre-to-centre transport loses light that the balance restores (×16, τ 1:
+///   0.982 → 1.001; ×40, τ 2.5: 0.978 → 1.000; at albedo 1 0.88 → 0.91 and 0.70 → 0.75);
+/// - in cells many mean free paths thick the light is born in each cell's lit skin, which the
+///   footprint ([`footprint_spread`]) does not locate, and the balance overshoots the other way
+///   (×100, τ 6.4: 1.009 → 0.984; ×200, τ 12.8: 0.984 → 0.947; ×1000: 0.90 → 0.84).
+pub fn balance_weight(tau: f32) -> f32 {
+    // NaN (no density) weighs nothing.
+    let smooth = |lo: f32, hi: f32| {
+        let x = ((tau - lo) / (hi - lo)).clamp(0.0, 1.0);
+        if x.is_nan() {
+            0.0
+        } else {
+            x * x * (3.0 - 2.0 * x)
+        }
+    };
+    smooth(0.5, 1.0) * (1.0 - smooth(3.0, 8.0))
+}
+
+/// Standard deviation per axis of the footprint a secondary light stands for, on a grid of
+/// voxel size `h`: a light at a vertex of level ℓ carries the density filtered to ℓ there,
+/// the voxels weighted by Eq. 6's ¼, ½, ¼ applied ℓ times on lattices of spacing h … h_ℓ−1
+/// (`FilteredDensity`), whose variance per axis is Σ_k (2^k·h)²/2 = h²·(4^ℓ − 1)/6; a light
+/// per voxel (ℓ 0) is that voxel's point.
+pub fn footprint_spread(h: f32, level: usize) -> f32 {
+    let l = level.min(30) as i32;
+    h * ((4f32.powi(l) - 1.0) / 6.0).sqrt()
+}
+
+/// The factor per RGB channel that makes a pass stop `kept` (its lights' power that does not
+/// leave the smoke) where it stopped `stopped` ([`stopped_power`]), applied with `weight`
+/// ([`balance_weight`]): 1 + weight·(kept/stopped − 1), 1 for a channel without light.
+pub fn balance_factor(kept: DVec3, stopped: DVec3, weight: f32) -> Vec3 {
+    let mut k = Vec3::ONE;
+    for c in 0..3 {
+        let ratio = kept[c] / stopped[c];
+        if ratio.is_finite() && ratio > 0.0 {
+            k[c] = 1.0 + weight * (ratio as f32 - 1.0);
+        }
+    }
+    k
+}
+
+/// The light a pass's fluence `cache` stops in the smoke: Σ over voxels of σt·F·ΔV per RGB
+/// channel — the power the next pass's lights scatter, divided by the albedo. Summed per block
+/// in block order, so it does not depend on the threads.
+fn stopped_power(density: &SparseGrid, sigma_t_per_density: f32, cache: &IlluminationCache) -> DVec3 {
+    let mut origins = Vec::new();
+    density.for_each_block(|o, _| origins.push(o));
+    let per_block: Vec<DVec3> = origins
+        .par_iter()
+        .map(|&o| {
+            let mut sum = DVec3::ZERO;
+            for i in 0..BLOCK_VOXELS {
+                let ijk = o + local_coord(i);
+                let rho = density.value(ijk) as f64;
+                if rho > 0.0 {
+                    sum += cache.fluence(ijk).as_dvec3() * rho;
+                }
+            }
+            sum
+        })
+        .collect();
+    per_block.into_iter().sum::<DVec3>() * (sigma_t_per_density as f64 * density.transform().voxel_volume() as f64)
+}
+
+/// Directions of each secondary light's escape: enough that the escape of a power-weighted
+/// sum of thousands of lights is steady to a fraction of a per cent.
+const ESCAPE_DIRECTIONS: usize = 32;
+
+/// Step of the escape rays' march, in voxels: half the exact march's cost, for an escape that
+/// changes the balanced image by a fraction of a per cent.
+const ESCAPE_STEP_VOXELS: f32 = 1.0;
+
+/// Each secondary light's escape from the smoke ([`footprint_escape`] over its footprint),
+/// found once per light position and kept for the later passes, whose lights sit at the same
+/// vertices (or voxels).
+struct LightEscapes<'m> {
+    /// The medium, marched a voxel a step (`ESCAPE_STEP_VOXELS`).
+    medium: Medium<'m>,
+    transform: crate::grid::GridTransform,
+    spread: f32,
+    directions: Vec<Vec3>,
+    known: FxHashMap<IVec3, f32>,
+}
+
+impl<'m> LightEscapes<'m> {
+    fn new(density: &SparseGrid, medium: &Medium<'m>, spread: f32) -> Self {
+        LightEscapes {
+            medium: {
+                let mut m = *medium;
+                m.step_voxels = ESCAPE_STEP_VOXELS;
+                m
+            },
+            transform: *density.transform(),
+            spread,
+            directions: sphere_directions(ESCAPE_DIRECTIONS),
+            known: FxHashMap::default(),
+        }
+    }
+
+    /// Σ over `lights` of their power 4π·I × (1 − escape), per RGB channel; the sum in the
+    /// lights' order, so it does not depend on the threads.
+    fn kept_power(&mut self, lights: &[PointLight]) -> DVec3 {
+        let key = |l: &PointLight| floor_ivec3(self.transform.index_from_world(l.position).0 + Vec3::splat(0.5));
+        let missing: Vec<IVec3> = lights.iter().map(key).filter(|k| !self.known.contains_key(k)).collect();
+        let found: Vec<(IVec3, f32)> = missing
+            .par_iter()
+            .map(|&k| {
+                let x = self.transform.voxel_centre(k);
+                (k, footprint_escape(&self.medium, x, self.spread, &self.directions))
+            })
+            .collect();
+        self.known.extend(found);
+        let per_light: Vec<DVec3> = lights
+            .par_iter()
+            .map(|l| {
+                let escape = self.known[&key(l)] as f64;
+                4.0 * std::f64::consts::PI * l.intensity.as_dvec3() * (1.0 - escape)
+            })
+            .collect();
+        per_light.into_iter().sum()
+    }
 }
 
 #[cfg(test)]
@@ -334,6 +507,50 @@ mod tests {
     }
     use crate::grid::GridTransform;
 
+    /// The balance's weight: none in thin cells (up to τ 0.5) and in cells many mean free paths
+    /// thick (from τ 8), all from 1 to 3; continuous and within [0, 1] everywhere (a frame whose
+    /// densest cell thickens from one frame to the next changes its lighting smoothly).
+    #[test]
+    fn balance_weight_is_one_between_thin_and_opaque_cells() {
+        for tau in [0.0, 0.25, 0.5, 8.0, 64.0, f32::INFINITY] {
+            assert_eq!(balance_weight(tau), 0.0, "τ {tau}");
+        }
+        for tau in [1.0, 2.0, 3.0] {
+            assert_eq!(balance_weight(tau), 1.0, "τ {tau}");
+        }
+        let mut prev = 0.0;
+        for i in 1..=1000 {
+            let w = balance_weight(i as f32 * 0.01);
+            assert!((0.0..=1.0).contains(&w) && (w - prev).abs() < 0.04, "τ {}: {w} after {prev}", i as f32 * 0.01);
+            prev = w;
+        }
+        assert_eq!(balance_weight(f32::NAN), 0.0);
+    }
+
+    /// The footprint of a level-ℓ vertex light: Eq. 6's ¼, ½, ¼ on the voxels has variance h²/2
+    /// per axis; each level adds (2^k·h)²/2; a voxel light is a point.
+    #[test]
+    fn footprint_spread_is_the_filtered_levels_standard_deviation() {
+        let h = 0.25;
+        assert_eq!(footprint_spread(h, 0), 0.0);
+        assert!((footprint_spread(h, 1) - h * 0.5f32.sqrt()).abs() < 1e-6);
+        assert!((footprint_spread(h, 2) - h * 2.5f32.sqrt()).abs() < 1e-6);
+        // Towards the continuous tent of half-width h_ℓ: h_ℓ/√6.
+        assert!((footprint_spread(h, 10) / (h * 1024.0) - 6f32.sqrt().recip()).abs() < 1e-4);
+    }
+
+    /// The factor brings a pass's stopped light to what its lights keep, by the weight; a
+    /// channel without light (0/0) or a pass that stopped nothing stays unscaled.
+    #[test]
+    fn balance_factor_scales_the_stopped_light_to_the_kept() {
+        let kept = DVec3::new(1.1, 0.5, 0.0);
+        let stopped = DVec3::new(1.0, 0.5, 0.0);
+        assert!((balance_factor(kept, stopped, 1.0) - Vec3::new(1.1, 1.0, 1.0)).abs().max_element() < 1e-6);
+        assert!((balance_factor(kept, stopped, 0.5) - Vec3::new(1.05, 1.0, 1.0)).abs().max_element() < 1e-6);
+        assert_eq!(balance_factor(kept, stopped, 0.0), Vec3::ONE);
+        assert_eq!(balance_factor(DVec3::ONE, DVec3::ZERO, 1.0), Vec3::ONE);
+    }
+
     fn uniform_cache(t: GridTransform, f: f32) -> IlluminationCache {
         IlluminationCache::from_fluence(t, vec![(IVec3::ZERO, vec![vec![f; BLOCK_VOXELS]; 3])])
     }
@@ -347,20 +564,31 @@ mod tests {
         let density = SparseGrid::from_blocks("density", 0.0, t, vec![(IVec3::ZERO, vec![2.0; BLOCK_VOXELS])]);
         let white = Vec3::ONE;
         let (one, half) = (uniform_cache(t, 1.0), uniform_cache(t, 0.5));
-        assert!((tail_factor(&density, white, &one, &half) - Vec3::ONE).abs().max_element() < 1e-6);
         assert!(
-            (tail_factor(&density, white, &one, &uniform_cache(t, 0.2)) - Vec3::splat(0.25)).abs().max_element() < 1e-6
+            (tail_factor(&density, white, (&one, Vec3::ONE), (&half, Vec3::ONE)) - Vec3::ONE).abs().max_element()
+                < 1e-6
         );
         assert!(
-            (tail_factor(&density, white, &half, &one) - Vec3::splat(9.0)).abs().max_element() < 1e-4,
+            (tail_factor(&density, white, (&one, Vec3::ONE), (&uniform_cache(t, 0.2), Vec3::ONE)) - Vec3::splat(0.25))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        assert!(
+            (tail_factor(&density, white, (&half, Vec3::ONE), (&one, Vec3::ONE)) - Vec3::splat(9.0))
+                .abs()
+                .max_element()
+                < 1e-4,
             "capped at r = 0.9"
         );
         // A pass that gained light (r = 2) is extrapolated with the albedo's ratio at most.
         let albedo = Vec3::new(0.8, 0.5, 0.0);
-        let capped = tail_factor(&density, albedo, &half, &one);
+        let capped = tail_factor(&density, albedo, (&half, Vec3::ONE), (&one, Vec3::ONE));
         assert!((capped - Vec3::new(4.0, 1.0, 0.0)).abs().max_element() < 1e-4, "{capped}");
-        assert_eq!(tail_factor(&density, white, &uniform_cache(t, 0.0), &one), Vec3::ZERO);
-        let summed = sum_fluence(&density, &[uniform_cache(t, 1.0), uniform_cache(t, 0.5)], Vec3::ONE).unwrap();
+        assert_eq!(tail_factor(&density, white, (&uniform_cache(t, 0.0), Vec3::ONE), (&one, Vec3::ONE)), Vec3::ZERO);
+        let summed =
+            sum_fluence(&density, &[(uniform_cache(t, 1.0), Vec3::ONE), (uniform_cache(t, 0.5), Vec3::ONE)], Vec3::ONE)
+                .unwrap();
         assert!((summed.fluence(IVec3::new(3, 4, 5)).x - 2.0).abs() < 1e-6);
     }
 }

@@ -273,6 +273,12 @@ pub struct LightingSettings {
     /// `voxels` or `vertices` (see [`SecondaryLights`]); default `vertices` (measured: 3.0%
     /// against 3.1% at ℓmin_ms 1, the same time).
     pub lights_ms: SecondaryLights,
+    /// Each pass delivers to the smoke the light its secondary lights do not lose out of it
+    /// (their power × (1 − the escape of their footprint)), where the densest cell of the
+    /// passes' grid is optically thick (σt·h from 0.5, in full from 1): the centre-to-centre
+    /// transport between such cells loses light. Default true; false keeps each pass as the
+    /// hierarchy computes it.
+    pub balance_ms: bool,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
     /// Not a key: the fire top level of a whole shot (the largest of its frames'), set by a
@@ -329,6 +335,7 @@ impl Default for LightingSettings {
             near_shadow_ms: false,
             tail_ms: true,
             lights_ms: SecondaryLights::Vertices,
+            balance_ms: true,
             shadows: ShadowSettings::default(),
             shot_fire_level: None,
         }

@@ -15,7 +15,7 @@ mod shadowed_lighting;
 pub use cell_escape::self_absorption;
 pub use cone_march::{cone_optical_depth, cone_width};
 pub use cube_shadow_map::CubeShadowMap;
-pub use escape_transmittance::{escape_transmittance, sphere_directions};
+pub use escape_transmittance::{escape_transmittance, footprint_escape, sphere_directions};
 pub use exact_twin::ExactShadowedTwin;
 pub use filtered_density::{eq6_weights, FilterLevelStats, FilterResolution, FilteredDensity};
 pub use shadowed_lighting::{ShadowLevelStats, ShadowSettings, ShadowedLighting};

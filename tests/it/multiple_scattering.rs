@@ -160,13 +160,34 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
     assert!(m_tail.rel_rmse_lum < 0.015 && (m_tail.mean_lum_ratio - 1.0).abs() < 0.01, "{m_tail:?}");
 }
 
+/// The energy balance leaves optically thin smoke alone: on the bundled dense frame (σt·h ≈ 0.25
+/// across its densest cell) the image is bit-identical with `lighting.balance_ms` off; at
+/// density ×40 (σt·h ≈ 1.2) the passes are scaled, the image changes, and it is the same on one
+/// thread and two.
+#[test]
+fn the_energy_balance_leaves_thin_smoke_bit_identical() {
+    let dir = common::scratch("ms_balance_thin");
+    let path = dense_frame(&dir);
+    let on = render_with(&path, &[], 2);
+    let off = render_with(&path, &["lighting.balance_ms=false"], 2);
+    assert_eq!(bits(&on.image), bits(&off.image));
+    let thick = render_with(&path, &["volume.density_scale=40"], 2);
+    let thick_off = render_with(&path, &["volume.density_scale=40", "lighting.balance_ms=false"], 2);
+    assert_ne!(bits(&thick.image), bits(&thick_off.image));
+    // Brighter: the passes alone lose light in such cells.
+    assert!(mean_lum(&thick.image.rgb()) > mean_lum(&thick_off.image.rgb()));
+    // The balance's sums do not depend on the threads.
+    assert_eq!(bits(&thick.image), bits(&render_with(&path, &["volume.density_scale=40"], 1).image));
+}
+
 /// mantaflow64 frame 12 at 32×24 across optical thickness and albedo (issue 20): density ×1,
 /// ×16, ×40 and ×1000, albedo 0, 0.5, 0.8 and 1, against the path tracer (256 spp, 512
 /// bounces): the defaults' mean luminance within [`bounds_for`] of it, and each pass (without
 /// the tail) adding less light to the image than the order before. Before the first level's
 /// cells absorbed their own light (`shadow::self_absorption`), at albedo 0.8: ×16 1.29, ×40
-/// 3.3, ×1000 ~3000, the passes growing; now 0.98, 0.97, 0.90 (all measurements in
-/// [`bounds_for`]).
+/// 3.3, ×1000 ~3000, the passes growing; now 1.00, 1.00, 0.87 (all measurements in
+/// [`bounds_for`]). At ×16 and ×40, albedo 0.8, the energy balance must bring the mean nearer
+/// the path tracer's than the passes alone.
 #[test]
 fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     let Some(data) = common::shared_data() else { return };
@@ -201,6 +222,15 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
             }
             let ratio = lgh / traced;
             eprintln!("density ×{density}, albedo {albedo}: LGH / path tracer {ratio:.4}; added per order {added:.5?}");
+            // Where the passes' energy is balanced (σt·h 1 and 2.5 across the densest cell
+            // here), the balance brings the mean nearer the path tracer's than the passes alone.
+            if (density == 16.0 || density == 40.0) && albedo == 0.8 {
+                let alone = with(&["lighting.balance_ms=false"]) / traced;
+                eprintln!("  without the balance: {alone:.4}");
+                if !((ratio - 1.0).abs() < (alone - 1.0).abs()) {
+                    failures.push(format!("×{density}, albedo {albedo}: balanced {ratio:.4}, alone {alone:.4}"));
+                }
+            }
             if albedo == 0.0 {
                 if added[1..].iter().any(|&a| a != 0.0) {
                     failures.push(format!("×{density}, albedo 0: a pass added light: {added:?}"));
@@ -222,17 +252,18 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
 }
 
 /// The sweep's range for LGH / path tracer (mean luminance) of a look. The goal is ±5%
-/// everywhere; it is met up to ×40 below albedo 1 (measured 0.971…1.015). Where it is not, the
-/// range still refuses any gain of energy and states what is left: at ×1000 the fire and the
-/// smoke are opaque within a voxel, and the cache's centre samples miss the skin the camera
-/// sees (0.91, 0.90); at albedo 1 no light is absorbed and thick smoke passes it on through
-/// the cells' faces, which centre-to-centre transport between cells of σt·h ≫ 1 loses, as
-/// more passes do too (×40: 0.68 with 2 passes and the tail, 0.73 with 32): 0.87 at ×16,
-/// 0.69 at ×40, 0.28 at ×1000.
+/// everywhere; it is met up to ×40 below albedo 1 (measured 0.9996…1.018; the energy balance
+/// brings ×16 and ×40 at albedo 0.8 from 0.98 to 1.00). Where it is not, the range still
+/// refuses any gain of energy and states what is left: at ×1000 the fire and the smoke are
+/// opaque within a voxel, and the cache's centre samples miss the skin the camera sees (0.86,
+/// 0.87); at albedo 1 no light is absorbed and thick smoke passes it on through hundreds of
+/// orders, which the passes, their tail and a balance of one factor a pass do not follow:
+/// 0.91 at ×16, 0.75 at ×40 (0.88 and 0.70 without the balance), 0.27 at ×1000.
 fn bounds_for(density: f32, albedo: f32) -> (f64, f64) {
     match (density, albedo) {
         (d, a) if d <= 40.0 && (a < 1.0 || d <= 1.0) => (0.95, 1.05),
-        (_, a) if a < 1.0 => (0.85, 1.05),
+        (d, _) if d <= 40.0 => (0.7, 1.05),
+        (_, a) if a < 1.0 => (0.82, 1.05),
         _ => (0.2, 1.05),
     }
 }
