@@ -24,7 +24,7 @@ use super::lattice_plan::{LatticeGroup, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{
     corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, DenseBrick, GridTransform,
-    IndexPoint, SparseGrid, VoxelSet, BLOCK_SHIFT, BLOCK_VOXELS,
+    IndexPoint, SparseGrid, VoxelSet, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 
 pub struct IlluminationCache {
@@ -386,30 +386,65 @@ fn needed_voxels(density: &SparseGrid, origin: IVec3) -> Box<[bool; BLOCK_VOXELS
 
 /// The points of the lattice of spacing `s` voxels (lattice index j at voxel s·j) that the
 /// trilinear interpolation at the needed voxels reads, as blocks of the lattice in key order
-/// (a fixed order: the image does not depend on threads).
+/// (a fixed order: the image does not depend on threads). Each voxel block first gathers, per
+/// lattice cell it overlaps, which of the cell's 8 corners its needed voxels read (in
+/// parallel); the corners then go into the lattice's blocks once per cell, not once per voxel.
 fn lattice_points(masks: &[BlockMask], s: i32) -> Vec<BlockMask> {
-    let mut blocks: FxHashMap<IVec3, Box<[bool; BLOCK_VOXELS]>> = FxHashMap::default();
-    for (origin, mask) in masks {
-        for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
-            let v = *origin + local_coord(i);
-            let j = IVec3::new(v.x.div_euclid(s), v.y.div_euclid(s), v.z.div_euclid(s));
-            // A voxel on a lattice plane reads only that plane (its weight on the next is 0).
-            let on = v - j * s;
-            for n in 0..8 {
-                let d = IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1);
-                if (d.x == 1 && on.x == 0) || (d.y == 1 && on.y == 0) || (d.z == 1 && on.z == 0) {
-                    continue;
-                }
-                let c = j + d;
-                let b = blocks.entry(c >> BLOCK_SHIFT).or_insert_with(|| Box::new([false; BLOCK_VOXELS]));
-                b[local_index(c)] = true;
+    let div = |v: IVec3| IVec3::new(v.x.div_euclid(s), v.y.div_euclid(s), v.z.div_euclid(s));
+    let per_block: Vec<Vec<(IVec3, u8)>> = masks
+        .par_iter()
+        .map(|(origin, mask)| {
+            let (j0, j1) = (div(*origin), div(*origin + IVec3::splat(BLOCK_DIM as i32 - 1)));
+            let n = j1 - j0 + IVec3::ONE;
+            let mut cells = vec![0u8; (n.x * n.y * n.z) as usize];
+            for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+                let v = *origin + local_coord(i);
+                let j = div(v);
+                // A voxel on a lattice plane reads only that plane (its weight on the next is 0).
+                let on = (v - j * s).cmpeq(IVec3::ZERO);
+                let l = j - j0;
+                cells[((l.x * n.y + l.y) * n.z + l.z) as usize] |= CORNERS_READ[on.bitmask() as usize];
             }
+            let mut read = Vec::new();
+            for (k, &m) in cells.iter().enumerate().filter(|(_, &m)| m != 0) {
+                let k = k as i32;
+                read.push((j0 + IVec3::new(k / (n.y * n.z), (k / n.z) % n.y, k % n.z), m));
+            }
+            read
+        })
+        .collect();
+    let mut blocks: FxHashMap<IVec3, Box<[bool; BLOCK_VOXELS]>> = FxHashMap::default();
+    for (j, m) in per_block.into_iter().flatten() {
+        for corner in (0..8).filter(|c| m & (1 << c) != 0) {
+            let c = j + IVec3::new((corner >> 2) & 1, (corner >> 1) & 1, corner & 1);
+            let b = blocks.entry(c >> BLOCK_SHIFT).or_insert_with(|| Box::new([false; BLOCK_VOXELS]));
+            b[local_index(c)] = true;
         }
     }
     let mut v: Vec<BlockMask> = blocks.into_iter().map(|(k, m)| (k << 3, m)).collect();
     v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
     v
 }
+
+/// The corners (bit (dx << 2) | (dy << 1) | dz) of its lattice cell that the trilinear weights
+/// of a voxel read, by which lattice planes it lies on (bit 0 x, 1 y, 2 z, as
+/// `BVec3::bitmask`): on a plane along an axis, only the corners with offset 0 there.
+const CORNERS_READ: [u8; 8] = {
+    let mut t = [0u8; 8];
+    let mut on = 0;
+    while on < 8 {
+        let mut corner = 0;
+        while corner < 8 {
+            let (dx, dy, dz) = ((corner >> 2) & 1, (corner >> 1) & 1, corner & 1);
+            if !((dx == 1 && on & 1 != 0) || (dy == 1 && on & 2 != 0) || (dz == 1 && on & 4 != 0)) {
+                t[on] |= 1 << corner;
+            }
+            corner += 1;
+        }
+        on += 1;
+    }
+    t
+};
 
 /// Several planes of values on a sparse lattice (blocks of 8³ points), one block table for
 /// all planes: memory follows the evaluated blocks however far apart they lie.
@@ -487,4 +522,51 @@ fn planes_to_grids(t: GridTransform, blocks: &[(IVec3, Planes)], channels: usize
             SparseGrid::from_blocks(format!("illumination_{c}"), 0.0, t, bl)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lattice points gathered per cell are those of the plain rule, voxel by voxel: each
+    /// needed voxel reads the corners of its lattice cell with a non-zero trilinear weight.
+    #[test]
+    fn lattice_points_are_the_corners_the_needed_voxels_read() {
+        let mut masks: Vec<BlockMask> = Vec::new();
+        let mut seed = 12345u32;
+        for origin in [IVec3::ZERO, IVec3::new(8, 0, 0), IVec3::new(-8, 16, -24), IVec3::new(40, -8, 8)] {
+            let mut mask = Box::new([false; BLOCK_VOXELS]);
+            for m in mask.iter_mut() {
+                seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+                *m = seed >> 29 == 0;
+            }
+            masks.push((origin, mask));
+        }
+        for s in [2, 4, 8, 16] {
+            let mut want: std::collections::BTreeSet<(i32, i32, i32)> = Default::default();
+            for (origin, mask) in &masks {
+                for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+                    let v = *origin + local_coord(i);
+                    let j = IVec3::new(v.x.div_euclid(s), v.y.div_euclid(s), v.z.div_euclid(s));
+                    let f = (v - j * s).as_vec3() / s as f32;
+                    for n in 0..8 {
+                        let d = IVec3::new((n >> 2) & 1, (n >> 1) & 1, n & 1);
+                        let w = |a: usize| if d[a] == 1 { f[a] } else { 1.0 - f[a] };
+                        if w(0) * w(1) * w(2) > 0.0 {
+                            let c = j + d;
+                            want.insert((c.x, c.y, c.z));
+                        }
+                    }
+                }
+            }
+            let mut got: std::collections::BTreeSet<(i32, i32, i32)> = Default::default();
+            for (origin, mask) in lattice_points(&masks, s) {
+                for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+                    let c = origin + local_coord(i);
+                    got.insert((c.x, c.y, c.z));
+                }
+            }
+            assert_eq!(got, want, "spacing {s}");
+        }
+    }
 }
