@@ -138,6 +138,14 @@ impl IlluminationCache {
             .par_iter()
             .map(|(origin, mask)| {
                 let bricks = bricks_around(&fine_grids, block_world_box(&t, *origin), fine_reach);
+                // Each coarse lattice around this block: the points its voxels interpolate.
+                let windows: Vec<LatticeWindow<'_>> = coarse_grids
+                    .iter()
+                    .map(|(s, _, field)| {
+                        let div = |v: IVec3| IVec3::new(v.x.div_euclid(*s), v.y.div_euclid(*s), v.z.div_euclid(*s));
+                        field.window(div(*origin), div(*origin + IVec3::splat(BLOCK_DIM as i32 - 1)) + IVec3::ONE)
+                    })
+                    .collect();
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 // Every coarse group's interpolated planes at the voxel (reused per voxel).
                 let mut accs = vec![[0.0f32; MAX_LATTICE_PLANES]; coarse_grids.len()];
@@ -149,10 +157,12 @@ impl IlluminationCache {
                     // The bins' directions toward their lights, summed over the groups that
                     // leave a near shadow: each bin's last stretch is marched along it.
                     let mut toward = [Vec3::ZERO; 6];
-                    for ((s, near_voxels, field), acc) in coarse_grids.iter().zip(accs.iter_mut()) {
+                    for (((s, near_voxels, field), window), acc) in
+                        coarse_grids.iter().zip(&windows).zip(accs.iter_mut())
+                    {
                         let acc = &mut acc[..field.planes];
                         acc.fill(0.0);
-                        field.sample(ijk.as_vec3() / *s as f32, acc);
+                        window.sample(ijk.as_vec3() / *s as f32, acc);
                         if *near_voxels > 0 {
                             let d = &acc[6 * channels..];
                             for (b, t) in toward.iter_mut().enumerate() {
@@ -468,10 +478,34 @@ impl LatticeField {
         LatticeField { blocks, planes, values }
     }
 
-    /// Adds the trilinear interpolation of every plane at lattice index point `p` to `out`
-    /// (points outside the evaluated blocks count as 0).
+    /// The slots of the lattice blocks holding the lattice points `lo`…`hi` (at most two blocks
+    /// per axis: a voxel block's points on a lattice of spacing ≥ 2), looked up once for every
+    /// [`LatticeWindow::sample`] there.
+    fn window(&self, lo: IVec3, hi: IVec3) -> LatticeWindow<'_> {
+        let base = lo >> BLOCK_SHIFT;
+        debug_assert!(((hi >> BLOCK_SHIFT) - base).cmple(IVec3::ONE).all(), "{lo} {hi}");
+        let slots = std::array::from_fn(|n| {
+            let key = base + IVec3::new((n as i32 >> 2) & 1, (n as i32 >> 1) & 1, n as i32 & 1);
+            self.blocks.get(&key).copied()
+        });
+        LatticeWindow { field: self, base, slots }
+    }
+}
+
+/// A [`LatticeField`] around one voxel block: its lattice blocks' slots, resolved once.
+struct LatticeWindow<'f> {
+    field: &'f LatticeField,
+    /// The first lattice block key; slot n is block `base` + (n >> 2 & 1, n >> 1 & 1, n & 1).
+    base: IVec3,
+    slots: [Option<usize>; 8],
+}
+
+impl LatticeWindow<'_> {
+    /// Adds the trilinear interpolation of every plane at lattice index point `p` (inside the
+    /// window) to `out` (points outside the evaluated blocks count as 0).
     #[inline]
     fn sample(&self, p: Vec3, out: &mut [f32]) {
+        let field = self.field;
         let i = p.floor();
         let f = p - i;
         let i = i.as_ivec3();
@@ -484,10 +518,11 @@ impl LatticeField {
                 continue;
             }
             let c = i + d;
-            let Some(&slot) = self.blocks.get(&(c >> BLOCK_SHIFT)) else { continue };
-            let base = slot * self.planes * BLOCK_VOXELS + local_index(c);
+            let k = (c >> BLOCK_SHIFT) - self.base;
+            let Some(slot) = self.slots[(k.x * 4 + k.y * 2 + k.z) as usize] else { continue };
+            let base = slot * field.planes * BLOCK_VOXELS + local_index(c);
             for (k, o) in out.iter_mut().enumerate() {
-                *o += w * self.values[base + k * BLOCK_VOXELS];
+                *o += w * field.values[base + k * BLOCK_VOXELS];
             }
         }
     }
