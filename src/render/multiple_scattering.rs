@@ -32,8 +32,8 @@
 //! density ×1…×1000 and albedo 0…1 against the path tracer).
 //!
 //! **Energy balance** (`lighting.balance_ms`, default on): in cells a mean free path thick
-//! and more, the centre-to-centre transport loses light a pass should have passed on (2–7%
-//! of each pass on mantaflow64 frame 12 ×16–×40), and the losses compound over the orders.
+//! and more, the centre-to-centre transport loses light a pass should have passed on (2–9%
+//! of each pass on mantaflow64 frame 12 ×8–×40), and the losses compound over the orders.
 //! Energy conservation says what a pass must stop in the smoke: its lights' power less what
 //! leaves the smoke, Σ 4π·I·(1 − e), e the escape of each light's footprint (the exact
 //! transmittance to the edge of the volume along 32 directions, from the 8 points that match
