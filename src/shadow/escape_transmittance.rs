@@ -40,21 +40,7 @@ fn box_exit_distance(p: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> f32 {
 /// The mean over `directions` of the exact transmittance exp(−∫σt) from `p` to the edge of the
 /// density's world bounds (grown by a voxel: the trilinear support). 1 without density.
 pub fn escape_transmittance(medium: &Medium<'_>, p: Vec3, directions: &[Vec3]) -> f32 {
-    let Some((lo, hi)) = medium.density().and_then(|d| d.world_bounds()) else { return 1.0 };
-    let grow = Vec3::splat(medium.voxel_size());
-    let (lo, hi) = (lo - grow, hi + grow);
-    let sum: f32 = directions
-        .iter()
-        .map(|&d| {
-            let t = box_exit_distance(p, d, lo, hi);
-            if t > 0.0 {
-                medium.transmittance(p, p + d * t)
-            } else {
-                1.0
-            }
-        })
-        .sum();
-    sum / directions.len().max(1) as f32
+    mean_escape(medium, p, 0.0, directions, f32::INFINITY)
 }
 
 /// Optical depth past which an escaping ray counts as stopped (e^(−16) ≈ 1e-7): marching a ray
@@ -70,6 +56,13 @@ const STOPPED_TAU: f32 = 16.0;
 /// footprint; in optically thick cells the part born near the smoke's edge leaves far more
 /// often than the part born at the centre. Rays stop at optical depth 16. 1 without density.
 pub fn footprint_escape(medium: &Medium<'_>, p: Vec3, spread: f32, directions: &[Vec3]) -> f32 {
+    mean_escape(medium, p, spread, directions, STOPPED_TAU)
+}
+
+/// The mean transmittance to the edge of the density's bounds (grown by a voxel) along
+/// `directions`, the k-th from `p` + (±`spread`)³ of sign pattern k mod 8, each ray's optical
+/// depth marched up to `cap`.
+fn mean_escape(medium: &Medium<'_>, p: Vec3, spread: f32, directions: &[Vec3], cap: f32) -> f32 {
     let Some((lo, hi)) = medium.density().and_then(|d| d.world_bounds()) else { return 1.0 };
     let grow = Vec3::splat(medium.voxel_size());
     let (lo, hi) = (lo - grow, hi + grow);
@@ -78,10 +71,10 @@ pub fn footprint_escape(medium: &Medium<'_>, p: Vec3, spread: f32, directions: &
         .enumerate()
         .map(|(k, &d)| {
             let sign = |bit: usize| if k & bit != 0 { spread } else { -spread };
-            let q = p + Vec3::new(sign(4), sign(2), sign(1));
+            let q = if spread > 0.0 { p + Vec3::new(sign(4), sign(2), sign(1)) } else { p };
             let t = box_exit_distance(q, d, lo, hi);
             if t > 0.0 {
-                (-medium.optical_depth_capped(q, q + d * t, None, STOPPED_TAU)).exp()
+                (-medium.optical_depth_capped(q, q + d * t, None, cap)).exp()
             } else {
                 1.0
             }
