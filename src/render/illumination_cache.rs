@@ -142,8 +142,9 @@ impl IlluminationCache {
                 let windows: Vec<LatticeWindow<'_>> = coarse_grids
                     .iter()
                     .map(|(s, _, field)| {
-                        let div = |v: IVec3| IVec3::new(v.x.div_euclid(*s), v.y.div_euclid(*s), v.z.div_euclid(*s));
-                        field.window(div(*origin), div(*origin + IVec3::splat(BLOCK_DIM as i32 - 1)) + IVec3::ONE)
+                        let s = IVec3::splat(*s);
+                        let last = *origin + IVec3::splat(BLOCK_DIM as i32 - 1);
+                        field.window(origin.div_euclid(s), last.div_euclid(s) + IVec3::ONE)
                     })
                     .collect();
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
@@ -400,7 +401,7 @@ fn needed_voxels(density: &SparseGrid, origin: IVec3) -> Box<[bool; BLOCK_VOXELS
 /// lattice cell it overlaps, which of the cell's 8 corners its needed voxels read (in
 /// parallel); the corners then go into the lattice's blocks once per cell, not once per voxel.
 fn lattice_points(masks: &[BlockMask], s: i32) -> Vec<BlockMask> {
-    let div = |v: IVec3| IVec3::new(v.x.div_euclid(s), v.y.div_euclid(s), v.z.div_euclid(s));
+    let div = |v: IVec3| v.div_euclid(IVec3::splat(s));
     let per_block: Vec<Vec<(IVec3, u8)>> = masks
         .par_iter()
         .map(|(origin, mask)| {

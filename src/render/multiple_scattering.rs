@@ -128,12 +128,10 @@ impl MultipleScatteringSettings {
     }
 }
 
-/// One pass: its secondary lights, the factor per RGB channel its fluence was scaled by to
-/// balance its energy (1 where not balanced) and its time.
+/// One pass: its secondary lights and its time.
 #[derive(Debug, Clone, Copy)]
 pub struct ScatteringPass {
     pub lights: usize,
-    pub balance: Vec3,
     pub seconds: f64,
 }
 
@@ -165,12 +163,11 @@ impl MultipleScattering {
         let vertex_level = s.l_min_ms.min(MAX_TOP_LEVEL);
         let filtered = (s.vertex_lights && vertex_level > 0)
             .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
-        // The energy balance where cells are optically thick: the optical depth across the
-        // densest cell of the grid the passes live on.
-        let tau = density.max_value() * medium.settings.density_scale * h;
-        let balance = if s.balance { balance_weight(tau) } else { 0.0 };
+        // The energy balance where cells are optically thick; its escapes only where it applies.
+        let balance =
+            if s.balance { balance_weight(densest_cell_depth(density, medium.settings.density_scale)) } else { 0.0 };
         let light_level = if filtered.is_some() { vertex_level } else { 0 };
-        let mut escapes = LightEscapes::new(density, medium, footprint_spread(h, light_level));
+        let mut escapes = (balance > 0.0).then(|| LightEscapes::new(density, medium, footprint_spread(h, light_level)));
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
         // Each pass's cache and the factor its fluence is read with.
         let mut caches: Vec<(IlluminationCache, Vec3)> = Vec::with_capacity(s.bounces);
@@ -193,7 +190,7 @@ impl MultipleScattering {
             }
             let count = lights.len();
             // What the lights do not lose out of the smoke, before they move into the hierarchy.
-            let kept = (balance > 0.0).then(|| escapes.kept_power(&lights));
+            let kept = escapes.as_mut().map(|e| e.kept_power(&lights));
             // At least the lights' own top level: a shot's fixed top level (the fire's, from
             // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
             // frame and the same frame alone agree.
@@ -209,12 +206,14 @@ impl MultipleScattering {
             });
             let factor = match kept {
                 Some(kept) => {
-                    balance_factor(kept, stopped_power(density, medium.settings.density_scale, &cache), balance)
+                    let stopped = density_weighted_fluence(density, &cache)
+                        * (medium.settings.density_scale as f64 * density.transform().voxel_volume() as f64);
+                    balance_factor(kept, stopped, balance)
                 }
                 None => Vec3::ONE,
             };
             caches.push((cache, factor));
-            passes.push(ScatteringPass { lights: count, balance: factor, seconds: t.elapsed().as_secs_f64() });
+            passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64() });
         }
         let tail = match (s.tail, caches.len()) {
             (true, n) if n > 0 => {
@@ -259,6 +258,13 @@ impl MultipleScattering {
     }
 }
 
+/// The optical depth σt·h across the densest voxel of `density` (the grid the passes live on),
+/// σt = density × `density_scale`: what the energy balance ([`balance_weight`]) and the
+/// thick-smoke warning ([`thick_smoke_shortfall`]) go by.
+pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
+    density.max_value() * density_scale * density.transform().voxel_size().max_element()
+}
+
 /// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`:
 /// mantaflow64 frame 12 against the path tracer, mean luminance LGH / path tracer): `tau` is the
 /// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. At
@@ -299,23 +305,8 @@ fn tail_factor(
     (before, k_before): (&IlluminationCache, Vec3),
     (last, k_last): (&IlluminationCache, Vec3),
 ) -> Vec3 {
-    let mut origins = Vec::new();
-    density.for_each_block(|o, _| origins.push(o));
-    let (p_before, p_last) = origins
-        .par_iter()
-        .map(|&o| {
-            let (mut a, mut b) = (DVec3::ZERO, DVec3::ZERO);
-            for i in 0..BLOCK_VOXELS {
-                let ijk = o + local_coord(i);
-                let rho = density.value(ijk) as f64;
-                if rho > 0.0 {
-                    a += (before.fluence(ijk) * k_before).as_dvec3() * rho;
-                    b += (last.fluence(ijk) * k_last).as_dvec3() * rho;
-                }
-            }
-            (a, b)
-        })
-        .reduce(|| (DVec3::ZERO, DVec3::ZERO), |x, y| (x.0 + y.0, x.1 + y.1));
+    let p_before = density_weighted_fluence(density, before) * k_before.as_dvec3();
+    let p_last = density_weighted_fluence(density, last) * k_last.as_dvec3();
     let mut factor = Vec3::ZERO;
     for c in 0..3 {
         if p_before[c] > 0.0 {
@@ -325,6 +316,29 @@ fn tail_factor(
         }
     }
     factor
+}
+
+/// Σ over the voxels of `density` of ρ·F per RGB channel, F the fluence of `cache`: the light
+/// it scatters per unit albedo, up to σ_t-per-density × ΔV (what it stops in the smoke). Summed
+/// per block, the blocks in order, so it does not depend on the threads.
+fn density_weighted_fluence(density: &SparseGrid, cache: &IlluminationCache) -> DVec3 {
+    let mut origins = Vec::new();
+    density.for_each_block(|o, _| origins.push(o));
+    let per_block: Vec<DVec3> = origins
+        .par_iter()
+        .map(|&o| {
+            let mut sum = DVec3::ZERO;
+            for i in 0..BLOCK_VOXELS {
+                let ijk = o + local_coord(i);
+                let rho = density.value(ijk) as f64;
+                if rho > 0.0 {
+                    sum += cache.fluence(ijk).as_dvec3() * rho;
+                }
+            }
+            sum
+        })
+        .collect();
+    per_block.into_iter().sum()
 }
 
 /// Σ of the caches' fluence (each × its balance factor) at every voxel of `density`'s blocks,
@@ -393,7 +407,7 @@ pub fn footprint_spread(h: f32, level: usize) -> f32 {
 }
 
 /// The factor per RGB channel that makes a pass stop `kept` (its lights' power that does not
-/// leave the smoke) where it stopped `stopped` ([`stopped_power`]), applied with `weight`
+/// leave the smoke) where it stopped `stopped` (Σ σt·F·ΔV), applied with `weight`
 /// ([`balance_weight`]): 1 + weight·(kept/stopped − 1), 1 for a channel without light.
 pub fn balance_factor(kept: DVec3, stopped: DVec3, weight: f32) -> Vec3 {
     let mut k = Vec3::ONE;
@@ -404,29 +418,6 @@ pub fn balance_factor(kept: DVec3, stopped: DVec3, weight: f32) -> Vec3 {
         }
     }
     k
-}
-
-/// The light a pass's fluence `cache` stops in the smoke: Σ over voxels of σt·F·ΔV per RGB
-/// channel — the power the next pass's lights scatter, divided by the albedo. Summed per block
-/// in block order, so it does not depend on the threads.
-fn stopped_power(density: &SparseGrid, sigma_t_per_density: f32, cache: &IlluminationCache) -> DVec3 {
-    let mut origins = Vec::new();
-    density.for_each_block(|o, _| origins.push(o));
-    let per_block: Vec<DVec3> = origins
-        .par_iter()
-        .map(|&o| {
-            let mut sum = DVec3::ZERO;
-            for i in 0..BLOCK_VOXELS {
-                let ijk = o + local_coord(i);
-                let rho = density.value(ijk) as f64;
-                if rho > 0.0 {
-                    sum += cache.fluence(ijk).as_dvec3() * rho;
-                }
-            }
-            sum
-        })
-        .collect();
-    per_block.into_iter().sum::<DVec3>() * (sigma_t_per_density as f64 * density.transform().voxel_volume() as f64)
 }
 
 /// Directions of each secondary light's escape: enough that the escape of a power-weighted

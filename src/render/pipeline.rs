@@ -23,7 +23,9 @@ use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::LatticePlan;
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
-use super::multiple_scattering::{thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings};
+use super::multiple_scattering::{
+    densest_cell_depth, thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings,
+};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
@@ -631,7 +633,7 @@ fn light_marched<R>(
             }
             // Smoke the passes are known to get wrong is said so (issue 20's sweep), once a frame:
             // the optical depth across the densest cell of the grid they live on.
-            let tau = density.max_value() * ms.density_scale * density.transform().voxel_size().max_element();
+            let tau = densest_cell_depth(density, ms.density_scale);
             if let Some(why) = thick_smoke_shortfall(tau, cache_medium.albedo().max_element()) {
                 progress.warning(&format!("{what}: {why}"));
             }
