@@ -7,6 +7,7 @@
 
 mod camera;
 mod deep_pixels;
+mod diffusion_tail;
 mod film;
 mod frame_cost;
 mod frame_image;

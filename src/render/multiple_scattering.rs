@@ -50,6 +50,14 @@
 //! passes without; `benches/multiple_scattering.rs`). Without it, N passes are exactly orders
 //! 2 … N + 1 and one more pass never lowers a voxel.
 //!
+//! **Diffusion tail** (`lighting.diffusion_ms`, default on): in thick, nearly white smoke
+//! each order loses only a few per cent and the ratio between orders grows for hundreds of
+//! them (mantaflow64 frame 12 ×40 at albedo 1: orders 2–9 within 1.5% of the path tracer's,
+//! then 0.84, 0.62 and 0.34 of its light over orders 10–17, 18–33 and 34–65), which the
+//! geometric series of the first orders' ratio cannot follow. There the remaining orders are
+//! solved as flux-limited diffusion over the voxels (`DiffusionTail`), blended with the series
+//! by [`diffusion_weight`] (the series' ratio, the albedo, and cells not opaque).
+//!
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
 //! light is seen as isotropic — the first moment kept for single scattering is dropped from
@@ -63,6 +71,7 @@ use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
+use super::diffusion_tail::DiffusionTail;
 use super::illumination_cache::IlluminationCache;
 use super::lattice_plan::LatticePlan;
 use super::light_source::LightSource;
@@ -95,6 +104,9 @@ pub struct MultipleScatteringSettings {
     /// Each pass's energy balanced against its lights' escape in thick smoke
     /// (`lighting.balance_ms`, [`balance_weight`]).
     pub balance: bool,
+    /// With `tail`, the orders after the last pass solved as diffusion where the smoke is
+    /// thick and nearly white (`lighting.diffusion_ms`, [`diffusion_weight`]).
+    pub diffusion: bool,
     pub shadows: ShadowSettings,
 }
 
@@ -123,6 +135,7 @@ impl MultipleScatteringSettings {
             tail: l.tail_ms,
             vertex_lights: l.lights_ms == SecondaryLights::Vertices,
             balance: l.balance_ms,
+            diffusion: l.diffusion_ms,
             shadows: l.shadows,
         }
     }
@@ -164,8 +177,8 @@ impl MultipleScattering {
         let filtered = (s.vertex_lights && vertex_level > 0)
             .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
         // The energy balance where cells are optically thick; its escapes only where it applies.
-        let balance =
-            if s.balance { balance_weight(densest_cell_depth(density, medium.settings.density_scale)) } else { 0.0 };
+        let tau = densest_cell_depth(density, medium.settings.density_scale);
+        let balance = if s.balance { balance_weight(tau) } else { 0.0 };
         let light_level = if filtered.is_some() { vertex_level } else { 0 };
         let mut escapes = (balance > 0.0).then(|| LightEscapes::new(density, medium, footprint_spread(h, light_level)));
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
@@ -222,7 +235,14 @@ impl MultipleScattering {
             }
             _ => Vec3::ZERO,
         };
-        MultipleScattering { fluence: sum_fluence(density, &caches, tail), passes, tail }
+        // Where the geometric tail cannot follow the orders (thick, nearly white smoke), the
+        // diffusion solve takes over from it.
+        let weight = if s.diffusion { diffusion_weight(tail, tau, medium.albedo()) } else { Vec3::ZERO };
+        let diffusion = caches.last().filter(|_| weight != Vec3::ZERO).map(|(last, k)| {
+            let source = |ijk| last.fluence(ijk) * *k * sigma_s_per_density * density.value(ijk).max(0.0);
+            (DiffusionTail::solve(density, medium.settings.density_scale, medium.albedo(), &source), weight)
+        });
+        MultipleScattering { fluence: sum_fluence(density, &caches, tail, diffusion.as_ref()), passes, tail }
     }
 
     /// The index space the passes' fluence is stored in (the grid they were built on).
@@ -268,15 +288,16 @@ pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
 /// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`:
 /// mantaflow64 frame 12 against the path tracer, mean luminance LGH / path tracer): `tau` is the
 /// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. At
-/// albedo 1 light is passed on through hundreds of orders, over which the geometric tail and
-/// the energy balance (one factor a pass) do not follow where it goes: τ 1 → 0.91, τ 2.5 →
-/// 0.75, τ 64 → 0.27; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
+/// albedo 1 light is passed on through hundreds of orders; the diffusion tail
+/// ([`diffusion_weight`]) follows them better than the geometric one but not fully: τ 1 →
+/// 0.92, τ 2.5 → 0.88, τ 6.4 → 1.00 (geometric 0.92, 0.75, 0.40), τ 64 → 0.27 (diffusion faded
+/// out); at albedo 0.95 0.93–0.95; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
 /// (0.86–0.87: the light is born in a skin much thinner than a voxel). `None` where the passes
 /// held the sweep's few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈
 /// 0.4).
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     let measured = if albedo >= 0.95 && tau >= 1.0 {
-        "at albedo 1 the image's mean was 9% low at τ 1, 25% at 2.5 and 73% at 64"
+        "at albedo 1 the image's mean was 9% low at τ 1, 12% at 2.5 and 73% at 64; at albedo 0.95 5-7% at τ 1-2.5"
     } else if albedo > 0.0 && tau >= 30.0 {
         "the image's mean was 13-14% low at τ 64 (albedo 0.5-0.8)"
     } else {
@@ -344,13 +365,19 @@ fn density_weighted_fluence(density: &SparseGrid, cache: &IlluminationCache) -> 
 /// Σ of the caches' fluence (each × its balance factor) at every voxel of `density`'s blocks,
 /// in pass order (so that one more pass never lowers a voxel), plus `tail` × the last pass's,
 /// as one isotropic cache on its index space; `None` without passes.
-fn sum_fluence(density: &SparseGrid, caches: &[(IlluminationCache, Vec3)], tail: Vec3) -> Option<IlluminationCache> {
+fn sum_fluence(
+    density: &SparseGrid,
+    caches: &[(IlluminationCache, Vec3)],
+    tail: Vec3,
+    diffusion: Option<&(DiffusionTail, Vec3)>,
+) -> Option<IlluminationCache> {
     let (last, k_last) = caches.last()?;
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
     let blocks: Vec<(IVec3, Vec<Vec<f32>>)> = origins
         .par_iter()
-        .map(|&o| {
+        .enumerate()
+        .map(|(n, &o)| {
             let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; 3];
             for i in 0..BLOCK_VOXELS {
                 let ijk = o + local_coord(i);
@@ -358,8 +385,10 @@ fn sum_fluence(density: &SparseGrid, caches: &[(IlluminationCache, Vec3)], tail:
                 for (c, k) in caches {
                     f += c.fluence(ijk) * *k;
                 }
-                if tail != Vec3::ZERO {
-                    f += last.fluence(ijk) * *k_last * tail;
+                match diffusion {
+                    Some((d, w)) => f += last.fluence(ijk) * *k_last * tail * (Vec3::ONE - *w) + d.fluence(n, i) * *w,
+                    None if tail != Vec3::ZERO => f += last.fluence(ijk) * *k_last * tail,
+                    None => {}
                 }
                 for k in 0..3 {
                     planes[k][i] = f[k];
@@ -385,15 +414,46 @@ fn sum_fluence(density: &SparseGrid, caches: &[(IlluminationCache, Vec3)], tail:
 ///   (×100, τ 6.4: 1.009 → 0.984; ×200, τ 12.8: 0.984 → 0.947; ×1000: 0.90 → 0.84).
 pub fn balance_weight(tau: f32) -> f32 {
     // NaN (no density) weighs nothing.
-    let smooth = |lo: f32, hi: f32| {
-        let x = ((tau - lo) / (hi - lo)).clamp(0.0, 1.0);
-        if x.is_nan() {
-            0.0
-        } else {
-            x * x * (3.0 - 2.0 * x)
-        }
-    };
-    smooth(0.5, 1.0) * (1.0 - smooth(3.0, 8.0))
+    smoothstep(0.5, 1.0, tau) * (1.0 - smoothstep(3.0, 8.0, tau))
+}
+
+/// How much of the tail is the diffusion solve (`DiffusionTail`) rather than the geometric
+/// series, per RGB channel, from the series' own factor `tail` = r/(1 − r) (r the measured
+/// ratio of the last two orders, [`tail_factor`]), the densest cell's σt·h `tau` on the passes'
+/// grid and the channel's albedo: the product of a rise with r from 0.75 to 0.85 (the orders
+/// after the passes outweigh them several times: a property of the smoke, not of its
+/// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
+/// 0.9 to 0.97, and a fall with `tau` from 8 to 30; smooth in all three, so a frame whose
+/// smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
+/// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
+/// RMSE, geometric → diffusion in full:
+/// - albedo 1: ×16 (r 0.80) 0.922, 48% → 0.913, 40%; ×40 (r 0.89) 0.752, 100% → 0.880, 48%;
+///   ×100 (r capped at 0.9, 512 spp) 0.40, 202% → 1.000, 49%; ×4 (r 0.47) 0.998, 16.0% →
+///   0.987, 17.5% — hence none below r 0.75; res-256 frame 16 ×40 at 64×48 (r capped, 256
+///   spp) 0.750, 111% → 0.873, 57%;
+/// - albedo 0.95: ×16 0.966, 32% → 0.945, 29%; ×40 0.951, 39% → 0.925, 35%;
+/// - albedo 0.8, where the geometric tail is right: ×16 1.002, 18.6% → 0.986, 18.2%; ×40
+///   1.003, 20.7% → 0.969, 21.7% — hence none below albedo 0.9;
+/// - ×1000 (τ 64), albedo 0.95: 0.893 → 0.807 (the light is born in a skin much thinner than
+///   a voxel, as for the balance) — hence the fall above τ 8.
+pub fn diffusion_weight(tail: Vec3, tau: f32, albedo: Vec3) -> Vec3 {
+    let opaque = 1.0 - smoothstep(8.0, 30.0, tau);
+    let mut w = Vec3::ZERO;
+    for c in 0..3 {
+        let r = tail[c] / (1.0 + tail[c]);
+        w[c] = smoothstep(0.75, 0.85, r) * smoothstep(0.9, 0.97, albedo[c]) * opaque;
+    }
+    w
+}
+
+/// 0 below `lo`, 1 above `hi`, 3x² − 2x³ between (0 for NaN).
+fn smoothstep(lo: f32, hi: f32, v: f32) -> f32 {
+    let x = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+    if x.is_nan() {
+        0.0
+    } else {
+        x * x * (3.0 - 2.0 * x)
+    }
 }
 
 /// Standard deviation per axis of the footprint a secondary light stands for, on a grid of
@@ -518,6 +578,42 @@ mod tests {
         assert_eq!(balance_weight(f32::NAN), 0.0);
     }
 
+    /// The diffusion tail's share: none below albedo 0.9, where the orders after the passes
+    /// are few (r ≤ 0.75, r/(1 − r) = 3) or in cells opaque within a voxel (τ ≥ 30); all of
+    /// it from albedo 0.97 and r 0.85 up to τ 8; per channel; continuous in each.
+    #[test]
+    fn the_diffusion_tail_takes_over_in_thick_white_smoke_only() {
+        let long = Vec3::splat(9.0); // r 0.9
+        for (tail, tau, a) in [
+            (long, 2.0, 0.9),
+            (long, 2.0, 0.5),
+            (Vec3::splat(3.0), 0.5, 1.0),
+            (Vec3::splat(0.2), 0.06, 1.0),
+            (long, 30.0, 1.0),
+            (Vec3::ZERO, 2.0, 1.0),
+            (long, 2.0, f32::NAN),
+            (Vec3::splat(f32::NAN), 2.0, 1.0),
+        ] {
+            assert_eq!(diffusion_weight(tail, tau, Vec3::splat(a)), Vec3::ZERO, "{tail} τ {tau}, albedo {a}");
+        }
+        for tau in [0.0, 0.5, 2.5, 8.0] {
+            let w = diffusion_weight(long, tau, Vec3::new(1.0, 0.97, 0.8));
+            assert_eq!(w, Vec3::new(1.0, 1.0, 0.0), "τ {tau}");
+        }
+        let (mut prev_tau, mut prev_r, mut prev_a) = (1.0, 0.0, 0.0);
+        for i in 0..=4000 {
+            let x = i as f32 / 4000.0;
+            let w_tau = diffusion_weight(long, 40.0 * x, Vec3::ONE).x;
+            let w_r = diffusion_weight(Vec3::splat(x / (1.0 - x).max(1e-6)), 2.0, Vec3::ONE).x;
+            let w_a = diffusion_weight(long, 2.0, Vec3::splat(x)).x;
+            for (w, prev, rising) in [(w_tau, prev_tau, false), (w_r, prev_r, true), (w_a, prev_a, true)] {
+                assert!((0.0..=1.0).contains(&w) && (w - prev).abs() < 0.01, "{x}: {w} after {prev}");
+                assert!(if rising { w >= prev } else { w <= prev }, "{x}: {w} after {prev}");
+            }
+            (prev_tau, prev_r, prev_a) = (w_tau, w_r, w_a);
+        }
+    }
+
     /// The footprint of a level-ℓ vertex light: Eq. 6's ¼, ½, ¼ on the voxels has variance h²/2
     /// per axis; each level adds (2^k·h)²/2; a voxel light is a point.
     #[test]
@@ -577,9 +673,13 @@ mod tests {
         let capped = tail_factor(&density, albedo, (&half, Vec3::ONE), (&one, Vec3::ONE));
         assert!((capped - Vec3::new(4.0, 1.0, 0.0)).abs().max_element() < 1e-4, "{capped}");
         assert_eq!(tail_factor(&density, white, (&uniform_cache(t, 0.0), Vec3::ONE), (&one, Vec3::ONE)), Vec3::ZERO);
-        let summed =
-            sum_fluence(&density, &[(uniform_cache(t, 1.0), Vec3::ONE), (uniform_cache(t, 0.5), Vec3::ONE)], Vec3::ONE)
-                .unwrap();
+        let summed = sum_fluence(
+            &density,
+            &[(uniform_cache(t, 1.0), Vec3::ONE), (uniform_cache(t, 0.5), Vec3::ONE)],
+            Vec3::ONE,
+            None,
+        )
+        .unwrap();
         assert!((summed.fluence(IVec3::new(3, 4, 5)).x - 2.0).abs() < 1e-6);
     }
 }

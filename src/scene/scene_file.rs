@@ -279,6 +279,14 @@ pub struct LightingSettings {
     /// transport between such cells loses light. Default true; false keeps each pass as the
     /// hierarchy computes it.
     pub balance_ms: bool,
+    /// With `tail_ms`, where the orders after the passes outweigh them (the ratio of the last
+    /// two from 0.75, in full from 0.85) and the albedo is near 1 (from 0.9, in full from
+    /// 0.97), below cells opaque within a voxel (σt·h fading from 8 to 30), the orders after
+    /// the last pass are solved as flux-limited diffusion over the voxels instead of the
+    /// geometric series (blended between): there light passes through hundreds of orders
+    /// that the series of the first orders' ratio cannot follow.
+    /// Default true; false keeps the geometric tail everywhere.
+    pub diffusion_ms: bool,
     /// `[lighting.shadows]`.
     pub shadows: ShadowSettings,
     /// Not a key: the fire top level of a whole shot (the largest of its frames'), set by a
@@ -336,6 +344,7 @@ impl Default for LightingSettings {
             tail_ms: true,
             lights_ms: SecondaryLights::Vertices,
             balance_ms: true,
+            diffusion_ms: true,
             shadows: ShadowSettings::default(),
             shot_fire_level: None,
         }

@@ -180,6 +180,25 @@ fn the_energy_balance_leaves_thin_smoke_bit_identical() {
     assert_eq!(bits(&thick.image), bits(&render_with(&path, &["volume.density_scale=40"], 1).image));
 }
 
+/// The diffusion tail replaces the geometric one only in thick, nearly white smoke: on the
+/// bundled dense frame at density ×40 (σt·h ≈ 1.2) and albedo 0.8 the image is bit-identical
+/// with `lighting.diffusion_ms` off; at albedo 1 it changes, and it is the same on one thread
+/// and two (the solve's sums are added in a fixed order).
+#[test]
+fn the_diffusion_tail_applies_to_thick_white_smoke_only() {
+    let dir = common::scratch("ms_diffusion_tail");
+    let path = dense_frame(&dir);
+    let grey = ["volume.density_scale=40", "volume.albedo=[0.8, 0.8, 0.8]"];
+    let grey_off = [grey[0], grey[1], "lighting.diffusion_ms=false"];
+    assert_eq!(bits(&render_with(&path, &grey, 2).image), bits(&render_with(&path, &grey_off, 2).image));
+    let white = ["volume.density_scale=40", "volume.albedo=[1, 1, 1]"];
+    let on = render_with(&path, &white, 2);
+    let off = render_with(&path, &[white[0], white[1], "lighting.diffusion_ms=false"], 2);
+    assert_ne!(bits(&on.image), bits(&off.image));
+    assert!(mean_lum(&on.image.rgb()).is_finite());
+    assert_eq!(bits(&on.image), bits(&render_with(&path, &white, 1).image));
+}
+
 /// mantaflow64 frame 12 at 32×24 across optical thickness and albedo (issue 20): density ×1,
 /// ×16, ×40 and ×1000, albedo 0, 0.5, 0.8 and 1, against the path tracer (256 spp, 512
 /// bounces): the defaults' mean luminance within [`bounds_for`] of it, and each pass (without
@@ -257,12 +276,14 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
 /// refuses any gain of energy and states what is left: at ×1000 the fire and the smoke are
 /// opaque within a voxel, and the cache's centre samples miss the skin the camera sees (0.86,
 /// 0.87); at albedo 1 no light is absorbed and thick smoke passes it on through hundreds of
-/// orders, which the passes, their tail and a balance of one factor a pass do not follow:
-/// 0.91 at ×16, 0.75 at ×40 (0.88 and 0.70 without the balance), 0.27 at ×1000.
+/// orders, which the passes, the geometric tail and a balance of one factor a pass do not
+/// follow (0.92 at ×16, 0.75 at ×40); the diffusion tail (`lighting.diffusion_ms`) brings
+/// ×40 to 0.88 (×16 0.92; both against 2048-spp path tracers); at ×1000 (0.27) it is faded
+/// out, as the balance is.
 fn bounds_for(density: f32, albedo: f32) -> (f64, f64) {
     match (density, albedo) {
         (d, a) if d <= 40.0 && (a < 1.0 || d <= 1.0) => (0.95, 1.05),
-        (d, _) if d <= 40.0 => (0.7, 1.05),
+        (d, _) if d <= 40.0 => (0.85, 1.05),
         (_, a) if a < 1.0 => (0.85, 1.05),
         _ => (0.2, 1.05),
     }

@@ -360,6 +360,7 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
             tail: true,
             vertex_lights: true,
             balance: true,
+            diffusion: true,
             shadows: Default::default(),
         };
         let passes = MultipleScattering::build(cache_grid, &cache_medium, &single, &settings, &|_, _, _| {});
