@@ -15,9 +15,9 @@
 //! voxels pass light on at most as fast as it flies (|J| ≤ Φ) instead of short-circuiting
 //! the smoke to the grid's edge — plain diffusion with empty voxels floored at σt·h 0.05, 0.2
 //! or 1 gave mantaflow64 frame 12 ×40 at albedo 1 a mean of 0.75, 1.12 or 3.0 of the path
-//! tracer's; limited, 0.88 whatever the floor. The limiter is found by
-//! [`LIMITER_ITERATIONS`] fixed-point steps from plain diffusion (0.85, 0.88, 0.88 after 1,
-//! 3 and 6). Each step is solved by conjugate gradients with Jacobi preconditioning, the
+//! tracer's; limited (from the 0.05 floor), 0.88. The limiter is found by
+//! [`LIMITER_ITERATIONS`] fixed-point steps from plain diffusion (0.853, 0.877, 0.882 after 1,
+//! 3 and 6, each step solved to 10⁻⁵). Each step is solved by conjugate gradients with Jacobi preconditioning, the
 //! three RGB channels in lockstep, warm-started from the step before (the steps that only
 //! find the limiter to a residual of 1%, the last to 10⁻⁴: on res-256 frame 16 ×40 the
 //! first four took 510 iterations; the last, run to 10⁻⁶ in 416, gave the same image as at
