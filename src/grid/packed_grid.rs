@@ -51,25 +51,34 @@ impl Lanes for Packed {
     }
 }
 
-/// Two channels (a medium's density and emission source): 8 bytes a voxel.
-impl Lanes for Vec2 {
-    const CHANNELS: usize = 2;
-    #[inline(always)]
-    fn set(&mut self, c: usize, v: f32) {
-        self[c] = v;
-    }
-    #[inline(always)]
-    fn get(&self, c: usize) -> f32 {
-        self[c]
-    }
-    #[inline(always)]
-    fn lerp(a: Self, b: Self, t: f32) -> Self {
-        a + (b - a) * t
-    }
-    fn splat_channels(v: &[f32]) -> Self {
-        Vec2::new(v[0], v[1])
-    }
+/// `Lanes` for a glam vector of `$n` floats, lane c its component c.
+macro_rules! vector_lanes {
+    ($t:ty, $n:expr) => {
+        impl Lanes for $t {
+            const CHANNELS: usize = $n;
+            #[inline(always)]
+            fn set(&mut self, c: usize, v: f32) {
+                self[c] = v;
+            }
+            #[inline(always)]
+            fn get(&self, c: usize) -> f32 {
+                self[c]
+            }
+            #[inline(always)]
+            fn lerp(a: Self, b: Self, t: f32) -> Self {
+                a + (b - a) * t
+            }
+            fn splat_channels(v: &[f32]) -> Self {
+                <$t>::from_slice(&v[..$n])
+            }
+        }
+    };
 }
+
+// Two channels (a medium's density and emission source): 8 bytes a voxel.
+vector_lanes!(Vec2, 2);
+// Four channels (RGB and a spare): 16 bytes a voxel.
+vector_lanes!(Vec4, 4);
 
 /// No block is stored here.
 const NO_SLOT: u32 = u32::MAX;

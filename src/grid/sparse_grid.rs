@@ -296,6 +296,26 @@ impl SparseGrid {
         }
     }
 
+    /// [`skip_run`](Self::skip_run) of several grids read together: `Ok(run)` where every one
+    /// is empty (the shortest run; 0 without grids), `Err(run)` where any holds `p` in a block
+    /// that is not empty (the longest such stretch).
+    #[inline]
+    pub fn skip_run_of<'g>(grids: impl IntoIterator<Item = &'g SparseGrid>, p: Vec3, dir: Vec3) -> Result<f32, f32> {
+        let mut empty = f32::INFINITY;
+        let mut occupied: Option<f32> = None;
+        for g in grids {
+            match g.skip_run(p, dir) {
+                Ok(run) => empty = empty.min(run),
+                Err(run) => occupied = Some(occupied.map_or(run, |o| o.max(run))),
+            }
+        }
+        match occupied {
+            Some(run) => Err(run.max(0.0)),
+            None if empty.is_finite() => Ok(empty),
+            None => Ok(0.0),
+        }
+    }
+
     pub fn name(&self) -> &str {
         &self.name
     }

@@ -208,6 +208,24 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         memory.push(("velocity", v.memory_bytes() as f64));
     }
     let march = if blurred { MOTION_BLUR_MARCH_FACTOR } else { 1.0 };
+    if let (Some(d), Some((lo, hi)), true) = (density, bounds, scene.render.footprint_filter) {
+        // The footprint pyramid, where some pixel reads a level: three full-resolution
+        // channels while a field is reduced, then about a seventh of the blocks over all
+        // levels, each 12 packed floats on 9³ bricks and four skip grids.
+        let eye = Vec3::from(scene.camera.position);
+        let far = (0..8)
+            .map(|c| Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo).distance(eye))
+            .fold(0.0f32, f32::max);
+        let pixel = super::Camera::new(&scene.camera).pixel_footprint();
+        let level = super::footprint_level(pixel * far / voxel, scene.render.footprint_bias);
+        if scene.render.method == Method::Lgh && level > 0 {
+            let blocks = d.block_count() as f64;
+            memory.push((
+                "footprint pyramid",
+                blocks * 2048.0 * 3.0 + blocks / 7.0 * (1.3 * 729.0 * 48.0 + 4.0 * 2048.0),
+            ));
+        }
+    }
     if scene.render.method != Method::Pathtrace {
         seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
     }

@@ -6,6 +6,7 @@
 
 use glam::{Vec2, Vec3};
 
+use super::footprint_pyramid::{FootprintLevel, FootprintPyramid};
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
 use super::multiple_scattering::MultipleScattering;
@@ -98,6 +99,11 @@ pub struct Integrator<'a> {
     /// The caches' fluence packed on their own grid, where they do not sit on the density's
     /// (a coarse cache).
     packed_lighting: Option<PackedLighting>,
+    /// What the march integrates pre-filtered, read by rays whose pixels span several voxels
+    /// ([`with_footprint_pyramid`](Self::with_footprint_pyramid)).
+    pyramid: Option<FootprintPyramid>,
+    /// The motion blur's reach (world units), for the pyramid's skip.
+    motion_reach: f32,
     /// The index space rays are clipped in (the density grid's, else the emission grid's) and
     /// the grids' bounds in it: the box turns and moves with the cache, so where the samples
     /// fall along a ray does not depend on how the cache is placed in the world.
@@ -241,6 +247,8 @@ impl<'a> Integrator<'a> {
             vectors: None,
             packed: None,
             packed_lighting: None,
+            pyramid: None,
+            motion_reach: 0.0,
             frame,
             bounds: (lo, hi),
         }
@@ -261,7 +269,64 @@ impl<'a> Integrator<'a> {
         let grow = frame.index_reach(reach);
         self.bounds = (self.bounds.0 - grow, self.bounds.1 + grow);
         self.motion = Some(MarchMotion { advection, occupancy });
+        self.motion_reach = reach;
         self
+    }
+
+    /// This march reading, on rays whose pixel spans 8 voxels or more where they enter the
+    /// volume (`bias` 0), the [`FootprintPyramid`] of its density, emission and (isotropic, cached)
+    /// lighting at that footprint's level, `bias` levels coarser (negative: sharper). The
+    /// camera at `eye` sees a pixel of `pixel_footprint` world units per unit distance; the
+    /// pyramid holds the levels the volume's farthest corner needs. Set after the caches
+    /// ([`with_packed_fields`](Self::with_packed_fields)); per-sample lighting, an anisotropic
+    /// cache or emission on a grid of its own leave the march at the voxels.
+    pub fn with_footprint_pyramid(mut self, eye: Vec3, pixel_footprint: f32, bias: f32) -> Self {
+        let (Some(density), Some(frame)) = (self.medium.density(), self.frame) else { return self };
+        let single = match self.lighting {
+            Lighting::None => None,
+            Lighting::PerSample(_) => return self,
+            Lighting::Cache(c) => match c.isotropic_planes() {
+                Some(p) => Some(p),
+                None => return self,
+            },
+        };
+        let multiple = match self.multiple {
+            Some(m) => match m.fluence_planes() {
+                Some(p) => Some(p),
+                None => return self,
+            },
+            None => None,
+        };
+        let (lo, hi) = self.bounds;
+        if lo.x > hi.x {
+            return self;
+        }
+        let farthest = (0..8)
+            .map(|c| {
+                let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo);
+                frame.world_from_index(IndexPoint(corner)).distance(eye)
+            })
+            .fold(0.0f32, f32::max);
+        let voxels = pixel_footprint * farthest / density.transform().voxel_size().max_element();
+        let levels = super::footprint_pyramid::footprint_level(voxels, bias);
+        self.pyramid = FootprintPyramid::build(density, self.emission, single, multiple, levels, pixel_footprint, bias);
+        if let (Some(p), Some(m)) = (&self.pyramid, &mut self.motion) {
+            // Blurred samples may read a level's fields as far beyond the voxels as they reach.
+            let sources: Vec<MajorantSource<'_>> = [self.medium.density(), self.emission.source()]
+                .into_iter()
+                .flatten()
+                .map(|grid| MajorantSource { grid, scale: 0.0, floor: 1.0 })
+                .collect();
+            let reach = self.motion_reach + p.reach_voxels() * density.transform().voxel_size().max_element();
+            m.occupancy = MajorantGrid::build_dilated(frame, &sources, reach);
+        }
+        self
+    }
+
+    /// Levels of the footprint pyramid the march holds (0: it reads the voxels only) and their
+    /// bytes.
+    pub fn footprint_levels(&self) -> (usize, usize) {
+        self.pyramid.as_ref().map_or((0, 0), |p| (p.levels(), p.memory_bytes()))
     }
 
     /// This march, also returning the velocity its samples see, weighted by what they add to
@@ -366,7 +431,13 @@ impl<'a> Integrator<'a> {
     /// Where the ray `o + t·d` is inside the volume's bounds (grown by the trilinear support),
     /// as distances along it; `None` if it misses them.
     pub fn clip(&self, o: Vec3, d: Vec3) -> Option<(f32, f32)> {
-        let (lo, hi) = self.bounds;
+        self.clip_grown(o, d, 0.0)
+    }
+
+    /// [`clip`](Self::clip) to the bounds grown by `grow` index units (a footprint level's
+    /// reach).
+    fn clip_grown(&self, o: Vec3, d: Vec3, grow: f32) -> Option<(f32, f32)> {
+        let (lo, hi) = (self.bounds.0 - grow, self.bounds.1 + grow);
         let frame = self.frame.as_ref()?;
         if lo.x > hi.x {
             return None;
@@ -387,19 +458,7 @@ impl<'a> Integrator<'a> {
     /// that is not empty — one transform and one look-up per grid.
     #[inline]
     fn skip_run(&self, x: Vec3, d: Vec3) -> Result<f32, f32> {
-        let mut empty = f32::INFINITY;
-        let mut occupied: Option<f32> = None;
-        for g in [self.medium.density(), self.emission.source()].into_iter().flatten() {
-            match g.skip_run(x, d) {
-                Ok(run) => empty = empty.min(run),
-                Err(run) => occupied = Some(occupied.map_or(run, |o| o.max(run))),
-            }
-        }
-        match occupied {
-            Some(run) => Err(run.max(0.0)),
-            None if empty.is_finite() => Ok(empty),
-            None => Ok(0.0),
-        }
+        SparseGrid::skip_run_of([self.medium.density(), self.emission.source()].into_iter().flatten(), x, d)
     }
 
     /// Marches the ray `o + t·d` (unit `d`) at shutter time `time` (frames from the frame; 0
@@ -435,6 +494,59 @@ impl<'a> Integrator<'a> {
         self.march(o, d, jitter, time, end, self.background, visit)
     }
 
+    /// What the march reads at world point `x` (advected, with motion blur) from the voxels:
+    /// σt, ε, σs·Ls and σs·Lms, the caches read in their own index spaces where given.
+    #[inline(always)]
+    fn sample_voxels(
+        &self,
+        x: Vec3,
+        wo: Vec3,
+        g: f32,
+        cache_space: Option<GridTransform>,
+        multiple_space: Option<GridTransform>,
+    ) -> (f32, Vec3, Vec3, Vec3) {
+        let density = self.medium.density();
+        let packed = self.packed.as_ref();
+        let albedo = self.medium.albedo();
+        let idx = density.map(|g| g.transform().index_from_world(x));
+        let fields = match (packed, idx) {
+            (Some(pk), Some(p)) => Some(pk.sample(p)),
+            _ => None,
+        };
+        let sigma_t = match (fields, density, idx) {
+            (Some(f), _, _) => f.density * self.medium.settings.density_scale,
+            (None, Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
+            _ => 0.0,
+        };
+        let e = match fields {
+            Some(f) => self.emission.emission_with_source(f.source, x),
+            None => self.emission.emission(x),
+        };
+        let sigma_s = albedo * sigma_t;
+        let (ls, ms) = if sigma_s.max_element() > 0.0 {
+            let (packed_ls, packed_ms) = self.packed_lighting.as_ref().map_or((None, None), |pl| pl.sample(x));
+            let ls = match (self.lighting, fields, packed_ls) {
+                (Lighting::None, ..) => Vec3::ZERO,
+                (Lighting::PerSample(src), ..) => src.in_scattered(x, wo, g),
+                (Lighting::Cache(_), Some(FieldSample { single: Some(ls), .. }), _) => ls,
+                (Lighting::Cache(_), _, Some(ls)) => ls,
+                (Lighting::Cache(cache), ..) => {
+                    cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
+                }
+            };
+            let ms = match (self.multiple, idx, fields, packed_ms) {
+                (Some(_), _, Some(FieldSample { multiple: Some(ms), .. }), _) => ms,
+                (Some(_), _, _, Some(ms)) => ms,
+                (Some(m), Some(p), ..) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
+                _ => Vec3::ZERO,
+            };
+            (ls, ms)
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        (sigma_t, e, sigma_s * ls, sigma_s * ms)
+    }
+
     /// The march of every trace: to `end` (∞: through the volume), `behind` seen through it.
     #[allow(clippy::too_many_arguments)]
     #[inline]
@@ -446,17 +558,45 @@ impl<'a> Integrator<'a> {
         time: f32,
         end: f32,
         behind: Vec3,
-        mut visit: impl FnMut(&MarchStep),
+        visit: impl FnMut(&MarchStep),
     ) -> RaySample {
-        let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
         let Some((t0, t1)) = self.clip(o, d) else {
+            let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
             out.radiance = behind;
             return out;
         };
-        let t1 = t1.min(end);
         // The step grows to the pixel's footprint where the ray enters the volume (the
         // nearest, smallest footprint along it).
         let dt = self.step.max(self.footprint * t0);
+        // A pixel spanning several voxels there reads the pyramid's level of its size, over
+        // the bounds grown by that level's reach.
+        // Two copies of the march, one per reading, so the voxels' keeps its loop as it was.
+        match self.pyramid.as_ref().and_then(|p| p.level_at(t0)) {
+            Some(lv) => {
+                let (t0, t1) = self.clip_grown(o, d, lv.reach_voxels).unwrap_or((t0, t1));
+                self.march_span(o, d, jitter, time, (t0, t1.min(end)), dt, Some(lv), behind, visit)
+            }
+            None => self.march_span(o, d, jitter, time, (t0, t1.min(end)), dt, None, behind, visit),
+        }
+    }
+
+    /// The march of the ray `o + t·d` over `span` at step `dt`, reading `level` of the
+    /// footprint pyramid (`None`: the voxels).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn march_span(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        jitter: f32,
+        time: f32,
+        (t0, t1): (f32, f32),
+        dt: f32,
+        level: Option<&FootprintLevel>,
+        behind: Vec3,
+        mut visit: impl FnMut(&MarchStep),
+    ) -> RaySample {
+        let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
         let g = self.medium.settings.g;
         let albedo = self.medium.albedo();
         let wo = -d;
@@ -469,7 +609,6 @@ impl<'a> Integrator<'a> {
             _ => None,
         };
         let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
-        let packed = self.packed.as_ref();
         let mut transmittance = 1.0f32;
         let mut k = 0.0f32;
         // Up to here the ray is in a block that is not empty: no empty run to look for.
@@ -507,9 +646,10 @@ impl<'a> Integrator<'a> {
             }
             let mut x = o + d * t;
             if !(t < occupied_to) {
-                let skip = match motion {
-                    None => self.skip_run(x, d),
-                    Some(m) => m.occupancy.empty_run(x, d),
+                let skip = match (motion, level) {
+                    (None, None) => self.skip_run(x, d),
+                    (None, Some(lv)) => lv.skip_run(x, d),
+                    (Some(m), _) => m.occupancy.empty_run(x, d),
                 };
                 match skip {
                     Ok(run) if run > 0.0 => {
@@ -545,57 +685,29 @@ impl<'a> Integrator<'a> {
                 anchors = Some((ka, da, kb, db));
                 x += da.lerp(db, (ks - ka) / (kb - ka));
             }
-            let idx = density.map(|g| g.transform().index_from_world(x));
-            let fields = match (packed, idx) {
-                (Some(pk), Some(p)) => Some(pk.sample(p)),
-                _ => None,
-            };
-            let sigma_t = match (fields, density, idx) {
-                (Some(f), _, _) => f.density * self.medium.settings.density_scale,
-                (None, Some(g), Some(p)) => g.sample_index(p) * self.medium.settings.density_scale,
-                _ => 0.0,
-            };
-            let e = match fields {
-                Some(f) => self.emission.emission_with_source(f.source, x),
-                None => self.emission.emission(x),
-            };
-            let sigma_s = albedo * sigma_t;
-            let (ls, ms) = if sigma_s.max_element() > 0.0 {
-                let (packed_ls, packed_ms) = self.packed_lighting.as_ref().map_or((None, None), |pl| pl.sample(x));
-                let ls = match (self.lighting, fields, packed_ls) {
-                    (Lighting::None, ..) => Vec3::ZERO,
-                    (Lighting::PerSample(src), ..) => src.in_scattered(x, wo, g),
-                    (Lighting::Cache(_), Some(FieldSample { single: Some(ls), .. }), _) => ls,
-                    (Lighting::Cache(_), _, Some(ls)) => ls,
-                    (Lighting::Cache(cache), ..) => {
-                        cache.in_scattered(cache_space.map_or_else(|| idx.unwrap(), |t| t.index_from_world(x)), wo, g)
-                    }
-                };
-                let ms = match (self.multiple, idx, fields, packed_ms) {
-                    (Some(_), _, Some(FieldSample { multiple: Some(ms), .. }), _) => ms,
-                    (Some(_), _, _, Some(ms)) => ms,
-                    (Some(m), Some(p), ..) => m.in_scattered(multiple_space.map_or(p, |t| t.index_from_world(x))),
-                    _ => Vec3::ZERO,
-                };
-                (ls, ms)
-            } else {
-                (Vec3::ZERO, Vec3::ZERO)
+            let (sigma_t, e, scatter, multiple) = match level {
+                Some(lv) => {
+                    // The level's filtered fields: σs·Ls = albedo · scale · (ρ·Ls).
+                    let f = lv.sample(x);
+                    let scale = self.medium.settings.density_scale;
+                    (f.density * scale, f.emission, albedo * scale * f.single, albedo * scale * f.multiple)
+                }
+                None => self.sample_voxels(x, wo, g, cache_space, multiple_space),
             };
             // The step's transmittance, once (e^0 = 1 exactly where the step holds no density).
             let step_t = if sigma_t == 0.0 { 1.0 } else { (-sigma_t * dt).exp() };
             let w = if sigma_t > 1e-8 { (1.0 - step_t) / sigma_t } else { dt };
-            let scatter = sigma_s * ls;
             visit(&MarchStep {
                 x,
                 transmittance,
                 sigma_t,
                 weight: w,
                 t,
-                radiance: transmittance * w * (e + scatter + sigma_s * ms),
+                radiance: transmittance * w * (e + scatter + multiple),
                 transmittance_after: transmittance * step_t,
             });
             if let Some(v) = &self.vectors {
-                let weight = (transmittance * w * (e + scatter + sigma_s * ms)).element_sum();
+                let weight = (transmittance * w * (e + scatter + multiple)).element_sum();
                 if weight > 0.0 {
                     out.motion_weight += weight;
                     out.motion_point += weight * seen;
@@ -604,7 +716,7 @@ impl<'a> Integrator<'a> {
             }
             out.emission += transmittance * w * e;
             out.scattering += transmittance * w * scatter;
-            out.multiple += transmittance * w * (sigma_s * ms);
+            out.multiple += transmittance * w * multiple;
             transmittance *= step_t;
             if transmittance < 0.5 && out.depth.is_infinite() {
                 out.depth = t;

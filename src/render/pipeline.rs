@@ -462,7 +462,12 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
         let t = Instant::now();
         let mut integrator = march(scene, medium, model, lighting, grids);
         integrator.multiple = multiple;
-        let integrator = integrator.with_packed_fields();
+        let mut integrator = integrator.with_packed_fields();
+        if scene.render.method == Method::Lgh && scene.render.footprint_filter {
+            let camera = Camera::new(&scene.camera);
+            let eye = Vec3::from(scene.camera.position);
+            integrator = integrator.with_footprint_pyramid(eye, camera.pixel_footprint(), scene.render.footprint_bias);
+        }
         let surfaces = surface_lighting(scene, source, medium, progress);
         let image = match &surfaces {
             None => render_image(scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), progress),

@@ -391,9 +391,22 @@ pub struct RenderSettings {
     /// → 0.89%; res-128 at 60×45, 4 spp: 6.39% → 6.69% (the image's own noise). The march still
     /// reads the density and emission at the voxels, so steps of several voxels alias detail at
     /// the voxel scale into noise (the bundled frame at 24×18, 4 spp, steps of ~4 voxels: 8.3%
-    /// against 0, the energy kept to 0.1%); reading a pre-filtered density and emission at the
-    /// footprint's level would remove that (not done).
+    /// against 0, the energy kept to 0.1%); `footprint_filter` reads pre-filtered fields there.
     pub footprint: f32,
+    /// `lgh`: a ray whose pixel spans P ≥ 8 voxels where it enters the volume reads density,
+    /// emission and cached lighting from the pyramid level ⌊log2 P − 2 + `footprint_bias`⌋
+    /// (spacing 2^k voxels), each field (and the products the march integrates, ρ·L) reduced
+    /// by ¼, ½, ¼ per level, instead of the voxels: a fine cache seen small is marched with
+    /// less of its voxel detail aliased into noise. Default false: it lowers the noise of few
+    /// samples but shifts the energy by up to a few per cent (filtered extinction is not
+    /// filtered transmittance), see the README. `reference`, `manylight` and `pathtrace` always
+    /// read the voxels; frames whose pixels are all smaller than 8 voxels render bit for bit as
+    /// without it.
+    pub footprint_filter: bool,
+    /// Levels added to the footprint pyramid's choice: negative is sharper (−1: pixels of 16
+    /// voxels read level 1 instead of 2), positive softer (+1: from pixels of 4 voxels). Default
+    /// 0, in [−8, 8].
+    pub footprint_bias: f32,
     /// Samples per pixel (jittered). Default 4. With `adaptive_threshold`, the most a pixel takes.
     pub spp: u32,
     /// Adaptive sampling: a pixel stops (checked at 8, 16, 32 … samples of a progressive set)
@@ -420,6 +433,8 @@ impl Default for RenderSettings {
             max_bounces: 16,
             step: 1.0,
             footprint: 1.0,
+            footprint_filter: false,
+            footprint_bias: 0.0,
             spp: 4,
             adaptive_threshold: 0.0,
             seed: 0,

@@ -220,6 +220,9 @@ impl SceneFile {
         check(r.footprint >= 0.0 && r.footprint <= MAX_STEP_VOXELS, "render.footprint", || {
             format!("{} must be ≥ 0 and ≤ {MAX_STEP_VOXELS} (pixels)", shown(r.footprint))
         })?;
+        check(r.footprint_bias.abs() <= 8.0, "render.footprint_bias", || {
+            format!("{} must be in [-8, 8] (levels)", shown(r.footprint_bias))
+        })?;
         check(r.step <= MAX_STEP_VOXELS, "render.step", || {
             format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", shown(r.step))
         })?;
@@ -316,6 +319,8 @@ mod tests {
         assert_eq!(bad_key(|s| s.render.step = 1000.0), "render.step");
         assert_eq!(bad_key(|s| s.render.footprint = -1.0), "render.footprint");
         assert_eq!(bad_key(|s| s.render.footprint = f32::NAN), "render.footprint");
+        assert_eq!(bad_key(|s| s.render.footprint_bias = 9.0), "render.footprint_bias");
+        assert_eq!(bad_key(|s| s.render.footprint_bias = f32::NAN), "render.footprint_bias");
         assert_eq!(bad_key(|s| s.output.path = "o.{frame:0999999999}.exr".into()), "output.path");
         assert_eq!(bad_key(|s| s.output.png = Some("o.{frame:x}.png".into())), "output.png");
         assert_eq!(bad_key(|s| s.volume.path = format!("c.{}.vdb", "#".repeat(300))), "volume.path");

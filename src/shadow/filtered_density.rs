@@ -176,6 +176,14 @@ fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: Str
     SparseGrid::from_blocks(name, 0.0, input.transform().coarsened(factor as f32), blocks)
 }
 
+/// `input` reduced by two along each axis: voxel j of the result is ¼, ½, ¼ of the input's
+/// voxels 2j − 1, 2j, 2j + 1 per axis (so it sits at the input's index 2j, and the integral of
+/// the input is kept: every input voxel gives half of itself per axis). A chain of these is the
+/// camera march's pyramid of what it integrates (`render::FootprintPyramid`).
+pub fn reduce_by_two(input: &SparseGrid, name: String) -> SparseGrid {
+    filter_grid(input, 2, &[(-1, 0.25), (0, 0.5), (1, 0.25)], name)
+}
+
 impl<'a> FilteredDensity<'a> {
     /// Builds ρ_1 … ρ_top from the density grid (voxel size h0).
     pub fn build(base: &'a SparseGrid, top_level: usize, resolution: FilterResolution) -> Self {
@@ -277,6 +285,26 @@ impl<'a> FilteredDensity<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `reduce_by_two`: ¼, ½, ¼ per axis at the input's index 2j, and the integral kept (each
+    /// output voxel stands for 2³ input voxels).
+    #[test]
+    fn reduce_by_two_keeps_the_integral() {
+        let t = crate::grid::GridTransform::uniform(0.5);
+        let mut v = vec![0.0f32; BLOCK_VOXELS];
+        v[local_index(IVec3::new(2, 2, 2))] = 1.0;
+        v[local_index(IVec3::new(3, 4, 7))] = 2.0;
+        let blocks = vec![(IVec3::ZERO, v), (IVec3::new(8, 0, 0), vec![0.5; BLOCK_VOXELS])];
+        let input = SparseGrid::from_blocks("rho", 0.0, t, blocks);
+        let out = reduce_by_two(&input, "rho_1".into());
+        let (mut sum_in, mut sum_out) = (0.0f64, 0.0f64);
+        input.for_each_voxel(|_, x| sum_in += x as f64);
+        out.for_each_voxel(|_, x| sum_out += x as f64);
+        assert!((sum_out * 8.0 - sum_in).abs() < 1e-4 * sum_in, "{sum_out} × 8 against {sum_in}");
+        // The lone voxel at (2, 2, 2) is output (1, 1, 1)'s centre: ½³ of it.
+        assert_eq!(out.value(IVec3::new(1, 1, 1)), 0.125);
+        assert_eq!(out.transform().voxel_size(), Vec3::splat(1.0));
+    }
 
     #[test]
     fn eq6_weights_sum_to_one() {

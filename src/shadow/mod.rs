@@ -17,5 +17,5 @@ pub use cone_march::{cone_optical_depth, cone_width};
 pub use cube_shadow_map::CubeShadowMap;
 pub use escape_transmittance::{escape_transmittance, footprint_escape, sphere_directions};
 pub use exact_twin::ExactShadowedTwin;
-pub use filtered_density::{eq6_weights, FilterLevelStats, FilterResolution, FilteredDensity};
+pub use filtered_density::{eq6_weights, reduce_by_two, FilterLevelStats, FilterResolution, FilteredDensity};
 pub use shadowed_lighting::{ShadowLevelStats, ShadowSettings, ShadowedLighting};

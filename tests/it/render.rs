@@ -285,6 +285,41 @@ fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() 
     assert_eq!(bits(&large), bits(&large_step), "pixels smaller than voxels keep the step");
 }
 
+/// `render.footprint_filter`: where a pixel spans enough voxels where the ray enters the volume
+/// (8 at `footprint_bias` 0, 4 at 1), the march reads the footprint pyramid's level of its size
+/// — less noise from the voxel detail a few samples alias, the energy kept to a few per cent
+/// (filtered extinction is not filtered transmittance) — and where pixels are smaller it
+/// changes nothing. The bundled frame at 24×18 (pixels of 4–8 voxels), 4 spp, bias 1 (level 1,
+/// with multiple scattering): measured seed-to-seed luminance relative RMSE 25.8% without,
+/// 19.0% with, mean luminance 0.988 of the march at the voxels; at bias 0 (no level) and at
+/// 96×54 with bias 1 (pixels of about 2 voxels) bit-identical; 1 and 2 threads agree.
+#[test]
+fn the_footprint_pyramid_lowers_the_noise_of_pixels_larger_than_voxels() {
+    let dir = common::scratch("footprint_pyramid");
+    let frame = common::bundled_frame();
+    let image_at = |res: [u32; 2], filter: bool, seed: u32, threads: usize, bias: f32| {
+        let extra =
+            format!("[render]\nspp = 4\nseed = {seed}\nfootprint_filter = {filter}\nfootprint_bias = {bias:.1}\n");
+        let scene = SceneFile::load(&common::example_view_scene(&dir, &frame, res, 4.0, &extra), &[]).unwrap();
+        common::render_on(&scene, threads).image
+    };
+    let image = |res: [u32; 2], filter: bool, seed: u32, threads: usize| image_at(res, filter, seed, threads, 1.0);
+    let bits =
+        |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    let noise = |filter: bool| {
+        let m = pyrolight::eval::ImageMetrics::of(&image([24, 18], filter, 1, 2), &image([24, 18], filter, 0, 2));
+        m.rel_rmse_lum
+    };
+    let (with, without) = (noise(true), noise(false));
+    let m = pyrolight::eval::ImageMetrics::of(&image([24, 18], true, 0, 2), &image([24, 18], false, 0, 2));
+    eprintln!("24×18 seed-to-seed: with {with:.4}, without {without:.4}; with against without {m:?}");
+    assert!(with < 0.85 * without, "the pyramid did not lower the noise: {with} against {without}");
+    assert!((m.mean_lum_ratio - 1.0).abs() < 0.03, "{m:?}");
+    assert_eq!(bits(&image([24, 18], true, 0, 1)), bits(&image([24, 18], true, 0, 2)), "threads");
+    assert_eq!(bits(&image([96, 54], true, 0, 2)), bits(&image([96, 54], false, 0, 2)), "pixels under 4 voxels");
+    assert_eq!(bits(&image_at([24, 18], true, 0, 2, 0.0)), bits(&image([24, 18], false, 0, 2)), "under 8 voxels");
+}
+
 /// Adaptive sampling (`render.adaptive_threshold`): a threshold no pixel can miss stops every
 /// pixel at its first check (8 samples of the progressive set), the same image as 8 samples
 /// with the threshold; a threshold no pixel meets takes `spp` samples, unlike the
