@@ -17,8 +17,11 @@ use std::path::Path;
 use pyrolight::eval::ImageMetrics;
 use support::exr_rgb::read_exr_rgb;
 
-/// (cache set, frame, look name, density scale, albedo, resolutions).
-const FRAMES: [(&str, u32, &str, f32, f32, &[[u32; 2]]); 3] = [
+/// A frame and look, and the resolutions it is seen at: (cache set, frame, look name, density
+/// scale, albedo, resolutions).
+type Frame = (&'static str, u32, &'static str, f32, f32, &'static [[u32; 2]]);
+
+const FRAMES: [Frame; 3] = [
     ("mantaflow256", 16, "dense", 8.0, 0.8, &[[40, 30], [20, 15], [10, 8]]),
     ("mantaflow256", 16, "default", 1.0, 0.5, &[[20, 15]]),
     ("mantaflow128", 16, "dense", 8.0, 0.8, &[[12, 9]]),
