@@ -423,7 +423,8 @@ pub fn balance_weight(tau: f32) -> f32 {
 /// grid and the channel's albedo: the product of a rise with r from 0.75 to 0.85 (the orders
 /// after the passes outweigh them several times: a property of the smoke, not of its
 /// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
-/// 0.9 to 0.97, and a fall with `tau` from 8 to 30; smooth in all three, so a frame whose
+/// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except at albedo 0.98–0.99 (the fall fades
+/// in below 0.98, down to 0.95, and above 0.99, up to 1); smooth in all three, so a frame whose
 /// smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
 /// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
 /// RMSE, geometric → diffusion in full:
@@ -435,13 +436,25 @@ pub fn balance_weight(tau: f32) -> f32 {
 /// - albedo 0.8, where the geometric tail is right: ×16 1.002, 18.6% → 0.986, 18.2%; ×40
 ///   1.003, 20.7% → 0.969, 21.7% — hence none below albedo 0.9;
 /// - ×1000 (τ 64), albedo 0.95: 0.893 → 0.807 (the light is born in a skin much thinner than
-///   a voxel, as for the balance) — hence the fall above τ 8.
+///   a voxel, as for the balance) — hence the fall above τ 8;
+/// - but not at albedo 0.98–0.99, where the geometric tail misses most of the light and the
+///   solve keeps it (against the path tracer at 1024 bounces, 256 spp, which converges there;
+///   with the fall → without): albedo 0.98 ×400 0.711 → 0.954, ×1000 0.682 → 0.914; 0.99 ×400
+///   0.588 → 1.043, ×1000 0.541 → 1.026 (×200, τ 12.8, where the fall had begun: 0.971 → 1.004,
+///   0.991 → 1.048); half-way at 0.97 and 0.995 (×1000 0.775 → 0.840, 0.428 → 0.803). Towards
+///   albedo 1 the solve without the fall overshoots (0.995 ×1000 1.18; albedo 1 ×400 2.1 and
+///   ×1000 5.2 times a path tracer that 1024 bounces leave short there, 0.80 and 0.77 of it at
+///   512), as does albedo 1 at ×200 with the fall begun (1.17), so albedo 1 keeps the fall.
 pub fn diffusion_weight(tail: Vec3, tau: f32, albedo: Vec3) -> Vec3 {
-    let opaque = 1.0 - smoothstep(8.0, 30.0, tau);
+    let fade = smoothstep(8.0, 30.0, tau);
     let mut w = Vec3::ZERO;
     for c in 0..3 {
         let r = tail[c] / (1.0 + tail[c]);
-        w[c] = smoothstep(0.75, 0.85, r) * smoothstep(0.9, 0.97, albedo[c]) * opaque;
+        let a = albedo[c];
+        // Opaque cells keep the solve where it was measured right: albedo 0.98–0.99.
+        let kept = smoothstep(0.95, 0.98, a) * (1.0 - smoothstep(0.99, 1.0, a));
+        let opaque = 1.0 - fade * (1.0 - kept);
+        w[c] = smoothstep(0.75, 0.85, r) * smoothstep(0.9, 0.97, a) * opaque;
     }
     w
 }
@@ -599,6 +612,13 @@ mod tests {
         for tau in [0.0, 0.5, 2.5, 8.0] {
             let w = diffusion_weight(long, tau, Vec3::new(1.0, 0.97, 0.8));
             assert_eq!(w, Vec3::new(1.0, 1.0, 0.0), "τ {tau}");
+        }
+        // Opaque cells (τ 64) keep the solve at albedo 0.98–0.99 only, continuously.
+        let opaque = |a: f32| diffusion_weight(long, 64.0, Vec3::splat(a)).x;
+        assert_eq!((opaque(0.95), opaque(0.98), opaque(0.985), opaque(0.99), opaque(1.0)), (0.0, 1.0, 1.0, 1.0, 0.0));
+        for i in 0..10000 {
+            let a = 0.9 + 0.1 * i as f32 / 10000.0;
+            assert!((opaque(a + 1e-5) - opaque(a)).abs() < 0.01, "albedo {a}");
         }
         let (mut prev_tau, mut prev_r, mut prev_a) = (1.0, 0.0, 0.0);
         for i in 0..=4000 {

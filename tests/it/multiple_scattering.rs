@@ -270,6 +270,41 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// Opaque, nearly white smoke (issue 20): mantaflow64 frame 12 at 32×24, σt·h 26 and 64 in the
+/// densest cell, albedo 0.98 and 0.99, where the path tracer converges within its 1024 bounces
+/// (512 give the same mean to 0.2% at 0.99 ×1000): the defaults' mean within 10% of it. Before
+/// the diffusion tail was kept in cells this thick at these albedos, measured 0.711 (0.98 ×400)
+/// and 0.541 (0.99 ×1000); now 0.954 and 1.026.
+#[test]
+fn opaque_nearly_white_smoke_keeps_its_light() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("ms_opaque_white");
+    let path = dir.join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 4\nmax_bounces = 1024\n",
+            data.join("mantaflow64/explosion.0012.vdb").display()
+        ),
+    )
+    .unwrap();
+    let mut failures = Vec::new();
+    for (density, albedo) in [(400.0f32, 0.98f32), (1000.0, 0.99)] {
+        let look = [format!("volume.density_scale={density}"), format!("volume.albedo=[{albedo}, {albedo}, {albedo}]")];
+        let with = |o: &[&str]| {
+            let mut all: Vec<&str> = look.iter().map(String::as_str).collect();
+            all.extend_from_slice(o);
+            mean_lum(&render_with(&path, &all, 2).image.rgb())
+        };
+        let ratio = with(&[]) / with(&["render.method=pathtrace", "render.spp=256"]);
+        eprintln!("density ×{density}, albedo {albedo}: LGH / path tracer {ratio:.4}");
+        if !(0.9..=1.1).contains(&ratio) {
+            failures.push(format!("×{density}, albedo {albedo}: {ratio:.4}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
 /// The sweep's range for LGH / path tracer (mean luminance) of a look. The goal is ±5%
 /// everywhere; it is met up to ×40 below albedo 1 (measured 0.9996…1.018; the energy balance
 /// brings ×16 and ×40 at albedo 0.8 from 0.98 to 1.00). Where it is not, the range still
