@@ -15,7 +15,7 @@ mod support;
 use std::path::Path;
 
 use pyrolight::eval::ImageMetrics;
-use support::exr_rgb::read_exr_rgb;
+use support::render_rgb as render;
 
 /// A frame and look, and the resolutions it is seen at: (cache set, frame, look name, density
 /// scale, albedo, resolutions).
@@ -35,24 +35,6 @@ const SETTINGS: [(&str, &[&str]); 4] = [
     ("on, bias +1", &["render.footprint_filter=true", "render.footprint_bias=1"]),
 ];
 
-fn scene_text(cache: &Path, res: [u32; 2], density: f32, albedo: f32) -> String {
-    format!(
-        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = {density:.1}\n\
-         albedo = [{albedo:.1}, {albedo:.1}, {albedo:.1}]\n\n[output]\nhalf = false\n",
-        res[0],
-        res[1],
-        cache.display(),
-    )
-}
-
-/// One render: its image (RGB) and the render stage's seconds.
-fn render(dir: &Path, text: &str, overrides: &[&str]) -> (Vec<[f32; 3]>, f64) {
-    let stats = support::render_process(dir, text, overrides);
-    let seconds = stats["timings"]["render"].as_f64().unwrap_or(f64::NAN);
-    (read_exr_rgb(&dir.join("out.exr")).2, seconds)
-}
-
 fn main() {
     let data = support::shared_data();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/bench-footprint");
@@ -68,7 +50,7 @@ fn main() {
     for (set, frame, look, density, albedo, resolutions) in FRAMES {
         let cache = data.join(set).join(format!("explosion.{frame:04}.vdb"));
         for &res in resolutions {
-            let text = scene_text(&cache, res, density, albedo);
+            let text = support::look_scene_text(&cache, res, density, albedo, "");
             let (target, _) =
                 render(&dir, &text, &["render.spp=1024", "render.footprint=0", "render.footprint_filter=false"]);
             report += &format!(

@@ -15,7 +15,7 @@ mod support;
 use std::path::Path;
 
 use pyrolight::eval::ImageMetrics;
-use support::exr_rgb::read_exr_rgb;
+use support::render_rgb as render;
 
 const STEPS: [f32; 6] = [0.25, 0.5, 0.75, 1.0, 1.5, 2.0];
 const RES: [u32; 2] = [320, 240];
@@ -25,21 +25,7 @@ const SPP: u32 = 16;
 const LOOKS: [(&str, f32, f32); 2] = [("default", 1.0, 0.5), ("dense", 8.0, 0.8)];
 
 fn scene_text(cache: &Path, (_, density, albedo): (&str, f32, f32)) -> String {
-    format!(
-        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
-         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = {density:.1}\n\
-         albedo = [{albedo:.1}, {albedo:.1}, {albedo:.1}]\n\n[render]\nspp = {SPP}\n\n[output]\nhalf = false\n",
-        RES[0],
-        RES[1],
-        cache.display(),
-    )
-}
-
-/// One render: its image (RGB) and the render stage's seconds.
-fn render(dir: &Path, text: &str, overrides: &[&str]) -> (Vec<[f32; 3]>, f64) {
-    let stats = support::render_process(dir, text, overrides);
-    let seconds = stats["timings"]["render"].as_f64().unwrap_or(f64::NAN);
-    (read_exr_rgb(&dir.join("out.exr")).2, seconds)
+    support::look_scene_text(cache, RES, density, albedo, &format!("[render]\nspp = {SPP}\n\n"))
 }
 
 fn main() {

@@ -101,3 +101,23 @@ pub fn render_process(dir: &Path, scene_text: &str, overrides: &[&str]) -> serde
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_str(std::fs::read_to_string(&stats).unwrap().lines().last().unwrap()).unwrap()
 }
+
+/// The evaluation's camera on `cache` at `res`, density scale `density` and grey `albedo`, float
+/// output, with `render` (a `[render]` table's lines, or "") appended.
+pub fn look_scene_text(cache: &Path, res: [u32; 2], density: f32, albedo: f32, render: &str) -> String {
+    format!(
+        "[camera]\nposition = [2.0, -3.5, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nup = [0.0, 0.0, 1.0]\nfov = 40.0\n\
+         resolution = [{}, {}]\n\n[volume]\npath = \"{}\"\ndensity_scale = {density:.1}\n\
+         albedo = [{albedo:.1}, {albedo:.1}, {albedo:.1}]\n\n{render}[output]\nhalf = false\n",
+        res[0],
+        res[1],
+        cache.display(),
+    )
+}
+
+/// [`render_process`]: its image (RGB) and the render stage's seconds.
+pub fn render_rgb(dir: &Path, text: &str, overrides: &[&str]) -> (Vec<[f32; 3]>, f64) {
+    let stats = render_process(dir, text, overrides);
+    let seconds = stats["timings"]["render"].as_f64().unwrap_or(f64::NAN);
+    (exr_rgb::read_exr_rgb(&dir.join("out.exr")).2, seconds)
+}

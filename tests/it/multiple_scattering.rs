@@ -199,6 +199,29 @@ fn the_diffusion_tail_applies_to_thick_white_smoke_only() {
     assert_eq!(bits(&on.image), bits(&render_with(&path, &white, 1).image));
 }
 
+/// mantaflow64 frame 12 at 32×24, 4 spp, the path tracer's bounces capped at `max_bounces`,
+/// written to a scratch directory `name`.
+fn mantaflow64_frame12(data: &Path, name: &str, max_bounces: u32) -> PathBuf {
+    let path = common::scratch(name).join("scene.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 4\nmax_bounces = {max_bounces}\n",
+            data.join("mantaflow64/explosion.0012.vdb").display()
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// The mean luminance of `path` at density scale `density` and grey `albedo`, with `o`.
+fn look_mean(path: &Path, density: f32, albedo: f32, o: &[&str]) -> f64 {
+    let look = [format!("volume.density_scale={density}"), format!("volume.albedo=[{albedo}, {albedo}, {albedo}]")];
+    let mut all: Vec<&str> = look.iter().map(String::as_str).collect();
+    all.extend_from_slice(o);
+    mean_lum(&render_with(path, &all, 2).image.rgb())
+}
+
 /// mantaflow64 frame 12 at 32×24 across optical thickness and albedo (issue 20): density ×1,
 /// ×16, ×40 and ×1000, albedo 0, 0.5, 0.8 and 1, against the path tracer (256 spp, 512
 /// bounces): the defaults' mean luminance within [`bounds_for`] of it, and each pass (without
@@ -210,26 +233,11 @@ fn the_diffusion_tail_applies_to_thick_white_smoke_only() {
 #[test]
 fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     let Some(data) = common::shared_data() else { return };
-    let dir = common::scratch("ms_sweep");
-    let path = dir.join("scene.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 4\nmax_bounces = 512\n",
-            data.join("mantaflow64/explosion.0012.vdb").display()
-        ),
-    )
-    .unwrap();
+    let path = mantaflow64_frame12(&data, "ms_sweep", 512);
     let mut failures = Vec::new();
     for density in [1.0f32, 16.0, 40.0, 1000.0] {
         for albedo in [0.0f32, 0.5, 0.8, 1.0] {
-            let look =
-                [format!("volume.density_scale={density}"), format!("volume.albedo=[{albedo}, {albedo}, {albedo}]")];
-            let with = |o: &[&str]| {
-                let mut all: Vec<&str> = look.iter().map(String::as_str).collect();
-                all.extend_from_slice(o);
-                mean_lum(&render_with(&path, &all, 2).image.rgb())
-            };
+            let with = |o: &[&str]| look_mean(&path, density, albedo, o);
             let traced = with(&["render.method=pathtrace", "render.spp=256"]);
             let lgh = with(&[]);
             let mut added = Vec::new();
@@ -278,24 +286,10 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
 #[test]
 fn opaque_nearly_white_smoke_keeps_its_light() {
     let Some(data) = common::shared_data() else { return };
-    let dir = common::scratch("ms_opaque_white");
-    let path = dir.join("scene.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "[camera]\nresolution = [32, 24]\n\n[volume]\npath = \"{}\"\n\n[render]\nspp = 4\nmax_bounces = 1024\n",
-            data.join("mantaflow64/explosion.0012.vdb").display()
-        ),
-    )
-    .unwrap();
+    let path = mantaflow64_frame12(&data, "ms_opaque_white", 1024);
     let mut failures = Vec::new();
     for (density, albedo) in [(400.0f32, 0.98f32), (1000.0, 0.99)] {
-        let look = [format!("volume.density_scale={density}"), format!("volume.albedo=[{albedo}, {albedo}, {albedo}]")];
-        let with = |o: &[&str]| {
-            let mut all: Vec<&str> = look.iter().map(String::as_str).collect();
-            all.extend_from_slice(o);
-            mean_lum(&render_with(&path, &all, 2).image.rgb())
-        };
+        let with = |o: &[&str]| look_mean(&path, density, albedo, o);
         let ratio = with(&[]) / with(&["render.method=pathtrace", "render.spp=256"]);
         eprintln!("density ×{density}, albedo {albedo}: LGH / path tracer {ratio:.4}");
         if !(0.9..=1.1).contains(&ratio) {
