@@ -290,14 +290,14 @@ pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
 /// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. At
 /// albedo 1 light is passed on through hundreds of orders; the diffusion tail
 /// ([`diffusion_weight`]) follows them better than the geometric one but not fully: τ 1 →
-/// 0.92, τ 2.5 → 0.88, τ 6.4 → 1.00 (geometric 0.92, 0.75, 0.40), τ 64 → 0.27 (diffusion faded
-/// out); at albedo 0.95 0.93–0.95; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
+/// 0.92, τ 2.5 → 0.88, τ 6.4 → 1.00 (geometric 0.92, 0.75, 0.40), τ 64 → 0.08 of the path
+/// tracer at 65536 bounces (diffusion faded out; 0.27 of one at 512); at albedo 0.95 0.93–0.95; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
 /// (0.86–0.87: the light is born in a skin much thinner than a voxel). `None` where the passes
 /// held the sweep's few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈
 /// 0.4).
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     let measured = if albedo >= 0.95 && tau >= 1.0 {
-        "at albedo 1 the image's mean was 9% low at τ 1, 12% at 2.5 and 73% at 64; at albedo 0.95 5-7% at τ 1-2.5"
+        "at albedo 1 the image's mean was 9% low at τ 1, 12% at 2.5 and 92% at 64; at albedo 0.95 5-7% at τ 1-2.5"
     } else if albedo > 0.0 && tau >= 30.0 {
         "the image's mean was 13-14% low at τ 64 (albedo 0.5-0.8)"
     } else {
@@ -306,7 +306,8 @@ pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     Some(format!(
         "the densest voxels are optically thick (σt·h = {tau:.1}) and scatter up to {albedo:.2} of the light they stop: \
          multiple scattering misses light passed on between such cells ({measured}, against the path \
-         tracer); render.method = \"pathtrace\" renders it unbiased"
+         tracer); render.method = \"pathtrace\" renders it unbiased, given render.max_bounces in the thousands \
+         (1024 hold 0.45 of the light at τ 64, albedo 1)"
     ))
 }
 

@@ -376,7 +376,8 @@ pub struct RenderSettings {
     /// `pathtrace` only: N renders N + 1 scattering orders of the emission (a path ends at its
     /// next real collision after N + 1 scatterings), as Blender Cycles' "volume bounces N"
     /// (measured, ../shared/design/cycles-notes.md §1): 0 is single scattering; emission
-    /// alone is `lighting.scattering = false`. Default 16, at most 1024.
+    /// alone is `lighting.scattering = false`. Default 16, at most 65536 (thick white smoke
+    /// needs thousands; `validation::MAX_PATH_BOUNCES`).
     pub max_bounces: u32,
     /// Camera ray-march step (voxels of the density grid). Default 1 (`docs/eval/march_step.md`:
     /// about half the march time of 0.5 for +0.13 to +0.21 points of luminance error at 16 spp).

@@ -28,8 +28,14 @@ impl fmt::Display for Invalid {
 
 impl std::error::Error for Invalid {}
 
-/// The largest `render.max_bounces`.
+/// The largest `lighting.bounces` (each pass is a hierarchy of its own).
 pub const MAX_BOUNCES: u32 = 1024;
+
+/// The largest `render.max_bounces`: thick white smoke passes its light on through tens of
+/// thousands of orders (mantaflow64 frame 12 at albedo 1, 32×24, 256 spp: at density ×1000,
+/// 1024 bounces hold 0.45 of the mean 65536 do, 16384 hold 0.86; at ×400 16384 and 65536 give
+/// the same image; a path's cost follows the orders it takes, not this cap).
+pub const MAX_PATH_BOUNCES: u32 = 65536;
 
 /// `key: why`.
 fn invalid(key: &str, why: impl fmt::Display) -> Invalid {
@@ -227,8 +233,8 @@ impl SceneFile {
             format!("{} must be ≤ {MAX_STEP_VOXELS} (voxels: a longer step skips the volume's detail)", shown(r.step))
         })?;
         check(r.spp >= 1, "render.spp", || format!("{} must be ≥ 1", r.spp))?;
-        check(r.max_bounces <= MAX_BOUNCES, "render.max_bounces", || {
-            format!("{} must be ≤ {MAX_BOUNCES} (scattering orders − 1)", r.max_bounces)
+        check(r.max_bounces <= MAX_PATH_BOUNCES, "render.max_bounces", || {
+            format!("{} must be ≤ {MAX_PATH_BOUNCES} (scattering orders − 1)", r.max_bounces)
         })?;
         check(finite3(r.background) && r.background.iter().all(|&b| b >= 0.0), "render.background", || {
             format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
@@ -278,7 +284,7 @@ mod tests {
         s.lighting.top_level = Some(MAX_TOP_LEVEL);
         s.lighting.l_min = MAX_TOP_LEVEL;
         s.render.background = [0.0, 0.5, 2.0];
-        s.render.max_bounces = MAX_BOUNCES;
+        s.render.max_bounces = MAX_PATH_BOUNCES;
         s.output.exposure = -3.0;
         s.camera.focal_length = Some(50.0);
         assert_eq!(s.validate(), Ok(()));
@@ -312,7 +318,7 @@ mod tests {
         assert_eq!(bad_key(|s| s.render.memory_limit = Some(-1.0)), "render.memory_limit");
         assert_eq!(bad_key(|s| s.render.time_limit = f32::NAN), "render.time_limit");
         assert_eq!(bad_key(|s| s.output.exposure = f32::NAN), "output.exposure");
-        assert_eq!(bad_key(|s| s.render.max_bounces = MAX_BOUNCES + 1), "render.max_bounces");
+        assert_eq!(bad_key(|s| s.render.max_bounces = MAX_PATH_BOUNCES + 1), "render.max_bounces");
         assert_eq!(bad_key(|s| s.lighting.bounces = MAX_BOUNCES as usize + 1), "lighting.bounces");
         assert_eq!(bad_key(|s| s.lighting.l_min_ms = MAX_TOP_LEVEL + 1), "lighting.l_min_ms");
         assert_eq!(bad_key(|s| s.lighting.levels = 0), "lighting.levels");
