@@ -70,12 +70,6 @@ impl FootprintLevel {
     pub fn skip_run(&self, x: Vec3, d: Vec3) -> Result<f32, f32> {
         SparseGrid::skip_run_of(&self.skip, x, d)
     }
-
-    pub fn memory_bytes(&self) -> usize {
-        self.fields.memory_bytes()
-            + self.multiple.as_ref().map_or(0, PackedGrid::memory_bytes)
-            + self.skip.iter().map(SparseGrid::memory_bytes).sum::<usize>()
-    }
 }
 
 /// Levels 1…K of the march's fields, and the rule that picks one per ray.
@@ -252,14 +246,6 @@ impl FootprintPyramid {
     /// The deepest level's reach beyond the voxels (index units of the density grid).
     pub fn reach_voxels(&self) -> f32 {
         self.levels.last().map_or(0.0, |l| l.reach_voxels)
-    }
-
-    pub fn levels(&self) -> usize {
-        self.levels.len()
-    }
-
-    pub fn memory_bytes(&self) -> usize {
-        self.levels.iter().map(FootprintLevel::memory_bytes).sum()
     }
 }
 

@@ -323,12 +323,6 @@ impl<'a> Integrator<'a> {
         self
     }
 
-    /// Levels of the footprint pyramid the march holds (0: it reads the voxels only) and their
-    /// bytes.
-    pub fn footprint_levels(&self) -> (usize, usize) {
-        self.pyramid.as_ref().map_or((0, 0), |p| (p.levels(), p.memory_bytes()))
-    }
-
     /// This march, also returning the velocity its samples see, weighted by what they add to
     /// the pixel (`RaySample::motion_*`), for the `motion` AOV.
     pub fn with_motion_vectors(mut self, velocity: Advection<'a>) -> Self {

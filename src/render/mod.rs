@@ -2,6 +2,7 @@
 //! unbiased path tracer (any number of scattering orders), many-light Monte Carlo, the two
 //! placements of lighting (per march sample, or the per-voxel illumination cache of lgh.md §9),
 //! motion blur (a shutter time per camera sample, the medium read advected by the velocity),
+//! the footprint pyramid of what the march integrates (for pixels larger than voxels),
 //! the image buffers and the pipeline that turns a scene file into an image with per-stage
 //! timings. Consumes the hierarchy, shadows and medium; writes no files (that is `output`).
 
