@@ -85,6 +85,13 @@ pub fn trilinear_with<T: Copy>(c: &[T; 8], f: Vec3, lerp: impl Fn(T, T, f32) -> 
     lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
 }
 
+/// The eight corners of the box [`lo`, `hi`], corner c taking `hi` on x where bit 0 of c is
+/// set, on y bit 1, on z bit 2.
+#[inline]
+pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|c| Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo))
+}
+
 /// The local coordinate of a local index.
 #[inline]
 pub fn local_coord(i: usize) -> IVec3 {

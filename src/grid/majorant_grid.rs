@@ -14,7 +14,7 @@ use glam::{IVec3, Vec3};
 use rustc_hash::FxHashMap;
 
 use super::block_index::BlockIndex;
-use super::index_math::{box_exit, floor_ivec3, BLOCK_DIM, BLOCK_SHIFT};
+use super::index_math::{box_corners, box_exit, floor_ivec3, BLOCK_DIM, BLOCK_SHIFT};
 use super::sparse_grid::SparseGrid;
 use super::sparse_index::{Lookup, SparseIndexBuilder};
 use super::transform::{GridTransform, IndexPoint};
@@ -174,8 +174,7 @@ impl MajorantGrid {
 fn reach_in(target: &GridTransform, source: &GridTransform, origin: IVec3, reach: f32) -> (IVec3, IVec3) {
     let (a, b) = (origin.as_vec3() - 1.0, origin.as_vec3() + BLOCK_DIM as f32);
     let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-    for c in 0..8 {
-        let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b, a);
+    for corner in box_corners(a, b) {
         let p = target.index_from_world(source.world_from_index(IndexPoint(corner))).0;
         lo = lo.min(p);
         hi = hi.max(p);

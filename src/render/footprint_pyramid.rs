@@ -97,6 +97,14 @@ pub fn footprint_level(footprint_voxels: f32, bias: f32) -> usize {
     }
 }
 
+/// The deepest level a camera at `eye` needs for a volume whose box has world corners
+/// `corners` (its farthest corner's footprint), `pixel_footprint` world units a pixel per
+/// unit distance, voxels of `voxel_size`: 0 where no pixel reads a level.
+pub fn footprint_levels_needed(eye: Vec3, corners: &[Vec3], pixel_footprint: f32, voxel_size: f32, bias: f32) -> usize {
+    let farthest = corners.iter().map(|c| c.distance(eye)).fold(0.0f32, f32::max);
+    footprint_level(pixel_footprint * farthest / voxel_size, bias)
+}
+
 /// Level-0 grids on `t` of the `N` channels `value` gives per voxel, over the blocks `blocks`
 /// (block coordinates, sorted, unique); a channel's all-zero blocks are not stored.
 fn channel_grids<const N: usize>(
@@ -142,10 +150,12 @@ fn union_blocks(grids: &[&SparseGrid]) -> Vec<IVec3> {
     blocks
 }
 
-/// F/(4π) of an RGB fluence cache at voxel `ijk` of the density's grid, read as the march reads
-/// it there (the cache's own voxel where it shares the grid, else its trilinear sample).
-fn in_scattered_at(planes: &[SparseGrid; 3], t: &GridTransform, ijk: IVec3) -> Vec3 {
-    let f = if planes[0].transform() == t {
+/// F/(4π) of an RGB fluence cache at voxel `ijk` of the density's grid `t`, read as the march
+/// reads it there: the cache's own voxel where it shares the grid (`same`), else its trilinear
+/// sample.
+#[inline]
+fn in_scattered_at(planes: &[SparseGrid; 3], t: &GridTransform, same: bool, ijk: IVec3) -> Vec3 {
+    let f = if same {
         Vec3::new(planes[0].value(ijk), planes[1].value(ijk), planes[2].value(ijk))
     } else {
         let x = t.voxel_centre(ijk);
@@ -192,24 +202,30 @@ impl FootprintPyramid {
         let density_blocks = union_blocks(&[density]);
         let source_of = |planes: &[SparseGrid; 3], name: &str| {
             let names = ["r", "g", "b"].map(|c| format!("{name}_{c}"));
+            let same = *planes[0].transform() == t;
             let grids = channel_grids(t, &density_blocks, names.each_ref().map(String::as_str), |ijk| {
-                (density.value(ijk).max(0.0) * in_scattered_at(planes, &t, ijk)).to_array()
+                (density.value(ijk).max(0.0) * in_scattered_at(planes, &t, same, ijk)).to_array()
             });
             grids.map(|g| reduce_by_two(&g, format!("{}_1", g.name())))
         };
         let single = single.map(|p| source_of(p, "single"));
         let multiple = multiple.map(|p| source_of(p, "multiple"));
-        let mut rho = reduce_by_two(density, format!("{}_footprint_1", density.name()));
-        let (mut emission, mut single, mut multiple) = (emission, single, multiple);
-        let mut built = Vec::with_capacity(levels);
+        // Level 1 of every field is reduced above; each level after from the one before: ρ and
+        // ε from the grids the level before keeps for its skip.
+        let mut first = Some((reduce_by_two(density, format!("{}_footprint_1", density.name())), emission));
+        let (mut single, mut multiple) = (single, multiple);
+        let mut built: Vec<FootprintLevel> = Vec::with_capacity(levels);
         for k in 1..=levels {
-            if k > 1 {
-                let next = |g: &SparseGrid| reduce_by_two(g, format!("{}_{k}", g.name()));
-                rho = next(&rho);
-                emission = emission.map(|e| e.each_ref().map(next));
-                single = single.map(|e| e.each_ref().map(next));
-                multiple = multiple.map(|e| e.each_ref().map(next));
-            }
+            let next = |g: &SparseGrid| reduce_by_two(g, format!("{}_{k}", g.name()));
+            let (rho, emission) = match first.take() {
+                Some(level_1) => level_1,
+                None => {
+                    single = single.map(|e| e.each_ref().map(next));
+                    multiple = multiple.map(|e| e.each_ref().map(next));
+                    let below = &built[k - 2].skip;
+                    (next(&below[0]), (below.len() == 4).then(|| [next(&below[1]), next(&below[2]), next(&below[3])]))
+                }
+            };
             let e = emission.as_ref();
             let s = single.as_ref();
             let fields = PackedGrid::<Packed>::pack(&[
@@ -226,8 +242,8 @@ impl FootprintPyramid {
                 Some(m) => Some(PackedGrid::<Vec4>::pack(&[Some(&m[0]), Some(&m[1]), Some(&m[2]), None])?),
                 None => None,
             };
-            let mut skip = vec![rho.clone()];
-            skip.extend(e.into_iter().flatten().cloned());
+            let mut skip = vec![rho];
+            skip.extend(emission.into_iter().flatten());
             // Each reduction spreads a field by one voxel of the level below; the trilinear read
             // by one of its own: 2^k + 2^(k−1) + … + 1 < 2^(k+1).
             let reach_voxels = (1u32 << (k + 1)) as f32;

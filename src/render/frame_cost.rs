@@ -8,6 +8,7 @@
 use glam::Vec3;
 
 use crate::emission::EmissionSettings;
+use crate::grid::box_corners;
 use crate::lgh::{LightHierarchy, MAX_TOP_LEVEL};
 use crate::scene::{Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowSettings};
@@ -208,17 +209,15 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         memory.push(("velocity", v.memory_bytes() as f64));
     }
     let march = if blurred { MOTION_BLUR_MARCH_FACTOR } else { 1.0 };
-    if let (Some(d), Some((lo, hi)), true) = (density, bounds, scene.render.footprint_filter) {
+    let pyramid = scene.render.footprint_filter && scene.render.method == Method::Lgh;
+    if let (Some(d), Some((lo, hi)), true) = (density, bounds, pyramid) {
         // The footprint pyramid, where some pixel reads a level: three full-resolution
         // channels while a field is reduced, then about a seventh of the blocks over all
         // levels, each 12 packed floats on 9³ bricks and four skip grids.
         let eye = Vec3::from(scene.camera.position);
-        let far = (0..8)
-            .map(|c| Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo).distance(eye))
-            .fold(0.0f32, f32::max);
         let pixel = super::Camera::new(&scene.camera).pixel_footprint();
-        let level = super::footprint_level(pixel * far / voxel, scene.render.footprint_bias);
-        if scene.render.method == Method::Lgh && level > 0 {
+        let bias = scene.render.footprint_bias;
+        if super::footprint_levels_needed(eye, &box_corners(lo, hi), pixel, voxel, bias) > 0 {
             let blocks = d.block_count() as f64;
             memory.push((
                 "footprint pyramid",

@@ -6,12 +6,14 @@
 
 use glam::{Vec2, Vec3};
 
-use super::footprint_pyramid::{FootprintLevel, FootprintPyramid};
+use super::footprint_pyramid::{footprint_levels_needed, FootprintLevel, FootprintPyramid};
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
 use super::multiple_scattering::MultipleScattering;
 use crate::emission::EmissionModel;
-use crate::grid::{GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid};
+use crate::grid::{
+    box_corners, GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid,
+};
 use crate::medium::Medium;
 use crate::motion::Advection;
 
@@ -224,8 +226,7 @@ impl<'a> Integrator<'a> {
             // Trilinear samples are non-zero up to a voxel beyond the outermost voxel centres
             // (not half a voxel, the voxels' own extent: that clipped the data's outer shell).
             let (a, b) = (a.as_vec3() - 1.0, b.as_vec3() + 1.0);
-            for c in 0..8 {
-                let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), b, a);
+            for corner in box_corners(a, b) {
                 let p = if g.transform() == f {
                     corner
                 } else {
@@ -301,14 +302,9 @@ impl<'a> Integrator<'a> {
         if lo.x > hi.x {
             return self;
         }
-        let farthest = (0..8)
-            .map(|c| {
-                let corner = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo);
-                frame.world_from_index(IndexPoint(corner)).distance(eye)
-            })
-            .fold(0.0f32, f32::max);
-        let voxels = pixel_footprint * farthest / density.transform().voxel_size().max_element();
-        let levels = super::footprint_pyramid::footprint_level(voxels, bias);
+        let corners = box_corners(lo, hi).map(|c| frame.world_from_index(IndexPoint(c)));
+        let voxel = density.transform().voxel_size().max_element();
+        let levels = footprint_levels_needed(eye, &corners, pixel_footprint, voxel, bias);
         self.pyramid = FootprintPyramid::build(density, self.emission, single, multiple, levels, pixel_footprint, bias);
         if let (Some(p), Some(m)) = (&self.pyramid, &mut self.motion) {
             // Blurred samples may read a level's fields as far beyond the voxels as they reach.

@@ -31,7 +31,7 @@ mod surface_lighting;
 pub use camera::Camera;
 pub use deep_pixels::{flatten, DeepPixel};
 pub use film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
-pub use footprint_pyramid::{footprint_level, FootprintPyramid, MAX_FOOTPRINT_LEVEL};
+pub use footprint_pyramid::{footprint_level, footprint_levels_needed, FootprintPyramid, MAX_FOOTPRINT_LEVEL};
 pub use frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
