@@ -19,13 +19,9 @@ pub struct DenseBrick<'g> {
 impl<'g> DenseBrick<'g> {
     /// Copies the voxels `origin .. origin + dim` (per axis) of `grid`.
     pub fn new(grid: &'g SparseGrid, origin: IVec3, dim: IVec3) -> Self {
-        let mut values = Vec::with_capacity((dim.x * dim.y * dim.z).max(0) as usize);
-        for x in 0..dim.x {
-            for y in 0..dim.y {
-                for z in 0..dim.z {
-                    values.push(grid.value(origin + IVec3::new(x, y, z)));
-                }
-            }
+        let mut values = vec![0.0; (dim.x * dim.y * dim.z).max(0) as usize];
+        if !values.is_empty() {
+            grid.gather_box(origin, dim, &mut values);
         }
         DenseBrick { grid, origin, dim, values }
     }

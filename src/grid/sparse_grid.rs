@@ -330,6 +330,42 @@ impl SparseGrid {
         self.active_voxels
     }
 
+    /// The values on the box `lo + [0, dim)` (per axis) into `out` (index `(x·dim.y + y)·dim.z
+    /// + z`), each block the box overlaps looked up once and copied a z-run at a time: the
+    /// values [`value`](Self::value) gives, voxel by voxel. Whether any of them is non-zero.
+    pub fn gather_box(&self, lo: IVec3, dim: IVec3, out: &mut [f32]) -> bool {
+        let hi = lo + dim - IVec3::ONE;
+        let (b0, b1) = (lo >> BLOCK_SHIFT, hi >> BLOCK_SHIFT);
+        let (dy, dz) = (dim.y as usize, dim.z as usize);
+        let mut any = false;
+        for bx in b0.x..=b1.x {
+            for by in b0.y..=b1.y {
+                for bz in b0.z..=b1.z {
+                    let b = IVec3::new(bx, by, bz);
+                    let block = self.block(b);
+                    let (a, e) = (lo.max(b * BLOCK_DIM), hi.min(b * BLOCK_DIM + IVec3::splat(BLOCK_DIM - 1)));
+                    let n = (e.z - a.z + 1) as usize;
+                    for x in a.x..=e.x {
+                        for y in a.y..=e.y {
+                            let at = ((x - lo.x) as usize * dy + (y - lo.y) as usize) * dz + (a.z - lo.z) as usize;
+                            let run = &mut out[at..at + n];
+                            match block {
+                                Some(Block::Dense(v)) => {
+                                    let from = local_index(IVec3::new(x, y, a.z));
+                                    run.copy_from_slice(&v[from..from + n]);
+                                }
+                                Some(Block::Constant(c)) => run.fill(c),
+                                None => run.fill(self.background),
+                            }
+                            any |= run.iter().any(|&v| v != 0.0);
+                        }
+                    }
+                }
+            }
+        }
+        any
+    }
+
     /// The block with block coordinate `block` (= voxel >> 3), if stored.
     #[inline(always)]
     pub fn block(&self, block: IVec3) -> Option<Block<'_>> {

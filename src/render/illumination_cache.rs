@@ -458,11 +458,13 @@ const CORNERS_READ: [u8; 8] = {
 };
 
 /// Several planes of values on a sparse lattice (blocks of 8³ points), one block table for
-/// all planes: memory follows the evaluated blocks however far apart they lie.
+/// all planes: memory follows the evaluated blocks however far apart they lie. A point's
+/// values of every plane lie together, so an interpolation reads a few cache lines per corner,
+/// not one per plane.
 struct LatticeField {
     blocks: FxHashMap<IVec3, usize>,
     planes: usize,
-    /// Block slot × plane × 512 values.
+    /// Block slot × 512 points × plane.
     values: Vec<f32>,
 }
 
@@ -472,8 +474,8 @@ impl LatticeField {
         let mut values = Vec::with_capacity(evaluated.len() * planes * BLOCK_VOXELS);
         for (slot, (origin, p)) in evaluated.into_iter().enumerate() {
             blocks.insert(origin >> BLOCK_SHIFT, slot);
-            for plane in p {
-                values.extend_from_slice(&plane);
+            for i in 0..BLOCK_VOXELS {
+                values.extend(p.iter().map(|plane| plane[i]));
             }
         }
         LatticeField { blocks, planes, values }
@@ -521,9 +523,9 @@ impl LatticeWindow<'_> {
             let c = i + d;
             let k = (c >> BLOCK_SHIFT) - self.base;
             let Some(slot) = self.slots[(k.x * 4 + k.y * 2 + k.z) as usize] else { continue };
-            let base = slot * field.planes * BLOCK_VOXELS + local_index(c);
-            for (k, o) in out.iter_mut().enumerate() {
-                *o += w * field.values[base + k * BLOCK_VOXELS];
+            let base = (slot * BLOCK_VOXELS + local_index(c)) * field.planes;
+            for (o, v) in out.iter_mut().zip(&field.values[base..base + field.planes]) {
+                *o += w * v;
             }
         }
     }

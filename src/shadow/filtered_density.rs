@@ -15,7 +15,7 @@ use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashSet;
 
-use crate::grid::{local_index, Block, SparseGrid, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
+use crate::grid::{SparseGrid, BLOCK_DIM, BLOCK_VOXELS};
 
 /// How each filtered level is stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -53,41 +53,6 @@ pub struct FilteredDensity<'a> {
     levels: Vec<SparseGrid>,
     h0: f32,
     stats: Vec<FilterLevelStats>,
-}
-
-/// The input's values on the window `lo + [0, w)³` into `win` (index `(x·w + y)·w + z`), each
-/// block it overlaps looked up once and copied a z-run at a time (the values `value` would
-/// give, voxel by voxel). Whether any of them is non-zero.
-fn gather_window(input: &SparseGrid, lo: IVec3, w: usize, win: &mut [f32]) -> bool {
-    let hi = lo + IVec3::splat(w as i32 - 1);
-    let (b0, b1) = (lo >> BLOCK_SHIFT, hi >> BLOCK_SHIFT);
-    let mut any = false;
-    for bx in b0.x..=b1.x {
-        for by in b0.y..=b1.y {
-            for bz in b0.z..=b1.z {
-                let b = IVec3::new(bx, by, bz);
-                let block = input.block(b);
-                let (a, e) = (lo.max(b * BLOCK_DIM), hi.min(b * BLOCK_DIM + IVec3::splat(BLOCK_DIM - 1)));
-                let n = (e.z - a.z + 1) as usize;
-                for x in a.x..=e.x {
-                    for y in a.y..=e.y {
-                        let at = ((x - lo.x) as usize * w + (y - lo.y) as usize) * w + (a.z - lo.z) as usize;
-                        let run = &mut win[at..at + n];
-                        match block {
-                            Some(Block::Dense(v)) => {
-                                let from = local_index(IVec3::new(x, y, a.z));
-                                run.copy_from_slice(&v[from..from + n]);
-                            }
-                            Some(Block::Constant(c)) => run.fill(c),
-                            None => run.fill(input.background()),
-                        }
-                        any |= run.iter().any(|&v| v != 0.0);
-                    }
-                }
-            }
-        }
-    }
-    any
 }
 
 /// `row += wt · src` element by element (`row = wt · src` when `first`).
@@ -131,7 +96,7 @@ fn filter_grid(input: &SparseGrid, factor: i32, kernel: &[(i32, f32)], name: Str
             let out_origin = b * BLOCK_DIM;
             let in_origin = out_origin * factor - IVec3::splat(kw);
             let mut win = vec![0.0f32; w * w * w];
-            if !gather_window(input, in_origin, w, &mut win) {
+            if !input.gather_box(in_origin, IVec3::splat(w as i32), &mut win) {
                 return None;
             }
             let tap = |j: usize, o: i32| ((factor as usize * j) as i32 + kw + o) as usize;
@@ -285,6 +250,7 @@ impl<'a> FilteredDensity<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::local_index;
 
     /// `reduce_by_two`: ¼, ½, ¼ per axis at the input's index 2j, and the integral kept (each
     /// output voxel stands for 2³ input voxels).
