@@ -143,7 +143,7 @@ impl IlluminationCache {
                     .iter()
                     .map(|(s, _, field)| {
                         let s = IVec3::splat(*s);
-                        let last = *origin + IVec3::splat(BLOCK_DIM as i32 - 1);
+                        let last = *origin + IVec3::splat(BLOCK_DIM - 1);
                         field.window(origin.div_euclid(s), last.div_euclid(s) + IVec3::ONE)
                     })
                     .collect();
@@ -405,7 +405,7 @@ fn lattice_points(masks: &[BlockMask], s: i32) -> Vec<BlockMask> {
     let per_block: Vec<Vec<(IVec3, u8)>> = masks
         .par_iter()
         .map(|(origin, mask)| {
-            let (j0, j1) = (div(*origin), div(*origin + IVec3::splat(BLOCK_DIM as i32 - 1)));
+            let (j0, j1) = (div(*origin), div(*origin + IVec3::splat(BLOCK_DIM - 1)));
             let n = j1 - j0 + IVec3::ONE;
             let mut cells = vec![0u8; (n.x * n.y * n.z) as usize];
             for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
