@@ -138,6 +138,16 @@ impl IlluminationCache {
             .par_iter()
             .map(|(origin, mask)| {
                 let bricks = bricks_around(&fine_grids, block_world_box(&t, *origin), fine_reach);
+                // The density the near shadows march, copied around the block.
+                let near_density = near_used
+                    .and_then(|_| {
+                        bricks_around(&[Some(density)], block_world_box(&t, *origin), NEAR_VOXELS as f32 * h).pop()
+                    })
+                    .flatten();
+                let near_sample = |p: Vec3| match &near_density {
+                    Some(b) => b.sample_index(t.index_from_world(p)),
+                    None => density.sample_world(p),
+                };
                 // Each coarse lattice around this block: the points its voxels interpolate.
                 let windows: Vec<LatticeWindow<'_>> = coarse_grids
                     .iter()
@@ -171,8 +181,9 @@ impl IlluminationCache {
                             }
                         }
                     }
-                    let taus = near_used
-                        .map(|sigma_t_per_density| near_optical_depths(density, x, h, sigma_t_per_density, &toward));
+                    let taus = near_used.map(|sigma_t_per_density| {
+                        near_optical_depths(&near_sample, x, h, sigma_t_per_density, &toward)
+                    });
                     if let Some(levels) = &fine {
                         store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
                     }
@@ -351,12 +362,12 @@ const MAX_LATTICE_PLANES: usize = 6 * 12 + 6 * 3;
 
 /// Optical depth from `x` over 1…[`NEAR_VOXELS`] voxels of size `h` toward each of the six
 /// bins' lights (the bins of `LightSource::far_field_binned`: ±x, ±y, ±z), through the
-/// unfiltered density (midpoint rule, one sample per voxel). Each bin is marched along its
-/// lights' luminance-weighted direction `toward[b]` (its axis where it holds none): the share
-/// of an oblique light binned to an axis crosses a thin sheet as the light does, instead of
-/// running along it.
+/// unfiltered density (`density`, world point → ρ; midpoint rule, one sample per voxel). Each
+/// bin is marched along its lights' luminance-weighted direction `toward[b]` (its axis where it
+/// holds none): the share of an oblique light binned to an axis crosses a thin sheet as the
+/// light does, instead of running along it.
 fn near_optical_depths(
-    density: &SparseGrid,
+    density: impl Fn(Vec3) -> f32,
     x: Vec3,
     h: f32,
     sigma_t_per_density: f32,
@@ -369,7 +380,7 @@ fn near_optical_depths(
         let dir = toward[b].try_normalize().unwrap_or(axis);
         let mut sum = 0.0;
         for (k, t) in tau.iter_mut().enumerate() {
-            sum += density.sample_world(x + dir * ((k as f32 + 0.5) * h));
+            sum += density(x + dir * ((k as f32 + 0.5) * h));
             *t = sum * h * sigma_t_per_density;
         }
     }
