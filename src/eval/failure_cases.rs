@@ -245,7 +245,7 @@ pub fn thin_sheet_with(quick: bool, lgh: &[&str]) -> Result<CaseResult, Error> {
         "thin dense sheet",
         "mean single scattering behind a 1-voxel sheet of optical depth 4, LGH / reference − 1 (light leaking through filtered shadows)",
         leak.abs(),
-        2.0,
+        0.5,
     )
     .with_goal(0.5))
 }

@@ -8,11 +8,14 @@
 //! coarse levels on lattices of a few voxels' spacing, interpolated to the voxels. With the
 //! near shadow, a coarse light's shadow stops short of its lattice point and each voxel adds
 //! the last stretch through its own density, per direction bin, so self-shadowing finer than
-//! the lattice survives. "Voxel" is the voxel of the grid the cache is built on: the density,
+//! the lattice survives. Near a sheet of smoke a few voxels thin and optically thick
+//! (`Refinement`), whose shadow a lattice cannot hold, the thin voxels evaluate the coarse
+//! levels themselves. "Voxel" is the voxel of the grid the cache is built on: the density,
 //! or with `lighting.coarse_cache` the density filtered to a raised first level, whose index
 //! space the cache keeps (`transform`). Owns the evaluation and storage; knows nothing of
 //! cameras.
 
+use std::ops::RangeInclusive;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{IVec3, Vec3};
@@ -20,7 +23,7 @@ use rayon::prelude::*;
 
 use rustc_hash::FxHashMap;
 
-use super::lattice_plan::{LatticeGroup, LatticePlan};
+use super::lattice_plan::{LatticeGroup, LatticePlan, Refinement};
 use super::light_source::LightSource;
 use crate::grid::{
     corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, DenseBrick, GridTransform,
@@ -87,7 +90,7 @@ impl IlluminationCache {
         let near = plan.near_shadow.filter(|_| matches!(light, LightSource::Lgh(_)));
         // Per group: spacing, near-shadow length in voxels (0: none), planes (per bin when
         // the near shadow is applied).
-        let coarse_grids: Vec<(i32, usize, LatticeField)> = coarse
+        let coarse_grids: Vec<(i32, usize, LatticeField, RangeInclusive<usize>)> = coarse
             .iter()
             .map(|(g, blocks)| {
                 let ct = t.coarsened(g.spacing as f32);
@@ -121,7 +124,7 @@ impl IlluminationCache {
                         (*origin, planes)
                     })
                     .collect();
-                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins + towards))
+                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins + towards), g.levels.clone())
             })
             .collect();
 
@@ -133,7 +136,12 @@ impl IlluminationCache {
             None => (Vec::new(), f32::INFINITY),
         };
         // The near shadows are marched per voxel only when a coarse lattice leaves them.
-        let near_used = near.filter(|_| coarse_grids.iter().any(|(_, n, _)| *n > 0));
+        let refine = plan.refine.filter(|_| matches!(light, LightSource::Lgh(_)));
+        // Per coarse group, the cells near thin optically thick sheets (`Refinement`).
+        let sheets = refine.map_or_else(Vec::new, |r| sheet_voxels(density, r, h));
+        let sheet_cells: Vec<FxHashMap<IVec3, f32>> =
+            coarse_grids.iter().map(|(s, _, _, _)| cells_near(&sheets, *s)).collect();
+        let near_used = near.filter(|_| coarse_grids.iter().any(|(_, n, _, _)| *n > 0));
         let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
             .map(|(origin, mask)| {
@@ -151,7 +159,7 @@ impl IlluminationCache {
                 // Each coarse lattice around this block: the points its voxels interpolate.
                 let windows: Vec<LatticeWindow<'_>> = coarse_grids
                     .iter()
-                    .map(|(s, _, field)| {
+                    .map(|(s, _, field, _)| {
                         let s = IVec3::splat(*s);
                         let last = *origin + IVec3::splat(BLOCK_DIM - 1);
                         field.window(origin.div_euclid(s), last.div_euclid(s) + IVec3::ONE)
@@ -160,6 +168,8 @@ impl IlluminationCache {
                 let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
                 // Every coarse group's interpolated planes at the voxel (reused per voxel).
                 let mut accs = vec![[0.0f32; MAX_LATTICE_PLANES]; coarse_grids.len()];
+                // Per coarse group, the share of the voxel's value it evaluates itself.
+                let mut betas = vec![0.0f32; coarse_grids.len()];
                 let mut n = 0;
                 for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
                     n += 1;
@@ -168,12 +178,17 @@ impl IlluminationCache {
                     // The bins' directions toward their lights, summed over the groups that
                     // leave a near shadow: each bin's last stretch is marched along it.
                     let mut toward = [Vec3::ZERO; 6];
-                    for (((s, near_voxels, field), window), acc) in
-                        coarse_grids.iter().zip(&windows).zip(accs.iter_mut())
+                    for ((((s, near_voxels, field, _), window), acc), (beta, sheet_cells)) in
+                        coarse_grids.iter().zip(&windows).zip(accs.iter_mut()).zip(betas.iter_mut().zip(&sheet_cells))
                     {
                         let acc = &mut acc[..field.planes];
                         acc.fill(0.0);
-                        window.sample(ijk.as_vec3() / *s as f32, acc);
+                        let p = ijk.as_vec3() / *s as f32;
+                        window.sample(p, acc);
+                        *beta = match (refine, sheet_cells.get(&ijk.div_euclid(IVec3::splat(*s)))) {
+                            (Some(r), Some(&sheet)) => r.weight(sheet, density.value(ijk) * r.sigma_t_per_density * h),
+                            _ => 0.0,
+                        };
                         if *near_voxels > 0 {
                             let d = &acc[6 * channels..];
                             for (b, t) in toward.iter_mut().enumerate() {
@@ -187,21 +202,39 @@ impl IlluminationCache {
                     if let Some(levels) = &fine {
                         store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
                     }
-                    for ((_, near_voxels, field), acc) in coarse_grids.iter().zip(accs.iter()) {
+                    for (((_, near_voxels, field, levels), acc), &beta) in
+                        coarse_grids.iter().zip(accs.iter()).zip(betas.iter())
+                    {
                         let acc = &acc[..field.planes];
-                        match (&taus, *near_voxels) {
+                        // The cell's interpolation, added to the voxel's planes (`out`, the
+                        // channels' values at the voxel).
+                        let interpolated = |out: &mut dyn FnMut(usize, f32)| match (&taus, *near_voxels) {
                             (Some(taus), n) if n > 0 => {
                                 for (b, tau) in taus.iter().enumerate() {
                                     let tr = (-tau[n - 1]).exp();
-                                    for (c, plane) in planes.iter_mut().enumerate() {
-                                        plane[i] += tr * acc[b * channels + c];
+                                    for c in 0..channels {
+                                        out(c, tr * acc[b * channels + c]);
                                     }
                                 }
                             }
                             _ => {
-                                for (plane, v) in planes.iter_mut().zip(acc.iter().take(channels)) {
-                                    plane[i] += v;
+                                for (c, v) in acc.iter().take(channels).enumerate() {
+                                    out(c, *v);
                                 }
+                            }
+                        };
+                        if beta == 0.0 {
+                            interpolated(&mut |c, v| planes[c][i] += v);
+                        } else {
+                            // Near a thin sheet: in part or in full the levels evaluated at the
+                            // voxel itself, each shadow marched to it.
+                            let mut v = [0.0f32; 12];
+                            if beta < 1.0 {
+                                interpolated(&mut |c, x| v[c] += x);
+                            }
+                            let at = channel_values(light.fluence_moments_in(x, levels.clone(), &[]));
+                            for (c, plane) in planes.iter_mut().enumerate() {
+                                plane[i] += (1.0 - beta) * v[c] + beta * at[c];
                             }
                         }
                     }
@@ -542,6 +575,73 @@ impl LatticeWindow<'_> {
     }
 }
 
+/// The voxels of `density` that stand out as a thin sheet by more than the refinement's depth
+/// ([`sheet_rise`] × σt·h), each with that optical depth. Blocks whose largest value stays below
+/// it are skipped unread, so a frame with no such voxel pays one look at each block's maximum.
+fn sheet_voxels(density: &SparseGrid, r: Refinement, h: f32) -> Vec<(IVec3, f32)> {
+    let tau_per_density = r.sigma_t_per_density * h;
+    let mut sheets = Vec::new();
+    density.for_each_block(|origin, block| {
+        if !(density.block_max(origin >> BLOCK_SHIFT) * tau_per_density > r.depth) {
+            return;
+        }
+        block.for_each_voxel(origin, density.background(), |ijk, rho| {
+            if rho * tau_per_density > r.depth {
+                let tau = sheet_rise(|v| density.value(v), ijk) * tau_per_density;
+                if tau > r.depth {
+                    sheets.push((ijk, tau));
+                }
+            }
+        });
+    });
+    sheets
+}
+
+/// How far the density at `ijk` stands above the density on both sides of it along an axis,
+/// one or two voxels away (the largest over the three axes, ≥ 0): a sheet up to three voxels
+/// thin rises by its own density; the edge of thick smoke, with thick smoke on one side, and
+/// smoke that varies smoothly hardly rise.
+fn sheet_rise(density: impl Fn(IVec3) -> f32, ijk: IVec3) -> f32 {
+    let rho = density(ijk);
+    let mut rise = 0.0f32;
+    for axis in 0..3 {
+        for k in 1..=2 {
+            let mut d = IVec3::ZERO;
+            d[axis] = k;
+            rise = rise.max(rho - density(ijk + d).max(density(ijk - d)));
+        }
+    }
+    rise
+}
+
+/// The cells of the lattice of spacing `s` voxels (cell j holds voxels s·j … s·j + s − 1)
+/// within one cell of a sheet voxel, each with the largest optical depth of those sheets: a
+/// voxel's trilinear weights read its cell's corners, whose shadows stop up to a cell away.
+fn cells_near(sheets: &[(IVec3, f32)], s: i32) -> FxHashMap<IVec3, f32> {
+    let mut cells: FxHashMap<IVec3, f32> = FxHashMap::default();
+    for (ijk, tau) in sheets {
+        let j = ijk.div_euclid(IVec3::splat(s));
+        for k in 0..27 {
+            let m = cells.entry(j + IVec3::new(k / 9, (k / 3) % 3, k % 3) - IVec3::ONE).or_insert(0.0);
+            *m = m.max(*tau);
+        }
+    }
+    cells
+}
+
+/// Fluence moments as a cache's channel values (F0 RGB, then F1 per axis and channel).
+#[inline]
+fn channel_values((f0, f1): (Vec3, [Vec3; 3])) -> [f32; 12] {
+    let mut v = [0.0f32; 12];
+    for c in 0..3 {
+        v[c] = f0[c];
+        for axis in 0..3 {
+            v[3 + axis * 3 + c] = f1[axis][c];
+        }
+    }
+    v
+}
+
 #[inline]
 fn store(planes: &mut [Vec<f32>], i: usize, (f0, f1): (Vec3, [Vec3; 3])) {
     for c in 0..3 {
@@ -576,6 +676,29 @@ fn planes_to_grids(t: GridTransform, blocks: &[(IVec3, Planes)], channels: usize
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sheet up to three voxels thin rises above its sides by its own density (at its middle
+    /// voxel, or at both of a two-voxel sheet); the edge of a thick block and a smooth ramp do
+    /// not rise, so thick smoke is not refined for its edges.
+    #[test]
+    fn a_thin_sheet_rises_above_its_sides_and_an_edge_does_not() {
+        for thickness in 1..=3 {
+            let sheet = |v: IVec3| if (0..thickness).contains(&v.x) { 5.0 } else { 0.1 };
+            let rises: Vec<f32> = (0..thickness).map(|x| sheet_rise(sheet, IVec3::new(x, 3, -2))).collect();
+            let middle = rises[(thickness as usize - 1) / 2];
+            assert!((middle - 4.9).abs() < 1e-6, "thickness {thickness}: {rises:?}");
+        }
+        // Four voxels thick: its middle voxels have the sheet on one side at two voxels.
+        let slab = |v: IVec3| if (0..4).contains(&v.x) { 5.0 } else { 0.0 };
+        assert_eq!(sheet_rise(slab, IVec3::new(1, 0, 0)), 0.0);
+        let edge = |v: IVec3| if v.x >= 0 { 5.0 } else { 0.0 };
+        assert_eq!(sheet_rise(edge, IVec3::new(0, 0, 0)), 0.0);
+        let ramp = |v: IVec3| 0.5 * v.x as f32 + 0.1 * v.y as f32;
+        assert!(sheet_rise(ramp, IVec3::new(4, 2, 1)).abs() < 1e-6);
+        // A lone bright voxel rises along every axis.
+        let dot = |v: IVec3| if v == IVec3::ZERO { 3.0 } else { 1.0 };
+        assert_eq!(sheet_rise(dot, IVec3::ZERO), 2.0);
+    }
 
     /// The lattice points gathered per cell are those of the plain rule, voxel by voxel: each
     /// needed voxel reads the corners of its lattice cell with a non-zero trilinear weight.

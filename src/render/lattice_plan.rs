@@ -22,6 +22,39 @@ pub struct LatticePlan {
     /// σt per unit density when the coarse lattices leave the receiver's last stretch of
     /// each shadow to the voxels (`lighting.near_shadow`); `None` interpolates whole shadows.
     pub near_shadow: Option<f32>,
+    /// Near thin, optically thick sheets the coarse levels are evaluated at the voxels
+    /// themselves instead of interpolated (`lighting.refine_depth`); `None` interpolates
+    /// everywhere.
+    pub refine: Option<Refinement>,
+}
+
+/// Where the coarse lattices give way to the voxels (`lighting.refine_depth`). A sheet of
+/// smoke a few voxels thin and optically thick (`depth` or more above the density on both
+/// sides) casts a shadow that changes within a voxel; a coarse lattice interpolates light from
+/// corners on the sheet's lit side to the voxels behind it, and the near shadow's stretch and
+/// the corners' shadows leave a gap between them where the sheet may lie, so thin smoke behind
+/// it is lit through it. Within one lattice cell of such a sheet, the thin voxels evaluate the
+/// coarse levels themselves (shadows marched from each light to the voxel).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refinement {
+    /// Optical depth σt·h by which a sheet stands above its sides before the voxels take over
+    /// (unitless, > 0): in part from `depth`, in full from twice it.
+    pub depth: f32,
+    /// σt per unit density (the volume's density scale).
+    pub sigma_t_per_density: f32,
+}
+
+impl Refinement {
+    /// The share of a voxel's value its coarse levels evaluate at the voxel itself, near a
+    /// sheet of optical depth `sheet` (σt·h above its sides) for a voxel of optical depth `own`
+    /// across itself: rising linearly from 0 at `depth` to 1 at twice it, and only for voxels
+    /// thin enough to be seen through (in full up to `depth`/4, none from `depth`/2; the
+    /// sheet's own voxels keep the interpolation). Continuous in both, so a sheet thickening
+    /// from frame to frame does not pop.
+    #[inline]
+    pub fn weight(&self, sheet: f32, own: f32) -> f32 {
+        (sheet / self.depth - 1.0).clamp(0.0, 1.0) * (2.0 - 4.0 * own / self.depth).clamp(0.0, 1.0)
+    }
 }
 
 /// Coarsest lattice spacing, in voxels: beyond it the lattice saves nothing measurable.
@@ -47,7 +80,7 @@ pub fn lattice_spacing(h_level: f32, h_voxel: f32, fraction: f32) -> i32 {
 impl LatticePlan {
     /// Every level at every voxel (the reference, or `fraction` 0).
     pub fn per_voxel(levels: RangeInclusive<usize>) -> Self {
-        LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None }
+        LatticePlan { groups: vec![LatticeGroup { spacing: 1, levels }], near_shadow: None, refine: None }
     }
 
     /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing. The first
@@ -71,6 +104,11 @@ impl LatticePlan {
         Self::grouped(levels, h0, h_voxel, fraction, near_shadow, false)
     }
 
+    /// This plan with `lighting.refine_depth`'s refinement (`None`: off).
+    pub fn refined(self, refine: Option<Refinement>) -> Self {
+        LatticePlan { refine, ..self }
+    }
+
     fn grouped(
         levels: RangeInclusive<usize>,
         h0: f32,
@@ -92,13 +130,27 @@ impl LatticePlan {
                 _ => groups.push(LatticeGroup { spacing, levels: level..=level }),
             }
         }
-        LatticePlan { groups, near_shadow }
+        LatticePlan { groups, near_shadow, refine: None }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn refinement_takes_over_from_its_depth_and_only_for_thin_voxels() {
+        let r = Refinement { depth: 2.0, sigma_t_per_density: 1.0 };
+        // Below the depth nothing, in full from twice it, linear between.
+        assert_eq!(r.weight(2.0, 0.0), 0.0);
+        assert_eq!(r.weight(4.0, 0.0), 1.0);
+        assert_eq!(r.weight(40.0, 0.0), 1.0);
+        assert!((r.weight(3.0, 0.0) - 0.5).abs() < 1e-6);
+        // The receiver: in full up to depth/4, none from depth/2.
+        assert_eq!(r.weight(4.0, 0.5), 1.0);
+        assert!((r.weight(4.0, 0.75) - 0.5).abs() < 1e-6);
+        assert_eq!(r.weight(4.0, 1.0), 0.0);
+    }
 
     #[test]
     fn spacing_is_the_power_of_two_below_the_fraction_of_the_level() {

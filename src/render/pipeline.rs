@@ -20,7 +20,7 @@ use super::frame_inputs::{advection, hierarchy_settings, velocity_units, FrameIn
 use super::illumination_cache::IlluminationCache;
 use super::integrator::RaySample;
 use super::integrator::{Integrator, Lighting};
-use super::lattice_plan::LatticePlan;
+use super::lattice_plan::{LatticePlan, Refinement};
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
 use super::multiple_scattering::{
@@ -143,6 +143,10 @@ pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize,
         scene.lighting.lattice,
         scene.lighting.near_shadow.then_some(medium.settings.density_scale),
     )
+    .refined((scene.lighting.refine_depth > 0.0).then_some(Refinement {
+        depth: scene.lighting.refine_depth,
+        sigma_t_per_density: medium.settings.density_scale,
+    }))
 }
 
 /// The grid the illumination cache and the passes are evaluated on when `lighting.coarse_cache`

@@ -208,6 +208,12 @@ pub struct LightingSettings {
     /// through the unfiltered density, per direction the light comes from (six axis bins), so
     /// self-shadowing finer than the lattice is kept. Default true.
     pub near_shadow: bool,
+    /// With `lattice`: near a sheet of smoke up to three voxels thin that stands this optical
+    /// depth (σt·h) or more above the density on both sides, the thin voxels within one lattice
+    /// cell of it evaluate the coarse levels themselves instead of interpolating them (in full
+    /// from twice it), so the sheet's shadow is not lit through. Unitless, ≥ 0, default 2;
+    /// 0 interpolates everywhere.
+    pub refine_depth: f32,
     /// With `lattice`: a first level that `levels` raised above `l_min` is evaluated on its
     /// lattice too, instead of at every voxel (lighting at the resolution of the levels the cap
     /// keeps, density at its own); a first level the scene asks for with `l_min` stays at the
@@ -329,6 +335,7 @@ impl Default for LightingSettings {
             placement: Placement::Cache,
             lattice: 1.0,
             near_shadow: true,
+            refine_depth: 2.0,
             first_on_lattice: true,
             coarse_cache: true,
             merge_dim: 0.0,

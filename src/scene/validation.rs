@@ -190,6 +190,9 @@ impl SceneFile {
         check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
             format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice))
         })?;
+        check(l.refine_depth >= 0.0 && l.refine_depth.is_finite(), "lighting.refine_depth", || {
+            format!("{} must be ≥ 0 (an optical depth across one voxel; 0 = off)", shown(l.refine_depth))
+        })?;
         check(l.lattice_ms >= 0.0 && l.lattice_ms.is_finite(), "lighting.lattice_ms", || {
             format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice_ms))
         })?;

@@ -17,9 +17,17 @@ fn camera_inside_the_fire_has_no_fireflies() {
     check(&camera_inside_fire(true).unwrap());
 }
 
+/// The sheet's goal (issue 20: at most 1.5× the light) is its bound, met at the defaults by
+/// the voxels near the sheet evaluating the coarse levels themselves (`lighting.refine_depth`);
+/// without that refinement the coarse lattices let the light through (measured 1.39, 2.4×).
 #[test]
-fn a_thin_dense_sheet_leaks_no_more_than_measured() {
-    check(&thin_sheet(true).unwrap());
+fn a_thin_dense_sheet_keeps_its_shadow() {
+    let c = thin_sheet(true).unwrap();
+    check(&c);
+    assert!(c.meets_goal(), "{c:?}");
+    let interpolated = thin_sheet_with(true, &["lighting.refine_depth=0"]).unwrap();
+    eprintln!("without the refinement: {:.4}", interpolated.value);
+    assert!(!interpolated.meets_goal(), "{interpolated:?}");
 }
 
 #[test]

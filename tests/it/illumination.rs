@@ -158,3 +158,22 @@ fn merging_dim_lights_keeps_every_level_total() {
         }
     }
 }
+
+/// The refinement near thin, optically thick sheets (`lighting.refine_depth`, issue 20) leaves
+/// a frame without one bit-identical to the interpolation everywhere (the bundled frame at the
+/// dense look, densest voxel σt·h ≈ 0.17), and where one stands out (the same frame at density
+/// ×400, σt·h up to ≈ 8) it changes the image and gives the same bits on one and two threads.
+#[test]
+fn the_sheet_refinement_changes_only_frames_with_sheets_and_keeps_determinism() {
+    let dir = common::scratch("sheet_refinement");
+    let bits = |im: &FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    for (density, has_sheets) in [(8.0, false), (400.0, true)] {
+        let path = common::example_view_scene(&dir, &common::bundled_frame(), [16, 12], density, "[render]\nspp = 1\n");
+        let load = |o: &[&str]| SceneFile::load(&path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap();
+        let single = ["lighting.bounces=0"];
+        let refined = render(&load(&single), 2);
+        let interpolated = render(&load(&["lighting.bounces=0", "lighting.refine_depth=0"]), 2);
+        assert_eq!(bits(&refined) != bits(&interpolated), has_sheets, "density ×{density}");
+        assert_eq!(bits(&refined), bits(&render(&load(&single), 1)), "density ×{density}");
+    }
+}
