@@ -480,6 +480,7 @@ fn cases_section() -> CasesSection {
     let seconds = t.elapsed().as_secs_f64();
     let variants = [
         ("defaults", &[][..]),
+        ("`lighting.refine_depth = 0` (no refinement near thin sheets)", &["lighting.refine_depth=0"][..]),
         ("`lighting.near_shadow = false`", &["lighting.near_shadow=false"][..]),
         ("`lighting.lattice = 0.5` (lattices of half the level spacing)", &["lighting.lattice=0.5"][..]),
         ("`lighting.lattice = 0` (every level at every voxel)", &["lighting.lattice=0"][..]),

@@ -10,30 +10,26 @@
 //! `scattering` AOV (the emission is the same march in both methods). Owns no rendering code.
 //!
 //! Bounds: the issue's where it gives one (1.5× for the brightest pixel, the background
-//! exactly), else the value measured at the quick sizes with ~25% headroom: they guard against
-//! regressions and record where LGH fails today (the sheet leaks 4.4×), they do not bless it.
-//! Where a quality bound is the goal (issue 20: the sheet lets through at most 1.5× the light,
-//! the bright voxel and the dim far field err at most 5%), it is the case's `goal`, reported
-//! beside the guard whether met or not; the cases take overrides (`*_with`) so that the report
-//! and the tests can show which settings meet it. Measured at the quick sizes: the defaults
-//! miss all three (sheet 1.62, bright voxel 21%, far field 16%; 4.37, 28% and 24% while the
-//! near shadow marched its bins along their axes); `lighting.lattice = 0.5` meets all three
-//! (0.42, 1.1%, 0.35%) at about 2.7× the defaults' illumination time on the res-128 dense
-//! frame, `lighting.lattice = 0` (every level at every voxel) too (0.03, 0.9%, 1.0%) at about
-//! 8×. What the defaults miss is the coarse lattices' interpolation, not the hierarchy or its
-//! filtered shadows: with the slab's density × 0.01 (no shadow to speak of) the far field
-//! still errs −11% at lattice 1 against +1% at lattice 0.5. The defaults keep lattice 1
-//! because real frames err less there (res-64 frame 12 dense, image against the `reference`:
-//! 0.74% against 1.07%). Two fixes of the defaults were measured and not kept, each closing
-//! part of the gap on these cases while doubling the error on the real frames: ending each
-//! voxel's near-shadow stretch on the plane where each lattice corner's far field starts
-//! (sheet 0.87, bright voxel 18%, far field 13%; res-64 image 2.6%), and evaluating a level's
-//! rising blend part (lights nearer than r_ℓ) on the lattice of the level below, so that
-//! complementary blend weights are interpolated together (far field 6.2%, bright voxel 9.3%,
-//! sheet 1.02; res-128 frame 16 cached fluence against the exact twin 1.44% → 2.75%).
-//! Measured at the quick sizes (`cargo test --test failure_cases -- --nocapture`, LGH
-//! defaults): inside the fire 1.011; sheet 1.62; bright voxel 0.213; dim far field 0.162;
-//! moving emitter 0.160; ℓmin 20 0.712; one voxel 1e-4; empty grids 0. The full sizes
+//! exactly, and issue 20's 1.5× for the light behind the thin sheet), else the value measured
+//! at the quick sizes with ~25% headroom: they guard against regressions and record where LGH
+//! fails today, they do not bless it. Where a quality bound is the goal (issue 20: the sheet
+//! lets through at most 1.5× the light, the bright voxel and the dim far field err at most 5%),
+//! it is the case's `goal`, reported beside the guard whether met or not; the cases take
+//! overrides (`*_with`) so that the report and the tests can show which settings meet it.
+//! Measured at the quick sizes (`cargo test --test it failure_cases -- --nocapture`, LGH
+//! defaults): inside the fire 1.011; sheet 0.0096 (1.39 with `lighting.refine_depth = 0`: the
+//! refinement near thin sheets is what meets its goal); bright voxel 0.211; dim far field
+//! 0.160; moving emitter 0.161; ℓmin 20 0.712; one voxel 2e-4; empty grids 0. The defaults miss
+//! the bright voxel and the far field where the coarse lattices' interpolated light and the near
+//! shadow meet (with `lighting.near_shadow = false` they err 5.6% and 2.2%, but real frames need
+//! the near shadow); part of it is geometric, a level's blend weight peaking between the corners
+//! of its lattice (spacing h_ℓ, the weight rising from h_ℓ to 2h_ℓ and falling to 4h_ℓ: one
+//! light 30 voxels away along an axis gives the slab 0.79–0.85 of its 1/d²).
+//! `lighting.lattice = 0.5` meets both (1.2%, 0.35%) at about 2.7× the
+//! defaults' illumination time on the res-128 dense frame, `lighting.lattice = 0` (every level
+//! at every voxel) too (1.0%, 1.0%) at about 8×; the defaults keep lattice 1 because real frames
+//! err less there (res-64 frame 12 dense, image against the `reference`: 0.74% against 1.07%).
+//! The fixes of the defaults measured and not kept are in the evaluation report. The full sizes
 //! (`quick = false`) use the same bounds and have not been measured yet.
 
 use std::path::{Path, PathBuf};
