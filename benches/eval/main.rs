@@ -484,6 +484,7 @@ fn cases_section() -> CasesSection {
         ("`lighting.near_shadow = false`", &["lighting.near_shadow=false"][..]),
         ("`lighting.lattice = 0.5` (lattices of half the level spacing)", &["lighting.lattice=0.5"][..]),
         ("`lighting.lattice = 0` (every level at every voxel)", &["lighting.lattice=0"][..]),
+        ("`lighting.alpha = 4` (each level's blend twice as wide)", &["lighting.alpha=4"][..]),
     ]
     .into_iter()
     .map(|(name, set)| {
