@@ -481,6 +481,10 @@ fn cases_section() -> CasesSection {
     let variants = [
         ("defaults", &[][..]),
         ("`lighting.refine_depth = 0` (no refinement near thin sheets)", &["lighting.refine_depth=0"][..]),
+        (
+            "`lighting.top_lattice = 1` (the top level on the lattice of its own spacing)",
+            &["lighting.top_lattice=1"][..],
+        ),
         ("`lighting.near_shadow = false`", &["lighting.near_shadow=false"][..]),
         ("`lighting.lattice = 0.5` (lattices of half the level spacing)", &["lighting.lattice=0.5"][..]),
         ("`lighting.lattice = 0` (every level at every voxel)", &["lighting.lattice=0"][..]),

@@ -53,9 +53,10 @@ pub fn cache_fluence(s: &SceneFile, grids: &FrameGrids, points: &[IVec3]) -> Vec
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap();
     let h = LightHierarchy::build(lights.clone(), h0, &hierarchy_settings(s, &model));
-    let first = s.first_level(&lights, h0, h.top_level());
+    let fire = s.fire_level(&lights, h0);
+    let first = s.lighting.first_level(fire, h.top_level());
     let sl = ShadowedLighting::build(&h, &medium, s.query_params(first), s.lighting.shadows, &|_, _| {});
-    let plan = lattice_plan(s, &h, first, &medium);
+    let plan = lattice_plan(s, &h, (first, fire), &medium);
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, None, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
 }

@@ -10,27 +10,19 @@
 //! `scattering` AOV (the emission is the same march in both methods). Owns no rendering code.
 //!
 //! Bounds: the issue's where it gives one (1.5× for the brightest pixel, the background
-//! exactly, and issue 20's 1.5× for the light behind the thin sheet), else the value measured
-//! at the quick sizes with ~25% headroom: they guard against regressions and record where LGH
-//! fails today, they do not bless it. Where a quality bound is the goal (issue 20: the sheet
-//! lets through at most 1.5× the light, the bright voxel and the dim far field err at most 5%),
-//! it is the case's `goal`, reported beside the guard whether met or not; the cases take
+//! exactly, and issue 20's quality goals, now met: the light behind the thin sheet at most 1.5×
+//! the reference's, the bright voxel and the dim far field within 5%), else the value measured
+//! at the quick sizes with ~25% headroom: those guard against regressions, they do not bless
+//! the value. Each goal is also the case's `goal`, reported beside the bound; the cases take
 //! overrides (`*_with`) so that the report and the tests can show which settings meet it.
 //! Measured at the quick sizes (`cargo test --test it failure_cases -- --nocapture`, LGH
-//! defaults): inside the fire 1.011; sheet 0.0096 (1.39 with `lighting.refine_depth = 0`: the
-//! refinement near thin sheets is what meets its goal); bright voxel 0.211; dim far field
-//! 0.160; moving emitter 0.161; ℓmin 20 0.712; one voxel 2e-4; empty grids 0. The defaults miss
-//! the bright voxel and the far field where the coarse lattices' interpolated light and the near
-//! shadow meet (with `lighting.near_shadow = false` they err 5.6% and 2.2%, but real frames need
-//! the near shadow); part of it is geometric, a level's blend weight peaking between the corners
-//! of its lattice (spacing h_ℓ, the weight rising from h_ℓ to 2h_ℓ and falling to 4h_ℓ: one
-//! light 30 voxels away along an axis gives the slab 0.79–0.85 of its 1/d²).
-//! `lighting.lattice = 0.5` meets both (1.2%, 0.35%) at about 2.7× the
-//! defaults' illumination time on the res-128 dense frame, `lighting.lattice = 0` (every level
-//! at every voxel) too (1.0%, 1.0%) at about 8×; the defaults keep lattice 1 because real frames
-//! err less there (res-64 frame 12 dense, image against the `reference`: 0.74% against 1.07%).
-//! The fixes of the defaults measured and not kept are in the evaluation report. The full sizes
-//! (`quick = false`) use the same bounds and have not been measured yet.
+//! defaults): inside the fire 1.011; sheet 0.033 (1.07 with `lighting.refine_depth = 0`: the
+//! refinement near thin sheets is what meets its goal; the full size 0.071 against 1.48); bright
+//! voxel 0.016 and dim far field 0.007 (0.211 and 0.160 with `lighting.top_lattice = 1`: the
+//! fire's top level lights the far field and its blend weight rises over one of its spacings,
+//! so on a lattice of that spacing the light interpolated between its corners sags);
+//! moving emitter 0.161; ℓmin 20 0.712; one voxel 2e-4; empty grids 0. The other sizes
+//! (`quick = false`) use the same bounds; only the sheet has been measured there.
 
 use std::path::{Path, PathBuf};
 
@@ -279,13 +271,13 @@ pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<Cas
         (
             "one bright voxel among dim ones",
             "single-scattering luminance relative RMSE vs reference: one voxel as bright as all the others",
-            0.27,
+            0.05,
         )
     } else {
         (
             "many dim voxels, bright far field",
             "single-scattering luminance relative RMSE vs reference of a slab lit by a block of dim voxels",
-            0.2,
+            0.05,
         )
     };
     Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound).with_goal(0.05))

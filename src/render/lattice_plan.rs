@@ -85,9 +85,19 @@ impl LatticePlan {
 
     /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing. The first
     /// level reaches down to distance 0 (the ball rule near its lights): it varies at the
-    /// voxels, so it is always evaluated there.
-    pub fn new(levels: RangeInclusive<usize>, h0: f32, h_voxel: f32, fraction: f32, near_shadow: Option<f32>) -> Self {
-        Self::grouped(levels, h0, h_voxel, fraction, near_shadow, true)
+    /// voxels, so it is always evaluated there. Levels from `far` up are evaluated on lattices
+    /// of `top` × `fraction` of their spacing (`lighting.top_lattice`, from the fire's top
+    /// level): the fire's top level lights the far field beyond the fire, and its blend weight
+    /// rises from 0 at h to 1 at 2h (the hierarchy's top never falls), so on a lattice of
+    /// spacing h the whole rise lies within one cell and the light interpolated there sags.
+    pub fn new(
+        levels: RangeInclusive<usize>,
+        h0: f32,
+        h_voxel: f32,
+        (fraction, top, far): (f32, f32, usize),
+        near_shadow: Option<f32>,
+    ) -> Self {
+        Self::grouped(levels, h0, h_voxel, (fraction, top, far), near_shadow, true)
     }
 
     /// [`new`](Self::new) with the first level on the lattice of its own spacing too — what
@@ -98,10 +108,10 @@ impl LatticePlan {
         levels: RangeInclusive<usize>,
         h0: f32,
         h_voxel: f32,
-        fraction: f32,
+        (fraction, top, far): (f32, f32, usize),
         near_shadow: Option<f32>,
     ) -> Self {
-        Self::grouped(levels, h0, h_voxel, fraction, near_shadow, false)
+        Self::grouped(levels, h0, h_voxel, (fraction, top, far), near_shadow, false)
     }
 
     /// This plan with `lighting.refine_depth`'s refinement (`None`: off).
@@ -113,7 +123,7 @@ impl LatticePlan {
         levels: RangeInclusive<usize>,
         h0: f32,
         h_voxel: f32,
-        fraction: f32,
+        (fraction, top, far): (f32, f32, usize),
         near_shadow: Option<f32>,
         first_at_voxels: bool,
     ) -> Self {
@@ -123,7 +133,8 @@ impl LatticePlan {
             let spacing = if level == first && first_at_voxels {
                 1
             } else {
-                lattice_spacing(h0 * (1u64 << level) as f32, h_voxel, fraction)
+                let f = if level >= far && level > first { fraction * top } else { fraction };
+                lattice_spacing(h0 * (1u64 << level) as f32, h_voxel, f)
             };
             match groups.last_mut() {
                 Some(g) if g.spacing == spacing => g.levels = *g.levels.start()..=level,
@@ -137,6 +148,29 @@ impl LatticePlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fire's top level and those above on lattices of half their spacing share the level
+    /// below's lattice; the first level stays at the voxels even when it is the fire's top.
+    #[test]
+    fn the_top_level_takes_the_lattice_of_the_level_below() {
+        let h = 1.0;
+        let p = LatticePlan::new(0..=4, h, h, (1.0, 0.5, 4), None);
+        let spacings: Vec<(i32, RangeInclusive<usize>)> =
+            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=2), (8, 3..=4)]);
+        assert_eq!(LatticePlan::new(0..=4, h, h, (1.0, 1.0, 4), None).groups.last().unwrap().spacing, 16);
+        // From the fire's top level (3) up, below the hierarchy's top (5).
+        let p = LatticePlan::new(0..=5, h, h, (1.0, 0.5, 3), None);
+        let spacings: Vec<(i32, RangeInclusive<usize>)> =
+            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=3), (8, 4..=4), (16, 5..=5)]);
+        assert_eq!(
+            LatticePlan::new(3..=3, h, h, (1.0, 0.5, 3), None).groups,
+            vec![LatticeGroup { spacing: 1, levels: 3..=3 }]
+        );
+        // Every voxel stays every voxel.
+        assert_eq!(LatticePlan::new(0..=4, h, h, (0.0, 0.5, 4), None), LatticePlan::per_voxel(0..=4));
+    }
 
     #[test]
     fn refinement_takes_over_from_its_depth_and_only_for_thin_voxels() {
@@ -171,7 +205,7 @@ mod tests {
     #[test]
     fn groups_cover_every_level_once_finest_first() {
         let h = 0.03125;
-        let p = LatticePlan::new(0..=5, h, h, 0.5, None);
+        let p = LatticePlan::new(0..=5, h, h, (0.5, 1.0, usize::MAX), None);
         assert_eq!(
             p.groups,
             vec![
@@ -183,21 +217,27 @@ mod tests {
             ]
         );
         assert_eq!(p.near_shadow, None);
-        assert_eq!(LatticePlan::new(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
+        assert_eq!(LatticePlan::new(2..=5, h, h, (0.0, 1.0, usize::MAX), None), LatticePlan::per_voxel(2..=5));
     }
 
     #[test]
     fn the_smooth_plan_puts_the_first_level_on_its_lattice_too() {
         let h = 0.03125;
         // Level 0 stays at the voxels at lattice 1 (spacing 1 rounds to 1).
-        assert_eq!(LatticePlan::smooth(0..=4, h, h, 1.0, None), LatticePlan::new(0..=4, h, h, 1.0, None));
-        let p = LatticePlan::smooth(2..=5, h, h, 1.0, None);
+        assert_eq!(
+            LatticePlan::smooth(0..=4, h, h, (1.0, 1.0, usize::MAX), None),
+            LatticePlan::new(0..=4, h, h, (1.0, 1.0, usize::MAX), None)
+        );
+        let p = LatticePlan::smooth(2..=5, h, h, (1.0, 1.0, usize::MAX), None);
         let spacings: Vec<(i32, RangeInclusive<usize>)> =
             p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
         assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
         // Level 1 first (l_min 1 on a grid whose level 0 is one voxel): a lattice of 2 voxels.
-        assert_eq!(LatticePlan::smooth(1..=3, h, h, 1.0, None).groups[0], LatticeGroup { spacing: 2, levels: 1..=1 });
+        assert_eq!(
+            LatticePlan::smooth(1..=3, h, h, (1.0, 1.0, usize::MAX), None).groups[0],
+            LatticeGroup { spacing: 2, levels: 1..=1 }
+        );
         // Merged with the next group when their spacings agree (lattice 0: every voxel).
-        assert_eq!(LatticePlan::smooth(2..=5, h, h, 0.0, None), LatticePlan::per_voxel(2..=5));
+        assert_eq!(LatticePlan::smooth(2..=5, h, h, (0.0, 1.0, usize::MAX), None), LatticePlan::per_voxel(2..=5));
     }
 }

@@ -213,7 +213,7 @@ impl MultipleScattering {
             let top = hierarchy.top_level();
             let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
             let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
-            let plan = LatticePlan::smooth(params.l_min..=top, h, h, s.lattice, s.near_shadow);
+            let plan = LatticePlan::smooth(params.l_min..=top, h, h, (s.lattice, 1.0, usize::MAX), s.near_shadow);
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
                 progress(bounce, d, n)
             });

@@ -133,14 +133,19 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
 
 /// Where the illumination cache evaluates each level of `hierarchy` from level `first`
 /// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
-pub fn lattice_plan(scene: &SceneFile, hierarchy: &LightHierarchy, first: usize, medium: &Medium<'_>) -> LatticePlan {
+pub fn lattice_plan(
+    scene: &SceneFile,
+    hierarchy: &LightHierarchy,
+    (first, fire): (usize, usize),
+    medium: &Medium<'_>,
+) -> LatticePlan {
     let top = hierarchy.top_level();
     let plan = if scene.lighting.first_on_its_lattice(first, top) { LatticePlan::smooth } else { LatticePlan::new };
     plan(
         first..=top,
         hierarchy.h0(),
         medium.voxel_size(),
-        scene.lighting.lattice,
+        (scene.lighting.lattice, scene.lighting.top_lattice, fire),
         scene.lighting.near_shadow.then_some(medium.settings.density_scale),
     )
     .refined((scene.lighting.refine_depth > 0.0).then_some(Refinement {
@@ -534,15 +539,16 @@ fn light_marched<R>(
     let t = Instant::now();
     // The first level that lights the medium is found from the level-0 lights before they move
     // into the hierarchy (no copy of them is made: 24 bytes a light, 370 MB at 15 M lights).
-    let (hierarchy, first, lights) = if lgh_needed {
+    let (hierarchy, (first, fire), lights) = if lgh_needed {
         let top = hs.top_level.unwrap_or_else(|| LightHierarchy::natural_top_level(&lights, h0));
-        let first = scene.first_level(&lights, h0, top);
+        let fire = scene.fire_level(&lights, h0);
+        let first = scene.lighting.first_level(fire, top);
         // The levels below the first are never queried: only their sums are built.
         let h = LightHierarchy::build(lights, h0, &HierarchySettings { stored_from: first, ..hs });
         debug_assert_eq!(h.top_level(), top);
-        (Some(h), first, Vec::new())
+        (Some(h), (first, fire), Vec::new())
     } else {
-        (None, 0, lights)
+        (None, (0, 0), lights)
     };
     timings.hierarchy = t.elapsed().as_secs_f64();
 
@@ -609,7 +615,7 @@ fn light_marched<R>(
     let cache = match (medium_source, scene.lighting.placement, cache_medium.density()) {
         (Some(src), Placement::Cache, Some(density)) => {
             let plan = match &hierarchy {
-                Some(h) => lattice_plan(scene, h, first, &cache_medium),
+                Some(h) => lattice_plan(scene, h, (first, fire), &cache_medium),
                 None => LatticePlan::per_voxel(0..=0),
             };
             // The exact twin costs a frame's worth of shadow marches per voxel, and only the

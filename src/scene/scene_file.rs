@@ -203,6 +203,13 @@ pub struct LightingSettings {
     /// the voxels; the first used level is always evaluated at every voxel; 0 evaluates every
     /// level at every voxel. Unitless, default 1 (measured: see `benches/RESULTS.md`).
     pub lattice: f32,
+    /// The lattice spacing of the fire's top level and the levels above it, relative to the
+    /// other levels' (`lattice`): the fire's top level lights the far field beyond the fire, and
+    /// on the lattice of its own spacing its blend weight's rise (over one spacing) lies within
+    /// one cell, so these levels are evaluated on a finer lattice (they have the fewest
+    /// points). Unitless, > 0 and ≤ 1, default 0.5 (the lattice of the level below); 1 = as
+    /// `lattice`.
+    pub top_lattice: f32,
     /// With `lattice`: each coarse-lattice light's shadow stops short of the lattice point by
     /// the lattice spacing (at most 4 voxels), and every voxel applies that last stretch itself
     /// through the unfiltered density, per direction the light comes from (six axis bins), so
@@ -334,6 +341,7 @@ impl Default for LightingSettings {
             top_level: None,
             placement: Placement::Cache,
             lattice: 1.0,
+            top_lattice: 0.5,
             near_shadow: true,
             refine_depth: 2.0,
             first_on_lattice: true,
@@ -537,10 +545,15 @@ impl SceneFile {
     /// level-0 `lights` (voxel size `h0`): the fire's level is the shot's when a batch fixed
     /// it, else these lights' own ([`LightHierarchy::fire_top_level`], computed only then).
     pub fn first_level(&self, lights: &[PointLight], h0: f32, top: usize) -> usize {
-        let fire = self.lighting.shot_fire_level.unwrap_or_else(|| {
+        self.lighting.first_level(self.fire_level(lights, h0), top)
+    }
+
+    /// The fire's top level: the shot's when a batch fixed it, else that of the level-0
+    /// `lights` (voxel size `h0`; [`LightHierarchy::fire_top_level`]).
+    pub fn fire_level(&self, lights: &[PointLight], h0: f32) -> usize {
+        self.lighting.shot_fire_level.unwrap_or_else(|| {
             LightHierarchy::fire_top_level(lights, h0, self.volume.emission.color_space.luminance_weights())
-        });
-        self.lighting.first_level(fire, top)
+        })
     }
 
     /// The hierarchy query this scene asks for from level `first` ([`first_level`](Self::first_level)).

@@ -190,6 +190,12 @@ impl SceneFile {
         check(l.lattice >= 0.0 && l.lattice.is_finite(), "lighting.lattice", || {
             format!("{} must be ≥ 0 (a fraction of each level's spacing; 0 = every voxel)", shown(l.lattice))
         })?;
+        check(l.top_lattice > 0.0 && l.top_lattice <= 1.0, "lighting.top_lattice", || {
+            format!(
+                "{} must be > 0 and ≤ 1 (the top level's lattice relative to lighting.lattice)",
+                shown(l.top_lattice)
+            )
+        })?;
         check(l.refine_depth >= 0.0 && l.refine_depth.is_finite(), "lighting.refine_depth", || {
             format!("{} must be ≥ 0 (an optical depth across one voxel; 0 = off)", shown(l.refine_depth))
         })?;

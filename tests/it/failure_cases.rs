@@ -19,7 +19,7 @@ fn camera_inside_the_fire_has_no_fireflies() {
 
 /// The sheet's goal (issue 20: at most 1.5× the light) is its bound, met at the defaults by
 /// the voxels near the sheet evaluating the coarse levels themselves (`lighting.refine_depth`);
-/// without that refinement the coarse lattices let the light through (measured 1.39, 2.4×).
+/// without that refinement the coarse lattices let the light through (measured 1.07: 2.07×).
 #[test]
 fn a_thin_dense_sheet_keeps_its_shadow() {
     let c = thin_sheet(true).unwrap();
@@ -30,10 +30,19 @@ fn a_thin_dense_sheet_keeps_its_shadow() {
     assert!(!interpolated.meets_goal(), "{interpolated:?}");
 }
 
+/// The goals of the bright voxel and the dim far field (issue 20: within 5%) are their bounds,
+/// met at the defaults by the top level's finer lattice (`lighting.top_lattice`); on the
+/// lattice of its own spacing the two miss them (measured 21% and 16%).
 #[test]
 fn one_bright_voxel_and_a_dim_far_field() {
-    check(&dim_far_field(true, true).unwrap());
-    check(&dim_far_field(true, false).unwrap());
+    for bright in [true, false] {
+        let c = dim_far_field(true, bright).unwrap();
+        check(&c);
+        assert!(c.meets_goal(), "{c:?}");
+        let coarse = dim_far_field_with(true, bright, &["lighting.top_lattice=1"]).unwrap();
+        eprintln!("top level on its own spacing: {:.4}", coarse.value);
+        assert!(!coarse.meets_goal(), "{coarse:?}");
+    }
 }
 
 /// The goals of the sheet, the bright voxel and the dim far field (issue 20: 1.5× the light,
