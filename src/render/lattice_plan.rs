@@ -77,6 +77,26 @@ pub fn lattice_spacing(h_level: f32, h_voxel: f32, fraction: f32) -> i32 {
     v
 }
 
+/// The lattice spacing of each level as a fraction of its own spacing: `fraction`
+/// (`lighting.lattice`), and `top` × `fraction` from level `far` up (`lighting.top_lattice`,
+/// from the fire's top level). The fire's top level lights the far field beyond the fire, and
+/// its blend weight rises from 0 at h to 1 at 2h (the hierarchy's top never falls), so on a
+/// lattice of spacing h the whole rise lies within one cell and the light interpolated there
+/// sags.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatticeFractions {
+    pub fraction: f32,
+    pub top: f32,
+    pub far: usize,
+}
+
+impl LatticeFractions {
+    /// Every level at `fraction` of its spacing.
+    pub fn uniform(fraction: f32) -> Self {
+        LatticeFractions { fraction, top: 1.0, far: usize::MAX }
+    }
+}
+
 impl LatticePlan {
     /// Every level at every voxel (the reference, or `fraction` 0).
     pub fn per_voxel(levels: RangeInclusive<usize>) -> Self {
@@ -85,19 +105,9 @@ impl LatticePlan {
 
     /// Groups levels `levels` (level ℓ of spacing h0·2^ℓ) by their lattice spacing. The first
     /// level reaches down to distance 0 (the ball rule near its lights): it varies at the
-    /// voxels, so it is always evaluated there. Levels from `far` up are evaluated on lattices
-    /// of `top` × `fraction` of their spacing (`lighting.top_lattice`, from the fire's top
-    /// level): the fire's top level lights the far field beyond the fire, and its blend weight
-    /// rises from 0 at h to 1 at 2h (the hierarchy's top never falls), so on a lattice of
-    /// spacing h the whole rise lies within one cell and the light interpolated there sags.
-    pub fn new(
-        levels: RangeInclusive<usize>,
-        h0: f32,
-        h_voxel: f32,
-        (fraction, top, far): (f32, f32, usize),
-        near_shadow: Option<f32>,
-    ) -> Self {
-        Self::grouped(levels, h0, h_voxel, (fraction, top, far), near_shadow, true)
+    /// voxels, so it is always evaluated there. The lattices' spacings are `f`'s.
+    pub fn new(levels: RangeInclusive<usize>, h0: f32, h_voxel: f32, f: LatticeFractions, near: Option<f32>) -> Self {
+        Self::grouped(levels, h0, h_voxel, f, near, true)
     }
 
     /// [`new`](Self::new) with the first level on the lattice of its own spacing too — what
@@ -108,10 +118,10 @@ impl LatticePlan {
         levels: RangeInclusive<usize>,
         h0: f32,
         h_voxel: f32,
-        (fraction, top, far): (f32, f32, usize),
-        near_shadow: Option<f32>,
+        f: LatticeFractions,
+        near: Option<f32>,
     ) -> Self {
-        Self::grouped(levels, h0, h_voxel, (fraction, top, far), near_shadow, false)
+        Self::grouped(levels, h0, h_voxel, f, near, false)
     }
 
     /// This plan with `lighting.refine_depth`'s refinement (`None`: off).
@@ -123,7 +133,7 @@ impl LatticePlan {
         levels: RangeInclusive<usize>,
         h0: f32,
         h_voxel: f32,
-        (fraction, top, far): (f32, f32, usize),
+        LatticeFractions { fraction, top, far }: LatticeFractions,
         near_shadow: Option<f32>,
         first_at_voxels: bool,
     ) -> Self {
@@ -154,22 +164,32 @@ mod tests {
     #[test]
     fn the_top_level_takes_the_lattice_of_the_level_below() {
         let h = 1.0;
-        let p = LatticePlan::new(0..=4, h, h, (1.0, 0.5, 4), None);
+        let p = LatticePlan::new(0..=4, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 4 }, None);
         let spacings: Vec<(i32, RangeInclusive<usize>)> =
             p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
         assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=2), (8, 3..=4)]);
-        assert_eq!(LatticePlan::new(0..=4, h, h, (1.0, 1.0, 4), None).groups.last().unwrap().spacing, 16);
+        assert_eq!(
+            LatticePlan::new(0..=4, h, h, LatticeFractions { fraction: 1.0, top: 1.0, far: 4 }, None)
+                .groups
+                .last()
+                .unwrap()
+                .spacing,
+            16
+        );
         // From the fire's top level (3) up, below the hierarchy's top (5).
-        let p = LatticePlan::new(0..=5, h, h, (1.0, 0.5, 3), None);
+        let p = LatticePlan::new(0..=5, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 3 }, None);
         let spacings: Vec<(i32, RangeInclusive<usize>)> =
             p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
         assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=3), (8, 4..=4), (16, 5..=5)]);
         assert_eq!(
-            LatticePlan::new(3..=3, h, h, (1.0, 0.5, 3), None).groups,
+            LatticePlan::new(3..=3, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 3 }, None).groups,
             vec![LatticeGroup { spacing: 1, levels: 3..=3 }]
         );
         // Every voxel stays every voxel.
-        assert_eq!(LatticePlan::new(0..=4, h, h, (0.0, 0.5, 4), None), LatticePlan::per_voxel(0..=4));
+        assert_eq!(
+            LatticePlan::new(0..=4, h, h, LatticeFractions { fraction: 0.0, top: 0.5, far: 4 }, None),
+            LatticePlan::per_voxel(0..=4)
+        );
     }
 
     #[test]
@@ -205,7 +225,7 @@ mod tests {
     #[test]
     fn groups_cover_every_level_once_finest_first() {
         let h = 0.03125;
-        let p = LatticePlan::new(0..=5, h, h, (0.5, 1.0, usize::MAX), None);
+        let p = LatticePlan::new(0..=5, h, h, LatticeFractions::uniform(0.5), None);
         assert_eq!(
             p.groups,
             vec![
@@ -217,7 +237,7 @@ mod tests {
             ]
         );
         assert_eq!(p.near_shadow, None);
-        assert_eq!(LatticePlan::new(2..=5, h, h, (0.0, 1.0, usize::MAX), None), LatticePlan::per_voxel(2..=5));
+        assert_eq!(LatticePlan::new(2..=5, h, h, LatticeFractions::uniform(0.0), None), LatticePlan::per_voxel(2..=5));
     }
 
     #[test]
@@ -225,19 +245,22 @@ mod tests {
         let h = 0.03125;
         // Level 0 stays at the voxels at lattice 1 (spacing 1 rounds to 1).
         assert_eq!(
-            LatticePlan::smooth(0..=4, h, h, (1.0, 1.0, usize::MAX), None),
-            LatticePlan::new(0..=4, h, h, (1.0, 1.0, usize::MAX), None)
+            LatticePlan::smooth(0..=4, h, h, LatticeFractions::uniform(1.0), None),
+            LatticePlan::new(0..=4, h, h, LatticeFractions::uniform(1.0), None)
         );
-        let p = LatticePlan::smooth(2..=5, h, h, (1.0, 1.0, usize::MAX), None);
+        let p = LatticePlan::smooth(2..=5, h, h, LatticeFractions::uniform(1.0), None);
         let spacings: Vec<(i32, RangeInclusive<usize>)> =
             p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
         assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
         // Level 1 first (l_min 1 on a grid whose level 0 is one voxel): a lattice of 2 voxels.
         assert_eq!(
-            LatticePlan::smooth(1..=3, h, h, (1.0, 1.0, usize::MAX), None).groups[0],
+            LatticePlan::smooth(1..=3, h, h, LatticeFractions::uniform(1.0), None).groups[0],
             LatticeGroup { spacing: 2, levels: 1..=1 }
         );
         // Merged with the next group when their spacings agree (lattice 0: every voxel).
-        assert_eq!(LatticePlan::smooth(2..=5, h, h, (0.0, 1.0, usize::MAX), None), LatticePlan::per_voxel(2..=5));
+        assert_eq!(
+            LatticePlan::smooth(2..=5, h, h, LatticeFractions::uniform(0.0), None),
+            LatticePlan::per_voxel(2..=5)
+        );
     }
 }

@@ -40,7 +40,7 @@ pub use frame_image::{FrameImage, SurfacePlanes};
 pub use frame_inputs::{advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs};
 pub use illumination_cache::IlluminationCache;
 pub use integrator::{Integrator, Lighting, MarchStep, RaySample};
-pub use lattice_plan::{lattice_spacing, LatticeGroup, LatticePlan, Refinement, MAX_LATTICE_SPACING};
+pub use lattice_plan::{lattice_spacing, LatticeFractions, LatticeGroup, LatticePlan, Refinement, MAX_LATTICE_SPACING};
 pub use light_source::{LightSource, SurfaceQuery};
 pub use many_light::ManyLight;
 pub use multiple_scattering::{thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings, ScatteringPass};

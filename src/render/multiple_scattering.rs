@@ -73,7 +73,7 @@ use rustc_hash::FxHashMap;
 
 use super::diffusion_tail::DiffusionTail;
 use super::illumination_cache::IlluminationCache;
-use super::lattice_plan::LatticePlan;
+use super::lattice_plan::{LatticeFractions, LatticePlan};
 use super::light_source::LightSource;
 use crate::grid::{floor_ivec3, local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
@@ -213,7 +213,8 @@ impl MultipleScattering {
             let top = hierarchy.top_level();
             let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
             let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
-            let plan = LatticePlan::smooth(params.l_min..=top, h, h, (s.lattice, 1.0, usize::MAX), s.near_shadow);
+            let plan =
+                LatticePlan::smooth(params.l_min..=top, h, h, LatticeFractions::uniform(s.lattice), s.near_shadow);
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
                 progress(bounce, d, n)
             });

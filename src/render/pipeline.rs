@@ -20,7 +20,7 @@ use super::frame_inputs::{advection, hierarchy_settings, velocity_units, FrameIn
 use super::illumination_cache::IlluminationCache;
 use super::integrator::RaySample;
 use super::integrator::{Integrator, Lighting};
-use super::lattice_plan::{LatticePlan, Refinement};
+use super::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
 use super::multiple_scattering::{
@@ -145,7 +145,7 @@ pub fn lattice_plan(
         first..=top,
         hierarchy.h0(),
         medium.voxel_size(),
-        (scene.lighting.lattice, scene.lighting.top_lattice, fire),
+        LatticeFractions { fraction: scene.lighting.lattice, top: scene.lighting.top_lattice, far: fire },
         scene.lighting.near_shadow.then_some(medium.settings.density_scale),
     )
     .refined((scene.lighting.refine_depth > 0.0).then_some(Refinement {
