@@ -215,6 +215,7 @@ const ROWS: &[(&str, &[&str])] = &[
             "lighting.lights_ms=vertices",
         ],
     ),
+    ("defaults, the fire's top level on its own lattice (top_lattice 1)", &["lighting.top_lattice=1"]),
     ("defaults", &[]),
 ];
 
