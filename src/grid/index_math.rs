@@ -25,6 +25,13 @@ pub fn corner_offset(n: usize) -> IVec3 {
     IVec3::new((n >> 2) as i32, ((n >> 1) & 1) as i32, (n & 1) as i32)
 }
 
+/// The offset of neighbour `n` (0…26) of a cell: each axis −1, 0 or 1 (x = n / 9, y = n / 3 % 3,
+/// z = n % 3, minus one); 13 is the cell itself.
+#[inline(always)]
+pub fn neighbour_offset(n: i32) -> IVec3 {
+    IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1)
+}
+
 /// The axes along which the eight trilinear corners from voxel `i` cross into the next block,
 /// as a corner mask (x 4, y 2, z 1): corner `n` lies in the block `(i >> BLOCK_SHIFT) +
 /// corner_offset(n & mask)`.
@@ -102,6 +109,15 @@ pub fn local_coord(i: usize) -> IVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_27_neighbour_offsets_are_each_cell_around_once() {
+        let all: std::collections::BTreeSet<(i32, i32, i32)> =
+            (0..27).map(|n| neighbour_offset(n)).map(|o| (o.x, o.y, o.z)).collect();
+        assert_eq!(all.len(), 27);
+        assert!(all.iter().all(|&(x, y, z)| [x, y, z].iter().all(|c| (-1..=1).contains(c))));
+        assert_eq!(neighbour_offset(13), IVec3::ZERO);
+    }
 
     #[test]
     fn blocks_local_indices_and_floors_agree() {

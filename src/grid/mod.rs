@@ -19,8 +19,8 @@ mod voxel_set;
 pub use block_index::BlockIndex;
 pub use dense_brick::DenseBrick;
 pub use index_math::{
-    block_exit, box_corners, box_exit, corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear,
-    BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+    block_exit, box_corners, box_exit, corner_offset, floor_ivec3, local_coord, local_index, neighbour_offset,
+    straddled_axes, trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 pub use majorant_grid::{MajorantGrid, MajorantSource};
 pub use packed_grid::{Lanes, Packed, PackedGrid, PACKED_CHANNELS};

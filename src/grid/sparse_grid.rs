@@ -10,8 +10,8 @@ use glam::{IVec3, Vec3};
 
 use super::block_index::BlockIndex;
 use super::index_math::{
-    block_exit, box_exit, corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, BLOCK_DIM,
-    BLOCK_SHIFT, BLOCK_VOXELS,
+    block_exit, box_exit, corner_offset, floor_ivec3, local_coord, local_index, neighbour_offset, straddled_axes,
+    trilinear, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 use super::sparse_index::{Lookup, SparseIndexBuilder, REGION_DIM, REGION_SHIFT};
 use super::transform::{GridTransform, IndexPoint};
@@ -221,12 +221,12 @@ impl SparseGrid {
         // and, conservatively, every block of the regions around an occupied large tile.
         for b in occupied_blocks {
             for n in 0..27 {
-                index.update(b + IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1), |e| e | NEAR);
+                index.update(b + neighbour_offset(n), |e| e | NEAR);
             }
         }
         for r in occupied_regions {
             for n in 0..27 {
-                let q = r + IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1);
+                let q = r + neighbour_offset(n);
                 if index.has_region(q) {
                     index.update_region(q, |e| e | NEAR);
                 } else {

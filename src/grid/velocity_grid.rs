@@ -11,7 +11,7 @@ use glam::{IVec3, Vec3};
 use rustc_hash::FxHashSet;
 
 use super::block_index::BlockIndex;
-use super::index_math::{local_coord, local_index, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
+use super::index_math::{local_coord, local_index, neighbour_offset, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS};
 use super::sparse_grid::SparseGrid;
 use super::sparse_index::SparseIndexBuilder;
 use super::transform::{GridTransform, IndexPoint};
@@ -100,7 +100,7 @@ impl VelocityGrid {
             let around: Vec<IVec3> = blocks.iter().copied().collect();
             for b in around {
                 for n in 0..27 {
-                    blocks.insert(b + IVec3::new(n / 9 - 1, (n / 3) % 3 - 1, n % 3 - 1));
+                    blocks.insert(b + neighbour_offset(n));
                 }
             }
         }

@@ -26,8 +26,8 @@ use rustc_hash::FxHashMap;
 use super::lattice_plan::{LatticeGroup, LatticePlan, Refinement};
 use super::light_source::LightSource;
 use crate::grid::{
-    corner_offset, floor_ivec3, local_coord, local_index, straddled_axes, trilinear, DenseBrick, GridTransform,
-    IndexPoint, SparseGrid, VoxelSet, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
+    corner_offset, floor_ivec3, local_coord, local_index, neighbour_offset, straddled_axes, trilinear, DenseBrick,
+    GridTransform, IndexPoint, SparseGrid, VoxelSet, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
 
 pub struct IlluminationCache {
@@ -183,8 +183,7 @@ impl IlluminationCache {
                     {
                         let acc = &mut acc[..field.planes];
                         acc.fill(0.0);
-                        let p = ijk.as_vec3() / *s as f32;
-                        window.sample(p, acc);
+                        window.sample(ijk.as_vec3() / *s as f32, acc);
                         *beta = match (refine, sheet_cells.get(&ijk.div_euclid(IVec3::splat(*s)))) {
                             (Some(r), Some(&sheet)) => r.weight(sheet, density.value(ijk) * r.sigma_t_per_density * h),
                             _ => 0.0,
@@ -197,7 +196,7 @@ impl IlluminationCache {
                         }
                     }
                     let taus = near_used.map(|sigma_t_per_density| {
-                        near_optical_depths(&near_sample, x, h, sigma_t_per_density, &toward)
+                        near_optical_depths(near_sample, x, h, sigma_t_per_density, &toward)
                     });
                     if let Some(levels) = &fine {
                         store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
@@ -432,7 +431,7 @@ fn needed_voxels(density: &SparseGrid, origin: IVec3) -> Box<[bool; BLOCK_VOXELS
     for (i, m) in mask.iter_mut().enumerate() {
         let l = local_coord(i);
         *m = (0..27).any(|k| {
-            let c = l + IVec3::new(k / 9, (k / 3) % 3, k % 3); // border-shifted
+            let c = l + neighbour_offset(k) + IVec3::ONE; // border-shifted
             occupied[(c.x * 100 + c.y * 10 + c.z) as usize]
         });
     }
@@ -622,7 +621,7 @@ fn cells_near(sheets: &[(IVec3, f32)], s: i32) -> FxHashMap<IVec3, f32> {
     for (ijk, tau) in sheets {
         let j = ijk.div_euclid(IVec3::splat(s));
         for k in 0..27 {
-            let m = cells.entry(j + IVec3::new(k / 9, (k / 3) % 3, k % 3) - IVec3::ONE).or_insert(0.0);
+            let m = cells.entry(j + neighbour_offset(k)).or_insert(0.0);
             *m = m.max(*tau);
         }
     }
@@ -642,17 +641,11 @@ fn channel_values((f0, f1): (Vec3, [Vec3; 3])) -> [f32; 12] {
     v
 }
 
+/// Stores fluence moments at point `i` of a cache's planes (F0 only when they are three).
 #[inline]
-fn store(planes: &mut [Vec<f32>], i: usize, (f0, f1): (Vec3, [Vec3; 3])) {
-    for c in 0..3 {
-        planes[c][i] = f0[c];
-    }
-    if planes.len() > 3 {
-        for axis in 0..3 {
-            for c in 0..3 {
-                planes[3 + axis * 3 + c][i] = f1[axis][c];
-            }
-        }
+fn store(planes: &mut [Vec<f32>], i: usize, moments: (Vec3, [Vec3; 3])) {
+    for (plane, v) in planes.iter_mut().zip(channel_values(moments)) {
+        plane[i] = v;
     }
 }
 

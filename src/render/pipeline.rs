@@ -132,7 +132,8 @@ fn warn_missing_grids(scene: &SceneFile, grids: &FrameGrids, observer: Progress<
 }
 
 /// Where the illumination cache evaluates each level of `hierarchy` from level `first`
-/// (`SceneFile::first_level`; lgh.md §9, `LatticePlan`).
+/// (`LightingSettings::first_level`) and the fire's top level `fire` (`SceneFile::fire_level`;
+/// lgh.md §9, `LatticePlan`).
 pub fn lattice_plan(
     scene: &SceneFile,
     hierarchy: &LightHierarchy,

@@ -541,13 +541,6 @@ fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
 }
 
 impl SceneFile {
-    /// [`LightingSettings::first_level`] of a hierarchy of top level `top` built from the
-    /// level-0 `lights` (voxel size `h0`): the fire's level is the shot's when a batch fixed
-    /// it, else these lights' own ([`LightHierarchy::fire_top_level`], computed only then).
-    pub fn first_level(&self, lights: &[PointLight], h0: f32, top: usize) -> usize {
-        self.lighting.first_level(self.fire_level(lights, h0), top)
-    }
-
     /// The fire's top level: the shot's when a batch fixed it, else that of the level-0
     /// `lights` (voxel size `h0`; [`LightHierarchy::fire_top_level`]).
     pub fn fire_level(&self, lights: &[PointLight], h0: f32) -> usize {
@@ -556,7 +549,8 @@ impl SceneFile {
         })
     }
 
-    /// The hierarchy query this scene asks for from level `first` ([`first_level`](Self::first_level)).
+    /// The hierarchy query this scene asks for from level `first`
+    /// ([`LightingSettings::first_level`] of the [`fire_level`](Self::fire_level)).
     pub fn query_params(&self, first: usize) -> QueryParams {
         QueryParams { alpha: self.lighting.alpha, l_min: first }
     }

@@ -192,7 +192,7 @@ impl SceneFile {
         })?;
         check(l.top_lattice > 0.0 && l.top_lattice <= 1.0, "lighting.top_lattice", || {
             format!(
-                "{} must be > 0 and ≤ 1 (the top level's lattice relative to lighting.lattice)",
+                "{} must be > 0 and ≤ 1 (the lattice of the fire's top level and those above, relative to lighting.lattice)",
                 shown(l.top_lattice)
             )
         })?;
