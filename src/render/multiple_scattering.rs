@@ -8,10 +8,12 @@
 //! `multiple_scattering` AOV.
 //!
 //! **First level** (`lighting.l_min_ms`): the secondary lights' hierarchy is queried from
-//! level ℓmin_ms, with the Eq. 3 blend there (r_0 replaced by r_ℓmin_ms). The secondary light
-//! is smooth, so every level, the first included, is evaluated on the lattice of its spacing
-//! (`lighting.lattice_ms`, default 2: half the density of the fire's lattices) and
-//! interpolated, without the near shadow (`lighting.near_shadow_ms`: measured, it costs more
+//! level ℓmin_ms, with the Eq. 3 blend there (r_0 replaced by r_ℓmin_ms), which rises with the
+//! single scattering's first level when `lighting.levels` raises that (the pipeline,
+//! `LightingSettings::first_level_ms`). The secondary light is smooth, so every level, the
+//! first included, is evaluated on a lattice (`lighting.lattice_ms`, default 1: each level's
+//! own spacing, in thick smoke twice it, [`thin_lattice_weight`]) and interpolated, without
+//! the near shadow (`lighting.near_shadow_ms`: measured, it costs more
 //! and errs more there). With `lighting.lights_ms = "vertices"` (default; the companion notes'
 //! rule) the secondary lights sit at the vertices of level ℓmin_ms, from the density filtered
 //! to that level there (one [`FilteredDensity`] for all passes) and the fluence at the vertex;
@@ -277,6 +279,53 @@ impl MultipleScattering {
             None => Vec3::ZERO,
         }
     }
+
+    /// `w`·`thin` + (1 − `w`)·`thick` per voxel of `density` (the grid both were built on): the
+    /// passes on the two lattices of [`thin_lattice_weight`]'s band, blended so that a frame
+    /// whose smoke thickens changes gradually. Both passes' times are kept, thin first.
+    pub fn blended(density: &SparseGrid, thin: Self, thick: Self, w: f32) -> Self {
+        let tail = thin.tail * w + thick.tail * (1.0 - w);
+        let passes = thin.passes.into_iter().chain(thick.passes).collect();
+        let fluence = match (&thin.fluence, &thick.fluence) {
+            (None, None) => None,
+            (a, b) => {
+                let at = |c: &Option<IlluminationCache>, ijk| c.as_ref().map_or(Vec3::ZERO, |c| c.fluence(ijk));
+                let mut origins = Vec::new();
+                density.for_each_block(|o, _| origins.push(o));
+                let blocks = origins
+                    .par_iter()
+                    .map(|&o| {
+                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; 3];
+                        for i in 0..BLOCK_VOXELS {
+                            let ijk = o + local_coord(i);
+                            let f = at(a, ijk) * w + at(b, ijk) * (1.0 - w);
+                            for k in 0..3 {
+                                planes[k][i] = f[k];
+                            }
+                        }
+                        (o, planes)
+                    })
+                    .collect();
+                Some(IlluminationCache::from_fluence(*density.transform(), blocks))
+            }
+        };
+        MultipleScattering { fluence, passes, tail }
+    }
+}
+
+/// The share of the passes evaluated on `lighting.lattice_ms` rather than on twice it, from
+/// the densest cell's σt·h `tau` on the passes' grid: 1 up to τ 0.5, 0 from τ 1, smooth
+/// between — the complement of the energy balance's rise ([`balance_weight`]). Thin smoke
+/// (every shared cache at the looks the evaluation uses: res-128 dense τ 0.17, res-256 0.10)
+/// follows the light of a level best on a lattice of its own spacing (res-128 frame 16 dense
+/// against the converged path tracer at 64×48: 2.20% → 1.68%); where cells are a mean free
+/// path thick and more, the balance, the geometric tail and the diffusion tail were fitted
+/// to the passes on twice that spacing, and on their own spacing the passes gain light
+/// (mantaflow64 frame 12 ×1000, albedo 0.8: 1.061 of the path tracer against 0.871;
+/// `benches/RESULTS.md`).
+pub fn thin_lattice_weight(tau: f32) -> f32 {
+    // NaN (no density) takes the thin lattice, as it takes no balance.
+    1.0 - smoothstep(0.5, 1.0, tau)
 }
 
 /// The optical depth σt·h across the densest voxel of `density` (the grid the passes live on),
@@ -576,6 +625,19 @@ mod tests {
     /// The balance's weight: none in thin cells (up to τ 0.5) and in cells many mean free paths
     /// thick (from τ 8), all from 1 to 3; continuous and within [0, 1] everywhere (a frame whose
     /// densest cell thickens from one frame to the next changes its lighting smoothly).
+    #[test]
+    fn the_thin_lattice_gives_way_where_the_balance_begins() {
+        assert_eq!([0.0, 0.1, 0.5].map(thin_lattice_weight), [1.0; 3]);
+        assert_eq!([1.0, 2.5, 64.0].map(thin_lattice_weight), [0.0; 3]);
+        assert_eq!(thin_lattice_weight(f32::NAN), 1.0);
+        let w = thin_lattice_weight(0.75);
+        assert!((w - 0.5).abs() < 1e-6, "{w}");
+        // Where one lattice leaves off the other (with the balance) takes over.
+        for tau in [0.6f32, 0.75, 0.9] {
+            assert!((thin_lattice_weight(tau) + balance_weight(tau) - 1.0).abs() < 1e-6);
+        }
+    }
+
     #[test]
     fn balance_weight_is_one_between_thin_and_opaque_cells() {
         for tau in [0.0, 0.25, 0.5, 8.0, 64.0, f32::INFINITY] {

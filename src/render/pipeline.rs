@@ -24,7 +24,7 @@ use super::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
 use super::multiple_scattering::{
-    densest_cell_depth, thick_smoke_shortfall, MultipleScattering, MultipleScatteringSettings,
+    densest_cell_depth, thick_smoke_shortfall, thin_lattice_weight, MultipleScattering, MultipleScatteringSettings,
 };
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
@@ -653,14 +653,13 @@ fn light_marched<R>(
             if let Some(why) = thick_smoke_shortfall(tau, cache_medium.albedo().max_element()) {
                 progress.warning(&format!("{what}: {why}"));
             }
-            // No finer than the single scattering's own first level: on a cache whose fire spans
-            // many levels `lighting.levels` raises that level, and the passes (of lower
-            // frequency) follow it, at the world spacing the fire's extent gives them. res-256
-            // f16 upsampled 2x / 4x (first levels 2 / 3, dense, 320x240): passes 4.6 -> 1.9 s /
-            // 5.4 -> 2.6 s (one level finer, as before), images vs res-256's 6.82% -> 7.02% /
-            // 3.51% -> 3.80%. Frames whose first level is 0 or 1 (the shared caches up to
-            // res-256) are unchanged.
-            let first_ms = scene.lighting.l_min_ms.max(first).min(smoke_level);
+            // The passes follow the fire as the single scattering does: `l_min_ms` rises with
+            // the levels `lighting.levels` raises the first level by, so the secondary lights
+            // keep the world spacing the fire's extent gives them whatever the cache's
+            // resolution (res-64 and res-128 from level 1, res-256 2, its 2x and 4x upsamplings
+            // 3 and 4), never finer than the single scattering's first level.
+            let top = hierarchy.as_ref().map_or(first, |h| h.top_level());
+            let first_ms = scene.lighting.first_level_ms(first, top).min(smoke_level);
             let settings = MultipleScatteringSettings::of_lighting(
                 &scene.lighting,
                 first_ms,
@@ -668,9 +667,22 @@ fn light_marched<R>(
                 hs.luminance,
                 ms.density_scale,
             );
-            let passes = MultipleScattering::build(density, &cache_medium, single, &settings, &|b, d, n| {
-                progress.progress(&format!("multiple scattering {b}"), d, n)
-            });
+            // Thin smoke on lattices of each level's own spacing, thick smoke on twice it, the
+            // two blended in between (`thin_lattice_weight`).
+            let run = |lattice: f32| {
+                let s = MultipleScatteringSettings { lattice, ..settings };
+                MultipleScattering::build(density, &cache_medium, single, &s, &|b, d, n| {
+                    progress.progress(&format!("multiple scattering {b}"), d, n)
+                })
+            };
+            let w = thin_lattice_weight(tau);
+            let passes = if w >= 1.0 {
+                run(settings.lattice)
+            } else if w <= 0.0 {
+                run(2.0 * settings.lattice)
+            } else {
+                MultipleScattering::blended(density, run(settings.lattice), run(2.0 * settings.lattice), w)
+            };
             timings.bounces = passes.passes().iter().map(|p| p.seconds).collect();
             Some(passes)
         }

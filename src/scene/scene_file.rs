@@ -267,13 +267,19 @@ pub struct LightingSettings {
     /// 0 renders single scattering, what `reference` and the Cycles comparisons compute.
     pub bounces: usize,
     /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
-    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice). Default 1
-    /// (measured in `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs
-    /// twice as much).
+    /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice), raised by as
+    /// many levels as `levels` raises the single scattering's first level
+    /// ([`first_level_ms`](LightingSettings::first_level_ms)). Default 1 (measured in
+    /// `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs twice as
+    /// much).
     pub l_min_ms: usize,
     /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
-    /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ). Unitless, ≥ 0;
-    /// default 2 (measured: 1 is 5× the time for no gain, 4 errs 18%).
+    /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;
+    /// smoke a mean free path thick across its densest cell takes twice it (blended from
+    /// σt·h 0.5 to 1, `multiple_scattering::thin_lattice_weight`). Unitless, ≥ 0; 0 = every
+    /// voxel. Default 1 (measured against the converged path tracer, dense look: res-128
+    /// 2.20% → 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
+    /// 4 errs 18%).
     pub lattice_ms: f32,
     /// `lighting.near_shadow` of the multiple-scattering passes. Default false (measured: at
     /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass).
@@ -317,6 +323,15 @@ impl LightingSettings {
         self.l_min.max((fire.min(top) + 1).saturating_sub(self.levels.max(1))).min(top)
     }
 
+    /// The multiple-scattering passes' first level, given the single scattering's `first`
+    /// ([`first_level`](Self::first_level)) on a hierarchy whose top level is `top`: `l_min_ms`
+    /// raised by as many levels as `levels` raised `first` above `l_min`, so that the passes
+    /// follow the fire as the single scattering does (the same world spacing whatever the
+    /// cache's resolution), and never finer than `first`.
+    pub fn first_level_ms(&self, first: usize, top: usize) -> usize {
+        (self.l_min_ms + first.saturating_sub(self.l_min.min(top))).max(first)
+    }
+
     /// Whether the first level `first` (of a hierarchy whose top level is `top`) is evaluated
     /// on its lattice: one that `levels` raised above `l_min` sits at the resolution of the
     /// levels kept (`first_on_lattice`); an `l_min` the scene asks for stays at the voxels.
@@ -354,7 +369,7 @@ impl Default for LightingSettings {
             surface_alpha: 4.0,
             bounces: 2,
             l_min_ms: 1,
-            lattice_ms: 2.0,
+            lattice_ms: 1.0,
             near_shadow_ms: false,
             tail_ms: true,
             lights_ms: SecondaryLights::Vertices,
@@ -819,5 +834,23 @@ mod tests {
         l.levels = 0;
         assert_eq!(f(&l, 3), 3, "at least the top level");
         assert_eq!(l.first_level(3, 5), 3, "at least the fire's top level");
+    }
+
+    #[test]
+    fn the_passes_first_level_rises_with_the_single_scatterings() {
+        let mut l = LightingSettings::default();
+        // res-64 … res-256 ×4 (fire tops 4 … 8; first levels 0, 0, 1, 2, 3): the passes' first
+        // level keeps its offset of one above it.
+        let ms = |l: &LightingSettings, fire: usize| l.first_level_ms(l.first_level(fire, fire), fire);
+        assert_eq!([4, 5, 6, 7, 8].map(|f| ms(&l, f)), [1, 1, 2, 3, 4]);
+        // A top level raised above the fire's keeps the fire's passes.
+        assert_eq!(l.first_level_ms(l.first_level(6, 12), 12), 2);
+        // An l_min the scene asks for is not a raise; the passes are never finer than it, and
+        // `levels` raises them with it (fire 10: first level 5, the passes there too).
+        l.l_min = 3;
+        assert_eq!((ms(&l, 5), ms(&l, 8), ms(&l, 10)), (3, 3, 5));
+        l.l_min = 0;
+        l.l_min_ms = 0;
+        assert_eq!([5, 6, 8].map(|f| ms(&l, f)), [0, 1, 3]);
     }
 }

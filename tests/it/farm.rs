@@ -83,7 +83,7 @@ fn one_missing_frame_fails_alone_and_stats_say_so() {
     assert_eq!(ok["settings"]["bounces"], 2);
     assert_eq!(ok["settings"]["density_scale"], 4.0);
     assert_eq!(ok["scene"]["volume"]["albedo"], serde_json::json!([0.8, 0.8, 0.8]));
-    assert_eq!(ok["scene"]["lighting"]["lattice_ms"], 2.0);
+    assert_eq!(ok["scene"]["lighting"]["lattice_ms"], 1.0);
     assert!(ok["scene"]["volume"]["path"].as_str().unwrap().ends_with("small.0001.vdb"));
     assert_eq!(ok["version"], env!("CARGO_PKG_VERSION"));
     assert!(lines[2]["error"].as_str().unwrap().contains("small.0003.vdb"));

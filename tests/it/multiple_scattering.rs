@@ -128,13 +128,13 @@ fn lgh_with_multiple_scattering_matches_the_converged_path_tracer() {
     );
     // Measured (luminance relative RMSE against the average of the two path-traced images, whose
     // own noise is 2.2%; `benches/multiple_scattering.rs` measures against 2 × 16 384 spp): the
-    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 2) 3.0% (mean 0.998; 2.3%
-    // with the reference's noise taken out; 3.5% before the first level's cells absorbed their
-    // own light); l_min_ms 2 7.9% (mean 0.978; 5.9% before: its 4-voxel cells absorb more of
-    // their own light at the centre); single scattering alone 62.5% (mean 0.806). Bounds with
-    // about a third of headroom at the defaults.
+    // defaults (2 passes + tail, vertex lights, l_min_ms 1, lattice_ms 1) 2.7% (mean 1.000; 1.9%
+    // with the reference's noise taken out; 3.0% at lattice_ms 2, 3.5% before the first level's
+    // cells absorbed their own light); l_min_ms 2 4.9% (mean 0.987; 7.9% at lattice_ms 2, 5.9%
+    // before: its 4-voxel cells absorb more of their own light at the centre); single
+    // scattering alone 62.5% (mean 0.806). Bounds with about a third of headroom.
     let mut defaults = None;
-    for (l_min_ms, bound) in [("1", 0.04), ("2", 0.095)] {
+    for (l_min_ms, bound) in [("1", 0.035), ("2", 0.065)] {
         let r = render_with(&path, &["render.spp=256", &format!("lighting.l_min_ms={l_min_ms}")], 2);
         let m = ImageMetrics::of(&r.image, &traced);
         eprintln!(
