@@ -159,14 +159,18 @@ impl LatticePlan {
 mod tests {
     use super::*;
 
+    /// Each group's spacing and levels, finest first.
+    fn spacings_of(p: &LatticePlan) -> Vec<(i32, RangeInclusive<usize>)> {
+        p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect()
+    }
+
     /// The fire's top level and those above on lattices of half their spacing share the level
     /// below's lattice; the first level stays at the voxels even when it is the fire's top.
     #[test]
     fn the_top_level_takes_the_lattice_of_the_level_below() {
         let h = 1.0;
         let p = LatticePlan::new(0..=4, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 4 }, None);
-        let spacings: Vec<(i32, RangeInclusive<usize>)> =
-            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        let spacings = spacings_of(&p);
         assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=2), (8, 3..=4)]);
         assert_eq!(
             LatticePlan::new(0..=4, h, h, LatticeFractions { fraction: 1.0, top: 1.0, far: 4 }, None)
@@ -178,8 +182,7 @@ mod tests {
         );
         // From the fire's top level (3) up, below the hierarchy's top (5).
         let p = LatticePlan::new(0..=5, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 3 }, None);
-        let spacings: Vec<(i32, RangeInclusive<usize>)> =
-            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        let spacings = spacings_of(&p);
         assert_eq!(spacings, vec![(1, 0..=0), (2, 1..=1), (4, 2..=3), (8, 4..=4), (16, 5..=5)]);
         assert_eq!(
             LatticePlan::new(3..=3, h, h, LatticeFractions { fraction: 1.0, top: 0.5, far: 3 }, None).groups,
@@ -249,8 +252,7 @@ mod tests {
             LatticePlan::new(0..=4, h, h, LatticeFractions::uniform(1.0), None)
         );
         let p = LatticePlan::smooth(2..=5, h, h, LatticeFractions::uniform(1.0), None);
-        let spacings: Vec<(i32, RangeInclusive<usize>)> =
-            p.groups.iter().map(|g| (g.spacing, g.levels.clone())).collect();
+        let spacings = spacings_of(&p);
         assert_eq!(spacings, vec![(4, 2..=2), (8, 3..=3), (16, 4..=4), (32, 5..=5)]);
         // Level 1 first (l_min 1 on a grid whose level 0 is one voxel): a lattice of 2 voxels.
         assert_eq!(

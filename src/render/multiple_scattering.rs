@@ -290,23 +290,7 @@ impl MultipleScattering {
             (None, None) => None,
             (a, b) => {
                 let at = |c: &Option<IlluminationCache>, ijk| c.as_ref().map_or(Vec3::ZERO, |c| c.fluence(ijk));
-                let mut origins = Vec::new();
-                density.for_each_block(|o, _| origins.push(o));
-                let blocks = origins
-                    .par_iter()
-                    .map(|&o| {
-                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; 3];
-                        for i in 0..BLOCK_VOXELS {
-                            let ijk = o + local_coord(i);
-                            let f = at(a, ijk) * w + at(b, ijk) * (1.0 - w);
-                            for k in 0..3 {
-                                planes[k][i] = f[k];
-                            }
-                        }
-                        (o, planes)
-                    })
-                    .collect();
-                Some(IlluminationCache::from_fluence(*density.transform(), blocks))
+                Some(fluence_on_blocks(density, |_, _, ijk| at(a, ijk) * w + at(b, ijk) * (1.0 - w)))
             }
         };
         MultipleScattering { fluence, passes, tail }
@@ -423,6 +407,23 @@ fn sum_fluence(
     diffusion: Option<&(DiffusionTail, Vec3)>,
 ) -> Option<IlluminationCache> {
     let (last, k_last) = caches.last()?;
+    Some(fluence_on_blocks(density, |n, i, ijk| {
+        let mut f = Vec3::ZERO;
+        for (c, k) in caches {
+            f += c.fluence(ijk) * *k;
+        }
+        match diffusion {
+            Some((d, w)) => f += last.fluence(ijk) * *k_last * tail * (Vec3::ONE - *w) + d.fluence(n, i) * *w,
+            None if tail != Vec3::ZERO => f += last.fluence(ijk) * *k_last * tail,
+            None => {}
+        }
+        f
+    }))
+}
+
+/// A cache on `density`'s blocks holding `fluence(n, i, ijk)` at voxel `i` of the `n`-th block
+/// (`for_each_block`'s order), index `ijk`; blocks in parallel.
+fn fluence_on_blocks(density: &SparseGrid, fluence: impl Fn(usize, usize, IVec3) -> Vec3 + Sync) -> IlluminationCache {
     let mut origins = Vec::new();
     density.for_each_block(|o, _| origins.push(o));
     let blocks: Vec<(IVec3, Vec<Vec<f32>>)> = origins
@@ -431,16 +432,7 @@ fn sum_fluence(
         .map(|(n, &o)| {
             let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; 3];
             for i in 0..BLOCK_VOXELS {
-                let ijk = o + local_coord(i);
-                let mut f = Vec3::ZERO;
-                for (c, k) in caches {
-                    f += c.fluence(ijk) * *k;
-                }
-                match diffusion {
-                    Some((d, w)) => f += last.fluence(ijk) * *k_last * tail * (Vec3::ONE - *w) + d.fluence(n, i) * *w,
-                    None if tail != Vec3::ZERO => f += last.fluence(ijk) * *k_last * tail,
-                    None => {}
-                }
+                let f = fluence(n, i, o + local_coord(i));
                 for k in 0..3 {
                     planes[k][i] = f[k];
                 }
@@ -448,7 +440,7 @@ fn sum_fluence(
             (o, planes)
         })
         .collect();
-    Some(IlluminationCache::from_fluence(*density.transform(), blocks))
+    IlluminationCache::from_fluence(*density.transform(), blocks)
 }
 
 /// How much of the energy balance a frame gets from the optical depth `tau` = σt·h across the
@@ -622,9 +614,7 @@ mod tests {
     }
     use crate::grid::GridTransform;
 
-    /// The balance's weight: none in thin cells (up to τ 0.5) and in cells many mean free paths
-    /// thick (from τ 8), all from 1 to 3; continuous and within [0, 1] everywhere (a frame whose
-    /// densest cell thickens from one frame to the next changes its lighting smoothly).
+    /// The thin lattice's share: all up to τ 0.5, none from 1, the balance's complement between.
     #[test]
     fn the_thin_lattice_gives_way_where_the_balance_begins() {
         assert_eq!([0.0, 0.1, 0.5].map(thin_lattice_weight), [1.0; 3]);
@@ -638,6 +628,9 @@ mod tests {
         }
     }
 
+    /// The balance's weight: none in thin cells (up to τ 0.5) and in cells many mean free paths
+    /// thick (from τ 8), all from 1 to 3; continuous and within [0, 1] everywhere (a frame whose
+    /// densest cell thickens from one frame to the next changes its lighting smoothly).
     #[test]
     fn balance_weight_is_one_between_thin_and_opaque_cells() {
         for tau in [0.0, 0.25, 0.5, 8.0, 64.0, f32::INFINITY] {
