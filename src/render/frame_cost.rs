@@ -232,6 +232,15 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let scattering =
         scene.lighting.scattering && density.is_some() && scene.volume.albedo.iter().any(|&a| a > 0.0) && lights > 0;
     if !scattering {
+        // The march still packs the density and the emission source (2 floats a voxel on 9³
+        // bricks over about 1.3× the density's blocks), and the fire's lights exist when it
+        // lights a surface.
+        if let (Some(d), true) = (density, scene.render.method != Method::Pathtrace) {
+            memory.push(("march fields", d.block_count() as f64 * 1.3 * 729.0 * 4.0 * 2.0));
+        }
+        if !scene.surface.is_empty() {
+            memory.push(("lights", lights as f64 * BYTES_PER_LIGHT));
+        }
         return FrameCost { memory, seconds };
     }
     let lights = lights as f64;

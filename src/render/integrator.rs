@@ -350,6 +350,10 @@ impl<'a> Integrator<'a> {
             None => Ok(None),
         };
         self.packed = match (single, multiple) {
+            // No cache to read (emission only): the medium's two fields alone, not eight
+            // channels of which six stay empty.
+            (Ok(None), Ok(None)) => PackedGrid::pack(&[Some(density), source])
+                .map(|grid| PackedFields::Medium { grid, source: source.is_some() }),
             (Ok(single), Ok(multiple)) => {
                 let plane = |p: Option<&'a [SparseGrid; 3]>, c: usize| p.map(|p| &p[c]);
                 let channels = [

@@ -374,11 +374,13 @@ fn frame_setup<'a>(
     let medium = inputs.medium();
     let ms = medium.settings;
     let model = inputs.emission();
-    let lights = emissive_lights(&model);
+    let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
+    // Nothing reads the lights of a frame whose smoke scatters nothing and that lights no
+    // surface (emission only): none are made (res-256 x4: 15 M lights, 0.4 GB, 0.6 s).
+    let lights = if scatters || !scene.surface.is_empty() { emissive_lights(&model) } else { Vec::new() };
     let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
 
-    let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
     Ok(FrameSetup {
         frame: FrameContext { scene, progress, file, what, grids },
         medium,

@@ -431,3 +431,47 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
         assert!(seen > 100, "only {seen} rays scattered: the test shows little");
     }
 }
+
+/// An emission-only frame (no cache to read) packs the medium's two fields, not the eight
+/// channels of a lit march, and returns the same rays bit for bit; the pipeline makes no
+/// lights for it (nothing reads them), and its estimate counts the packed fields.
+#[test]
+fn an_emission_only_march_packs_two_fields_and_makes_no_lights() {
+    use glam::Vec3;
+    use pyrolight::render::{FrameInputs, Integrator, Lighting};
+
+    let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/example.toml");
+    let scene = SceneFile::load(&example, &["lighting.scattering=false".into(), "render.spp=1".into()]).unwrap();
+    let inputs = FrameInputs::load(&scene).unwrap();
+    let medium = inputs.medium();
+    let model = inputs.emission();
+    let density = medium.density().unwrap();
+    let march = || Integrator::new(medium, &model, Lighting::None, medium.voxel_size(), Vec3::ZERO);
+    let (plain, packed) = (march(), march().with_packed_fields());
+    // Two floats a voxel of the 9³ bricks over the density's blocks and the blocks whose apron
+    // reaches one (1.73× as many here: 3.46 × `bricks` bytes); eight (a lit march's packing,
+    // and this one's before) hold at least 8 × `bricks`.
+    let bricks = density.block_count() as usize * 729 * 4;
+    assert!(packed.packed_bytes() > 0 && packed.packed_bytes() < 4 * bricks, "{} of {bricks}", packed.packed_bytes());
+    let (lo, hi) = density.world_bounds().unwrap();
+    let mut lit = 0;
+    for n in 0..2000u32 {
+        let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
+        let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
+        let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
+        let d = (target - origin).normalize();
+        let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
+        assert_eq!(a.radiance.to_array().map(f32::to_bits), b.radiance.to_array().map(f32::to_bits), "ray {n}");
+        assert_eq!((a.alpha.to_bits(), a.depth.to_bits()), (b.alpha.to_bits(), b.depth.to_bits()), "ray {n}");
+        lit += (a.emission.max_element() > 0.0) as usize;
+    }
+    assert!(lit > 100, "only {lit} rays saw the fire: the test shows little");
+
+    let row = |rows: &[(&'static str, f64)], name: &str| rows.iter().find(|r| r.0 == name).map(|r| r.1);
+    let cost = pyrolight::render::estimate_frame_cost(&scene, &inputs.grids, 1000, 2);
+    assert!(row(&cost.memory, "march fields").unwrap() >= 2.0 * bricks as f64, "{:?}", cost.memory);
+    assert_eq!(row(&cost.memory, "lights"), None, "{:?}", cost.memory);
+    assert_eq!(common::render_on(&scene, 2).lights, 0);
+    let lit_scene = SceneFile::load(&example, &["render.spp=1".into()]).unwrap();
+    assert!(common::render_on(&lit_scene, 2).lights > 0);
+}
