@@ -19,7 +19,7 @@ use rustc_hash::FxHashMap;
 use super::blend;
 use super::dim_light_merge::merge_dim_lights;
 use super::light_level::LightLevel;
-use crate::grid::corner_offset;
+use crate::grid::{corner_offset, floor_ivec3};
 use crate::lights::{ball_falloff, ball_radius, PointLight};
 
 /// The highest hierarchy level: spacings h_ℓ = 2^ℓ·h0 stay exact in `u64` and in f32 range,
@@ -145,7 +145,8 @@ const CHUNK: usize = 1 << 14;
 #[inline]
 pub fn eq1_weights(p: Vec3, origin: Vec3, h: f32) -> (IVec3, [f32; 8]) {
     let t = (p - origin) / h;
-    let k = t.floor();
+    // ⌊t⌋ without libm's floorf (the same values: |t| < 2³¹).
+    let k = floor_ivec3(t).as_vec3();
     let f = t - k;
     let mut w = [0.0; 8];
     for (n, wn) in w.iter_mut().enumerate() {
@@ -231,15 +232,30 @@ fn splat_chunks(lights: &[PointLight], origin: Vec3, h: f32, lum: Vec3) -> Vec<V
         .par_chunks(CHUNK)
         .map(|chunk| {
             let mut cells: FxHashMap<IVec3, [Acc; 8]> = FxHashMap::default();
+            // Lights in block order fall in the same cell several at a time: the cell being
+            // added to is held out of the map until a light falls elsewhere (one look-up per
+            // run of lights, each cell's sums in the lights' order as before).
+            let mut current: Option<(IVec3, [Acc; 8])> = None;
             for l in chunk {
                 let (k, w) = eq1_weights(l.position, origin, h);
                 let i = l.intensity.as_dvec3();
                 let y = lum.dot(l.intensity) as f64;
                 let one = Acc { i, yp: l.position.as_dvec3() * y, y };
-                let cell = cells.entry(k).or_default();
+                let cell = match &mut current {
+                    Some((key, cell)) if *key == k => cell,
+                    _ => {
+                        if let Some((key, cell)) = current.take() {
+                            cells.insert(key, cell);
+                        }
+                        &mut current.insert((k, cells.remove(&k).unwrap_or_default())).1
+                    }
+                };
                 for (acc, &wn) in cell.iter_mut().zip(w.iter()) {
                     acc.add_scaled(&one, wn as f64);
                 }
+            }
+            if let Some((key, cell)) = current {
+                cells.insert(key, cell);
             }
             let mut v: Vec<_> = cells.into_iter().collect();
             v.sort_unstable_by_key(|(k, _)| (k.x, k.y, k.z));
