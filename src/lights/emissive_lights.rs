@@ -36,11 +36,20 @@ pub fn emissive_lights(model: &EmissionModel) -> Vec<PointLight> {
     // (at 15 M lights the last copy alone held 580 MB at once). Only a batch's lights are alive
     // beside them.
     let mut lights = Vec::with_capacity(usize::try_from(source.active_voxels()).unwrap_or(0));
-    for batch in blocks.chunks(BATCH_BLOCKS) {
-        let parts: Vec<Vec<PointLight>> = batch.par_iter().map(block_lights).collect();
+    // Each batch's lights are appended while the next batch is lit (the copy into the one
+    // vector is serial, and at 15 M lights it was most of the stage): the same order.
+    let mut pending: Vec<Vec<PointLight>> = Vec::new();
+    let append = |lights: &mut Vec<PointLight>, parts: Vec<Vec<PointLight>>| {
         for part in parts {
             lights.extend(part);
         }
+    };
+    for batch in blocks.chunks(BATCH_BLOCKS) {
+        let done = std::mem::take(&mut pending);
+        let (parts, ()) =
+            rayon::join(|| batch.par_iter().map(block_lights).collect::<Vec<_>>(), || append(&mut lights, done));
+        pending = parts;
     }
+    append(&mut lights, pending);
     lights
 }
