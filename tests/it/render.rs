@@ -349,6 +349,17 @@ fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
 /// bit for bit, on the bundled frame — with the caches on the density's grid (one packed grid)
 /// and on a coarse grid of their own, as `lighting.coarse_cache` puts them (the medium packed
 /// on the density's grid, the caches on theirs).
+/// `n` rays from 6 units away through points spread over the box [`lo`, `hi`]: (index,
+/// origin, direction, march offset), the same for every call.
+fn rays_through(lo: glam::Vec3, hi: glam::Vec3, n: u32) -> impl Iterator<Item = (u32, glam::Vec3, glam::Vec3, f32)> {
+    (0..n).map(move |n| {
+        let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
+        let target = lo + (hi - lo) * glam::Vec3::new(u(1), u(2), u(3));
+        let origin = target - glam::Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
+        (n, origin, (target - origin).normalize(), u(6))
+    })
+}
+
 #[test]
 fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
     use glam::Vec3;
@@ -415,12 +426,8 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
 
         let (lo, hi) = density.world_bounds().unwrap();
         let mut seen = 0;
-        for n in 0..4000u32 {
-            let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
-            let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
-            let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
-            let d = (target - origin).normalize();
-            let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
+        for (n, origin, d, jitter) in rays_through(lo, hi, 4000) {
+            let (a, b) = (plain.trace(origin, d, jitter, 0.0), packed.trace(origin, d, jitter, 0.0));
             let bits = |s: &pyrolight::render::RaySample| {
                 [s.radiance, s.emission, s.scattering, s.multiple].map(|v| v.to_array().map(f32::to_bits))
             };
@@ -455,12 +462,8 @@ fn an_emission_only_march_packs_two_fields_and_makes_no_lights() {
     assert!(packed.packed_bytes() > 0 && packed.packed_bytes() < 4 * bricks, "{} of {bricks}", packed.packed_bytes());
     let (lo, hi) = density.world_bounds().unwrap();
     let mut lit = 0;
-    for n in 0..2000u32 {
-        let u = |k: u32| ((n.wrapping_mul(2654435761).wrapping_add(k * 40503) >> 8) % 1000) as f32 / 1000.0;
-        let target = lo + (hi - lo) * Vec3::new(u(1), u(2), u(3));
-        let origin = target - Vec3::new(u(4) - 0.5, -3.0, u(5) - 0.5).normalize() * 6.0;
-        let d = (target - origin).normalize();
-        let (a, b) = (plain.trace(origin, d, u(6), 0.0), packed.trace(origin, d, u(6), 0.0));
+    for (n, origin, d, jitter) in rays_through(lo, hi, 2000) {
+        let (a, b) = (plain.trace(origin, d, jitter, 0.0), packed.trace(origin, d, jitter, 0.0));
         assert_eq!(a.radiance.to_array().map(f32::to_bits), b.radiance.to_array().map(f32::to_bits), "ray {n}");
         assert_eq!((a.alpha.to_bits(), a.depth.to_bits()), (b.alpha.to_bits(), b.depth.to_bits()), "ray {n}");
         lit += (a.emission.max_element() > 0.0) as usize;
