@@ -61,7 +61,7 @@ pub fn describe(file: &CacheFile, centers: VoxelCenters) -> Result<Vec<GridRow>,
     let (placement, reason) = GridPlacement::new(centers, &VolumeTransform::default()).resolve(&metas);
     let float_names: Vec<String> =
         metas.iter().filter(|m| m.value_type == "float" && m.is_linear).map(|m| m.name.clone()).collect();
-    let stats = vdb::read_float_grids(file, &float_names)?;
+    let stats = vdb::read_float_grids_side_by_side(file, &float_names)?;
     Ok(metas
         .into_iter()
         .map(|m| {

@@ -191,6 +191,23 @@ pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFlo
     Ok(data.into_iter().map(raw_from_ffi).collect())
 }
 
+/// [`read_float_grids`], each grid on its own thread through its own open of the file (the
+/// shim's reader keeps no shared state; its allocation budget is per thread), so that a
+/// file's grids decompress side by side. Fails as `read_float_grids` does, with the first
+/// failure in `names`' order.
+pub fn read_float_grids_side_by_side(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
+    use rayon::prelude::*;
+    names
+        .par_iter()
+        .map(|name| {
+            let mut one = read_float_grids(file, std::slice::from_ref(name))?;
+            Ok(one.pop().expect("one grid per name"))
+        })
+        .collect::<Vec<Result<RawFloatGrid, VdbError>>>()
+        .into_iter()
+        .collect()
+}
+
 /// Reads a vec3s or vec3d grid as its three components (x, y, z), each a float grid of the
 /// same leaves and tiles named `<name>.x` etc. Fails as [`read_float_grids`] does, and on a
 /// grid that is not a 3-vector.

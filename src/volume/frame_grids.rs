@@ -72,19 +72,10 @@ impl FrameGrids {
                 bound.push((role, name));
             }
         }
-        // Each grid is read on its own thread, through its own open of the file (the shim's
-        // reader holds no shared state), so that a frame's two or three grids decompress
-        // side by side; the first failure in role order is reported, as one read of them all
-        // would.
-        let raws: Vec<RawFloatGrid> = bound
-            .par_iter()
-            .map(|(_, name)| {
-                let mut one = vdb::read_float_grids(file, std::slice::from_ref(name))?;
-                Ok(one.pop().expect("one grid per name"))
-            })
-            .collect::<Vec<Result<RawFloatGrid, VdbError>>>()
-            .into_iter()
-            .collect::<Result<_, _>>()?;
+        // The grids decompress side by side; the first failure in role order is reported, as
+        // one read of them all would.
+        let names: Vec<String> = bound.iter().map(|(_, n)| n.clone()).collect();
+        let raws = vdb::read_float_grids_side_by_side(file, &names)?;
         // Each grid is checked and converted on its own thread; the first failure in role order
         // is reported, as a serial loop would.
         let converted: Vec<Result<(GridRole, SparseGrid), VdbError>> = bound
