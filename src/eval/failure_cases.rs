@@ -22,7 +22,9 @@
 //! fire's top level lights the far field and its blend weight rises over one of its spacings,
 //! so on a lattice of that spacing the light interpolated between its corners sags);
 //! moving emitter 0.161; ℓmin 20 0.712; one voxel 2e-4; empty grids 0. The other sizes
-//! (`quick = false`) use the same bounds; only the sheet has been measured there.
+//! (`quick = false`) use the same bounds; measured there: the sheet 0.071, the bright voxel
+//! among 100 000 dim ones 0.044 and the dim far field of 100 000 voxels 0.032 (each goal met;
+//! the two last, 2026-12-24, about 20 CPU-minutes together).
 
 use std::path::{Path, PathBuf};
 
