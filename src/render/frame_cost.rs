@@ -232,11 +232,10 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let scattering =
         scene.lighting.scattering && density.is_some() && scene.volume.albedo.iter().any(|&a| a > 0.0) && lights > 0;
     if !scattering {
-        // The march still packs the density and the emission source (2 floats a voxel on 9³
-        // bricks over about 1.3× the density's blocks), and the fire's lights exist when it
-        // lights a surface.
+        // The march still packs the density and the emission source, and the fire's lights
+        // exist when it lights a surface.
         if let (Some(d), true) = (density, scene.render.method != Method::Pathtrace) {
-            memory.push(("march fields", d.block_count() as f64 * 1.3 * 729.0 * 4.0 * 2.0));
+            memory.push(("march fields", march_field_bytes(d.block_count() as f64, 2.0)));
         }
         if !scene.surface.is_empty() {
             memory.push(("lights", lights as f64 * BYTES_PER_LIGHT));
@@ -263,11 +262,10 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                 Placement::Cache => {
                     let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
                     memory.push(("illumination cache", cache_blocks * 2048.0 * channels));
-                    // The march's packed fields: 9³ voxels a brick over the density's blocks and
-                    // those just below them (about 1.3× as many), 8 floats a voxel, or the
-                    // density and the source alone (2 floats) beside a coarse or anisotropic cache.
+                    // The march's packed fields: 8 floats a voxel, or the density and the
+                    // source alone (2 floats) beside a coarse or anisotropic cache.
                     let floats = if !coarse && scene.volume.g == 0.0 { 8.0 } else { 2.0 };
-                    memory.push(("march fields", blocks * 1.3 * 729.0 * 4.0 * floats));
+                    memory.push(("march fields", march_field_bytes(blocks, floats)));
                     // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
                     // about a sixth of the per-voxel time).
                     let lattice = if scene.lighting.lattice >= 1.0 {
@@ -326,6 +324,13 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         }
     }
     FrameCost { memory, seconds }
+}
+
+/// The march's packed fields (`Integrator::with_packed_fields`) of a density with `blocks`
+/// blocks, `floats` a voxel: 9³ voxels a brick over the density's blocks and those just below
+/// them (about 1.3× as many).
+fn march_field_bytes(blocks: f64, floats: f64) -> f64 {
+    blocks * 1.3 * 729.0 * 4.0 * floats
 }
 
 /// The `pathtrace` method's time from the mean tentative collisions of one camera sample

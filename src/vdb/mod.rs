@@ -167,11 +167,35 @@ pub struct RawFloatGrid {
 /// Fails on a missing grid (listing the grids the file has), a non-float grid, a non-linear
 /// transform, or an active voxel count that disagrees with the file's metadata (truncation).
 pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
+    let path = listed_path(file, names)?;
+    read_listed(file, path, names)
+}
+
+/// [`read_float_grids`], each grid on its own thread through its own open of the file (the
+/// shim's reader keeps no shared state; its allocation budget is per thread), so that a
+/// file's grids decompress side by side. Fails as `read_float_grids` does, with the first
+/// failure in `names`' order.
+pub fn read_float_grids_side_by_side(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
+    use rayon::prelude::*;
+    let path = listed_path(file, names)?;
+    names
+        .par_iter()
+        .map(|name| {
+            let mut one = read_listed(file, path, std::slice::from_ref(name))?;
+            Ok(one.pop().expect("one grid per name"))
+        })
+        .collect::<Vec<Result<RawFloatGrid, VdbError>>>()
+        .into_iter()
+        .collect()
+}
+
+/// The file's path, once it exists and its metadata lists every one of `names` (checked
+/// before any voxel is read, so that a missing grid lists what exists).
+fn listed_path<'f>(file: &'f CacheFile, names: &[String]) -> Result<&'f str, VdbError> {
     let path = path_str(file)?;
     if !file.path.exists() {
         return Err(VdbError::Missing { file: file.clone() });
     }
-    // Check names against the metadata first, so that a missing grid lists what exists.
     let metas = list_grids(file)?;
     for name in names {
         if !metas.iter().any(|m| &m.name == name) {
@@ -183,29 +207,18 @@ pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFlo
             });
         }
     }
+    Ok(path)
+}
+
+/// The shim's read of `names` from `path` (listed in `file` by [`listed_path`]), its errors
+/// naming the grid they are about.
+fn read_listed(file: &CacheFile, path: &str, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
     let data = ffi::read_float_grids(path, names).map_err(|e| {
         let what = e.what().to_string();
         let grid = names.iter().find(|n| what.contains(&format!("'{n}'"))).map(String::as_str);
         VdbError::from_shim(file, grid, e)
     })?;
     Ok(data.into_iter().map(raw_from_ffi).collect())
-}
-
-/// [`read_float_grids`], each grid on its own thread through its own open of the file (the
-/// shim's reader keeps no shared state; its allocation budget is per thread), so that a
-/// file's grids decompress side by side. Fails as `read_float_grids` does, with the first
-/// failure in `names`' order.
-pub fn read_float_grids_side_by_side(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
-    use rayon::prelude::*;
-    names
-        .par_iter()
-        .map(|name| {
-            let mut one = read_float_grids(file, std::slice::from_ref(name))?;
-            Ok(one.pop().expect("one grid per name"))
-        })
-        .collect::<Vec<Result<RawFloatGrid, VdbError>>>()
-        .into_iter()
-        .collect()
 }
 
 /// Reads a vec3s or vec3d grid as its three components (x, y, z), each a float grid of the
