@@ -10,6 +10,7 @@ use super::footprint_pyramid::{footprint_levels_needed, FootprintLevel, Footprin
 use super::illumination_cache::IlluminationCache;
 use super::light_source::LightSource;
 use super::multiple_scattering::MultipleScattering;
+use super::opaque_steps::OpaqueSteps;
 use crate::emission::EmissionModel;
 use crate::grid::{
     box_corners, GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid,
@@ -87,8 +88,11 @@ pub struct Integrator<'a> {
     /// March step (world units).
     pub step: f32,
     /// World units per unit distance the step grows to (`render.footprint` pixels): a ray
-    /// entering the volume at distance t marches at max(`step`, t · this). 0: `step` always.
-    pub footprint: f32,
+    /// entering the volume at distance t marches at max(`step`, t · this). 0: `step` always
+    /// ([`with_footprint`](Self::with_footprint)).
+    footprint: f32,
+    /// Thinner steps for rays through opaque smoke (`None`: no step of the frame is opaque).
+    opaque: Option<OpaqueSteps>,
     pub background: Vec3,
     /// The hierarchy's multiple-scattering passes, read where the cache is (placement b).
     pub multiple: Option<&'a MultipleScattering>,
@@ -242,6 +246,7 @@ impl<'a> Integrator<'a> {
             lighting,
             step,
             footprint: 0.0,
+            opaque: medium.density().and_then(|g| OpaqueSteps::build(g, medium.settings.density_scale, step)),
             background,
             multiple: None,
             motion: None,
@@ -253,6 +258,22 @@ impl<'a> Integrator<'a> {
             frame,
             bounds: (lo, hi),
         }
+    }
+
+    /// This march with its step grown to `footprint` world units per unit distance from the
+    /// camera at `eye` (`render.footprint` pixels: see [`footprint`](Self::footprint)); the
+    /// steps through opaque smoke then stay thin however far they would grow.
+    pub fn with_footprint(mut self, footprint: f32, eye: Vec3) -> Self {
+        self.footprint = footprint;
+        let (lo, hi) = self.bounds;
+        if let (None, Some(density), Some(frame), true) =
+            (&self.opaque, self.medium.density(), self.frame, lo.x <= hi.x)
+        {
+            let farthest = box_corners(lo, hi).map(|c| (frame.world_from_index(IndexPoint(c)) - eye).length());
+            let widest = self.step.max(footprint * farthest.into_iter().fold(0.0, f32::max));
+            self.opaque = OpaqueSteps::build(density, self.medium.settings.density_scale, widest);
+        }
+        self
     }
 
     /// This march with motion blur: samples at a shutter time read the medium advected back by
@@ -562,6 +583,8 @@ impl<'a> Integrator<'a> {
         // The step grows to the pixel's footprint where the ray enters the volume (the
         // nearest, smallest footprint along it).
         let dt = self.step.max(self.footprint * t0);
+        // Through opaque smoke, thinner (`OpaqueSteps`).
+        let dt = self.opaque.as_ref().map_or(dt, |op| op.step_for_ray(o, d, f32::INFINITY, dt, self.step));
         // A pixel spanning several voxels there reads the pyramid's level of its size, over
         // the bounds grown by that level's reach.
         // Two copies of the march, one per reading, so the voxels' keeps its loop as it was.

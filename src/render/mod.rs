@@ -21,6 +21,7 @@ mod light_source;
 mod many_light;
 mod multiple_scattering;
 mod observer;
+mod opaque_steps;
 mod path_tracer;
 mod pipeline;
 mod pixel_samples;

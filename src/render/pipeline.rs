@@ -750,8 +750,9 @@ fn march<'a>(
     grids: &'a FrameGrids,
 ) -> Integrator<'a> {
     let step = scene.render.step * medium.voxel_size();
-    let mut integrator = Integrator::new(medium, model, lighting, step, Vec3::from(scene.render.background));
-    integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
+    let footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
+    let mut integrator = Integrator::new(medium, model, lighting, step, Vec3::from(scene.render.background))
+        .with_footprint(footprint, Vec3::from(scene.camera.position));
     if let Some(velocity) = grids.velocity().filter(|_| scene.output.motion_vectors) {
         integrator = integrator.with_motion_vectors(Advection::new(velocity, velocity_units(scene), 0.0));
     }

@@ -52,10 +52,12 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
         &|_, _| {},
     );
     let step = scene.render.step * medium.voxel_size();
-    let mut integrator =
-        Integrator::new(medium, &model, Lighting::Cache(&full), step, Vec3::from(scene.render.background));
     // The march the pipeline builds: its step grows to the pixel footprint (`render.footprint`).
-    integrator.footprint = scene.render.footprint * Camera::new(&scene.camera).pixel_footprint();
+    let integrator = Integrator::new(medium, &model, Lighting::Cache(&full), step, Vec3::from(scene.render.background))
+        .with_footprint(
+            scene.render.footprint * Camera::new(&scene.camera).pixel_footprint(),
+            Vec3::from(scene.camera.position),
+        );
     let image = render_image(&scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), &Silent);
 
     assert!(

@@ -285,6 +285,26 @@ fn the_march_steps_at_the_pixel_footprint_where_pixels_are_larger_than_voxels() 
     assert_eq!(bits(&large), bits(&large_step), "pixels smaller than voxels keep the step");
 }
 
+/// Opaque smoke: no march step is thicker than a mean free path at the densest smoke its ray
+/// can meet, neither grown to the footprint nor at `render.step` (`render::opaque_steps`), or
+/// its one sample stands for the skin it skips. The bundled frame at density ×1000 (σt·h ≈ 21 at the
+/// densest voxel), emission only, 24×18 (steps grown to ~4 voxels), 16 spp, against the march
+/// at step 0.1 without the footprint: before, measured 0.759 of its mean luminance (89%
+/// luminance relative RMSE); now 0.998 (4.0%).
+#[test]
+fn opaque_smoke_is_marched_at_steps_a_mean_free_path_thin() {
+    let dir = common::scratch("opaque_march");
+    let frame = common::bundled_frame();
+    let scene = |extra: &str| {
+        let extra = format!("[lighting]\nscattering = false\n\n[render]\nspp = 16\n{extra}");
+        SceneFile::load(&common::example_view_scene(&dir, &frame, [24, 18], 1000.0, &extra), &[]).unwrap()
+    };
+    let (image, fine) = (render(&scene(""), 2), render(&scene("step = 0.1\nfootprint = 0.0\n"), 2));
+    let m = pyrolight::eval::ImageMetrics::of(&image, &fine);
+    eprintln!("density ×1000, 24×18, against step 0.1: {m:?}");
+    assert!((m.mean_lum_ratio - 1.0).abs() < 0.02 && m.rel_rmse_lum < 0.1, "{m:?}");
+}
+
 /// `render.footprint_filter`: where a pixel spans enough voxels where the ray enters the volume
 /// (8 at `footprint_bias` 0, 4 at 1), the march reads the footprint pyramid's level of its size
 /// — less noise from the voxel detail a few samples alias, the energy kept to a few per cent

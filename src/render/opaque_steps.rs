@@ -1,0 +1,107 @@
+//! [`OpaqueSteps`]: how thin the camera march's steps must be in opaque smoke. A step's one
+//! sample stands for the whole step; where the step is many mean free paths thick, that sample
+//! stands for the lit skin the step skips, where the light is born and scattered, and the image
+//! loses it. So no step along a ray is thicker than [`OPAQUE_STEP`] mean free paths at the
+//! densest smoke the ray can meet (its 8³ blocks' bounds of σt, `MajorantGrid`), down to
+//! [`FINEST_STEP`] of `render.step`: a step grown to the pixel's footprint (`render.footprint`)
+//! grows no further, and `render.step` itself shrinks.
+//!
+//! Measured on mantaflow64 frame 12 at density ×1000 (σt·h 64 at its densest voxel), 32×24,
+//! emission only, 64 spp, mean luminance against the march at step 0.1 voxel: grown steps
+//! 0.876, step 1 0.948, step 0.25 0.996. The step is set per ray before it is marched, from
+//! the ray alone: refining a step where a sample finds the smoke opaque follows the march's
+//! jitter, and was measured 5% dark at ×40. A frame whose densest voxel is thinner than this at
+//! every step it takes builds nothing and renders bit for bit as without: the evaluation's and
+//! the benchmarks' looks (densest σt·h 0.06 on mantaflow64 at density ×1; at ×16, 1.02, its
+//! rays through the densest blocks step 0.98 voxel).
+//!
+//! Owns the rule and the bounds it reads; knows nothing of what the march samples.
+
+use glam::Vec3;
+
+use crate::grid::{MajorantGrid, MajorantSource, SparseGrid};
+
+/// The optical depth σt·dt at the densest smoke along a ray that none of its steps exceeds.
+pub const OPAQUE_STEP: f32 = 1.0;
+
+/// The finest step [`OPAQUE_STEP`] shrinks a ray's march to, in `render.step`s: an opaque
+/// frame's march costs at most 1/this of its cost at `render.step`.
+pub const FINEST_STEP: f32 = 0.25;
+
+/// The bounds of σt per block of a frame some of whose steps would be opaque.
+#[derive(Debug, Clone)]
+pub struct OpaqueSteps {
+    bounds: MajorantGrid,
+}
+
+impl OpaqueSteps {
+    /// The rule for the extinction `density` × `density_scale` (per world unit), where a step
+    /// may be as long as `widest` world units: `None` if no step that long is opaque anywhere.
+    pub fn build(density: &SparseGrid, density_scale: f32, widest: f32) -> Option<Self> {
+        let sigma_max = density.max_value() * density_scale;
+        if !(sigma_max * widest > OPAQUE_STEP) {
+            return None;
+        }
+        let source = MajorantSource { grid: density, scale: density_scale, floor: 0.0 };
+        Some(OpaqueSteps { bounds: MajorantGrid::build(*density.transform(), &[source]) })
+    }
+
+    /// The step (world units) for the ray `o + t·d` (unit `d`) up to `t_max`, where it would
+    /// march at `dt` and `render.step` is `step`: `dt`, or thinner where the densest block the
+    /// ray crosses makes `dt` more than [`OPAQUE_STEP`] mean free paths, never below
+    /// [`FINEST_STEP`] × `step` (nor above `dt`).
+    #[inline]
+    pub fn step_for_ray(&self, o: Vec3, d: Vec3, t_max: f32, dt: f32, step: f32) -> f32 {
+        let mut sigma = 0.0f32;
+        self.bounds.walk(o, d, t_max, |_, _, s| {
+            sigma = sigma.max(s);
+            true
+        });
+        if sigma * dt > OPAQUE_STEP {
+            (OPAQUE_STEP / sigma).max(step * FINEST_STEP).min(dt)
+        } else {
+            dt
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{GridTransform, BLOCK_VOXELS};
+    use glam::IVec3;
+
+    /// One 8³ block of `value` at the origin (unit voxels), empty elsewhere.
+    fn one_dense_block(value: f32) -> SparseGrid {
+        SparseGrid::from_blocks(
+            "density",
+            0.0,
+            GridTransform::uniform(1.0),
+            vec![(IVec3::ZERO, vec![value; BLOCK_VOXELS])],
+        )
+    }
+
+    #[test]
+    fn thin_smoke_builds_nothing() {
+        // σt·dt = 0.5 · 1 at the densest voxel: not opaque.
+        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 1.0).is_none());
+        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 4.0).is_some());
+    }
+
+    #[test]
+    fn a_ray_through_opaque_smoke_steps_one_mean_free_path_down_to_the_finest() {
+        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        let d = Vec3::X;
+        // Through the dense block: σt = 2, so 0.5 at dt 1 (≥ ¼ of step 1).
+        let through = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 1.0, 1.0);
+        assert_eq!(through, 0.5);
+        // Denser still: the finest step bounds it.
+        let dense = OpaqueSteps::build(&one_dense_block(100.0), 1.0, 1.0).unwrap();
+        assert_eq!(dense.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 1.0, 1.0), 0.25);
+        // A grown step of 4 falls to 0.5 as well.
+        assert_eq!(rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 4.0, 1.0), 0.5);
+        // A ray that passes far from the block keeps its step.
+        let far = rule.step_for_ray(Vec3::new(-10.0, 40.0, 40.0), d, 80.0, 4.0, 1.0);
+        assert_eq!(far, 4.0);
+    }
+}
