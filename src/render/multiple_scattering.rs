@@ -466,8 +466,8 @@ pub fn balance_weight(tau: f32) -> f32 {
 /// grid and the channel's albedo: the product of a rise with r from 0.75 to 0.85 (the orders
 /// after the passes outweigh them several times: a property of the smoke, not of its
 /// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
-/// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except at albedo 0.98–0.99 (the fall fades
-/// in below 0.98, down to 0.95, and above 0.99, up to 1); smooth in all three, so a frame whose
+/// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except from albedo 0.98 (the fall fades
+/// in below 0.98, down to 0.95; above 0.995 a quarter of it, in full at 1); smooth in all three, so a frame whose
 /// smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
 /// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
 /// RMSE, geometric → diffusion in full:
@@ -480,22 +480,30 @@ pub fn balance_weight(tau: f32) -> f32 {
 ///   1.003, 20.7% → 0.969, 21.7% — hence none below albedo 0.9;
 /// - ×1000 (τ 64), albedo 0.95: 0.893 → 0.807 (the light is born in a skin much thinner than
 ///   a voxel, as for the balance) — hence the fall above τ 8;
-/// - but not at albedo 0.98–0.99, where the geometric tail misses most of the light and the
-///   solve keeps it (against the path tracer at 1024 bounces, 256 spp, which converges there;
-///   with the fall → without): albedo 0.98 ×400 0.711 → 0.954, ×1000 0.682 → 0.914; 0.99 ×400
-///   0.588 → 1.043, ×1000 0.541 → 1.026 (×200, τ 12.8, where the fall had begun: 0.971 → 1.004,
-///   0.991 → 1.048); half-way at 0.97 and 0.995 (×1000 0.775 → 0.840, 0.428 → 0.803). Towards
-///   albedo 1 the solve without the fall overshoots (0.995 ×1000 1.18; albedo 1 ×400 2.1 and
-///   ×1000 5.2 times a path tracer that 1024 bounces leave short there, 0.80 and 0.77 of it at
-///   512), as does albedo 1 at ×200 with the fall begun (1.17), so albedo 1 keeps the fall.
+/// - but not from albedo 0.98, where the geometric tail misses most of the light and the
+///   solve keeps it. Measured with the camera marched a mean free path thin in opaque smoke
+///   (`render::opaque_steps`), against path tracers that converge there (256 spp; 1024
+///   bounces below albedo 0.995, 4096 at 0.995, 65536 at 1), the fall in full → none:
+///   mantaflow64 frame 12 ×1000 albedo 0.95 0.899 → 0.788 (so the fall stays below 0.98),
+///   0.995 0.673 → 0.921, albedo 1 ×1000 0.082 → 1.39, ×400 0.249 → 1.121, ×200 (τ 12.8)
+///   0.898 → 0.988; res-128 frame 16 (32×24) ×3100 (τ 64) albedo 0.995 0.591 → 0.877, albedo 1
+///   0.037 → 1.437, ×1200 (τ 25) 0.204 → 1.025. At albedo 1 the solve alone gains light in
+///   the most opaque smoke, so a quarter of the fall is kept there: ×1000 1.065, ×400 0.903,
+///   ×200 0.966; res-128 ×3100 1.087, ×1200 0.820 (the path tracers still gain light from
+///   16384 to 65536 bounces at ×1000: 0.81 → 0.90 of 65536's mean at 128 spp). Before the
+///   camera's steps were thin there, the fall was measured needed above 0.99 (albedo 1 ×400
+///   2.1, ×1000 5.2 times path tracers at 1024 bounces, which leave most of the light out):
+///   those steps read the smoke below its lit skin. At 0.98–0.99 it is 0.846 (0.98 ×400) and
+///   0.845 (0.99 ×1000); res-128 ×3100 albedo 0.98 0.722.
 pub fn diffusion_weight(tail: Vec3, tau: f32, albedo: Vec3) -> Vec3 {
     let fade = smoothstep(8.0, 30.0, tau);
     let mut w = Vec3::ZERO;
     for c in 0..3 {
         let r = tail[c] / (1.0 + tail[c]);
         let a = albedo[c];
-        // Opaque cells keep the solve where it was measured right: albedo 0.98–0.99.
-        let kept = smoothstep(0.95, 0.98, a) * (1.0 - smoothstep(0.99, 1.0, a));
+        // Opaque cells keep the solve where it was measured right: from albedo 0.98, three
+        // quarters of it at 1.
+        let kept = smoothstep(0.95, 0.98, a) * (1.0 - 0.25 * smoothstep(0.995, 1.0, a));
         let opaque = 1.0 - fade * (1.0 - kept);
         w[c] = smoothstep(0.75, 0.85, r) * smoothstep(0.9, 0.97, a) * opaque;
     }
@@ -649,8 +657,9 @@ mod tests {
     }
 
     /// The diffusion tail's share: none below albedo 0.9, where the orders after the passes
-    /// are few (r ≤ 0.75, r/(1 − r) = 3) or in cells opaque within a voxel (τ ≥ 30); all of
-    /// it from albedo 0.97 and r 0.85 up to τ 8; per channel; continuous in each.
+    /// are few (r ≤ 0.75, r/(1 − r) = 3) or in cells opaque within a voxel (τ ≥ 30) below
+    /// albedo 0.95; all of it from albedo 0.97 and r 0.85 up to τ 8, and in opaque cells from
+    /// albedo 0.98 (three quarters at 1); per channel; continuous in each.
     #[test]
     fn the_diffusion_tail_takes_over_in_thick_white_smoke_only() {
         let long = Vec3::splat(9.0); // r 0.9
@@ -659,7 +668,7 @@ mod tests {
             (long, 2.0, 0.5),
             (Vec3::splat(3.0), 0.5, 1.0),
             (Vec3::splat(0.2), 0.06, 1.0),
-            (long, 30.0, 1.0),
+            (long, 30.0, 0.95),
             (Vec3::ZERO, 2.0, 1.0),
             (long, 2.0, f32::NAN),
             (Vec3::splat(f32::NAN), 2.0, 1.0),
@@ -670,9 +679,11 @@ mod tests {
             let w = diffusion_weight(long, tau, Vec3::new(1.0, 0.97, 0.8));
             assert_eq!(w, Vec3::new(1.0, 1.0, 0.0), "τ {tau}");
         }
-        // Opaque cells (τ 64) keep the solve at albedo 0.98–0.99 only, continuously.
+        // Opaque cells (τ 64) keep the solve from albedo 0.98, three quarters of it at 1,
+        // continuously.
         let opaque = |a: f32| diffusion_weight(long, 64.0, Vec3::splat(a)).x;
-        assert_eq!((opaque(0.95), opaque(0.98), opaque(0.985), opaque(0.99), opaque(1.0)), (0.0, 1.0, 1.0, 1.0, 0.0));
+        let kept = (opaque(0.95), opaque(0.98), opaque(0.99), opaque(0.995), opaque(1.0));
+        assert_eq!(kept, (0.0, 1.0, 1.0, 1.0, 0.75));
         for i in 0..10000 {
             let a = 0.9 + 0.1 * i as f32 / 10000.0;
             assert!((opaque(a + 1e-5) - opaque(a)).abs() < 0.01, "albedo {a}");

@@ -238,7 +238,9 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     for density in [1.0f32, 16.0, 40.0, 1000.0] {
         for albedo in [0.0f32, 0.5, 0.8, 1.0] {
             let with = |o: &[&str]| look_mean(&path, density, albedo, o);
-            let traced = with(&["render.method=pathtrace", "render.spp=256"]);
+            // Opaque white smoke passes its light on through tens of thousands of orders.
+            let bounces = if density >= 1000.0 && albedo == 1.0 { 65536 } else { 512 };
+            let traced = with(&["render.method=pathtrace", "render.spp=256", &format!("render.max_bounces={bounces}")]);
             let lgh = with(&[]);
             let mut added = Vec::new();
             let mut last = with(&["lighting.scattering=false"]);
@@ -287,17 +289,29 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
 /// deeper than the path tracer's. Marched at steps a mean free path thin at the densest smoke
 /// (`render::opaque_steps`, 0.25 voxel here, the finest), which makes emission alone at ×1000 0.935 →
 /// 1.014 of the path tracer's, they are 0.846 and 0.849: the multiple scattering of opaque
-/// white smoke is 15% dark at the skin the camera sees.
+/// white smoke is 15% dark at the skin the camera sees. Above 0.995 and at albedo 1 (×1000,
+/// against path tracers at 4096 and 65536 bounces), where the solve used to fade out in
+/// opaque cells: measured 0.673 and 0.082 with it faded, 0.921 and 1.39 with it kept in full,
+/// 0.921 and 1.065 now (a quarter of the fade kept at albedo 1); the path tracer at 65536
+/// bounces still gains light there (1024, 4096, 16384 bounces: 0.37, 0.58, 0.81 of its mean
+/// at 128 spp), so it may sit a few per cent below the converged mean, and the bound is 1.15.
 #[test]
 fn opaque_nearly_white_smoke_keeps_its_light() {
     let Some(data) = common::shared_data() else { return };
     let path = mantaflow64_frame12(&data, "ms_opaque_white", 1024);
     let mut failures = Vec::new();
-    for (density, albedo) in [(400.0f32, 0.98f32), (1000.0, 0.99)] {
+    let cases = [
+        (400.0f32, 0.98f32, 1024, 1.1),
+        (1000.0, 0.99, 1024, 1.1),
+        (1000.0, 0.995, 4096, 1.1),
+        (1000.0, 1.0, 65536, 1.15),
+    ];
+    for (density, albedo, bounces, hi) in cases {
         let with = |o: &[&str]| look_mean(&path, density, albedo, o);
-        let ratio = with(&[]) / with(&["render.method=pathtrace", "render.spp=256"]);
+        let traced = with(&["render.method=pathtrace", "render.spp=256", &format!("render.max_bounces={bounces}")]);
+        let ratio = with(&[]) / traced;
         eprintln!("density ×{density}, albedo {albedo}: LGH / path tracer {ratio:.4}");
-        if !(0.8..=1.1).contains(&ratio) {
+        if !(0.8..=hi).contains(&ratio) {
             failures.push(format!("×{density}, albedo {albedo}: {ratio:.4}"));
         }
     }
@@ -316,13 +330,14 @@ fn opaque_nearly_white_smoke_keeps_its_light() {
 /// geometric tail and a balance of one factor a pass do not follow (0.92 at ×16, 0.75 at
 /// ×40); the diffusion tail (`lighting.diffusion_ms`) brings ×16 to 0.90 and ×40 to 0.85
 /// (0.875 with the camera's steps at 1 voxel there, where 0.39 voxel reads the skin); at ×1000
-/// (0.28) it is faded out, as the balance is.
+/// three quarters of it are kept (1.07 against a path tracer at 65536 bounces, which still
+/// gains light there: see `opaque_nearly_white_smoke_keeps_its_light`).
 fn bounds_for(density: f32, albedo: f32) -> (f64, f64) {
     match (density, albedo) {
         (d, a) if d <= 40.0 && (a < 1.0 || d <= 1.0) || a == 0.0 => (0.95, 1.05),
         (d, _) if d <= 40.0 => (0.8, 1.05),
         (_, a) if a < 1.0 => (0.87, 1.05),
-        _ => (0.2, 1.05),
+        _ => (0.8, 1.15),
     }
 }
 
