@@ -584,7 +584,7 @@ impl<'a> Integrator<'a> {
         // nearest, smallest footprint along it).
         let dt = self.step.max(self.footprint * t0);
         // Through opaque smoke, thinner (`OpaqueSteps`).
-        let dt = self.opaque.as_ref().map_or(dt, |op| op.step_for_ray(o, d, f32::INFINITY, dt, self.step));
+        let dt = self.opaque.as_ref().map_or(dt, |op| op.step_for_ray(o, d, dt, self.step));
         // A pixel spanning several voxels there reads the pyramid's level of its size, over
         // the bounds grown by that level's reach.
         // Two copies of the march, one per reading, so the voxels' keeps its loop as it was.

@@ -467,8 +467,8 @@ pub fn balance_weight(tau: f32) -> f32 {
 /// after the passes outweigh them several times: a property of the smoke, not of its
 /// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
 /// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except from albedo 0.98 (the fall fades
-/// in below 0.98, down to 0.95; above 0.995 a quarter of it, in full at 1); smooth in all three, so a frame whose
-/// smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
+/// in below 0.98, down to 0.95; a quarter of it above 0.995, in full at 1); smooth in all
+/// three, so a frame whose smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
 /// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
 /// RMSE, geometric → diffusion in full:
 /// - albedo 1: ×16 (r 0.80) 0.922, 48% → 0.913, 40%; ×40 (r 0.89) 0.752, 100% → 0.880, 48%;

@@ -15,6 +15,9 @@
 //! the benchmarks' looks (densest σt·h 0.06 on mantaflow64 at density ×1; at ×16, 1.02, its
 //! rays through the densest blocks step 0.98 voxel).
 //!
+//! With motion blur the bounds are those of the frame's own smoke along the ray, not of the
+//! advected smoke the blurred samples read.
+//!
 //! Owns the rule and the bounds it reads; knows nothing of what the march samples.
 
 use glam::Vec3;
@@ -46,14 +49,14 @@ impl OpaqueSteps {
         Some(OpaqueSteps { bounds: MajorantGrid::build(*density.transform(), &[source]) })
     }
 
-    /// The step (world units) for the ray `o + t·d` (unit `d`) up to `t_max`, where it would
-    /// march at `dt` and `render.step` is `step`: `dt`, or thinner where the densest block the
-    /// ray crosses makes `dt` more than [`OPAQUE_STEP`] mean free paths, never below
-    /// [`FINEST_STEP`] × `step` (nor above `dt`).
+    /// The step (world units) for the ray `o + t·d` (unit `d`), where it would march at `dt`
+    /// and `render.step` is `step`: `dt`, or thinner where the densest block the ray crosses
+    /// makes `dt` more than [`OPAQUE_STEP`] mean free paths, never below [`FINEST_STEP`] ×
+    /// `step` (nor above `dt`).
     #[inline]
-    pub fn step_for_ray(&self, o: Vec3, d: Vec3, t_max: f32, dt: f32, step: f32) -> f32 {
+    pub fn step_for_ray(&self, o: Vec3, d: Vec3, dt: f32, step: f32) -> f32 {
         let mut sigma = 0.0f32;
-        self.bounds.walk(o, d, t_max, |_, _, s| {
+        self.bounds.walk(o, d, f32::INFINITY, |_, _, s| {
             sigma = sigma.max(s);
             true
         });
@@ -93,15 +96,15 @@ mod tests {
         let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
         let d = Vec3::X;
         // Through the dense block: σt = 2, so 0.5 at dt 1 (≥ ¼ of step 1).
-        let through = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 1.0, 1.0);
+        let through = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 1.0, 1.0);
         assert_eq!(through, 0.5);
         // Denser still: the finest step bounds it.
         let dense = OpaqueSteps::build(&one_dense_block(100.0), 1.0, 1.0).unwrap();
-        assert_eq!(dense.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 1.0, 1.0), 0.25);
+        assert_eq!(dense.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 1.0, 1.0), 0.25);
         // A grown step of 4 falls to 0.5 as well.
-        assert_eq!(rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 40.0, 4.0, 1.0), 0.5);
+        assert_eq!(rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 4.0, 1.0), 0.5);
         // A ray that passes far from the block keeps its step.
-        let far = rule.step_for_ray(Vec3::new(-10.0, 40.0, 40.0), d, 80.0, 4.0, 1.0);
+        let far = rule.step_for_ray(Vec3::new(-10.0, 40.0, 40.0), d, 4.0, 1.0);
         assert_eq!(far, 4.0);
     }
 }
