@@ -16,7 +16,8 @@
 //! the value. Each goal is also the case's `goal`, reported beside the bound; the cases take
 //! overrides (`*_with`) so that the report and the tests can show which settings meet it.
 //! Measured at the quick sizes (`cargo test --test it failure_cases -- --nocapture`, LGH
-//! defaults): inside the fire 1.011; sheet 0.033 (1.07 with `lighting.refine_depth = 0`: the
+//! defaults): inside the fire 1.011; sheet 0.026 (0.033 before rays through the sheet, σt·h 4,
+//! stepped a mean free path thin, `render::opaque_steps`; 1.07 with `lighting.refine_depth = 0`: the
 //! refinement near thin sheets is what meets its goal; the full size 0.071 against 1.48); bright
 //! voxel 0.016 and dim far field 0.007 (0.211 and 0.160 with `lighting.top_lattice = 1`: the
 //! fire's top level lights the far field and its blend weight rises over one of its spacings,
