@@ -261,8 +261,8 @@ impl<'a> Integrator<'a> {
     }
 
     /// This march with its step grown to `footprint` world units per unit distance from the
-    /// camera at `eye` (`render.footprint` pixels: see [`footprint`](Self::footprint)); the
-    /// steps through opaque smoke then stay thin however far they would grow.
+    /// camera at `eye` (`render.footprint` pixels, the field `footprint`); the steps through
+    /// opaque smoke then stay thin however far they would grow.
     pub fn with_footprint(mut self, footprint: f32, eye: Vec3) -> Self {
         self.footprint = footprint;
         let (lo, hi) = self.bounds;

@@ -35,6 +35,8 @@ pub const FINEST_STEP: f32 = 0.25;
 #[derive(Debug, Clone)]
 pub struct OpaqueSteps {
     bounds: MajorantGrid,
+    /// σt of the densest voxel: no block's bound exceeds it.
+    sigma_max: f32,
 }
 
 impl OpaqueSteps {
@@ -46,7 +48,7 @@ impl OpaqueSteps {
             return None;
         }
         let source = MajorantSource { grid: density, scale: density_scale, floor: 0.0 };
-        Some(OpaqueSteps { bounds: MajorantGrid::build(*density.transform(), &[source]) })
+        Some(OpaqueSteps { bounds: MajorantGrid::build(*density.transform(), &[source]), sigma_max })
     }
 
     /// The step (world units) for the ray `o + t·d` (unit `d`), where it would march at `dt`
@@ -55,10 +57,16 @@ impl OpaqueSteps {
     /// `step` (nor above `dt`).
     #[inline]
     pub fn step_for_ray(&self, o: Vec3, d: Vec3, dt: f32, step: f32) -> f32 {
+        // A step thin at the densest voxel is thin along any ray: no walk (the steps near the
+        // camera, grown least).
+        if !(self.sigma_max * dt > OPAQUE_STEP) {
+            return dt;
+        }
+        // The walk stops at the densest voxel's σt, which no block exceeds.
         let mut sigma = 0.0f32;
         self.bounds.walk(o, d, f32::INFINITY, |_, _, s| {
             sigma = sigma.max(s);
-            true
+            sigma < self.sigma_max
         });
         if sigma * dt > OPAQUE_STEP {
             (OPAQUE_STEP / sigma).max(step * FINEST_STEP).min(dt)
