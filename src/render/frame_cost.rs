@@ -202,7 +202,11 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let voxel = grids.roles().map(|(_, g)| g.transform().voxel_size().min_element()).fold(f32::INFINITY, f32::min);
     let diag_voxels = bounds.map_or(0.0, |(lo, hi)| ((hi - lo).length() / voxel) as f64);
     // Rays cross about half the box diagonal; empty-space skipping leaves about half the steps.
-    let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5;
+    // Through opaque smoke the steps are thinner (`OpaqueSteps`): counted as if every ray met
+    // the densest voxel.
+    let sigma_max = density.map_or(0.0, |d| d.max_value() * scene.volume.density_scale);
+    let opaque = super::opaque_steps::worst_march_factor(sigma_max, scene.render.step * voxel) as f64;
+    let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5 * opaque;
     // Motion blur: the velocity grid, and the march's velocity look-ups.
     let blurred = scene.motion_blur.blurs() && grids.velocity().is_some();
     if let Some(v) = grids.velocity() {
@@ -229,8 +233,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
     }
 
-    let scattering =
-        scene.lighting.scattering && density.is_some() && scene.volume.albedo.iter().any(|&a| a > 0.0) && lights > 0;
+    let scattering = scene.smoke_scatters() && density.is_some() && lights > 0;
     if !scattering {
         // The march still packs the density and the emission source, and the fire's lights
         // exist when it lights a surface.

@@ -31,6 +31,17 @@ pub const OPAQUE_STEP: f32 = 1.0;
 /// frame's march costs at most 1/this of its cost at `render.step`.
 pub const FINEST_STEP: f32 = 0.25;
 
+/// The most samples a ray can take for each one it would take at steps of `step` world units
+/// through smoke whose densest σt is `sigma_max` (per world unit): 1 where that step is thin,
+/// else as many as keep it [`OPAQUE_STEP`] mean free paths thin, at most 1/[`FINEST_STEP`].
+/// What a frame's time estimate counts (`FrameCost`), before any ray exists.
+pub fn worst_march_factor(sigma_max: f32, step: f32) -> f32 {
+    if !(sigma_max * step > OPAQUE_STEP) {
+        return 1.0;
+    }
+    (sigma_max * step / OPAQUE_STEP).min(1.0 / FINEST_STEP)
+}
+
 /// The bounds of σt per block of a frame some of whose steps would be opaque.
 #[derive(Debug, Clone)]
 pub struct OpaqueSteps {
@@ -90,6 +101,21 @@ mod tests {
             GridTransform::uniform(1.0),
             vec![(IVec3::ZERO, vec![value; BLOCK_VOXELS])],
         )
+    }
+
+    #[test]
+    fn the_worst_factor_counts_the_thinner_steps_up_to_four() {
+        // σt·step ≤ 1: the steps stand.
+        assert_eq!(worst_march_factor(0.5, 1.0), 1.0);
+        assert_eq!(worst_march_factor(1.0, 1.0), 1.0);
+        assert_eq!(worst_march_factor(f32::NAN, 1.0), 1.0);
+        // σt·step 2: steps of half, twice the samples; past 4 the finest step bounds them.
+        assert_eq!(worst_march_factor(2.0, 1.0), 2.0);
+        assert_eq!(worst_march_factor(64.0, 1.0), 1.0 / FINEST_STEP);
+        // As many as the rule's steps through the densest block take.
+        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        let dt = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), Vec3::X, 1.0, 1.0);
+        assert_eq!(worst_march_factor(2.0, 1.0), 1.0 / dt);
     }
 
     #[test]

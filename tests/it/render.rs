@@ -303,6 +303,19 @@ fn opaque_smoke_is_marched_at_steps_a_mean_free_path_thin() {
     let m = pyrolight::eval::ImageMetrics::of(&image, &fine);
     eprintln!("density ×1000, 24×18, against step 0.1: {m:?}");
     assert!((m.mean_lum_ratio - 1.0).abs() < 0.02 && m.rel_rmse_lum < 0.1, "{m:?}");
+
+    // The time estimate counts the thinner steps: at ×1000 (σt·h ≈ 21 at the densest voxel,
+    // steps of ¼) four times the march of the same frame at ×1, at ×100 (σt·h ≈ 2.1) about
+    // twice.
+    let march_seconds = |scale: f32| {
+        let s = SceneFile::load(&common::example_view_scene(&dir, &frame, [24, 18], scale, ""), &[]).unwrap();
+        let inputs = pyrolight::render::FrameInputs::load(&s).unwrap();
+        let cost = pyrolight::render::estimate_frame_cost(&s, &inputs.grids, 1000, 2);
+        cost.seconds.iter().find(|r| r.0 == "render").map(|r| r.1).unwrap()
+    };
+    let (thin, hundred, opaque) = (march_seconds(1.0), march_seconds(100.0), march_seconds(1000.0));
+    assert!((opaque / thin - 4.0).abs() < 1e-3, "{thin} {opaque}");
+    assert!((1.8..2.4).contains(&(hundred / thin)), "{thin} {hundred}");
 }
 
 /// `render.footprint_filter`: where a pixel spans enough voxels where the ray enters the volume
