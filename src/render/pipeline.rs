@@ -372,9 +372,8 @@ fn frame_setup<'a>(
 
     let t = Instant::now();
     let medium = inputs.medium();
-    let ms = medium.settings;
     let model = inputs.emission();
-    let scatters = scene.lighting.scattering && grids.density().is_some() && ms.albedo.iter().any(|&a| a > 0.0);
+    let scatters = scene.smoke_scatters() && grids.density().is_some();
     // Nothing reads the lights of a frame whose smoke scatters nothing and that lights no
     // surface (emission only): none are made (res-256 x4: 15 M lights, 0.4 GB, 0.6 s).
     let lights = if scatters || !scene.surface.is_empty() { emissive_lights(&model) } else { Vec::new() };

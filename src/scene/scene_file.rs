@@ -564,6 +564,12 @@ impl SceneFile {
         })
     }
 
+    /// Whether the smoke scatters light: `lighting.scattering` on and an albedo above 0 in some
+    /// channel. Light reaches it only where the frame has density; without, nothing is lit.
+    pub fn smoke_scatters(&self) -> bool {
+        self.lighting.scattering && self.volume.albedo.iter().any(|&a| a > 0.0)
+    }
+
     /// The hierarchy query this scene asks for from level `first`
     /// ([`LightingSettings::first_level`] of the [`fire_level`](Self::fire_level)).
     pub fn query_params(&self, first: usize) -> QueryParams {

@@ -91,7 +91,7 @@ impl SceneFile {
     pub fn warnings(&self) -> Vec<String> {
         use super::{Method, Placement};
         let l = &self.lighting;
-        let scatters = l.scattering && self.volume.albedo.iter().any(|&a| a > 0.0);
+        let scatters = self.smoke_scatters();
         let mut out = Vec::new();
         if l.bounces > 0 && scatters {
             match (self.render.method, l.placement) {
