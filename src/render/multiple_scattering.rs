@@ -319,29 +319,40 @@ pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
     density.max_value() * density_scale * density.transform().voxel_size().max_element()
 }
 
-/// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`:
-/// mantaflow64 frame 12 against the path tracer, mean luminance LGH / path tracer): `tau` is the
-/// densest voxel's optical depth across itself (σt·h) and `albedo` the largest channel's. At
-/// albedo 1 light is passed on through hundreds of orders; the diffusion tail
-/// ([`diffusion_weight`]) follows them better than the geometric one but not fully: τ 1 →
-/// 0.92, τ 2.5 → 0.88, τ 6.4 → 1.00 (geometric 0.92, 0.75, 0.40), τ 64 → 0.08 of the path
-/// tracer at 65536 bounces (diffusion faded out; 0.27 of one at 512); at albedo 0.95 0.93–0.95; at albedo 0.5–0.8 the smoke absorbs most of it and only τ 64 errs
-/// (0.86–0.87: the light is born in a skin much thinner than a voxel). `None` where the passes
-/// held the sweep's few-per-cent bound (albedo below 0.95 up to τ 2.5, any albedo up to τ ≈
-/// 0.4).
+/// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`,
+/// and `opaque_nearly_white_smoke_keeps_its_light`: mantaflow64 frame 12 against the path
+/// tracer, mean luminance LGH / path tracer): `tau` is the densest voxel's optical depth across
+/// itself (σt·h) and `albedo` the largest channel's. At albedo 1 light is passed on through
+/// hundreds of orders, which the passes and the tails follow only in part: τ 1 → 0.90, τ 2.6 →
+/// 0.85, τ 12.8 → 0.97, τ 26 → 0.90, τ 64 → 1.07 (against 65536 bounces; uncertain by several
+/// per cent); at albedo 0.98–0.99 τ 26–64 → 0.85 (res-128 frame 16 at τ 64, albedo 0.98: 0.72);
+/// at albedo 0.95 τ 1–2.5 → 0.95–0.97, τ 64 → 0.90. At albedo 0.5–0.8 the smoke absorbs most
+/// of it and only τ 64 errs (0.90–0.91: the fire's voxel lights sit at the centres of cells 64
+/// mean free paths thick, and the light the path tracer's fire sends from each cell's skin is
+/// missed). `None` where the passes held the sweep's few-per-cent bound (albedo below 0.95 up
+/// to τ 2.5, any albedo up to τ ≈ 0.4).
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
-    let measured = if albedo >= 0.95 && tau >= 1.0 {
-        "at albedo 1 the image's mean was 9% low at τ 1, 12% at 2.5 and 92% at 64; at albedo 0.95 5-7% at τ 1-2.5"
+    let (missed, measured, bounces) = if albedo >= 0.95 && tau >= 1.0 {
+        (
+            "multiple scattering misses light passed on between such cells",
+            "at albedo 1 the image's mean was 10-15% low at τ 1-2.6 and up to 10% off at τ 13-64; \
+             at albedo 0.98-0.99 15-28% low at τ 26-64; at albedo 0.95 3-5% low at τ 1-2.5 and 10% at τ 64",
+            ", given render.max_bounces in the thousands (1024 hold 0.45 of the light at τ 64, albedo 1)",
+        )
     } else if albedo > 0.0 && tau >= 30.0 {
-        "the image's mean was 13-14% low at τ 64 (albedo 0.5-0.8)"
+        (
+            "the fire's lights sit at the centres of cells whose own smoke stops their light, and the \
+             light their skins send out is missed",
+            "the image's mean was 9-10% low at τ 64, albedo 0.5-0.8",
+            "",
+        )
     } else {
         return None;
     };
     Some(format!(
-        "the densest voxels are optically thick (σt·h = {tau:.1}) and scatter up to {albedo:.2} of the light they stop: \
-         multiple scattering misses light passed on between such cells ({measured}, against the path \
-         tracer); render.method = \"pathtrace\" renders it unbiased, given render.max_bounces in the thousands \
-         (1024 hold 0.45 of the light at τ 64, albedo 1)"
+        "the densest voxels are optically thick (σt·h = {tau:.1}) and scatter up to {albedo:.2} of the light \
+         they stop: {missed} ({measured}, against the path tracer); render.method = \"pathtrace\" renders it \
+         unbiased{bounces}"
     ))
 }
 
