@@ -23,13 +23,12 @@ use super::integrator::{Integrator, Lighting};
 use super::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
 use super::light_source::{LightSource, SurfaceQuery};
 use super::many_light::ManyLight;
-use super::multiple_scattering::{
-    densest_cell_depth, thick_smoke_shortfall, thin_lattice_weight, MultipleScattering, MultipleScatteringSettings,
-};
+use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
 use super::surface_lighting::SurfaceLighting;
+use super::thick_smoke::{densest_cell_depth, thick_smoke_shortfall, thin_lattice_weight};
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};

@@ -1,0 +1,247 @@
+//! Where the multiple-scattering passes' thick-smoke rules apply, and how much: pure functions
+//! of the densest cell's optical depth σt·h on the passes' grid, the albedo and the tail's
+//! ratio, each fitted to issue 20's sweep (`tests/it/multiple_scattering.rs`: mantaflow64
+//! frame 12 against the path tracer) and documented with what it was measured on — the thin
+//! lattice's share ([`thin_lattice_weight`]), the energy balance's ([`balance_weight`]), the
+//! diffusion tail's ([`diffusion_weight`]) and the warning where the passes are known to miss
+//! light ([`thick_smoke_shortfall`]). Owns the rules; knows nothing of lights, caches or how
+//! the passes apply them (`MultipleScattering`).
+
+use glam::Vec3;
+
+use crate::grid::SparseGrid;
+
+/// The share of the passes evaluated on `lighting.lattice_ms` rather than on twice it, from
+/// the densest cell's σt·h `tau` on the passes' grid: 1 up to τ 0.5, 0 from τ 1, smooth
+/// between — the complement of the energy balance's rise ([`balance_weight`]). Thin smoke
+/// (every shared cache at the looks the evaluation uses: res-128 dense τ 0.17, res-256 0.10)
+/// follows the light of a level best on a lattice of its own spacing (res-128 frame 16 dense
+/// against the converged path tracer at 64×48: 2.20% → 1.68%); where cells are a mean free
+/// path thick and more, the balance, the geometric tail and the diffusion tail were fitted
+/// to the passes on twice that spacing, and on their own spacing the passes gain light
+/// (mantaflow64 frame 12 ×1000, albedo 0.8: 1.061 of the path tracer against 0.871;
+/// `benches/RESULTS.md`).
+pub fn thin_lattice_weight(tau: f32) -> f32 {
+    // NaN (no density) takes the thin lattice, as it takes no balance.
+    1.0 - smoothstep(0.5, 1.0, tau)
+}
+
+/// The optical depth σt·h across the densest voxel of `density` (the grid the passes live on),
+/// σt = density × `density_scale`: what the energy balance ([`balance_weight`]) and the
+/// thick-smoke warning ([`thick_smoke_shortfall`]) go by.
+pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
+    density.max_value() * density_scale * density.transform().voxel_size().max_element()
+}
+
+/// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`,
+/// and `opaque_nearly_white_smoke_keeps_its_light`: mantaflow64 frame 12 against the path
+/// tracer, mean luminance LGH / path tracer): `tau` is the densest voxel's optical depth across
+/// itself (σt·h) and `albedo` the largest channel's. At albedo 1 light is passed on through
+/// hundreds of orders, which the passes and the tails follow only in part: τ 1 → 0.90, τ 2.6 →
+/// 0.85, τ 12.8 → 0.97, τ 26 → 0.90, τ 64 → 1.07 (against 65536 bounces; uncertain by several
+/// per cent); at albedo 0.98–0.99 τ 26–64 → 0.85 (res-128 frame 16 at τ 64, albedo 0.98: 0.72);
+/// at albedo 0.95 τ 1–2.5 → 0.95–0.97, τ 64 → 0.90. At albedo 0.5–0.8 the smoke absorbs most
+/// of it and only τ 64 errs (0.90–0.91: the fire's voxel lights sit at the centres of cells 64
+/// mean free paths thick, and the light the path tracer's fire sends from each cell's skin is
+/// missed). `None` where the passes held the sweep's few-per-cent bound (albedo below 0.95 up
+/// to τ 2.5, any albedo up to τ ≈ 0.4).
+pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
+    let (missed, measured, bounces) = if albedo >= 0.95 && tau >= 1.0 {
+        (
+            "multiple scattering misses light passed on between such cells",
+            "at albedo 1 the image's mean was 10-15% low at τ 1-2.6 and up to 10% off at τ 13-64; \
+             at albedo 0.98-0.99 15-28% low at τ 26-64; at albedo 0.95 3-5% low at τ 1-2.5 and 10% at τ 64",
+            ", given render.max_bounces in the thousands (1024 hold 0.45 of the light at τ 64, albedo 1)",
+        )
+    } else if albedo > 0.0 && tau >= 30.0 {
+        (
+            "the fire's lights sit at the centres of cells whose own smoke stops their light, and the \
+             light their skins send out is missed",
+            "the image's mean was 9-10% low at τ 64, albedo 0.5-0.8",
+            "",
+        )
+    } else {
+        return None;
+    };
+    Some(format!(
+        "the densest voxels are optically thick (σt·h = {tau:.1}) and scatter up to {albedo:.2} of the light \
+         they stop: {missed} ({measured}, against the path tracer); render.method = \"pathtrace\" renders it \
+         unbiased{bounces}"
+    ))
+}
+
+/// How much of the energy balance a frame gets from the optical depth `tau` = σt·h across the
+/// densest cell of the passes' grid: none up to 0.5, all from 1 to 3, none again from 8,
+/// smoothly between — where it was measured to help (mantaflow64 frame 12 at 32×24 against the
+/// path tracer, mean luminance, albedo 0.8; unbalanced → balanced in full):
+/// - thin cells conserve energy already (res-128 frame 16 ×8, τ 0.25: the balance would scale
+///   its passes by 0.996–1.002; ×8, τ 0.5: 0.997 → 1.002), and the balance's own estimate is
+///   least sure where little of the light is stopped;
+/// - from τ 1 the centre-to-centre transport loses light that the balance restores (×16, τ 1:
+///   0.982 → 1.001; ×40, τ 2.5: 0.978 → 1.000; at albedo 1 0.88 → 0.91 and 0.70 → 0.75);
+/// - in cells many mean free paths thick the light is born in each cell's lit skin, which the
+///   footprint ([`footprint_spread`](super::energy_balance::footprint_spread)) does not locate, and the balance overshoots the other way
+///   (×100, τ 6.4: 1.009 → 0.984; ×200, τ 12.8: 0.984 → 0.947; ×1000: 0.90 → 0.84).
+pub fn balance_weight(tau: f32) -> f32 {
+    // NaN (no density) weighs nothing.
+    smoothstep(0.5, 1.0, tau) * (1.0 - smoothstep(3.0, 8.0, tau))
+}
+
+/// How much of the tail is the diffusion solve (`DiffusionTail`) rather than the geometric
+/// series, per RGB channel, from the series' own factor `tail` = r/(1 − r) (r the measured
+/// ratio of the last two orders, [`tail_factor`]), the densest cell's σt·h `tau` on the passes'
+/// grid and the channel's albedo: the product of a rise with r from 0.75 to 0.85 (the orders
+/// after the passes outweigh them several times: a property of the smoke, not of its
+/// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
+/// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except from albedo 0.98 (the fall fades
+/// in below 0.98, down to 0.95; a quarter of it above 0.995, in full at 1); smooth in all
+/// three, so a frame whose smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
+/// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
+/// RMSE, geometric → diffusion in full:
+/// - albedo 1: ×16 (r 0.80) 0.922, 48% → 0.913, 40%; ×40 (r 0.89) 0.752, 100% → 0.880, 48%;
+///   ×100 (r capped at 0.9, 512 spp) 0.40, 202% → 1.000, 49%; ×4 (r 0.47) 0.998, 16.0% →
+///   0.987, 17.5% — hence none below r 0.75; res-256 frame 16 ×40 at 64×48 (r capped, 256
+///   spp) 0.750, 111% → 0.873, 57%;
+/// - albedo 0.95: ×16 0.966, 32% → 0.945, 29%; ×40 0.951, 39% → 0.925, 35%;
+/// - albedo 0.8, where the geometric tail is right: ×16 1.002, 18.6% → 0.986, 18.2%; ×40
+///   1.003, 20.7% → 0.969, 21.7% — hence none below albedo 0.9;
+/// - ×1000 (τ 64), albedo 0.95: 0.893 → 0.807 (the light is born in a skin much thinner than
+///   a voxel, as for the balance) — hence the fall above τ 8;
+/// - but not from albedo 0.98, where the geometric tail misses most of the light and the
+///   solve keeps it. Measured with the camera marched a mean free path thin in opaque smoke
+///   (`render::opaque_steps`), against path tracers that converge there (256 spp; 1024
+///   bounces below albedo 0.995, 4096 at 0.995, 65536 at 1), the fall in full → none:
+///   mantaflow64 frame 12 ×1000 albedo 0.95 0.899 → 0.788 (so the fall stays below 0.98),
+///   0.995 0.673 → 0.921, albedo 1 ×1000 0.082 → 1.39, ×400 0.249 → 1.121, ×200 (τ 12.8)
+///   0.898 → 0.988; res-128 frame 16 (32×24) ×3100 (τ 64) albedo 0.995 0.591 → 0.877, albedo 1
+///   0.037 → 1.437, ×1200 (τ 25) 0.204 → 1.025. At albedo 1 the solve alone gains light in
+///   the most opaque smoke, so a quarter of the fall is kept there: ×1000 1.065, ×400 0.903,
+///   ×200 0.966; res-128 ×3100 1.087, ×1200 0.820 (the path tracers still gain light from
+///   16384 to 65536 bounces at ×1000: 0.81 → 0.90 of 65536's mean at 128 spp). Before the
+///   camera's steps were thin there, the fall was measured needed above 0.99 (albedo 1 ×400
+///   2.1, ×1000 5.2 times path tracers at 1024 bounces, which leave most of the light out):
+///   those steps read the smoke below its lit skin. At 0.98–0.99 it is 0.846 (0.98 ×400) and
+///   0.845 (0.99 ×1000); res-128 ×3100 albedo 0.98 0.722.
+pub fn diffusion_weight(tail: Vec3, tau: f32, albedo: Vec3) -> Vec3 {
+    let fade = smoothstep(8.0, 30.0, tau);
+    let mut w = Vec3::ZERO;
+    for c in 0..3 {
+        let r = tail[c] / (1.0 + tail[c]);
+        let a = albedo[c];
+        // Opaque cells keep the solve where it was measured right: from albedo 0.98, three
+        // quarters of it at 1.
+        let kept = smoothstep(0.95, 0.98, a) * (1.0 - 0.25 * smoothstep(0.995, 1.0, a));
+        let opaque = 1.0 - fade * (1.0 - kept);
+        w[c] = smoothstep(0.75, 0.85, r) * smoothstep(0.9, 0.97, a) * opaque;
+    }
+    w
+}
+
+/// 0 below `lo`, 1 above `hi`, 3x² − 2x³ between (0 for NaN).
+fn smoothstep(lo: f32, hi: f32, v: f32) -> f32 {
+    let x = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+    if x.is_nan() {
+        0.0
+    } else {
+        x * x * (3.0 - 2.0 * x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rule follows the sweep's measurements: the thick, near-white looks that missed the
+    /// bound warn; the looks that held it (the bundled dense frame: τ ≈ 0.25, albedo 0.8;
+    /// mantaflow64 ×40 at albedo 0.8: τ 2.5) do not.
+    #[test]
+    fn thick_near_white_smoke_is_warned_where_the_sweep_missed() {
+        for (tau, albedo) in [(1.0, 1.0), (2.5, 1.0), (64.0, 1.0), (64.0, 0.8), (64.0, 0.5)] {
+            let m = thick_smoke_shortfall(tau, albedo);
+            assert!(m.as_deref().is_some_and(|m| m.contains("pathtrace")), "τ {tau}, albedo {albedo}: {m:?}");
+        }
+        for (tau, albedo) in [(0.25, 0.8), (2.5, 0.8), (16.0, 0.5), (0.4, 1.0), (64.0, 0.0)] {
+            assert_eq!(thick_smoke_shortfall(tau, albedo), None, "τ {tau}, albedo {albedo}");
+        }
+    }
+
+    /// The thin lattice's share: all up to τ 0.5, none from 1, the balance's complement between.
+    #[test]
+    fn the_thin_lattice_gives_way_where_the_balance_begins() {
+        assert_eq!([0.0, 0.1, 0.5].map(thin_lattice_weight), [1.0; 3]);
+        assert_eq!([1.0, 2.5, 64.0].map(thin_lattice_weight), [0.0; 3]);
+        assert_eq!(thin_lattice_weight(f32::NAN), 1.0);
+        let w = thin_lattice_weight(0.75);
+        assert!((w - 0.5).abs() < 1e-6, "{w}");
+        // Where one lattice leaves off the other (with the balance) takes over.
+        for tau in [0.6f32, 0.75, 0.9] {
+            assert!((thin_lattice_weight(tau) + balance_weight(tau) - 1.0).abs() < 1e-6);
+        }
+    }
+
+    /// The balance's weight: none in thin cells (up to τ 0.5) and in cells many mean free paths
+    /// thick (from τ 8), all from 1 to 3; continuous and within [0, 1] everywhere (a frame whose
+    /// densest cell thickens from one frame to the next changes its lighting smoothly).
+    #[test]
+    fn balance_weight_is_one_between_thin_and_opaque_cells() {
+        for tau in [0.0, 0.25, 0.5, 8.0, 64.0, f32::INFINITY] {
+            assert_eq!(balance_weight(tau), 0.0, "τ {tau}");
+        }
+        for tau in [1.0, 2.0, 3.0] {
+            assert_eq!(balance_weight(tau), 1.0, "τ {tau}");
+        }
+        let mut prev = 0.0;
+        for i in 1..=1000 {
+            let w = balance_weight(i as f32 * 0.01);
+            assert!((0.0..=1.0).contains(&w) && (w - prev).abs() < 0.04, "τ {}: {w} after {prev}", i as f32 * 0.01);
+            prev = w;
+        }
+        assert_eq!(balance_weight(f32::NAN), 0.0);
+    }
+
+    /// The diffusion tail's share: none below albedo 0.9, where the orders after the passes
+    /// are few (r ≤ 0.75, r/(1 − r) = 3) or in cells opaque within a voxel (τ ≥ 30) below
+    /// albedo 0.95; all of it from albedo 0.97 and r 0.85 up to τ 8, and in opaque cells from
+    /// albedo 0.98 (three quarters at 1); per channel; continuous in each.
+    #[test]
+    fn the_diffusion_tail_takes_over_in_thick_white_smoke_only() {
+        let long = Vec3::splat(9.0); // r 0.9
+        for (tail, tau, a) in [
+            (long, 2.0, 0.9),
+            (long, 2.0, 0.5),
+            (Vec3::splat(3.0), 0.5, 1.0),
+            (Vec3::splat(0.2), 0.06, 1.0),
+            (long, 30.0, 0.95),
+            (Vec3::ZERO, 2.0, 1.0),
+            (long, 2.0, f32::NAN),
+            (Vec3::splat(f32::NAN), 2.0, 1.0),
+        ] {
+            assert_eq!(diffusion_weight(tail, tau, Vec3::splat(a)), Vec3::ZERO, "{tail} τ {tau}, albedo {a}");
+        }
+        for tau in [0.0, 0.5, 2.5, 8.0] {
+            let w = diffusion_weight(long, tau, Vec3::new(1.0, 0.97, 0.8));
+            assert_eq!(w, Vec3::new(1.0, 1.0, 0.0), "τ {tau}");
+        }
+        // Opaque cells (τ 64) keep the solve from albedo 0.98, three quarters of it at 1,
+        // continuously.
+        let opaque = |a: f32| diffusion_weight(long, 64.0, Vec3::splat(a)).x;
+        let kept = (opaque(0.95), opaque(0.98), opaque(0.99), opaque(0.995), opaque(1.0));
+        assert_eq!(kept, (0.0, 1.0, 1.0, 1.0, 0.75));
+        for i in 0..10000 {
+            let a = 0.9 + 0.1 * i as f32 / 10000.0;
+            assert!((opaque(a + 1e-5) - opaque(a)).abs() < 0.01, "albedo {a}");
+        }
+        let (mut prev_tau, mut prev_r, mut prev_a) = (1.0, 0.0, 0.0);
+        for i in 0..=4000 {
+            let x = i as f32 / 4000.0;
+            let w_tau = diffusion_weight(long, 40.0 * x, Vec3::ONE).x;
+            let w_r = diffusion_weight(Vec3::splat(x / (1.0 - x).max(1e-6)), 2.0, Vec3::ONE).x;
+            let w_a = diffusion_weight(long, 2.0, Vec3::splat(x)).x;
+            for (w, prev, rising) in [(w_tau, prev_tau, false), (w_r, prev_r, true), (w_a, prev_a, true)] {
+                assert!((0.0..=1.0).contains(&w) && (w - prev).abs() < 0.01, "{x}: {w} after {prev}");
+                assert!(if rising { w >= prev } else { w <= prev }, "{x}: {w} after {prev}");
+            }
+            (prev_tau, prev_r, prev_a) = (w_tau, w_r, w_a);
+        }
+    }
+}
