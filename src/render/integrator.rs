@@ -271,14 +271,15 @@ impl<'a> Integrator<'a> {
         {
             let farthest = box_corners(lo, hi).map(|c| (frame.world_from_index(IndexPoint(c)) - eye).length());
             let widest = self.step.max(footprint * farthest.into_iter().fold(0.0, f32::max));
-            self.opaque = OpaqueSteps::build(density, self.medium.settings.density_scale, widest);
+            self.opaque =
+                OpaqueSteps::build_reaching(density, self.medium.settings.density_scale, widest, self.motion_reach);
         }
         self
     }
 
     /// This march with motion blur: samples at a shutter time read the medium advected back by
-    /// `advection`; the clip box and the empty-space skip grow by its reach. A reach of 0 (no
-    /// velocity) leaves the march as it was.
+    /// `advection`; the clip box, the empty-space skip and the opaque steps' bounds grow by its
+    /// reach. A reach of 0 (no velocity) leaves the march as it was.
     pub fn with_motion(mut self, advection: Advection<'a>) -> Self {
         let reach = advection.reach();
         let Some(frame) = self.frame.filter(|_| reach > 0.0) else { return self };
@@ -292,6 +293,11 @@ impl<'a> Integrator<'a> {
         self.bounds = (self.bounds.0 - grow, self.bounds.1 + grow);
         self.motion = Some(MarchMotion { advection, occupancy });
         self.motion_reach = reach;
+        // The opaque steps' bounds hold for the advected smoke too.
+        if let (Some(_), Some(density)) = (&self.opaque, self.medium.density()) {
+            let scale = self.medium.settings.density_scale;
+            self.opaque = OpaqueSteps::build_reaching(density, scale, f32::INFINITY, reach);
+        }
         self
     }
 

@@ -15,8 +15,8 @@
 //! the benchmarks' looks (densest σt·h 0.06 on mantaflow64 at density ×1; at ×16, 1.02, its
 //! rays through the densest blocks step 0.98 voxel).
 //!
-//! With motion blur the bounds are those of the frame's own smoke along the ray, not of the
-//! advected smoke the blurred samples read.
+//! With motion blur the bounds are spread by the advection's reach ([`OpaqueSteps::build_reaching`]),
+//! so they hold for the advected smoke the blurred samples read.
 //!
 //! Owns the rule and the bounds it reads; knows nothing of what the march samples.
 
@@ -54,12 +54,19 @@ impl OpaqueSteps {
     /// The rule for the extinction `density` × `density_scale` (per world unit), where a step
     /// may be as long as `widest` world units: `None` if no step that long is opaque anywhere.
     pub fn build(density: &SparseGrid, density_scale: f32, widest: f32) -> Option<Self> {
+        Self::build_reaching(density, density_scale, widest, 0.0)
+    }
+
+    /// [`build`](Self::build) for a march that reads the smoke up to `reach` world units from
+    /// its samples (motion blur's advection): every block's bound spread that far, so a ray
+    /// that the moving smoke crosses steps thin where the frame's own smoke lies beside it.
+    pub fn build_reaching(density: &SparseGrid, density_scale: f32, widest: f32, reach: f32) -> Option<Self> {
         let sigma_max = density.max_value() * density_scale;
         if !(sigma_max * widest > OPAQUE_STEP) {
             return None;
         }
         let source = MajorantSource { grid: density, scale: density_scale, floor: 0.0 };
-        Some(OpaqueSteps { bounds: MajorantGrid::build(*density.transform(), &[source]), sigma_max })
+        Some(OpaqueSteps { bounds: MajorantGrid::build_dilated(*density.transform(), &[source], reach), sigma_max })
     }
 
     /// The step (world units) for the ray `o + t·d` (unit `d`), where it would march at `dt`
@@ -140,5 +147,17 @@ mod tests {
         // A ray that passes far from the block keeps its step.
         let far = rule.step_for_ray(Vec3::new(-10.0, 40.0, 40.0), d, 4.0, 1.0);
         assert_eq!(far, 4.0);
+    }
+
+    #[test]
+    fn moving_smoke_spreads_the_bounds_by_its_reach() {
+        // A ray 12 voxels beside the block: no bound of the still block reaches it; smoke that
+        // moves up to 16 voxels can cross it, and it steps as through the block.
+        let o = Vec3::new(-10.0, 3.0, 20.0);
+        let still = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        assert_eq!(still.step_for_ray(o, Vec3::X, 1.0, 1.0), 1.0);
+        let moving = OpaqueSteps::build_reaching(&one_dense_block(2.0), 1.0, 1.0, 16.0).unwrap();
+        assert_eq!(moving.step_for_ray(o, Vec3::X, 1.0, 1.0), 0.5);
+        assert_eq!(moving.step_for_ray(Vec3::new(-10.0, 3.0, 60.0), Vec3::X, 1.0, 1.0), 1.0);
     }
 }
