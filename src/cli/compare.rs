@@ -66,7 +66,7 @@ fn read_reference(path: &Path) -> Result<RgbImage, Error> {
 /// `a` and `b` at the size of the smaller, or an error naming both sizes.
 fn at_common_size(a: RgbImage, b: RgbImage, what: &Path) -> Result<(RgbImage, RgbImage), Error> {
     let factor = |big: &RgbImage, small: &RgbImage| {
-        (small.width > 0 && small.height > 0 && big.width % small.width == 0)
+        (small.width > 0 && small.height > 0 && big.width.is_multiple_of(small.width))
             .then(|| big.width / small.width)
             .filter(|&k| big.height == small.height * k)
     };

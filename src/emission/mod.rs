@@ -6,6 +6,8 @@
 mod blackbody;
 mod color_space;
 mod cycles_blackbody;
+// Generated with 8 significant digits (its generator writes %.7e), more than f32 holds.
+#[allow(clippy::excessive_precision)]
 mod cycles_blackbody_table;
 mod emission_model;
 mod kelvin_mapping;

@@ -113,7 +113,7 @@ mod tests {
     #[test]
     fn the_27_neighbour_offsets_are_each_cell_around_once() {
         let all: std::collections::BTreeSet<(i32, i32, i32)> =
-            (0..27).map(|n| neighbour_offset(n)).map(|o| (o.x, o.y, o.z)).collect();
+            (0..27).map(neighbour_offset).map(|o| (o.x, o.y, o.z)).collect();
         assert_eq!(all.len(), 27);
         assert!(all.iter().all(|&(x, y, z)| [x, y, z].iter().all(|c| (-1..=1).contains(c))));
         assert_eq!(neighbour_offset(13), IVec3::ZERO);

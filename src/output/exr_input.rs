@@ -30,7 +30,7 @@ impl RgbImage {
     /// The mean of each `k`×`k` block of pixels (the image a box pixel filter gives at 1/k of
     /// the resolution), or `None` unless `k` ≥ 1 divides both sides.
     pub fn box_downsampled(&self, k: usize) -> Option<RgbImage> {
-        if k == 0 || self.width % k != 0 || self.height % k != 0 {
+        if k == 0 || !self.width.is_multiple_of(k) || !self.height.is_multiple_of(k) {
             return None;
         }
         let (w, h) = (self.width / k, self.height / k);

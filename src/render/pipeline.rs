@@ -564,7 +564,7 @@ fn light_marched<R>(
         }
         let mut with_maps = cost.clone();
         with_maps.memory.push(("shadow maps", shadow_map_bytes(h, &scene.lighting.shadows)));
-        limits.check(&what, &with_maps).map_err(Error::Refused)?;
+        limits.check(what, &with_maps).map_err(Error::Refused)?;
     }
 
     let t = Instant::now();
@@ -600,7 +600,7 @@ fn light_marched<R>(
         _ => None,
     };
 
-    warn_long_step(scene, &what, &medium, progress);
+    warn_long_step(scene, what, &medium, progress);
     // Where the lighting is cached: the density's voxels, or the density filtered to a raised
     // first level (`lighting.coarse_cache`); the passes follow the same grid.
     let coarse = match (&shadowed, &hierarchy) {

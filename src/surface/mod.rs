@@ -2,6 +2,8 @@
 //! ([`SurfaceSettings`]) and their geometry ([`Surface`]: intersection, bounds, Lambertian
 //! reflection). How they are lit is `render`'s (`render/surface_lighting.rs`).
 
+// `surface.rs` holds `Surface`, one concept per file named after its main type.
+#[allow(clippy::module_inception)]
 mod surface;
 mod surface_settings;
 

@@ -138,6 +138,8 @@ fn corrupted_caches_never_crash_or_leave_files() {
 /// bytes (the child's own rusage, from wait4).
 fn run_measured(args: &[&std::ffi::OsStr]) -> (i32, String, u64) {
     use std::io::Read;
+    // Reaped below by wait4, which also gives its rusage.
+    #[allow(clippy::zombie_processes)]
     let mut child = Command::new(env!("CARGO_BIN_EXE_pyrolight"))
         .args(args)
         .stdout(std::process::Stdio::null())

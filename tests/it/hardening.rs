@@ -418,7 +418,7 @@ fn a_closed_stderr_keeps_the_exit_code() {
 
 /// Seconds in a refusal's "would take about 43.4 s" (any unit `format_seconds` prints).
 fn refused_seconds(o: &Output) -> f64 {
-    let e = stderr(&o);
+    let e = stderr(o);
     let rest = e.split("would take about ").nth(1).unwrap_or_else(|| panic!("no estimate: {e}"));
     let mut words = rest.split_whitespace();
     let value: f64 = words.next().unwrap().parse().unwrap();

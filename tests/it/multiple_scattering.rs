@@ -231,6 +231,8 @@ fn look_mean(path: &Path, density: f32, albedo: f32, o: &[&str]) -> f64 {
 /// [`bounds_for`]). At ×16 and ×40, albedo 0.8, the energy balance must bring the mean nearer
 /// the path tracer's than the passes alone.
 #[test]
+// `!(a < b)`: a NaN fails the check too.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     let Some(data) = common::shared_data() else { return };
     let path = mantaflow64_frame12(&data, "ms_sweep", 512);
