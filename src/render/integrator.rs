@@ -240,13 +240,13 @@ impl<'a> Integrator<'a> {
                 hi = hi.max(p);
             }
         }
-        Integrator {
+        let mut integrator = Integrator {
             medium,
             emission,
             lighting,
             step,
             footprint: 0.0,
-            opaque: medium.density().and_then(|g| OpaqueSteps::build(g, medium.settings.density_scale, step)),
+            opaque: None,
             background,
             multiple: None,
             motion: None,
@@ -257,7 +257,16 @@ impl<'a> Integrator<'a> {
             motion_reach: 0.0,
             frame,
             bounds: (lo, hi),
-        }
+        };
+        integrator.opaque = integrator.opaque_steps(step);
+        integrator
+    }
+
+    /// The rule for this march's opaque steps where a step may be `widest` world units, the
+    /// bounds spread by the motion blur's reach (`None`: no such step is opaque).
+    fn opaque_steps(&self, widest: f32) -> Option<OpaqueSteps> {
+        let density = self.medium.density()?;
+        OpaqueSteps::build(density, self.medium.settings.density_scale, widest, self.motion_reach)
     }
 
     /// This march with its step grown to `footprint` world units per unit distance from the
@@ -266,13 +275,9 @@ impl<'a> Integrator<'a> {
     pub fn with_footprint(mut self, footprint: f32, eye: Vec3) -> Self {
         self.footprint = footprint;
         let (lo, hi) = self.bounds;
-        if let (None, Some(density), Some(frame), true) =
-            (&self.opaque, self.medium.density(), self.frame, lo.x <= hi.x)
-        {
+        if let (None, Some(frame), true) = (&self.opaque, self.frame, lo.x <= hi.x) {
             let farthest = box_corners(lo, hi).map(|c| (frame.world_from_index(IndexPoint(c)) - eye).length());
-            let widest = self.step.max(footprint * farthest.into_iter().fold(0.0, f32::max));
-            self.opaque =
-                OpaqueSteps::build_reaching(density, self.medium.settings.density_scale, widest, self.motion_reach);
+            self.opaque = self.opaque_steps(self.step.max(footprint * farthest.into_iter().fold(0.0, f32::max)));
         }
         self
     }
@@ -294,9 +299,8 @@ impl<'a> Integrator<'a> {
         self.motion = Some(MarchMotion { advection, occupancy });
         self.motion_reach = reach;
         // The opaque steps' bounds hold for the advected smoke too.
-        if let (Some(_), Some(density)) = (&self.opaque, self.medium.density()) {
-            let scale = self.medium.settings.density_scale;
-            self.opaque = OpaqueSteps::build_reaching(density, scale, f32::INFINITY, reach);
+        if self.opaque.is_some() {
+            self.opaque = self.opaque_steps(f32::INFINITY);
         }
         self
     }

@@ -15,7 +15,7 @@
 //! the benchmarks' looks (densest σt·h 0.06 on mantaflow64 at density ×1; at ×16, 1.02, its
 //! rays through the densest blocks step 0.98 voxel).
 //!
-//! With motion blur the bounds are spread by the advection's reach ([`OpaqueSteps::build_reaching`]),
+//! With motion blur the bounds are spread by the advection's reach ([`OpaqueSteps::build`]),
 //! so they hold for the advected smoke the blurred samples read.
 //!
 //! Owns the rule and the bounds it reads; knows nothing of what the march samples.
@@ -52,15 +52,11 @@ pub struct OpaqueSteps {
 
 impl OpaqueSteps {
     /// The rule for the extinction `density` × `density_scale` (per world unit), where a step
-    /// may be as long as `widest` world units: `None` if no step that long is opaque anywhere.
-    pub fn build(density: &SparseGrid, density_scale: f32, widest: f32) -> Option<Self> {
-        Self::build_reaching(density, density_scale, widest, 0.0)
-    }
-
-    /// [`build`](Self::build) for a march that reads the smoke up to `reach` world units from
-    /// its samples (motion blur's advection): every block's bound spread that far, so a ray
-    /// that the moving smoke crosses steps thin where the frame's own smoke lies beside it.
-    pub fn build_reaching(density: &SparseGrid, density_scale: f32, widest: f32, reach: f32) -> Option<Self> {
+    /// may be as long as `widest` world units, for a march that reads the smoke up to `reach`
+    /// world units from its samples (motion blur's advection; 0 without): every block's bound
+    /// spread that far, so a ray that the moving smoke crosses steps thin where the frame's own
+    /// smoke lies beside it. `None` if no step that long is opaque anywhere.
+    pub fn build(density: &SparseGrid, density_scale: f32, widest: f32, reach: f32) -> Option<Self> {
         let sigma_max = density.max_value() * density_scale;
         if !(sigma_max * widest > OPAQUE_STEP) {
             return None;
@@ -120,7 +116,7 @@ mod tests {
         assert_eq!(worst_march_factor(2.0, 1.0), 2.0);
         assert_eq!(worst_march_factor(64.0, 1.0), 1.0 / FINEST_STEP);
         // As many as the rule's steps through the densest block take.
-        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0, 0.0).unwrap();
         let dt = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), Vec3::X, 1.0, 1.0);
         assert_eq!(worst_march_factor(2.0, 1.0), 1.0 / dt);
     }
@@ -128,19 +124,19 @@ mod tests {
     #[test]
     fn thin_smoke_builds_nothing() {
         // σt·dt = 0.5 · 1 at the densest voxel: not opaque.
-        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 1.0).is_none());
-        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 4.0).is_some());
+        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 1.0, 0.0).is_none());
+        assert!(OpaqueSteps::build(&one_dense_block(0.5), 1.0, 4.0, 0.0).is_some());
     }
 
     #[test]
     fn a_ray_through_opaque_smoke_steps_one_mean_free_path_down_to_the_finest() {
-        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        let rule = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0, 0.0).unwrap();
         let d = Vec3::X;
         // Through the dense block: σt = 2, so 0.5 at dt 1 (≥ ¼ of step 1).
         let through = rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 1.0, 1.0);
         assert_eq!(through, 0.5);
         // Denser still: the finest step bounds it.
-        let dense = OpaqueSteps::build(&one_dense_block(100.0), 1.0, 1.0).unwrap();
+        let dense = OpaqueSteps::build(&one_dense_block(100.0), 1.0, 1.0, 0.0).unwrap();
         assert_eq!(dense.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 1.0, 1.0), 0.25);
         // A grown step of 4 falls to 0.5 as well.
         assert_eq!(rule.step_for_ray(Vec3::new(-10.0, 3.0, 3.0), d, 4.0, 1.0), 0.5);
@@ -154,9 +150,9 @@ mod tests {
         // A ray 12 voxels beside the block: no bound of the still block reaches it; smoke that
         // moves up to 16 voxels can cross it, and it steps as through the block.
         let o = Vec3::new(-10.0, 3.0, 20.0);
-        let still = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0).unwrap();
+        let still = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0, 0.0).unwrap();
         assert_eq!(still.step_for_ray(o, Vec3::X, 1.0, 1.0), 1.0);
-        let moving = OpaqueSteps::build_reaching(&one_dense_block(2.0), 1.0, 1.0, 16.0).unwrap();
+        let moving = OpaqueSteps::build(&one_dense_block(2.0), 1.0, 1.0, 16.0).unwrap();
         assert_eq!(moving.step_for_ray(o, Vec3::X, 1.0, 1.0), 0.5);
         assert_eq!(moving.step_for_ray(Vec3::new(-10.0, 3.0, 60.0), Vec3::X, 1.0, 1.0), 1.0);
     }
