@@ -28,7 +28,9 @@ use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
 use super::surface_lighting::SurfaceLighting;
-use super::thick_smoke::{densest_cell_depth, thick_smoke_shortfall, thin_lattice_weight};
+use super::thick_smoke::{
+    densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall, thin_lattice_weight,
+};
 use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
@@ -667,21 +669,27 @@ fn light_marched<R>(
                 hs.luminance,
                 ms.density_scale,
             );
-            // Thin smoke on lattices of each level's own spacing, thick smoke on twice it, the
-            // two blended in between (`thin_lattice_weight`).
-            let run = |lattice: f32| {
-                let s = MultipleScatteringSettings { lattice, ..settings };
-                MultipleScattering::build(density, &cache_medium, single, &s, &|b, d, n| {
+            // Thin smoke on the scene's lattices (each level's own spacing by default), thick
+            // smoke as its rules were fitted (`in_thick_smoke`: twice the spacing), the two
+            // blended in between (`thin_lattice_weight`).
+            let run = |s: &MultipleScatteringSettings| {
+                MultipleScattering::build(density, &cache_medium, single, s, &|b, d, n| {
                     progress.progress(&format!("multiple scattering {b}"), d, n)
                 })
             };
             let w = thin_lattice_weight(tau);
+            if let Some(why) =
+                (w < 1.0).then(|| fitted_passes_in_thick_smoke(tau, &settings.replaced_in_thick_smoke())).flatten()
+            {
+                progress.warning(&format!("{what}: {why}"));
+            }
+            let thick = settings.in_thick_smoke();
             let passes = if w >= 1.0 {
-                run(settings.lattice)
+                run(&settings)
             } else if w <= 0.0 {
-                run(2.0 * settings.lattice)
+                run(&thick)
             } else {
-                MultipleScattering::blended(density, run(settings.lattice), run(2.0 * settings.lattice), w)
+                MultipleScattering::blended(density, run(&settings), run(&thick), w)
             };
             timings.bounces = passes.passes().iter().map(|p| p.seconds).collect();
             Some(passes)

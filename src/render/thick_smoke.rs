@@ -20,10 +20,34 @@ use crate::grid::SparseGrid;
 /// path thick and more, the balance, the geometric tail and the diffusion tail were fitted
 /// to the passes on twice that spacing, and on their own spacing the passes gain light
 /// (mantaflow64 frame 12 ×1000, albedo 0.8: 1.061 of the path tracer against 0.871;
-/// `benches/RESULTS.md`).
+/// `benches/RESULTS.md`): the thick share runs those passes whatever `lighting.lattice_ms` says
+/// (`MultipleScatteringSettings::in_thick_smoke`, [`fitted_passes_in_thick_smoke`]).
 pub fn thin_lattice_weight(tau: f32) -> f32 {
     // NaN (no density) takes the thin lattice, as it takes no balance.
     1.0 - smoothstep(0.5, 1.0, tau)
+}
+
+/// The warning where a frame's smoke is thick enough (`thin_lattice_weight` below 1) that its
+/// passes run as the rules here were fitted (`MultipleScatteringSettings::in_thick_smoke`),
+/// not with the scene's `replaced` keys (`key = value`; `None` if there are none). Measured on
+/// issue 20's sweep (mantaflow64 frame 12 at 32×24 against the path tracer, mean luminance)
+/// with each key applied to thick smoke as well: `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000
+/// albedo 1 0.16; 0.5 ×1000 albedo 0.8 1.10; 2 ×1000 albedo 1 1.38; `near_shadow_ms` ×40
+/// albedo 0.8 1.84, ×1000 albedo 1 0.03; `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo
+/// 1 0.03 — against 0.99 (×40 albedo 0.8), 0.90 (×1000 albedo 0.8) and 1.07 (×1000 albedo 1)
+/// at the defaults. Thin smoke (×1) held within 1% of it with each of them; between (×8, ×12:
+/// σt·h 0.5 and 0.75, the thin share running them) within 11%, as far as `near_shadow_ms`
+/// errs in thin smoke.
+pub fn fitted_passes_in_thick_smoke(tau: f32, replaced: &[String]) -> Option<String> {
+    (!replaced.is_empty()).then(|| {
+        format!(
+            "the smoke is optically thick (σt·h = {tau:.1} across its densest voxel): where it is, the \
+             multiple-scattering passes keep the lattice, lights and near shadow their energy balance and \
+             tails were fitted to (twice each level's spacing, vertex lights, no near shadow), not {}; on \
+             others such smoke gained or lost up to 97% of its light against the path tracer",
+            replaced.join(", ")
+        )
+    })
 }
 
 /// The optical depth σt·h across the densest voxel of `density` (the grid the passes live on),
@@ -150,6 +174,19 @@ fn smoothstep(lo: f32, hi: f32, v: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The warning names the frame's σt·h and every key the passes did not follow; none
+    /// without keys.
+    #[test]
+    fn the_fitted_passes_warning_names_the_keys() {
+        assert_eq!(fitted_passes_in_thick_smoke(2.5, &[]), None);
+        let keys = ["lighting.lattice_ms = 0".to_string(), "lighting.near_shadow_ms = true".to_string()];
+        let w = fitted_passes_in_thick_smoke(2.5, &keys).unwrap();
+        assert!(
+            w.contains("σt·h = 2.5") && w.contains("not lighting.lattice_ms = 0, lighting.near_shadow_ms = true"),
+            "{w}"
+        );
+    }
 
     /// The rule follows the sweep's measurements: the thick, near-white looks that missed the
     /// bound warn; the looks that held it (the bundled dense frame: τ ≈ 0.25, albedo 0.8;

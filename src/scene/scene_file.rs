@@ -275,14 +275,18 @@ pub struct LightingSettings {
     pub l_min_ms: usize,
     /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
     /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;
-    /// smoke a mean free path thick across its densest cell takes twice it (blended from
-    /// σt·h 0.5 to 1, `multiple_scattering::thin_lattice_weight`). Unitless, ≥ 0; 0 = every
-    /// voxel. Default 1 (measured against the converged path tracer, dense look: res-128
-    /// 2.20% → 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
+    /// smoke a mean free path thick across its densest cell runs its passes on twice each
+    /// level's spacing whatever this says, with `lights_ms` and `near_shadow_ms` at their
+    /// defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`; the
+    /// rules its energy balance and tails were fitted to, warned where the scene asks for
+    /// others: `MultipleScatteringSettings::in_thick_smoke`). Unitless, ≥ 0; 0 = every voxel.
+    /// Default 1 (measured against the converged path tracer, dense look: res-128 2.20% →
+    /// 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
     /// 4 errs 18%).
     pub lattice_ms: f32,
     /// `lighting.near_shadow` of the multiple-scattering passes. Default false (measured: at
-    /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass).
+    /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass). Thin smoke
+    /// only, as `lattice_ms`.
     pub near_shadow_ms: bool,
     /// After the last pass, the remaining scattering orders as a geometric series: the last
     /// pass's fluence × r/(1 − r), r the ratio of the light its fluence scatters to the light
@@ -290,7 +294,7 @@ pub struct LightingSettings {
     /// err as 8 without).
     pub tail_ms: bool,
     /// `voxels` or `vertices` (see [`SecondaryLights`]); default `vertices` (measured: 3.0%
-    /// against 3.1% at ℓmin_ms 1, the same time).
+    /// against 3.1% at ℓmin_ms 1, the same time). Thin smoke only, as `lattice_ms`.
     pub lights_ms: SecondaryLights,
     /// Each pass delivers to the smoke the light its secondary lights do not lose out of it
     /// (their power × (1 − the escape of their footprint)), where the densest cell of the
