@@ -14,7 +14,7 @@
 //! first included, is evaluated on a lattice (`lighting.lattice_ms`, default 1: each level's
 //! own spacing; in thick smoke twice it whatever the scene says,
 //! [`thin_lattice_weight`](super::thick_smoke::thin_lattice_weight),
-//! [`in_thick_smoke`](MultipleScatteringSettings::in_thick_smoke)) and interpolated, without
+//! `LightingSettings::with_fitted_passes`) and interpolated, without
 //! the near shadow (`lighting.near_shadow_ms`: measured, it costs more and errs more there;
 //! thin smoke only). With `lighting.lights_ms = "vertices"` (default; the companion notes'
 //! rule) the secondary lights sit at the vertices of level ℓmin_ms, from the density filtered
@@ -143,41 +143,6 @@ impl MultipleScatteringSettings {
             diffusion: l.diffusion_ms,
             shadows: l.shadows,
         }
-    }
-}
-
-/// `lighting.lattice_ms` at which the thick-smoke rules (`thick_smoke`) were fitted, its
-/// default: thick smoke runs its passes on twice it ([`in_thick_smoke`](MultipleScatteringSettings::in_thick_smoke)).
-const FITTED_LATTICE_MS: f32 = 1.0;
-
-impl MultipleScatteringSettings {
-    /// These settings as the passes run where the smoke is thick (`thick_smoke::thin_lattice_weight`
-    /// below 1): on lattices of twice each level's spacing, with vertex lights and without the
-    /// near shadow, whatever `lattice_ms`, `lights_ms` and `near_shadow_ms` say — the passes
-    /// the energy balance, the geometric tail and the diffusion tail were fitted to. On others
-    /// thick smoke gains or loses light (mantaflow64 frame 12 against the path tracer, mean
-    /// luminance: ×40 albedo 0.8 1.77 at `lattice_ms` 0, 1.84 with `near_shadow_ms`; ×1000
-    /// albedo 1 0.16, 0.03 and 0.03 with those and `lights_ms = "voxels"`;
-    /// `thick_smoke::replaced_in_thick_smoke`).
-    pub fn in_thick_smoke(self) -> Self {
-        MultipleScatteringSettings { lattice: 2.0 * FITTED_LATTICE_MS, vertex_lights: true, near_shadow: None, ..self }
-    }
-
-    /// The `[lighting]` keys [`in_thick_smoke`](Self::in_thick_smoke) overrides, as
-    /// `key = value` (none at the defaults).
-    pub fn replaced_in_thick_smoke(&self) -> Vec<String> {
-        let mut keys = Vec::new();
-        if self.lattice != FITTED_LATTICE_MS {
-            keys.push(format!("lighting.lattice_ms = {}", self.lattice));
-        }
-        // At level 0 the vertices are the voxels: `voxels` changes nothing there.
-        if !self.vertex_lights && self.l_min_ms > 0 {
-            keys.push("lighting.lights_ms = \"voxels\"".to_string());
-        }
-        if self.near_shadow.is_some() {
-            keys.push("lighting.near_shadow_ms = true".to_string());
-        }
-        keys
     }
 }
 
@@ -441,39 +406,6 @@ mod tests {
 
     fn uniform_cache(t: GridTransform, f: f32) -> IlluminationCache {
         IlluminationCache::from_fluence(t, vec![(IVec3::ZERO, vec![vec![f; BLOCK_VOXELS]; 3])])
-    }
-
-    /// Thick smoke's passes are the ones its rules were fitted to: twice each level's spacing,
-    /// vertex lights, no near shadow; the other settings pass through, and only the keys that
-    /// change something are named (`voxels` is what level 0's vertices are anyway).
-    #[test]
-    fn thick_smoke_runs_the_fitted_passes_and_names_what_it_overrides() {
-        let at = |f: &dyn Fn(&mut LightingSettings)| {
-            let mut l = LightingSettings::default();
-            f(&mut l);
-            MultipleScatteringSettings::of_lighting(&l, l.l_min_ms, 0, Vec3::ONE, 40.0)
-        };
-        let defaults = at(&|_| ());
-        assert!(defaults.replaced_in_thick_smoke().is_empty());
-        let thick = defaults.in_thick_smoke();
-        assert_eq!((thick.lattice, thick.vertex_lights, thick.near_shadow), (2.0, true, None));
-        let knobs = at(&|l| {
-            l.lattice_ms = 0.0;
-            l.near_shadow_ms = true;
-            l.lights_ms = SecondaryLights::Voxels;
-            l.bounces = 5;
-        });
-        assert_eq!(
-            knobs.replaced_in_thick_smoke(),
-            ["lighting.lattice_ms = 0", "lighting.lights_ms = \"voxels\"", "lighting.near_shadow_ms = true"]
-        );
-        let thick = knobs.in_thick_smoke();
-        assert_eq!((thick.lattice, thick.vertex_lights, thick.near_shadow, thick.bounces), (2.0, true, None, 5));
-        let level0 = at(&|l| {
-            l.l_min_ms = 0;
-            l.lights_ms = SecondaryLights::Voxels;
-        });
-        assert!(level0.replaced_in_thick_smoke().is_empty());
     }
 
     /// A pass scattering half the light of the one before leaves orders summing to as much as

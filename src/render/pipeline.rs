@@ -29,7 +29,8 @@ use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
 use super::surface_lighting::SurfaceLighting;
 use super::thick_smoke::{
-    densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall, thin_lattice_weight,
+    coarse_first_level_in_thick_smoke, densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall,
+    thin_lattice_weight,
 };
 use crate::emission::EmissionModel;
 use crate::error::Error;
@@ -38,7 +39,7 @@ use crate::lgh::{HierarchySettings, LightHierarchy};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::motion::Advection;
-use crate::scene::{Method, Placement, SceneFile};
+use crate::scene::{LightingSettings, Method, Placement, SceneFile};
 use crate::shadow::{ExactShadowedTwin, ShadowedLighting};
 use crate::surface::{nearest_hit, Surface};
 use crate::vdb::{CacheFile, VdbError};
@@ -564,6 +565,12 @@ fn light_marched<R>(
                 h.top_level()
             ));
         }
+        // A first level raised above the defaults' in thick smoke darkens it (issue 20).
+        let (default_first, keys) = scene.lighting.first_level_at_defaults(fire, h.top_level());
+        let tau = medium.density().map_or(0.0, |d| densest_cell_depth(d, ms.density_scale));
+        if let Some(why) = coarse_first_level_in_thick_smoke(tau, first, default_first, &keys).filter(|_| scattering) {
+            progress.warning(&format!("{what}: {why}"));
+        }
         let mut with_maps = cost.clone();
         with_maps.memory.push(("shadow maps", shadow_map_bytes(h, &scene.lighting.shadows)));
         limits.check(what, &with_maps).map_err(Error::Refused)?;
@@ -661,17 +668,16 @@ fn light_marched<R>(
             // resolution (res-64 and res-128 from level 1, res-256 2, its 2x and 4x upsamplings
             // 3 and 4), never finer than the single scattering's first level.
             let top = hierarchy.as_ref().map_or(first, |h| h.top_level());
-            let first_ms = scene.lighting.first_level_ms(first, top).min(smoke_level);
-            let settings = MultipleScatteringSettings::of_lighting(
-                &scene.lighting,
-                first_ms,
-                cache_shift,
-                hs.luminance,
-                ms.density_scale,
-            );
-            // Thin smoke on the scene's lattices (each level's own spacing by default), thick
-            // smoke as its rules were fitted (`in_thick_smoke`: twice the spacing), the two
-            // blended in between (`thin_lattice_weight`).
+            let passes_settings = |l: &LightingSettings| {
+                let first_ms = l.first_level_ms(first, top).min(smoke_level);
+                MultipleScatteringSettings::of_lighting(l, first_ms, cache_shift, hs.luminance, ms.density_scale)
+            };
+            let settings = passes_settings(&scene.lighting);
+            // Thin smoke with the scene's passes (on lattices of each level's own spacing by
+            // default), thick smoke with those its rules were fitted to, on twice the spacing
+            // (`with_fitted_passes`), the two blended in between (`thin_lattice_weight`).
+            let fitted = scene.lighting.with_fitted_passes();
+            let thick = MultipleScatteringSettings { lattice: 2.0 * fitted.lattice_ms, ..passes_settings(&fitted) };
             let run = |s: &MultipleScatteringSettings| {
                 MultipleScattering::build(density, &cache_medium, single, s, &|b, d, n| {
                     progress.progress(&format!("multiple scattering {b}"), d, n)
@@ -679,11 +685,10 @@ fn light_marched<R>(
             };
             let w = thin_lattice_weight(tau);
             if let Some(why) =
-                (w < 1.0).then(|| fitted_passes_in_thick_smoke(tau, &settings.replaced_in_thick_smoke())).flatten()
+                (w < 1.0).then(|| fitted_passes_in_thick_smoke(tau, &scene.lighting.unfitted_passes())).flatten()
             {
                 progress.warning(&format!("{what}: {why}"));
             }
-            let thick = settings.in_thick_smoke();
             let passes = if w >= 1.0 {
                 run(&settings)
             } else if w <= 0.0 {

@@ -3,8 +3,9 @@
 //! ratio, each fitted to issue 20's sweep (`tests/it/multiple_scattering.rs`: mantaflow64
 //! frame 12 against the path tracer) and documented with what it was measured on — the thin
 //! lattice's share ([`thin_lattice_weight`]), the energy balance's ([`balance_weight`]), the
-//! diffusion tail's ([`diffusion_weight`]) and the warning where the passes are known to miss
-//! light ([`thick_smoke_shortfall`]). Owns the rules; knows nothing of lights, caches or how
+//! diffusion tail's ([`diffusion_weight`]) and the warnings where the passes are known to miss
+//! light ([`thick_smoke_shortfall`]) or run as fitted, not as the scene asked
+//! ([`fitted_passes_in_thick_smoke`]). Owns the rules; knows nothing of lights, caches or how
 //! the passes apply them (`MultipleScattering`).
 
 use glam::Vec3;
@@ -21,31 +22,55 @@ use crate::grid::SparseGrid;
 /// to the passes on twice that spacing, and on their own spacing the passes gain light
 /// (mantaflow64 frame 12 ×1000, albedo 0.8: 1.061 of the path tracer against 0.871;
 /// `benches/RESULTS.md`): the thick share runs those passes whatever `lighting.lattice_ms` says
-/// (`MultipleScatteringSettings::in_thick_smoke`, [`fitted_passes_in_thick_smoke`]).
+/// (`LightingSettings::with_fitted_passes`, [`fitted_passes_in_thick_smoke`]).
 pub fn thin_lattice_weight(tau: f32) -> f32 {
     // NaN (no density) takes the thin lattice, as it takes no balance.
     1.0 - smoothstep(0.5, 1.0, tau)
 }
 
 /// The warning where a frame's smoke is thick enough (`thin_lattice_weight` below 1) that its
-/// passes run as the rules here were fitted (`MultipleScatteringSettings::in_thick_smoke`),
-/// not with the scene's `replaced` keys (`key = value`; `None` if there are none). Measured on
-/// issue 20's sweep (mantaflow64 frame 12 at 32×24 against the path tracer, mean luminance)
-/// with each key applied to thick smoke as well: `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000
-/// albedo 1 0.16; 0.5 ×1000 albedo 0.8 1.10; 2 ×1000 albedo 1 1.38; `near_shadow_ms` ×40
-/// albedo 0.8 1.84, ×1000 albedo 1 0.03; `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo
-/// 1 0.03 — against 0.99 (×40 albedo 0.8), 0.90 (×1000 albedo 0.8) and 1.07 (×1000 albedo 1)
-/// at the defaults. Thin smoke (×1) held within 1% of it with each of them; between (×8, ×12:
-/// σt·h 0.5 and 0.75, the thin share running them) within 11%, as far as `near_shadow_ms`
-/// errs in thin smoke.
+/// passes run as the rules here were fitted (`LightingSettings::with_fitted_passes`, which
+/// gives what the scene's keys did there), not with the scene's `replaced` keys (`key =
+/// value`; `None` if there are none).
 pub fn fitted_passes_in_thick_smoke(tau: f32, replaced: &[String]) -> Option<String> {
     (!replaced.is_empty()).then(|| {
         format!(
             "the smoke is optically thick (σt·h = {tau:.1} across its densest voxel): where it is, the \
-             multiple-scattering passes keep the lattice, lights and near shadow their energy balance and \
-             tails were fitted to (twice each level's spacing, vertex lights, no near shadow), not {}; on \
-             others such smoke gained or lost up to 97% of its light against the path tracer",
+             multiple-scattering passes keep the first level, lattice, lights and near shadow their energy \
+             balance and tails were fitted to (the defaults' l_min_ms, twice each level's spacing, vertex \
+             lights, no near shadow), not {}; on others such smoke gained or lost up to 97% of its light \
+             against the path tracer",
             replaced.join(", ")
+        )
+    })
+}
+
+/// The warning where the scene's `keys` (`lighting.l_min`, `lighting.levels`) raise the first
+/// level to `first`, above the defaults' `default_first`, in smoke `tau` thick across its
+/// densest voxel (σt·h ≥ 0.5, where the passes' thick-smoke rules begin); `None` otherwise. A
+/// coarse level's lights sit at the centres of cells that stop much of their light, and the
+/// passes follow that first level. Measured on mantaflow64 frame 12 at 32×24 against the path
+/// tracer (mean luminance; at the defaults, first level 0: ×40 albedo 0.8 0.99, albedo 1 0.85,
+/// ×1000 albedo 0.8 0.90, albedo 1 1.07): `l_min` 1 0.86, 0.71, 0.45, 0.05; `levels` 4 (first
+/// level 1, on its lattice) 0.65, 0.30, 0.45, 0.05; single scattering alone 7–17% below the defaults' at `l_min`
+/// 1 from ×40 to ×1000. Thin smoke (×1): within 1% of the defaults' with either.
+pub fn coarse_first_level_in_thick_smoke(
+    tau: f32,
+    first: usize,
+    default_first: usize,
+    keys: &[String],
+) -> Option<String> {
+    (first > default_first && tau >= 0.5).then(|| {
+        let who = match keys.len() {
+            0 => "the scene's settings raise".to_string(),
+            1 => format!("{} raises", keys[0]),
+            _ => format!("{} raise", keys.join(", ")),
+        };
+        format!(
+            "{who} the first level to {first} (the defaults': {default_first}) in optically thick smoke (σt·h = \
+             {tau:.1} across its densest voxel): a coarse level's lights sit at the centres of cells that stop much \
+             of their light (mantaflow64 frame 12 at σt·h 2.5-64, against the path tracer: 13-95% darker than at \
+             the defaults' first level, single scattering alone 7-17%)"
         )
     })
 }
@@ -174,6 +199,16 @@ fn smoothstep(lo: f32, hi: f32, v: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The coarse first level is warned only above the defaults' and in thick smoke.
+    #[test]
+    fn a_raised_first_level_is_warned_in_thick_smoke_only() {
+        let keys = ["lighting.levels = 4".to_string()];
+        let w = coarse_first_level_in_thick_smoke(2.5, 2, 0, &keys).unwrap();
+        assert!(w.contains("lighting.levels = 4 raises the first level to 2") && w.contains("σt·h = 2.5"), "{w}");
+        assert_eq!(coarse_first_level_in_thick_smoke(0.4, 2, 0, &keys), None);
+        assert_eq!(coarse_first_level_in_thick_smoke(2.5, 1, 1, &[]), None);
+    }
 
     /// The warning names the frame's σt·h and every key the passes did not follow; none
     /// without keys.

@@ -271,15 +271,15 @@ pub struct LightingSettings {
     /// many levels as `levels` raises the single scattering's first level
     /// ([`first_level_ms`](LightingSettings::first_level_ms)). Default 1 (measured in
     /// `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs twice as
-    /// much).
+    /// much). Thin smoke only, as `lattice_ms`.
     pub l_min_ms: usize,
     /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
     /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;
     /// smoke a mean free path thick across its densest cell runs its passes on twice each
-    /// level's spacing whatever this says, with `lights_ms` and `near_shadow_ms` at their
-    /// defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`; the
+    /// level's spacing whatever this says, with `l_min_ms`, `lights_ms` and `near_shadow_ms`
+    /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`; the
     /// rules its energy balance and tails were fitted to, warned where the scene asks for
-    /// others: `MultipleScatteringSettings::in_thick_smoke`). Unitless, ≥ 0; 0 = every voxel.
+    /// others: [`with_fitted_passes`](LightingSettings::with_fitted_passes)). Unitless, ≥ 0; 0 = every voxel.
     /// Default 1 (measured against the converged path tracer, dense look: res-128 2.20% →
     /// 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
     /// 4 errs 18%).
@@ -334,6 +334,67 @@ impl LightingSettings {
     /// cache's resolution), and never finer than `first`.
     pub fn first_level_ms(&self, first: usize, top: usize) -> usize {
         (self.l_min_ms + first.saturating_sub(self.l_min.min(top))).max(first)
+    }
+
+    /// The first level [`first_level`](Self::first_level) gives at the default `l_min` and
+    /// `levels`, and the scene's keys among those two that differ from the defaults, as `key =
+    /// value`: what a first level raised above the defaults' is warned with where the smoke is
+    /// thick (`render::thick_smoke::coarse_first_level_in_thick_smoke`).
+    pub fn first_level_at_defaults(&self, fire: usize, top: usize) -> (usize, Vec<String>) {
+        let d = LightingSettings::default();
+        let mut keys = Vec::new();
+        if self.l_min != d.l_min {
+            keys.push(format!("lighting.l_min = {}", self.l_min));
+        }
+        if self.levels != d.levels {
+            keys.push(format!("lighting.levels = {}", self.levels));
+        }
+        (d.first_level(fire, top), keys)
+    }
+
+    /// These settings with the passes' keys at the values the thick-smoke rules
+    /// (`render::thick_smoke`: the energy balance, the geometric and the diffusion tails) were
+    /// fitted at, their defaults: `l_min_ms`, `lattice_ms` (thick smoke runs on twice it),
+    /// `lights_ms` and `near_shadow_ms`. Smoke a mean free path thick runs its passes with
+    /// these whatever the scene says (the pipeline; warned, [`unfitted_passes`](Self::unfitted_passes)).
+    /// With the scene's own, thick smoke gained or lost light, mantaflow64 frame 12 against the
+    /// path tracer (mean luminance; at the defaults ×40 albedo 0.8 0.99, albedo 1 0.85, ×1000
+    /// albedo 0.8 0.90, albedo 1 1.07): `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000 albedo 1
+    /// 0.16; 0.5 ×1000 albedo 0.8 1.10; 2 ×1000 albedo 1 1.38; `near_shadow_ms` ×40 albedo 0.8
+    /// 1.84, ×1000 albedo 1 0.03; `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo 1 0.03;
+    /// `l_min_ms` 2 ×40 albedo 1 0.53, ×1000 albedo 1 1.51; 0 ×1000 albedo 0.8 0.78. Thin smoke
+    /// (×1) held within 1% with each; between (×8, ×12: σt·h 0.5 and 0.75, the thin share
+    /// running them) within 11%, as far as `near_shadow_ms` errs in thin smoke.
+    pub fn with_fitted_passes(&self) -> LightingSettings {
+        let d = LightingSettings::default();
+        LightingSettings {
+            l_min_ms: d.l_min_ms,
+            lattice_ms: d.lattice_ms,
+            lights_ms: d.lights_ms,
+            near_shadow_ms: d.near_shadow_ms,
+            ..self.clone()
+        }
+    }
+
+    /// The passes' keys [`with_fitted_passes`](Self::with_fitted_passes) replaces, as
+    /// `key = value` (none at the defaults; `lights_ms = "voxels"` only where it changes
+    /// something: at `l_min_ms` 0 the vertices are the voxels).
+    pub fn unfitted_passes(&self) -> Vec<String> {
+        let d = LightingSettings::default();
+        let mut keys = Vec::new();
+        if self.l_min_ms != d.l_min_ms {
+            keys.push(format!("lighting.l_min_ms = {}", self.l_min_ms));
+        }
+        if self.lattice_ms != d.lattice_ms {
+            keys.push(format!("lighting.lattice_ms = {}", self.lattice_ms));
+        }
+        if self.lights_ms != d.lights_ms && self.l_min_ms > 0 {
+            keys.push("lighting.lights_ms = \"voxels\"".to_string());
+        }
+        if self.near_shadow_ms != d.near_shadow_ms {
+            keys.push(format!("lighting.near_shadow_ms = {}", self.near_shadow_ms));
+        }
+        keys
     }
 
     /// Whether the first level `first` (of a hierarchy whose top level is `top`) is evaluated
@@ -755,6 +816,41 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), Strin
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Thick smoke's passes take the keys its rules were fitted at, the defaults, and keep the
+    /// scene's others; only the keys that change something are named.
+    #[test]
+    fn the_fitted_passes_are_the_defaults_and_the_others_are_named() {
+        let d = LightingSettings::default();
+        assert!(d.unfitted_passes().is_empty());
+        assert_eq!(d.with_fitted_passes(), d);
+        let knobs = LightingSettings {
+            l_min_ms: 2,
+            lattice_ms: 0.0,
+            lights_ms: SecondaryLights::Voxels,
+            near_shadow_ms: true,
+            bounces: 5,
+            alpha: 3.0,
+            ..d.clone()
+        };
+        assert_eq!(
+            knobs.unfitted_passes(),
+            [
+                "lighting.l_min_ms = 2",
+                "lighting.lattice_ms = 0",
+                "lighting.lights_ms = \"voxels\"",
+                "lighting.near_shadow_ms = true"
+            ]
+        );
+        assert_eq!(knobs.with_fitted_passes(), LightingSettings { bounces: 5, alpha: 3.0, ..d.clone() });
+        let level0 = LightingSettings { l_min_ms: 0, lights_ms: SecondaryLights::Voxels, ..d.clone() };
+        assert_eq!(level0.unfitted_passes(), ["lighting.l_min_ms = 0"]);
+        // A fire spanning 5 levels: the defaults start at 0 (6 levels), `levels` 4 at 2.
+        let raised = LightingSettings { levels: 4, ..d.clone() };
+        assert_eq!(raised.first_level(5, 5), 2);
+        assert_eq!(raised.first_level_at_defaults(5, 5), (0, vec!["lighting.levels = 4".to_string()]));
+        assert_eq!(d.first_level_at_defaults(5, 5), (0, vec![]));
+    }
 
     const MINIMAL: &str = "[volume]\npath = \"x.vdb\"\n";
 

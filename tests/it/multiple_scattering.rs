@@ -373,18 +373,24 @@ fn thick_near_white_smoke_is_warned() {
 }
 
 /// Thick smoke runs its passes as their energy balance and tails were fitted (issue 20): on the
-/// bundled frame at density ×64 (σt·h ≈ 1.3 across the densest voxel) `lighting.lattice_ms`
-/// 0, `near_shadow_ms` and `lights_ms = "voxels"` leave the image bit-identical to the
-/// defaults' and are named in a warning (applied there, mantaflow64 frame 12 ×40 at albedo 0.8
-/// rendered 1.77 and 1.84 of the path tracer's mean); in thin smoke (×1) `lattice_ms` 0 still
-/// applies, without the warning.
+/// bundled frame at density ×64 (σt·h ≈ 1.3 across the densest voxel) `lighting.l_min_ms` 2,
+/// `lattice_ms` 0, `near_shadow_ms` and `lights_ms = "voxels"` leave the image bit-identical
+/// to the defaults' and are named in a warning (applied there, mantaflow64 frame 12 ×40 at
+/// albedo 0.8 rendered 1.77 and 1.84 of the path tracer's mean with the middle two); a first
+/// level raised by `l_min` is warned there. In thin smoke (×1) the keys still apply, without
+/// either warning.
 #[test]
 fn thick_smoke_keeps_the_passes_its_rules_were_fitted_to() {
     let dir = common::scratch("ms_thick_fitted");
-    let knobs = ["lighting.lattice_ms=0", "lighting.near_shadow_ms=true", "lighting.lights_ms=\"voxels\""];
+    let knobs = [
+        "lighting.lattice_ms=0",
+        "lighting.near_shadow_ms=true",
+        "lighting.lights_ms=\"voxels\"",
+        "lighting.l_min_ms=2",
+    ];
     let run = |density: f32, o: &[&str]| {
         let scene = common::example_view_scene(&dir, &common::bundled_frame(), [12, 8], density, "[render]\nspp = 1\n");
-        let out = dir.join(format!("out_{density}_{}.exr", o.len()));
+        let out = dir.join("out.exr");
         let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"));
         cmd.arg("render").arg(&scene).arg("-o").arg(&out).args(["--set", "volume.albedo=[0.8, 0.8, 0.8]"]);
         o.iter().for_each(|s| {
@@ -401,12 +407,15 @@ fn thick_smoke_keeps_the_passes_its_rules_were_fitted_to() {
         warned.contains("explosion.0016.vdb")
             && warned.contains("lighting.lattice_ms = 0")
             && warned.contains("lighting.near_shadow_ms = true")
-            && warned.contains("lighting.lights_ms = \"voxels\""),
+            && warned.contains("lighting.lights_ms = \"voxels\"")
+            && warned.contains("lighting.l_min_ms = 2"),
         "{warned}"
     );
     assert!(defaults == knobbed, "thick smoke's passes followed the knobs");
+    let (_, coarse) = run(64.0, &["lighting.l_min=1"]);
+    assert!(coarse.contains("lighting.l_min = 1 raises the first level to 1"), "{coarse}");
     let (thin_defaults, _) = run(1.0, &[]);
-    let (thin_knobbed, thin_log) = run(1.0, &knobs[..1]);
-    assert!(!thin_log.contains("were fitted to"), "{thin_log}");
+    let (thin_knobbed, thin_log) = run(1.0, &[knobs[0], "lighting.l_min=1"]);
+    assert!(!thin_log.contains("were fitted to") && !thin_log.contains("raises the first level"), "{thin_log}");
     assert!(thin_defaults != thin_knobbed, "lattice_ms 0 changed nothing in thin smoke");
 }
