@@ -649,16 +649,18 @@ fn light_marched<R>(
             let smoke_level = density
                 .world_bounds()
                 .map_or(0, |(lo, hi)| LightHierarchy::level_spanning((hi - lo).max_element(), medium.voxel_size()));
-            if scene.lighting.l_min_ms > smoke_level {
+            // The optical depth across the densest cell of the grid the passes live on; thick
+            // smoke runs them from the defaults' first level (`with_fitted_passes`, warned below).
+            let tau = densest_cell_depth(density, ms.density_scale);
+            let w = thin_lattice_weight(tau);
+            if scene.lighting.l_min_ms > smoke_level && w > 0.0 {
                 progress.warning(&format!(
                     "{what}: lighting.l_min_ms {} is above the level the smoke spans ({smoke_level}); the passes start \
                      there",
                     scene.lighting.l_min_ms
                 ));
             }
-            // Smoke the passes are known to get wrong is said so (issue 20's sweep), once a frame:
-            // the optical depth across the densest cell of the grid they live on.
-            let tau = densest_cell_depth(density, ms.density_scale);
+            // Smoke the passes are known to get wrong is said so (issue 20's sweep), once a frame.
             if let Some(why) = thick_smoke_shortfall(tau, cache_medium.albedo().max_element()) {
                 progress.warning(&format!("{what}: {why}"));
             }
@@ -683,7 +685,6 @@ fn light_marched<R>(
                     progress.progress(&format!("multiple scattering {b}"), d, n)
                 })
             };
-            let w = thin_lattice_weight(tau);
             if let Some(why) =
                 (w < 1.0).then(|| fitted_passes_in_thick_smoke(tau, &scene.lighting.unfitted_passes())).flatten()
             {
