@@ -342,14 +342,8 @@ impl LightingSettings {
     /// thick (`render::thick_smoke::coarse_first_level_in_thick_smoke`).
     pub fn first_level_at_defaults(&self, fire: usize, top: usize) -> (usize, Vec<String>) {
         let d = LightingSettings::default();
-        let mut keys = Vec::new();
-        if self.l_min != d.l_min {
-            keys.push(format!("lighting.l_min = {}", self.l_min));
-        }
-        if self.levels != d.levels {
-            keys.push(format!("lighting.levels = {}", self.levels));
-        }
-        (d.first_level(fire, top), keys)
+        let keys = [changed_key("l_min", self.l_min, d.l_min), changed_key("levels", self.levels, d.levels)];
+        (d.first_level(fire, top), keys.into_iter().flatten().collect())
     }
 
     /// These settings with the passes' keys at the values the thick-smoke rules
@@ -381,20 +375,17 @@ impl LightingSettings {
     /// something: at `l_min_ms` 0 the vertices are the voxels).
     pub fn unfitted_passes(&self) -> Vec<String> {
         let d = LightingSettings::default();
-        let mut keys = Vec::new();
-        if self.l_min_ms != d.l_min_ms {
-            keys.push(format!("lighting.l_min_ms = {}", self.l_min_ms));
-        }
-        if self.lattice_ms != d.lattice_ms {
-            keys.push(format!("lighting.lattice_ms = {}", self.lattice_ms));
-        }
-        if self.lights_ms != d.lights_ms && self.l_min_ms > 0 {
-            keys.push("lighting.lights_ms = \"voxels\"".to_string());
-        }
-        if self.near_shadow_ms != d.near_shadow_ms {
-            keys.push(format!("lighting.near_shadow_ms = {}", self.near_shadow_ms));
-        }
-        keys
+        // At level 0 the vertices are the voxels: `voxels` changes nothing there.
+        let voxels = self.lights_ms != d.lights_ms && self.l_min_ms > 0;
+        [
+            changed_key("l_min_ms", self.l_min_ms, d.l_min_ms),
+            changed_key("lattice_ms", self.lattice_ms, d.lattice_ms),
+            voxels.then(|| "lighting.lights_ms = \"voxels\"".to_string()),
+            changed_key("near_shadow_ms", self.near_shadow_ms, d.near_shadow_ms),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
     }
 
     /// Whether the first level `first` (of a hierarchy whose top level is `top`) is evaluated
@@ -410,6 +401,12 @@ impl LightingSettings {
     pub fn coarse_cache_applies(&self, first: usize, top: usize) -> bool {
         self.coarse_cache && self.lattice > 0.0 && first >= 2 && self.first_on_its_lattice(first, top)
     }
+}
+
+/// `lighting.key = value` where the scene's `value` is not the `default` (for warnings that
+/// name what the scene changed).
+fn changed_key<T: PartialEq + std::fmt::Display>(key: &str, value: T, default: T) -> Option<String> {
+    (value != default).then(|| format!("lighting.{key} = {value}"))
 }
 
 impl Default for LightingSettings {
