@@ -21,12 +21,12 @@
 //! to that level there (one [`FilteredDensity`] for all passes) and the fluence at the vertex;
 //! levels ℓmin … ℓmin_ms of their hierarchy then hold the same lights, so the query from
 //! ℓmin_ms sees exactly that set with its own blend. `voxels` makes one light per scattering
-//! voxel and lets the hierarchy sum them up to ℓmin_ms (thin smoke only). The notes also merge the coarser levels
-//! of both light sets (the fire's and the secondary ones) into one hierarchy: that saves a
-//! query where both are evaluated at the same points (per camera sample); here each pass is
-//! its own cache of one order, summed per voxel, so a merged set would re-evaluate the fire's
-//! coarse levels in every pass and mix orders into the `multiple_scattering` AOV — the passes
-//! keep their own hierarchy.
+//! voxel and lets the hierarchy sum them up to ℓmin_ms (thin smoke only). The notes also merge
+//! the coarser levels of both light sets (the fire's and the secondary ones) into one
+//! hierarchy: that saves a query where both are evaluated at the same points (per camera
+//! sample); here each pass is its own cache of one order, summed per voxel, so a merged set
+//! would re-evaluate the fire's coarse levels in every pass and mix orders into the
+//! `multiple_scattering` AOV — the passes keep their own hierarchy.
 //!
 //! **Thick smoke**: a secondary light is light scattered throughout its cell, and the cell
 //! absorbs part of it before it reaches the cell's own centre: the first level's near field

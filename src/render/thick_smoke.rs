@@ -52,8 +52,9 @@ pub fn fitted_passes_in_thick_smoke(tau: f32, replaced: &[String]) -> Option<Str
 /// passes follow that first level. Measured on mantaflow64 frame 12 at 32×24 against the path
 /// tracer (mean luminance; at the defaults, first level 0: ×40 albedo 0.8 0.99, albedo 1 0.85,
 /// ×1000 albedo 0.8 0.90, albedo 1 1.07): `l_min` 1 0.86, 0.71, 0.45, 0.05; `levels` 4 (first
-/// level 1, on its lattice) 0.65, 0.30, 0.45, 0.05; single scattering alone 7–17% below the defaults' at `l_min`
-/// 1 from ×40 to ×1000. Thin smoke (×1): within 1% of the defaults' with either.
+/// level 1, on its lattice) 0.65, 0.30, 0.45, 0.05; single scattering alone 7–17% below the
+/// defaults' at `l_min` 1 from ×40 to ×1000. Thin smoke (×1): within 1% of the defaults' with
+/// either.
 pub fn coarse_first_level_in_thick_smoke(
     tau: f32,
     first: usize,

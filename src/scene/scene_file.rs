@@ -277,10 +277,10 @@ pub struct LightingSettings {
     /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;
     /// smoke a mean free path thick across its densest cell runs its passes on twice each
     /// level's spacing whatever this says, with `l_min_ms`, `lights_ms` and `near_shadow_ms`
-    /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`; the
-    /// rules its energy balance and tails were fitted to, warned where the scene asks for
-    /// others: [`with_fitted_passes`](LightingSettings::with_fitted_passes)). Unitless, ≥ 0; 0 = every voxel.
-    /// Default 1 (measured against the converged path tracer, dense look: res-128 2.20% →
+    /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`;
+    /// the rules its energy balance and tails were fitted to, warned where the scene asks for
+    /// others: [`with_fitted_passes`](LightingSettings::with_fitted_passes)). Unitless, ≥ 0;
+    /// 0 = every voxel. Default 1 (measured against the converged path tracer, dense look: res-128 2.20% →
     /// 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
     /// 4 errs 18%).
     pub lattice_ms: f32,
@@ -350,15 +350,16 @@ impl LightingSettings {
     /// (`render::thick_smoke`: the energy balance, the geometric and the diffusion tails) were
     /// fitted at, their defaults: `l_min_ms`, `lattice_ms` (thick smoke runs on twice it),
     /// `lights_ms` and `near_shadow_ms`. Smoke a mean free path thick runs its passes with
-    /// these whatever the scene says (the pipeline; warned, [`unfitted_passes`](Self::unfitted_passes)).
-    /// With the scene's own, thick smoke gained or lost light, mantaflow64 frame 12 against the
-    /// path tracer (mean luminance; at the defaults ×40 albedo 0.8 0.99, albedo 1 0.85, ×1000
-    /// albedo 0.8 0.90, albedo 1 1.07): `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000 albedo 1
-    /// 0.16; 0.5 ×1000 albedo 0.8 1.10; 2 ×1000 albedo 1 1.38; `near_shadow_ms` ×40 albedo 0.8
-    /// 1.84, ×1000 albedo 1 0.03; `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo 1 0.03;
-    /// `l_min_ms` 2 ×40 albedo 1 0.53, ×1000 albedo 1 1.51; 0 ×1000 albedo 0.8 0.78. Thin smoke
-    /// (×1) held within 1% with each; between (×8, ×12: σt·h 0.5 and 0.75, the thin share
-    /// running them) within 11%, as far as `near_shadow_ms` errs in thin smoke.
+    /// these whatever the scene says (the pipeline; warned,
+    /// [`unfitted_passes`](Self::unfitted_passes)). With the scene's own, thick smoke gained or
+    /// lost light, mantaflow64 frame 12 against the path tracer (mean luminance; at the
+    /// defaults ×40 albedo 0.8 0.99, albedo 1 0.85, ×1000 albedo 0.8 0.90, albedo 1 1.07):
+    /// `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000 albedo 1 0.16; 0.5 ×1000 albedo 0.8 1.10; 2
+    /// ×1000 albedo 1 1.38; `near_shadow_ms` ×40 albedo 0.8 1.84, ×1000 albedo 1 0.03;
+    /// `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo 1 0.03; `l_min_ms` 2 ×40 albedo 1
+    /// 0.53, ×1000 albedo 1 1.51; 0 ×1000 albedo 0.8 0.78. Thin smoke (×1) held within 1% with
+    /// each; between (×8, ×12: σt·h 0.5 and 0.75, the thin share running them) within 11%, as
+    /// far as `near_shadow_ms` errs in thin smoke.
     pub fn with_fitted_passes(&self) -> LightingSettings {
         let d = LightingSettings::default();
         LightingSettings {
