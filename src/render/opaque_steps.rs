@@ -36,10 +36,19 @@ pub const FINEST_STEP: f32 = 0.25;
 /// else as many as keep it [`OPAQUE_STEP`] mean free paths thin, at most 1/[`FINEST_STEP`].
 /// What a frame's time estimate counts (`FrameCost`), before any ray exists.
 pub fn worst_march_factor(sigma_max: f32, step: f32) -> f32 {
-    if !(sigma_max * step > OPAQUE_STEP) {
-        return 1.0;
+    step / thin_step(sigma_max, step, step)
+}
+
+/// The rule: a step of `dt` through smoke of σt `sigma` stays `dt` unless that is more than
+/// [`OPAQUE_STEP`] mean free paths, then thins to one, never below [`FINEST_STEP`] × `step`
+/// (`render.step`) nor above `dt`.
+#[inline]
+fn thin_step(sigma: f32, dt: f32, step: f32) -> f32 {
+    if sigma * dt > OPAQUE_STEP {
+        (OPAQUE_STEP / sigma).max(step * FINEST_STEP).min(dt)
+    } else {
+        dt
     }
-    (sigma_max * step / OPAQUE_STEP).min(1.0 / FINEST_STEP)
 }
 
 /// The bounds of σt per block of a frame some of whose steps would be opaque.
@@ -82,11 +91,7 @@ impl OpaqueSteps {
             sigma = sigma.max(s);
             sigma < self.sigma_max
         });
-        if sigma * dt > OPAQUE_STEP {
-            (OPAQUE_STEP / sigma).max(step * FINEST_STEP).min(dt)
-        } else {
-            dt
-        }
+        thin_step(sigma, dt, step)
     }
 }
 

@@ -280,9 +280,9 @@ pub struct LightingSettings {
     /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`;
     /// the rules its energy balance and tails were fitted to, warned where the scene asks for
     /// others: [`with_fitted_passes`](LightingSettings::with_fitted_passes)). Unitless, ≥ 0;
-    /// 0 = every voxel. Default 1 (measured against the converged path tracer, dense look: res-128 2.20% →
-    /// 1.68% against 2, res-256 with the passes following the fire 3.74% → 2.30%;
-    /// 4 errs 18%).
+    /// 0 = every voxel. Default 1 (measured against the converged path tracer, dense look:
+    /// res-128 2.20% → 1.68% against 2, res-256 with the passes following the fire 3.74% →
+    /// 2.30%; 4 errs 18%).
     pub lattice_ms: f32,
     /// `lighting.near_shadow` of the multiple-scattering passes. Default false (measured: at
     /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass). Thin smoke
