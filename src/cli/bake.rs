@@ -8,7 +8,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::farm_args::{plan_frames, push_run_overrides, run_job, set_output, thread_pool, FarmArgs, FramePlan};
+use super::farm_args::{
+    plan_frames, push_run_overrides, run_inputs, run_job, set_output, thread_pool, FarmArgs, FramePlan,
+};
 use crate::batch::{BakeOptions, FrameJob};
 use crate::error::Error;
 use crate::output::{self, OutputTarget};
@@ -37,15 +39,13 @@ pub struct BakeArgs {
     pub farm: FarmArgs,
 }
 
-/// The outputs (each frame's VDB, the stats file) against the inputs (the scene file and every
-/// cache read). See [`output::check_outputs`].
+/// The outputs (each frame's VDB, the stats file) against every input ([`run_inputs`]). See
+/// [`output::check_outputs`].
 fn check_outputs(args: &BakeArgs, scenes: &[SceneFile], shot_caches: &[PathBuf]) -> Result<(), Error> {
-    let mut inputs = vec![args.scene.clone()];
-    inputs.extend(shot_caches.iter().cloned());
+    let inputs = run_inputs(scenes, shot_caches);
     let mut outputs: Vec<OutputTarget> =
         args.farm.stats.iter().map(|p| OutputTarget { key: "--stats", path: p.clone() }).collect();
     for s in scenes {
-        inputs.push(s.volume_path());
         outputs.push(OutputTarget { key: "bake -o", path: s.output_path() });
     }
     output::check_outputs(&outputs, &inputs)

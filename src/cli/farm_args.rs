@@ -140,6 +140,14 @@ pub fn plan_frames(
     Ok(FramePlan { scenes, shot_caches })
 }
 
+/// Every file a run reads, which no output may replace: each frame's scene file, camera file
+/// and cache ([`SceneFile::input_files`]), and the shot's caches read only for its levels.
+pub fn run_inputs(scenes: &[SceneFile], shot_caches: &[PathBuf]) -> Vec<PathBuf> {
+    let mut inputs: Vec<PathBuf> = scenes.iter().flat_map(SceneFile::input_files).collect();
+    inputs.extend(shot_caches.iter().cloned());
+    inputs
+}
+
 /// `--threads` and `--force` as scene overrides (`render.threads`; both limits lifted).
 pub fn push_run_overrides(o: &mut Vec<String>, threads: Option<usize>, force: bool) {
     if let Some(n) = threads {

@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use super::farm_args::{plan_frames, push_run_overrides, run_job, set_output, thread_pool, FarmArgs, FramePlan};
+use super::farm_args::{
+    plan_frames, push_run_overrides, run_inputs, run_job, set_output, thread_pool, FarmArgs, FramePlan,
+};
 use crate::batch::FrameJob;
 use crate::error::Error;
 use crate::lights::emissive_lights;
@@ -73,17 +75,13 @@ fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
     Ok(o)
 }
 
-/// Every output of the run (EXR and PNG of each frame, the stats file) against every input:
-/// the scene file, its camera file, each rendered frame's cache and every cache of the shot
-/// the run reads for its levels (`shot_caches`). See [`output::check_outputs`].
+/// Every output of the run (EXR and PNG of each frame, the stats file) against every input
+/// ([`run_inputs`]). See [`output::check_outputs`].
 fn check_outputs(args: &RenderArgs, scenes: &[SceneFile], shot_caches: &[PathBuf]) -> Result<(), Error> {
-    let mut inputs = vec![args.scene.clone()];
-    inputs.extend(scenes[0].camera.file.as_deref().map(|f| scenes[0].resolve(f)));
-    inputs.extend(shot_caches.iter().cloned());
+    let inputs = run_inputs(scenes, shot_caches);
     let mut outputs: Vec<OutputTarget> =
         args.farm.stats.iter().map(|p| OutputTarget { key: "--stats", path: p.clone() }).collect();
     for s in scenes {
-        inputs.push(s.volume_path());
         outputs.push(OutputTarget { key: "output.path", path: s.output_path() });
         if let Some(p) = s.png_path() {
             outputs.push(OutputTarget { key: "output.png", path: p });

@@ -664,6 +664,10 @@ impl SceneFile {
         if !kelvin_given {
             scene.volume.emission.kelvin = preset.kelvin();
         }
+        // `""` unbinds, as it does for `volume.grids.*`.
+        if scene.volume.emission.scatter_grid.as_deref() == Some("") {
+            scene.volume.emission.scatter_grid = None;
+        }
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
         scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;
@@ -763,6 +767,29 @@ impl SceneFile {
 
     pub fn volume_path(&self) -> PathBuf {
         self.resolve(&self.volume.path)
+    }
+
+    /// The scene as a scene file would write it, as a render's or bake's metadata records it:
+    /// every setting of the image, without the run's resources (`render.threads`,
+    /// `memory_limit`, `time_limit`), which change no value, so that files made with other
+    /// thread counts or limits are byte for byte the same.
+    pub fn recorded_toml(&self) -> String {
+        let mut s = self.clone();
+        let defaults = RenderSettings::default();
+        s.render.threads = defaults.threads;
+        s.render.memory_limit = defaults.memory_limit;
+        s.render.time_limit = defaults.time_limit;
+        toml::to_string(&s).unwrap_or_default()
+    }
+
+    /// Every file this scene's frame reads: the scene file itself, its camera file
+    /// (`camera.file`) and its cache. The one list of inputs that every job (render, bake, light
+    /// rig) checks its outputs against, so that none writes over what it reads.
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files = vec![self.source.clone()];
+        files.extend(self.camera.file.as_deref().map(|f| self.resolve(f)));
+        files.push(self.volume_path());
+        files
     }
     /// The cache as messages name it: its path and the frame (of the sequence, else from its name).
     pub fn cache_file(&self) -> CacheFile {

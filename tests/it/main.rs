@@ -36,6 +36,7 @@ mod surface;
 mod camera_file;
 mod cli;
 mod hardening;
+mod job_inputs;
 mod readme_keys;
 mod scene_validation;
 
