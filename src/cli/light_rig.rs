@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::farm_args::run_inputs;
 use super::lights_args::LightsArgs;
 use crate::batch::FrameSpec;
 use crate::error::Error;
@@ -56,9 +57,15 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     if args.max_lights == 0 {
         return Err(Error::Usage("--max-lights must be at least 1".into()));
     }
+    if expand_frame_pattern(&usd.display().to_string(), 0).is_some() {
+        return Err(Error::Usage(format!(
+            "--usd '{}' has a frame pattern: one rig holds every frame (its lights time-sampled), name it without one",
+            usd.display()
+        )));
+    }
     let scenes = frame_scenes(args, scene)?;
     let json = json_path(usd);
-    let mut inputs: Vec<PathBuf> = scenes.iter().map(SceneFile::volume_path).collect();
+    let mut inputs = run_inputs(&scenes, &[]);
     inputs.push(args.file.clone());
     let outputs = [
         OutputTarget { key: "--usd", path: usd.to_path_buf() },
@@ -72,6 +79,8 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     let directions = sphere_directions(SHADOW_DIRECTIONS);
     let mut frames = Vec::with_capacity(scenes.len());
     let mut voxel: Option<f32> = None;
+    // Frames without density to shadow their lights (`--shadowed`).
+    let mut unshadowed = Vec::new();
     for s in &scenes {
         let inputs = FrameInputs::load_roles(s, &roles)?;
         let model = inputs.emission();
@@ -88,6 +97,9 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
         let mut levels = FrameLevels::new(frame, lights, h0, &inputs.hierarchy_settings(&model), args.max_lights);
         if args.shadowed {
             let medium = inputs.medium();
+            if inputs.grids.density().is_none() {
+                unshadowed.push(frame);
+            }
             levels.scale_intensities(&|_, p| escape_transmittance(&medium, p, &directions));
         }
         frames.push(levels);
@@ -98,7 +110,26 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     let h0 = voxel.unwrap_or(1.0);
     let rig = LightRig::assemble(&frames, h0, args.max_lights)
         .map_err(|why| Error::Usage(format!("--max-lights {}: {why}", args.max_lights)))?;
-    let d = RigDescription { fps: scene.motion_blur.fps, shadowed: args.shadowed, source: scene.volume.path.clone() };
+    if !unshadowed.is_empty() {
+        err!(
+            "pyrolight: warning: --shadowed: frames {} have no density grid to shadow the fire with; the rig is labelled unshadowed",
+            unshadowed.iter().map(i64::to_string).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let dark = rig.lights.iter().flat_map(|l| l.samples.iter().flatten()).all(|s| !(s.intensity.max_element() > 0.0));
+    if dark {
+        err!(
+            "pyrolight: warning: the rig of {} has no light: its {} lights are dark in every frame (check the emission grids, volume.emission and, with --shadowed, the density scale)",
+            scene.volume.path,
+            rig.lights.len()
+        );
+    }
+    let d = RigDescription {
+        fps: scene.motion_blur.fps,
+        shadowed: args.shadowed && unshadowed.is_empty(),
+        source: scene.volume.path.clone(),
+        meters_per_unit: scene.volume.preset.meters_per_unit(),
+    };
     output::write_light_rig(usd, &json, &rig, &d)?;
     let fire: glam::Vec3 = rig.total_intensity.iter().copied().sum::<glam::Vec3>() / rig.frames.len() as f32;
     out!(

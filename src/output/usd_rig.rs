@@ -27,6 +27,9 @@ pub struct RigDescription {
     pub shadowed: bool,
     /// The cache (or scene) the rig is of, for the layer's `doc`.
     pub source: String,
+    /// Metres per world unit of the shot (the layer's `metersPerUnit`): the host's unit, 1 for
+    /// Blender and Houdini.
+    pub meters_per_unit: f32,
 }
 
 /// UsdLux colour (max component 1) and intensity (radiance, `normalize` off) of a light of
@@ -63,8 +66,70 @@ fn held(samples: &[Option<RigSample>]) -> Vec<(RigSample, bool)> {
         .collect()
 }
 
+/// A float as USD's text format reads it back: plain decimals as Rust prints them (what every
+/// shot's numbers are), scientific notation from 1e15 up, where the plain form is a run of
+/// digits USD parses as an integer literal that overflows.
+fn usd_float(x: f32) -> String {
+    if x.abs() < 1e15 {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
+}
+
 fn v3(v: Vec3) -> String {
-    format!("({}, {}, {})", v.x, v.y, v.z)
+    format!("({}, {}, {})", usd_float(v.x), usd_float(v.y), usd_float(v.z))
+}
+
+/// `text` as a USD string literal's contents: backslashes, quotes and control characters
+/// (a newline in a file name) escaped, as USD's text format reads them.
+fn usd_string(text: &str) -> String {
+    let mut s = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '\\' => s.push_str("\\\\"),
+            '"' => s.push_str("\\\""),
+            '\n' => s.push_str("\\n"),
+            '\r' => s.push_str("\\r"),
+            '\t' => s.push_str("\\t"),
+            c if c.is_control() => {
+                let mut buf = [0u8; 4];
+                for b in c.encode_utf8(&mut buf).bytes() {
+                    let _ = write!(s, "\\x{b:02x}");
+                }
+            }
+            c => s.push(c),
+        }
+    }
+    s
+}
+
+/// Refuses a rig whose numbers 32-bit floats cannot hold (a scaled cache's intensities
+/// overflow): every position, colour and intensity the layer and the JSON would carry must be
+/// finite. Names the light and the frame.
+pub fn check_rig_finite(rig: &LightRig) -> Result<(), Error> {
+    let finite = |v: Vec3| v.is_finite();
+    for light in &rig.lights {
+        for (&f, sample) in rig.frames.iter().zip(&light.samples) {
+            let Some(sample) = sample else { continue };
+            let (c, i) = usd_color_intensity(sample.intensity, rig.radius);
+            if !(finite(sample.position) && finite(sample.intensity) && finite(c) && i.is_finite()) {
+                return Err(Error::Overflow(format!(
+                    "light rig: light {} at frame {f} has position {}, intensity {} (UsdLux intensity {i}): beyond 32-bit floats (scale the cache down with volume.transform.scale or volume.emission.intensity); nothing was written",
+                    prim_name(light.vertex),
+                    v3(sample.position),
+                    v3(sample.intensity),
+                )));
+            }
+        }
+    }
+    if !(rig.radius.is_finite() && rig.spacing.is_finite() && rig.radius > 0.0) {
+        return Err(Error::Overflow(format!(
+            "light rig: radius {} and spacing {} are beyond 32-bit floats; nothing was written",
+            rig.radius, rig.spacing
+        )));
+    }
+    Ok(())
 }
 
 /// The `.usda` text of `rig`.
@@ -76,20 +141,22 @@ pub fn usda_text(rig: &LightRig, d: &RigDescription) -> String {
     let _ = writeln!(
         s,
         "    doc = \"pyrolight light rig of {}: level {} of the Lighting Grid Hierarchy ({} lights, spacing {}), {}\"",
-        d.source.replace('"', "'"),
+        usd_string(&d.source),
         rig.level,
         rig.lights.len(),
-        rig.spacing,
+        usd_float(rig.spacing),
         if d.shadowed { "intensities shadowed by the smoke toward the outside" } else { "unshadowed" }
     );
     let _ = writeln!(s, "    startTimeCode = {start}\n    endTimeCode = {end}");
-    let _ = writeln!(s, "    timeCodesPerSecond = {}\n    framesPerSecond = {}", d.fps, d.fps);
+    let fps = usd_float(d.fps);
+    let _ = writeln!(s, "    timeCodesPerSecond = {fps}\n    framesPerSecond = {fps}");
+    let _ = writeln!(s, "    metersPerUnit = {}", usd_float(d.meters_per_unit));
     let _ = writeln!(s, "    upAxis = \"Z\"\n)\n");
     let _ = writeln!(s, "def Xform \"FireRig\" (\n    kind = \"assembly\"\n)\n{{");
     for light in &rig.lights {
         let samples = held(&light.samples);
         let _ = writeln!(s, "    def SphereLight \"{}\"\n    {{", prim_name(light.vertex));
-        let _ = writeln!(s, "        float inputs:radius = {}", rig.radius);
+        let _ = writeln!(s, "        float inputs:radius = {}", usd_float(rig.radius));
         let _ = writeln!(s, "        bool inputs:normalize = 0\n        float inputs:exposure = 0");
         let mut colors = Vec::new();
         let mut intensities = Vec::new();
@@ -97,7 +164,7 @@ pub fn usda_text(rig: &LightRig, d: &RigDescription) -> String {
         for (&f, (sample, lit)) in rig.frames.iter().zip(&samples) {
             let (c, i) = usd_color_intensity(sample.intensity, rig.radius);
             colors.push(format!("{f}: {}", v3(c)));
-            intensities.push(format!("{f}: {}", if *lit { i } else { 0.0 }));
+            intensities.push(format!("{f}: {}", usd_float(if *lit { i } else { 0.0 })));
             positions.push(format!("{f}: {}", v3(sample.position)));
         }
         let _ = writeln!(s, "        color3f inputs:color.timeSamples = {{ {} }}", colors.join(", "));
@@ -168,6 +235,7 @@ pub fn rig_json(rig: &LightRig, d: &RigDescription) -> String {
 
 /// Writes the rig's `.usda` at `usd` and its JSON at `json` (each atomically).
 pub fn write_light_rig(usd: &Path, json: &Path, rig: &LightRig, d: &RigDescription) -> Result<(), Error> {
+    check_rig_finite(rig)?;
     let (text, data) = (usda_text(rig, d), rig_json(rig, d));
     write_atomically(usd, |p| std::fs::write(p, &text).map_err(|e| e.to_string()))?;
     write_atomically(json, |p| std::fs::write(p, &data).map_err(|e| e.to_string()))
@@ -187,6 +255,39 @@ mod tests {
         assert!((power - 4.0 * std::f32::consts::PI * i).abs().max_element() < 1e-5, "{power}");
         assert_eq!(usd_color_intensity(Vec3::new(-1.0, 0.0, 0.0), r).1, 0.0);
         assert_eq!(prim_name(glam::IVec3::new(3, -2, 10)), "L_3_m2_10");
+    }
+
+    #[test]
+    fn strings_and_floats_are_written_as_usd_reads_them() {
+        assert_eq!(usd_string("a\"b\\c\nd\te\u{1}"), "a\\\"b\\\\c\\nd\\te\\x01");
+        assert_eq!(usd_float(24.0), "24");
+        assert_eq!(usd_float(0.5), "0.5");
+        assert_eq!(usd_float(1e30), "1e30");
+        assert_eq!(usd_float(-2.5e20), "-2.5e20");
+        assert_eq!("1e30".parse::<f32>().unwrap(), 1e30);
+    }
+
+    #[test]
+    fn a_rig_beyond_floats_is_refused() {
+        let light = |i: Vec3| crate::lgh::RigLight {
+            vertex: glam::IVec3::ZERO,
+            samples: vec![Some(RigSample { position: Vec3::ONE, intensity: i })],
+        };
+        let rig = |i: Vec3| LightRig {
+            level: 1,
+            spacing: 1.0,
+            radius: 0.5,
+            frames: vec![12],
+            lights: vec![light(i)],
+            total_intensity: vec![i],
+        };
+        check_rig_finite(&rig(Vec3::ONE)).unwrap();
+        let e = check_rig_finite(&rig(Vec3::new(f32::INFINITY, 1.0, 1.0))).unwrap_err();
+        assert!(matches!(e, Error::Overflow(_)) && e.to_string().contains("frame 12"), "{e}");
+        // A finite intensity whose radiance overflows: I / (π r²) with r tiny.
+        let mut tiny = rig(Vec3::splat(1e30));
+        tiny.radius = 1e-10;
+        assert!(check_rig_finite(&tiny).is_err());
     }
 
     #[test]

@@ -48,6 +48,14 @@ impl HostPreset {
         }
     }
 
+    /// Metres per world unit of the tool's scenes (a light rig's `metersPerUnit`): Blender's
+    /// and Houdini's default unit is the metre.
+    pub fn meters_per_unit(self) -> f32 {
+        match self {
+            HostPreset::BlenderMantaflow | HostPreset::HoudiniPyro => 1.0,
+        }
+    }
+
     /// The default Kelvin mapping.
     pub fn kelvin(self) -> KelvinMapping {
         match self {

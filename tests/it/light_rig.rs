@@ -259,3 +259,82 @@ fn a_shadowed_rig_keeps_only_the_light_that_leaves_the_smoke() {
         }
     }
 }
+
+/// Whether `python` can import USD (usd-core); CI must.
+fn has_usd(python: &str) -> bool {
+    let ok = Command::new(python).args(["-c", "import pxr"]).output().is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(std::env::var_os("CI").is_none(), "CI must have usd-core (.ci/install-deps installs it)");
+        eprintln!("skipping the USD part: {python} cannot import pxr (pip install usd-core to run it)");
+    }
+    ok
+}
+
+#[test]
+fn the_rig_is_a_layer_usd_opens_whatever_the_scene_says() {
+    let dir = common::scratch("rig_usd_edges");
+    // A cache name with a newline and a quote, a frame rate beyond any integer literal.
+    let odd = dir.join("fire \"one\"\nshot.vdb");
+    std::fs::copy(common::bundled_frame(), &odd).unwrap();
+    let path = toml::Value::String(odd.display().to_string());
+    let scene = dir.join("rig.toml");
+    let write_scene = |extra: &str| {
+        std::fs::write(&scene, format!("[volume]\npath = {path}\n{extra}\n[motion_blur]\nfps = 1e30\n")).unwrap()
+    };
+    write_scene("");
+    let usd = dir.join("rig.usda");
+    let o = lights(&[scene.to_str().unwrap(), "--usd", usd.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let text = std::fs::read_to_string(&usd).unwrap();
+    let doc = text.lines().find(|l| l.trim_start().starts_with("doc = ")).expect("a doc line");
+    assert!(doc.ends_with('"') && doc.contains("\\n") && doc.contains("\\\"one\\\""), "{doc}");
+    assert!(text.contains("metersPerUnit = 1\n") && text.contains("timeCodesPerSecond = 1e30\n"), "{text:.400}");
+    let python = std::env::var("PYROLIGHT_USD_PYTHON").unwrap_or_else(|_| "python3".into());
+    if has_usd(&python) {
+        let script = r#"
+import sys
+from pxr import Usd, UsdGeom
+stage = Usd.Stage.Open(sys.argv[1])
+assert UsdGeom.GetStageMetersPerUnit(stage) == 1.0, UsdGeom.GetStageMetersPerUnit(stage)
+assert UsdGeom.GetStageUpAxis(stage) == "Z"
+assert stage.GetTimeCodesPerSecond() == 1e30, stage.GetTimeCodesPerSecond()
+assert sys.argv[2] in stage.GetRootLayer().documentation
+"#;
+        let o = Command::new(&python).args(["-c", script, usd.to_str().unwrap(), &odd.display().to_string()]).output();
+        let o = o.unwrap();
+        assert!(o.status.success(), "USD cannot open the rig: {}", common::stderr(&o));
+    }
+    // A cache scaled beyond 32-bit floats: refused (exit 7), nothing written.
+    std::fs::remove_file(&usd).unwrap();
+    std::fs::remove_file(usd.with_extension("json")).unwrap();
+    write_scene("[volume.transform]\nscale = 1e15\n");
+    let o = lights(&[scene.to_str().unwrap(), "--usd", usd.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(7), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("beyond 32-bit floats"), "{}", common::stderr(&o));
+    assert!(!usd.exists() && !usd.with_extension("json").exists());
+    // A frame pattern in the rig's name (one rig holds every frame): a usage error.
+    write_scene("");
+    let o = lights(&[scene.to_str().unwrap(), "--usd", dir.join("rig.####.usda").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("frame pattern"), "{}", common::stderr(&o));
+}
+
+#[test]
+fn a_dark_or_falsely_shadowed_rig_is_warned() {
+    let dir = common::scratch("rig_warnings");
+    let pattern = sequence(&dir);
+    let usd = dir.join("rig.usda");
+    let usd = usd.to_str().unwrap();
+    // Smoke so dense that no light leaves it: the rig is dark.
+    let o = lights(&[&pattern, "--usd", usd, "--frames", "1", "--shadowed", "--density-scale", "1e9"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("has no light"), "{}", common::stderr(&o));
+    // Without a density grid nothing shadows the fire: the rig says unshadowed, and warns.
+    let o = lights(&[&pattern, "--usd", usd, "--frames", "1", "--shadowed", "--grid", "density="]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(common::stderr(&o).contains("no density grid"), "{}", common::stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(Path::new(usd).with_extension("json")).unwrap()).unwrap();
+    assert_eq!(json["shadowed"], false);
+    assert!(std::fs::read_to_string(usd).unwrap().contains("unshadowed"));
+}
