@@ -14,6 +14,32 @@ pub fn shown(x: f32) -> String {
     }
 }
 
+/// A vector setting as an error message shows it, each component through [`shown`].
+pub fn shown3(v: &[f32]) -> String {
+    let parts: Vec<String> = v.iter().map(|&x| shown(x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// What a message about a zero vector adds: TOML numbers below f32's smallest (`1e-300`) read
+/// as 0, so that `[0, 0, 1e-300]` is not reported as zero without why.
+pub fn zero_note(v: &[f32]) -> String {
+    if v.iter().all(|&x| x == 0.0) {
+        format!(" (numbers below ±{:.1e} read as 0 in 32-bit floats)", f32::MIN_POSITIVE)
+    } else {
+        String::new()
+    }
+}
+
+/// A measured magnitude as a message shows it: as Rust prints it up to a million, in
+/// scientific notation beyond (a velocity of 3e38 is not a 39-digit run).
+pub fn shown_f64(x: f64) -> String {
+    if x.abs() < 1e6 {
+        x.to_string()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 /// Process exit codes. Stable: pipelines test them.
 pub mod exit_code {
     /// Success.

@@ -50,7 +50,7 @@ pub fn bake_and_write(scene: &SceneFile, options: BakeOptions, progress: Progres
         }));
     };
     // Every setting as baked, as a scene file would write it.
-    let file_meta = vec![("pyrolight_scene".to_string(), toml::to_string(scene).unwrap_or_default())];
+    let file_meta = vec![("pyrolight_scene".to_string(), scene.recorded_toml())];
     output::write_baked_vdb(
         &target,
         &bake.file,

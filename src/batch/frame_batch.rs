@@ -103,7 +103,7 @@ fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
         ("spp".to_string(), scene.render.spp.to_string()),
         ("lights".to_string(), frame.lights.to_string()),
         // Every setting as rendered, as a scene file would write it.
-        ("scene".to_string(), toml::to_string(scene).unwrap_or_default()),
+        ("scene".to_string(), scene.recorded_toml()),
     ];
     for (name, secs) in frame.timings.rows() {
         if name != "write" {

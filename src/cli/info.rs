@@ -1,7 +1,7 @@
 //! `pyrolight info FILE.vdb… [--json]`: one row per grid with its type, active voxels, voxel
 //! size, world bounds and, for float grids, min / max / mean over the finite active voxels and
-//! the count of NaN / infinite ones (and a background that is not finite, which `render`
-//! refuses). A file without grids says so. World bounds follow the
+//! the count of NaN / infinite ones — for vector grids too — (and a background that is not
+//! finite, which `render` refuses). A file without grids says so. World bounds follow the
 //! voxel placement (`--voxel-centers`, default `auto`: Blender Mantaflow caches are `cell`).
 
 use std::path::PathBuf;
@@ -48,7 +48,7 @@ pub struct GridRow {
     pub max: Option<f32>,
     pub mean: Option<f64>,
     /// Active voxels holding NaN or ±inf (float grids; tiles counted per voxel), excluded from
-    /// min / max / mean.
+    /// min / max / mean; for vector grids, those of the component that has the most.
     pub non_finite: Option<u64>,
     /// The value outside the active voxels (float grids); `render` refuses a non-finite one.
     pub background: Option<f32>,
@@ -62,6 +62,13 @@ pub fn describe(file: &CacheFile, centers: VoxelCenters) -> Result<Vec<GridRow>,
     let float_names: Vec<String> =
         metas.iter().filter(|m| m.value_type == "float" && m.is_linear).map(|m| m.name.clone()).collect();
     let stats = vdb::read_float_grids_side_by_side(file, &float_names)?;
+    // Vector grids (a velocity): read whole too, each component checked for NaN and ±inf.
+    let mut vector_non_finite = Vec::new();
+    for m in metas.iter().filter(|m| matches!(m.value_type.as_str(), "vec3s" | "vec3d") && m.is_linear) {
+        let components = vdb::read_vector_grid(file, &m.name)?;
+        let worst = components.iter().map(|c| c.non_finite_count).max().unwrap_or(0);
+        vector_non_finite.push((m.name.clone(), worst));
+    }
     Ok(metas
         .into_iter()
         .map(|m| {
@@ -81,7 +88,9 @@ pub fn describe(file: &CacheFile, centers: VoxelCenters) -> Result<Vec<GridRow>,
                 min: finite.map(|s| s.value_min),
                 max: finite.map(|s| s.value_max),
                 mean: finite.map(|s| s.value_mean),
-                non_finite: s.map(|s| s.non_finite_count),
+                non_finite: s
+                    .map(|s| s.non_finite_count)
+                    .or_else(|| vector_non_finite.iter().find(|(n, _)| *n == m.name).map(|(_, c)| *c)),
                 background: s.map(|s| s.background),
                 name: m.name,
                 value_type: m.value_type,

@@ -27,6 +27,8 @@ pub struct VelocityGrid {
     values: Vec<[f32; 3]>,
     /// Bound on the length of any sample (the vector of the components' largest magnitudes).
     max_length: f32,
+    /// The components' largest magnitudes.
+    max_abs: [f32; 3],
 }
 
 /// One layer of extension: every unknown voxel with a known face neighbour takes the mean of
@@ -58,7 +60,22 @@ fn extend_one_layer(index: &BlockIndex, keys: &[IVec3], values: &mut [[f32; 3]],
                 }
             }
             if n > 0 {
-                updates.push((at, (sum / n as f32).to_array()));
+                let mut mean = sum / n as f32;
+                if !mean.is_finite() {
+                    // Neighbours near f32's largest overflow the sum, not the mean.
+                    let mut wide = glam::DVec3::ZERO;
+                    for axis in 0..3 {
+                        for step in [-1, 1] {
+                            let mut q = ijk;
+                            q[axis] += step;
+                            if let Some(j) = slot_of(q).filter(|&j| known[j]) {
+                                wide += Vec3::from_array(values[j]).as_dvec3();
+                            }
+                        }
+                    }
+                    mean = (wide / n as f64).as_vec3();
+                }
+                updates.push((at, mean.to_array()));
             }
         }
     }
@@ -127,7 +144,9 @@ impl VelocityGrid {
                         match (a != bg, b != bg) {
                             (true, false) => a,
                             (false, true) => b,
-                            _ => 0.5 * (a + b),
+                            // Halves first where the sum would overflow f32.
+                            _ if (a + b).is_finite() => 0.5 * (a + b),
+                            _ => 0.5 * a + 0.5 * b,
                         }
                     } else {
                         held |= a != bg;
@@ -162,7 +181,7 @@ impl VelocityGrid {
                 max_abs[axis] = max_abs[axis].max(v[axis].abs());
             }
         }
-        VelocityGrid { transform, index, values, max_length: Vec3::from_array(max_abs).length() }
+        VelocityGrid { transform, index, values, max_length: Vec3::from_array(max_abs).length(), max_abs }
     }
 
     pub fn transform(&self) -> &GridTransform {
@@ -172,6 +191,12 @@ impl VelocityGrid {
     /// No sample is longer than this (the grid's own units).
     pub fn max_length(&self) -> f32 {
         self.max_length
+    }
+
+    /// [`max_length`](Self::max_length) in double precision, for messages: finite for any
+    /// finite grid, where the f32 length of components near f32's largest overflows.
+    pub fn max_length_f64(&self) -> f64 {
+        glam::DVec3::from_array(self.max_abs.map(f64::from)).length()
     }
 
     #[inline(always)]

@@ -47,6 +47,9 @@ pub fn write_baked_vdb(
         vdb::VdbError::Write { detail, .. } => Error::Output { path: target.display().to_string(), detail },
         e => Error::Vdb(e),
     })?;
+    // The same bake is the same bytes: OpenVDB's random file UUID replaced by the contents'.
+    super::vdb_uuid::settle_vdb_uuid(file.tmp_path())
+        .map_err(|detail| Error::Output { path: target.display().to_string(), detail })?;
     file.commit()
 }
 

@@ -13,6 +13,7 @@ mod exr_output;
 mod output_paths;
 mod png_preview;
 mod usd_rig;
+mod vdb_uuid;
 
 pub use atomic_file::{check_output_target, remove_temporaries_on_signals, write_atomically, AtomicFile};
 pub use baked_vdb::{check_complete_bake, write_baked_vdb, SCATTER_GRID, SCATTER_UNIT};

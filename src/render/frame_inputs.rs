@@ -41,7 +41,8 @@ impl<'s> FrameInputs<'s> {
             let units = velocity_units(scene);
             let max_time = scene.motion_blur.max_time();
             grids.load_velocity(v.grids.velocity.as_deref(), &|max_length, voxel| {
-                (units.reach(max_length, voxel, max_time) / voxel).ceil() as u32 + 1
+                // Saturating: a velocity near f32's largest reaches beyond any layer count.
+                ((units.reach(max_length, voxel, max_time) / voxel).ceil() as u32).saturating_add(1)
             })?;
         }
         if let Some(name) = v.emission.scatter_grid.as_deref().filter(|_| roles.contains(&GridRole::Density)) {

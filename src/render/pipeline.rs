@@ -339,7 +339,7 @@ fn frame_setup<'a>(
                 "{}: the velocity (up to {} of the grid's units) would move the smoke more than {} voxels during the \
                  shutter: it is shortened to that; set volume.velocity_outlier_threshold to choose the limit",
                 grids.file,
-                velocity.max_length(),
+                crate::error::shown_f64(velocity.max_length_f64()),
                 crate::motion::MAX_REACH_VOXELS
             ));
         }
@@ -356,11 +356,12 @@ fn frame_setup<'a>(
             (true, false) => "motion blur is on",
             _ => "output.motion_vectors is on",
         };
-        progress.warning(&format!(
-            "{}: {wanted} but the file has no velocity (looked for {}): rendered without blur, motion vectors 0",
-            grids.file,
-            VelocitySource::looked_for(scene.volume.grids.velocity.as_deref())
-        ));
+        let explicit = scene.volume.grids.velocity.as_deref();
+        let why = match explicit {
+            Some("") => VelocitySource::looked_for(explicit),
+            _ => format!("the file has no velocity (looked for {})", VelocitySource::looked_for(explicit)),
+        };
+        progress.warning(&format!("{}: {wanted} but {why}: rendered without blur, motion vectors 0", grids.file));
     }
 
     let threads = rayon::current_num_threads();
@@ -595,7 +596,9 @@ fn light_marched<R>(
     }
     let shadow_seconds = t.elapsed().as_secs_f64();
     if let Some(sl) = &shadowed {
-        timings.filtered_density = sl.filtered().map_or(0.0, |f| f.stats().iter().map(|s| s.build_seconds).sum());
+        // A fold from +0: f64's `sum` of no levels (a one-level hierarchy) is −0, printed "-0.00 s".
+        timings.filtered_density =
+            sl.filtered().map_or(0.0, |f| f.stats().iter().fold(0.0, |total, s| total + s.build_seconds));
     }
     // Two clocks: their difference may be a hair below 0.
     let shadows = shadow_seconds - timings.filtered_density;

@@ -5,7 +5,7 @@
 use std::fmt;
 
 use super::{SceneFile, EXR_COMPRESSIONS};
-use crate::error::shown;
+use crate::error::{shown, shown3, zero_note};
 use crate::lgh::MAX_TOP_LEVEL;
 
 /// The longest camera march step a scene may ask for, in voxels: a march of 64-voxel steps
@@ -73,12 +73,12 @@ pub(super) fn validate_camera(c: &super::CameraSettings) -> Result<(), Invalid> 
         format!("{} must be > 0", shown(c.pixel_aspect))
     })?;
     for (key, v) in [("camera.position", c.position), ("camera.look_at", c.look_at), ("camera.up", c.up)] {
-        check(finite3(v), key, || format!("{v:?} must be finite"))?;
+        check(finite3(v), key, || format!("{} must be finite", shown3(&v)))?;
     }
     let fwd = glam::Vec3::from(c.look_at) - glam::Vec3::from(c.position);
     check(fwd.length() > 0.0, "camera.look_at", || "must differ from camera.position".into())?;
     check(fwd.cross(glam::Vec3::from(c.up)).length() >= 1e-6 * fwd.length(), "camera.up", || {
-        "must not lie along the view direction (look_at − position)".into()
+        format!("{} must not lie along the view direction (look_at − position){}", shown3(&c.up), zero_note(&c.up))
     })?;
 
     Ok(())
@@ -147,7 +147,7 @@ impl SceneFile {
             format!("{} must be ≥ 0", shown(v.density_scale))
         })?;
         check(v.albedo.iter().all(|a| (0.0..=1.0).contains(a)), "volume.albedo", || {
-            format!("{:?} must be within [0, 1]", v.albedo)
+            format!("{} must be within [0, 1]", shown3(&v.albedo))
         })?;
         check(v.g > -1.0 && v.g < 1.0, "volume.g", || format!("{} must be in (−1, 1)", shown(v.g)))?;
         v.emission.validate().map_err(|(key, why)| invalid(&format!("volume.emission.{key}"), why))?;
@@ -246,7 +246,7 @@ impl SceneFile {
             format!("{} must be ≤ {MAX_PATH_BOUNCES} (scattering orders − 1)", r.max_bounces)
         })?;
         check(finite3(r.background) && r.background.iter().all(|&b| b >= 0.0), "render.background", || {
-            format!("{:?} must be finite and ≥ 0 (linear RGB)", r.background)
+            format!("{} must be finite and ≥ 0 (linear RGB)", shown3(&r.background))
         })?;
         if let Some(m) = r.memory_limit {
             check(m >= 0.0 && m.is_finite(), "render.memory_limit", || {

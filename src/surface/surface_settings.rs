@@ -4,6 +4,8 @@
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
+use crate::error::{shown3, zero_note};
+
 /// One `[[surface]]` table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -30,18 +32,18 @@ impl SurfaceSettings {
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
         if !finite(&self.position) {
-            return Err(("position", format!("{:?} must be finite", self.position)));
+            return Err(("position", format!("{} must be finite", shown3(&self.position))));
         }
         let n = Vec3::from(self.normal);
         if !(finite(&self.normal) && n.length() > 1e-12) {
-            return Err(("normal", format!("{:?} must be a finite, non-zero vector", self.normal)));
+            return Err(("normal", format!("{} must be a finite, non-zero vector{}", shown3(&self.normal), zero_note(&self.normal))));
         }
         if !self.albedo.iter().all(|a| (0.0..=1.0).contains(a)) {
-            return Err(("albedo", format!("{:?} must be within [0, 1] per channel", self.albedo)));
+            return Err(("albedo", format!("{} must be within [0, 1] per channel", shown3(&self.albedo))));
         }
         if let Some(s) = self.size {
             if !s.iter().all(|x| x.is_finite() && *x > 0.0) {
-                return Err(("size", format!("{s:?} must be two lengths > 0")));
+                return Err(("size", format!("{} must be two lengths > 0", shown3(&s))));
             }
         }
         Ok(())

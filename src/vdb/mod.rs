@@ -77,7 +77,8 @@ pub enum VdbError {
     Truncated { file: CacheFile, detail: String },
     #[error("{file}: corrupt: {detail}")]
     Corrupt { file: CacheFile, detail: String },
-    #[error("{file}: no grid named '{grid}' (the file has: {available})")]
+    /// `available`: the file's grids as [`grid_list`] names them.
+    #[error("{file}: no grid named '{grid}' ({available})")]
     GridMissing { file: CacheFile, grid: String, available: String },
     #[error("{file}: grid '{grid}' is not a float grid: {detail}")]
     NotFloat { file: CacheFile, grid: String, detail: String },
@@ -189,6 +190,16 @@ pub fn read_float_grids_side_by_side(file: &CacheFile, names: &[String]) -> Resu
         .collect()
 }
 
+/// The grids of a file as a missing grid's message lists them: "the file has: density (float),
+/// vel (vec3s)", or "the file has no grids".
+pub fn grid_list(metas: &[GridMeta]) -> String {
+    if metas.is_empty() {
+        return "the file has no grids".into();
+    }
+    let names: Vec<String> = metas.iter().map(|m| format!("{} ({})", m.name, m.value_type)).collect();
+    format!("the file has: {}", names.join(", "))
+}
+
 /// The file's path, once it exists and its metadata lists every one of `names` (checked
 /// before any voxel is read, so that a missing grid lists what exists).
 fn listed_path<'f>(file: &'f CacheFile, names: &[String]) -> Result<&'f str, VdbError> {
@@ -199,12 +210,7 @@ fn listed_path<'f>(file: &'f CacheFile, names: &[String]) -> Result<&'f str, Vdb
     let metas = list_grids(file)?;
     for name in names {
         if !metas.iter().any(|m| &m.name == name) {
-            let available = metas.iter().map(|m| format!("{} ({})", m.name, m.value_type)).collect::<Vec<_>>();
-            return Err(VdbError::GridMissing {
-                file: file.clone(),
-                grid: name.clone(),
-                available: available.join(", "),
-            });
+            return Err(VdbError::GridMissing { file: file.clone(), grid: name.clone(), available: grid_list(&metas) });
         }
     }
     Ok(path)
@@ -225,10 +231,7 @@ fn read_listed(file: &CacheFile, path: &str, names: &[String]) -> Result<Vec<Raw
 /// same leaves and tiles named `<name>.x` etc. Fails as [`read_float_grids`] does, and on a
 /// grid that is not a 3-vector.
 pub fn read_vector_grid(file: &CacheFile, name: &str) -> Result<[RawFloatGrid; 3], VdbError> {
-    let path = path_str(file)?;
-    if !file.path.exists() {
-        return Err(VdbError::Missing { file: file.clone() });
-    }
+    let path = listed_path(file, &[name.to_string()])?;
     let data = ffi::read_vector_grid(path, name).map_err(|e| VdbError::from_shim(file, Some(name), e))?;
     let mut it = data.into_iter().map(raw_from_ffi);
     match (it.next(), it.next(), it.next()) {

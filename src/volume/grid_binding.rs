@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::vdb::{CacheFile, GridMeta, VdbError};
+use crate::vdb::{grid_list, CacheFile, GridMeta, VdbError};
 
 /// What a grid is used for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -88,11 +88,7 @@ impl GridBinding {
                 if grids.iter().any(|g| g.name == name) {
                     Ok(Some(name.to_string()))
                 } else {
-                    Err(VdbError::GridMissing {
-                        file: file.clone(),
-                        grid: name.to_string(),
-                        available: grids.iter().map(|g| g.name.as_str()).collect::<Vec<_>>().join(", "),
-                    })
+                    Err(VdbError::GridMissing { file: file.clone(), grid: name.to_string(), available: grid_list(grids) })
                 }
             }
             None => {

@@ -2,7 +2,7 @@
 //! `vel`, `v`) or three float grids split by component (`vel.x`, `vel_x`, `velx`, … as Blender
 //! detects them) — from an explicit name (`volume.grids.velocity`) or those aliases.
 
-use crate::vdb::{CacheFile, GridMeta, VdbError};
+use crate::vdb::{grid_list, CacheFile, GridMeta, VdbError};
 
 /// Base names of a velocity, in order of preference (matched case-insensitively).
 pub const VELOCITY_ALIASES: [&str; 3] = ["velocity", "vel", "v"];
@@ -20,9 +20,11 @@ pub enum VelocitySource {
 }
 
 impl VelocitySource {
-    /// The names looked for, for messages: an explicit name, else the aliases.
+    /// Where a frame without velocity looked for it, for messages: an explicit name, else the
+    /// aliases; `""` looked nowhere (the scene unbinds it).
     pub fn looked_for(explicit: Option<&str>) -> String {
         let bases: Vec<&str> = match explicit {
+            Some("") => return "volume.grids.velocity = \"\" reads none".into(),
             Some(n) => vec![n],
             None => VELOCITY_ALIASES.to_vec(),
         };
@@ -75,15 +77,9 @@ impl VelocitySource {
             }
         }
         match explicit {
-            Some(name) => Err(VdbError::GridMissing {
-                file: file.clone(),
-                grid: name.to_string(),
-                available: grids
-                    .iter()
-                    .map(|g| format!("{} ({})", g.name, g.value_type))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            }),
+            Some(name) => {
+                Err(VdbError::GridMissing { file: file.clone(), grid: name.to_string(), available: grid_list(grids) })
+            }
             None => Ok(None),
         }
     }

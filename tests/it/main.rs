@@ -37,6 +37,7 @@ mod camera_file;
 mod cli;
 mod hardening;
 mod job_inputs;
+mod messages;
 mod readme_keys;
 mod scene_validation;
 
