@@ -3,7 +3,7 @@
 //! record each in the stats file; fold the outcomes into one exit code ([`BatchReport`]). It
 //! tells its caller what happened per frame ([`FrameEvent`]) and prints nothing: the CLI says it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::frame_bake::{bake_and_write, BakeOptions};
 use super::frame_batch::{render_and_write, FrameOutcome};
@@ -33,7 +33,8 @@ pub enum FrameJob {
 /// What a batch does besides rendering.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct BatchOptions<'a> {
-    /// Skip a frame whose outputs are complete (its EXR and PNG, if wanted; or its baked VDB).
+    /// Skip a frame whose outputs are complete (its EXR, PNG and deep EXR, if wanted; or its
+    /// baked VDB).
     pub skip_existing: bool,
     /// The `--stats` file, rewritten after every frame.
     pub stats: Option<&'a Path>,
@@ -44,7 +45,7 @@ pub struct BatchOptions<'a> {
 pub enum FrameEvent<'e> {
     /// Not rendered: its outputs are complete (why).
     Skipped(String),
-    /// `--skip-existing` found its EXR incomplete (why): it is rendered again.
+    /// `--skip-existing` found one of its outputs incomplete (why): it is rendered again.
     Incomplete(String),
     Rendered(&'e FrameOutcome),
     Failed(&'e Error),
@@ -128,8 +129,10 @@ pub fn run_frames(
     Ok(BatchReport { total: scenes.len(), failures })
 }
 
-/// For `--skip-existing`: whether this frame's outputs are already complete (its EXR reads
-/// fully, and its PNG, if one is wanted, exists; or its baked VDB reads whole).
+/// For `--skip-existing`: whether this frame's outputs are already complete, each checked
+/// whole (its EXR reads fully, its PNG, if one is wanted, decodes fully, its deep EXR, if one
+/// is wanted, holds every chunk; or its baked VDB reads whole). A wanted output that is absent
+/// makes the frame absent.
 fn existing_outputs(scene: &SceneFile, job: FrameJob) -> Existing {
     let exr = scene.output_path();
     if !exr.exists() {
@@ -144,11 +147,24 @@ fn existing_outputs(scene: &SceneFile, job: FrameJob) -> Existing {
     if let Err(why) = crate::output::check_complete_exr(&exr) {
         return Existing::Incomplete(format!("{}: {why}", exr.display()));
     }
-    if scene.png_path().is_some_and(|p| !p.is_file()) || scene.deep_path().is_some_and(|p| !p.is_file()) {
+    let others: [(Option<PathBuf>, CompleteCheck); 2] = [
+        (scene.png_path(), crate::output::check_complete_png),
+        (scene.deep_path(), crate::output::check_complete_deep_exr),
+    ];
+    let wanted: Vec<_> = others.into_iter().filter_map(|(p, check)| p.map(|p| (p, check))).collect();
+    if wanted.iter().any(|(p, _)| !p.exists()) {
         return Existing::Absent;
+    }
+    for (path, check) in &wanted {
+        if let Err(why) = check(path) {
+            return Existing::Incomplete(format!("{}: {why}", path.display()));
+        }
     }
     Existing::Complete(format!("{} is complete", exr.display()))
 }
+
+/// Whether an existing output is whole (`Ok`) or why not.
+type CompleteCheck = fn(&Path) -> Result<(), String>;
 
 enum Existing {
     Absent,

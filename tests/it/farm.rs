@@ -259,6 +259,57 @@ fn skip_existing_skips_complete_exrs_and_renders_truncated_ones() {
 }
 
 #[test]
+fn skip_existing_checks_the_deep_exr_and_the_preview_whole() {
+    let (dir, scene) = sequence("farm_skip_deep", &[7], "deep_samples = 4\n");
+    let (exr, png, deep) =
+        (dir.join("out/small.0007.exr"), dir.join("out/small.0007.png"), dir.join("out/small.0007.deep.exr"));
+    let args = ["-q", "--frames", "7", "--skip-existing"];
+    let o = render(&scene, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = std::fs::read(&deep).unwrap();
+    assert!(pyrolight::output::check_complete_deep_exr(&deep).is_ok(), "a whole deep EXR is complete");
+    // Cut anywhere, or never finished (OpenEXR fills the offset table last), it is not.
+    let cut = dir.join("cut.deep.exr");
+    for len in [whole.len() - 1, whole.len() * 3 / 4, whole.len() / 2, 400] {
+        std::fs::write(&cut, &whole[..len]).unwrap();
+        assert!(pyrolight::output::check_complete_deep_exr(&cut).is_err(), "cut at {len} of {}", whole.len());
+    }
+    let meta = exr::meta::MetaData::read_from_file(&deep, false).unwrap();
+    let chunks = meta.headers[0].chunk_count;
+    let mut unfinished = whole.clone();
+    let table_start = find_offset_table(&whole, chunks);
+    for b in &mut unfinished[table_start + 8 * (chunks - 1)..table_start + 8 * chunks] {
+        *b = 0;
+    }
+    std::fs::write(&cut, &unfinished).unwrap();
+    assert!(pyrolight::output::check_complete_deep_exr(&cut).is_err(), "a zero offset");
+    std::fs::remove_file(&cut).unwrap();
+    assert!(stderr(&render(&scene, &args)).contains("frame 7: skipped"), "whole: skipped");
+    // A truncated deep EXR, then a truncated preview: the frame is made again, whole.
+    let png_whole = std::fs::read(&png).unwrap();
+    for (path, bytes) in [(&deep, &whole), (&png, &png_whole)] {
+        std::fs::write(path, &bytes[..bytes.len() * 2 / 3]).unwrap();
+        let o = render(&scene, &args);
+        let e = stderr(&o);
+        assert!(o.status.success(), "{e}");
+        let name = path.file_name().unwrap().to_str().unwrap();
+        assert!(e.contains(&format!("{name}: ")) && e.contains("making it again"), "{name}: {e}");
+        assert!(e.contains("frame 7: wrote") && !e.contains("frame 7: skipped"), "{name}: {e}");
+        assert_eq!(std::fs::read(path).unwrap().len(), bytes.len(), "{name} remade whole");
+    }
+    assert!(pyrolight::output::check_complete_deep_exr(&deep).is_ok());
+    assert!(pyrolight::output::check_complete_png(&png).is_ok() && pyrolight::output::check_complete_exr(&exr).is_ok());
+}
+
+/// Where a one-part EXR's offset table of `chunks` entries starts: the first entry points just
+/// past the table (OpenEXR writes the chunks in order after it).
+fn find_offset_table(bytes: &[u8], chunks: usize) -> usize {
+    (0..bytes.len() - 8)
+        .find(|&at| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) == (at + 8 * chunks) as u64)
+        .expect("an offset table")
+}
+
+#[test]
 fn progress_dialects() {
     let (_dir, scene) = sequence("farm_progress", &[7, 8], "");
     let o = render(&scene, &["--frames", "7-8", "--progress", "openjd"]);
