@@ -23,6 +23,7 @@ rust::Vec<FloatGridData> read_float_grids(rust::Str path, rust::Slice<const rust
 rust::Vec<FloatGridData> read_vector_grid(rust::Str path, rust::Str name);
 void write_grids(rust::Str path, rust::Slice<const FloatGridSpec> grids,
                  rust::Slice<const VectorGridSpec> vector_grids);
+void check_bake_input(rust::Str input);
 void write_baked(rust::Str input, rust::Str output, const BakedVectorGrid& baked,
                  rust::Slice<const MetaEntry> file_meta);
 void write_deep_exr(rust::Str path, const DeepImageData& image);

@@ -299,12 +299,16 @@ pub fn check_bake_method(scene: &SceneFile) -> Result<(), Error> {
 /// Lights the frame a scene describes as `render` does with `render.method = "lgh"` (the
 /// hierarchy, shadows, illumination and passes; no camera) and evaluates the light it scatters
 /// at every voxel of the density ([`ScatterField`]). A frame without density or scattering
-/// bakes an empty field.
+/// bakes an empty field. A cache with a grid the bake cannot copy whole and finite is refused
+/// before the light is computed (`crate::vdb::check_bake_input`).
 pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake, Error> {
     check_bake_method(scene)?;
     let mut timings = StageTimings::default();
     let t = Instant::now();
     let inputs = FrameInputs::load(scene)?;
+    // The bake copies every grid of the file: each must read whole and finite before any
+    // light is computed.
+    crate::vdb::check_bake_input(&inputs.file)?;
     timings.load = t.elapsed().as_secs_f64();
     let setup = frame_setup(scene, &inputs, progress, timings)?;
     let sigma_s_per_density = setup.medium.settings.density_scale * setup.medium.albedo();

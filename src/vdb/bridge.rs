@@ -132,8 +132,12 @@ pub(crate) mod ffi {
         fn read_vector_grid(path: &str, name: &str) -> Result<Vec<FloatGridData>>;
         /// Writes float and vector grids to one file (test fixtures).
         fn write_grids(path: &str, grids: &[FloatGridSpec], vector_grids: &[VectorGridSpec]) -> Result<()>;
-        /// Copies every grid of `input` as read (but one named `baked.name`) and writes them
-        /// with `baked` to `output`; the file's metadata is the input's with `file_meta` set.
+        /// Reads every grid of `input` fully as `write_baked` copies them and checks each:
+        /// its active voxels against its `file_voxel_count` metadata, no NaN or infinite value.
+        fn check_bake_input(input: &str) -> Result<()>;
+        /// Copies every grid of `input` as read (but one named `baked.name`), each checked as
+        /// `check_bake_input` checks it, and writes them with `baked` to `output`; the file's
+        /// metadata is the input's with `file_meta` set.
         fn write_baked(input: &str, output: &str, baked: &BakedVectorGrid, file_meta: &[MetaEntry]) -> Result<()>;
         /// Writes a deep scanline EXR (channels R, G, B, A, Z, ZBack, 32-bit float).
         fn write_deep_exr(path: &str, image: &DeepImageData) -> Result<()>;

@@ -10,7 +10,10 @@ use std::process::{Command, Output};
 
 use pyrolight::eval::{mean_luminance_ratio, relative_rmse};
 use pyrolight::scene::SceneFile;
-use pyrolight::vdb::{list_grids, read_vector_grid, CacheFile};
+use pyrolight::vdb::{
+    list_grids, read_float_grids, read_vector_grid, write_fixture_with_vectors, CacheFile, FixtureGrid,
+    VectorFixtureGrid,
+};
 
 fn pyrolight() -> Command {
     Command::new(env!("CARGO_BIN_EXE_pyrolight"))
@@ -158,4 +161,118 @@ fn a_bake_batch_skips_complete_frames_and_remakes_cut_ones() {
     assert!(lines.lines().next().unwrap().contains("\"status\":\"skipped\""), "{lines}");
     assert!(lines.lines().nth(1).unwrap().contains("\"status\":\"ok\""), "{lines}");
     assert_eq!(std::fs::read(&two).unwrap().len(), bytes.len(), "remade whole");
+}
+
+/// The small explosion (density and flame, bound) with `extra` grids beside them, at `path`.
+fn small_explosion_with(path: &Path, extra: &[FixtureGrid], vectors: &[VectorFixtureGrid]) {
+    let small = path.with_extension("base.vdb");
+    common::write_small_explosion(&small);
+    let file = CacheFile::new(&small);
+    let mut grids: Vec<FixtureGrid> = read_float_grids(&file, &["density".into(), "flame".into()])
+        .unwrap()
+        .into_iter()
+        .map(|g| {
+            let mut voxels = Vec::new();
+            for (l, o) in g.leaf_origins.iter().enumerate() {
+                for i in 0..512 {
+                    let v = g.leaf_values[l * 512 + i];
+                    let c = [o[0] + (i as i32 >> 6), o[1] + ((i as i32 >> 3) & 7), o[2] + (i as i32 & 7)];
+                    if v != 0.0 {
+                        voxels.push((c, v));
+                    }
+                }
+            }
+            FixtureGrid { name: g.name, voxel_size: 0.05, voxels, ..Default::default() }
+        })
+        .collect();
+    std::fs::remove_file(&small).unwrap();
+    grids.extend_from_slice(extra);
+    write_fixture_with_vectors(&CacheFile::new(path), &grids, vectors).unwrap();
+}
+
+fn small_bake_scene(dir: &Path) -> PathBuf {
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
+         [volume]\npath = \"small.0007.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 1\n",
+    )
+    .unwrap();
+    scene
+}
+
+/// `pyrolight info FILE` as a process.
+fn info(file: &Path) -> Output {
+    pyrolight().arg("info").arg(file).output().unwrap()
+}
+
+#[test]
+fn a_bake_refuses_grids_it_cannot_copy_whole_and_its_output_passes_info() {
+    let dir = common::scratch("bake_copies_checked");
+    let scene = small_bake_scene(&dir);
+    let junk = |name: &str, values: &[f32]| FixtureGrid {
+        name: name.into(),
+        voxel_size: 0.05,
+        voxels: values.iter().enumerate().map(|(i, &v)| ([40 + i as i32, 40, 30], v)).collect(),
+        ..Default::default()
+    };
+    // Unbound grids the render never reads: NaN and infinite voxels beside huge finite ones; a
+    // NaN velocity (bound only with motion blur).
+    small_explosion_with(&dir.join("nan.0007.vdb"), &[junk("junk", &[f32::NAN, 1.7e38, -1.7e38, f32::INFINITY])], &[]);
+    let velocity = VectorFixtureGrid {
+        name: "vel".into(),
+        voxel_size: 0.05,
+        voxels: vec![([40, 40, 30], [f32::NAN, 0.0, 0.0])],
+        ..Default::default()
+    };
+    small_explosion_with(&dir.join("nanvel.0007.vdb"), &[], &[velocity]);
+    // An unbound grid whose active voxels disagree with its metadata (OpenVDB reads a cut grid
+    // as a partial tree): its `file_voxel_count` raised by one.
+    let shadow: Vec<f32> = vec![-1.0; 20];
+    small_explosion_with(&dir.join("count.0007.vdb"), &[junk("shadow", &shadow)], &[]);
+    let mut bytes = std::fs::read(dir.join("count.0007.vdb")).unwrap();
+    let key = b"file_voxel_count";
+    let at: Vec<usize> = bytes.windows(key.len()).enumerate().filter(|(_, w)| *w == key).map(|(i, _)| i).collect();
+    assert_eq!(at.len(), 3, "one count per grid");
+    // The key, then the type name ("int64", length-prefixed), the value's size (8), the value.
+    let value = at[2] + key.len() + 4 + 5 + 4;
+    assert_eq!(&bytes[at[2] + key.len() + 4..value - 4], b"int64");
+    assert_eq!(i64::from_le_bytes(bytes[value..value + 8].try_into().unwrap()), 20, "the shadow grid's count");
+    bytes[value..value + 8].copy_from_slice(&21i64.to_le_bytes());
+    std::fs::write(dir.join("count.0007.vdb"), &bytes).unwrap();
+    let o = info(&dir.join("count.0007.vdb"));
+    assert_eq!(o.status.code(), Some(3), "info calls it truncated: {}", common::stderr(&o));
+    for (cache, words) in [
+        (
+            "nan.0007.vdb",
+            &["nan.0007.vdb", "(frame 7)", "grid 'junk'", "2 of its 4 active voxels are NaN or infinite"][..],
+        ),
+        ("nanvel.0007.vdb", &["nanvel.0007.vdb", "(frame 7)", "grid 'vel'", "1 of its 1 active voxels"][..]),
+        (
+            "count.0007.vdb",
+            &["count.0007.vdb", "(frame 7)", "truncated", "grid 'shadow' has 20 active voxels, its metadata says 21"][..],
+        ),
+    ] {
+        let out = dir.join("baked.vdb");
+        let o = bake(&scene, &["-o", out.to_str().unwrap(), "--set", &format!("volume.path=\"{cache}\"")]);
+        let e = common::stderr(&o);
+        assert_eq!(o.status.code(), Some(3), "{cache}: {e}");
+        for w in words {
+            assert!(e.contains(w), "{cache}: '{w}' not in: {e}");
+        }
+        assert!(!e.contains("illumination"), "{cache}: refused before the light is computed: {e}");
+        let left: Vec<String> =
+            common::listing(&dir).into_iter().filter(|f| f.starts_with("baked") || f.starts_with('.')).collect();
+        assert!(left.is_empty(), "{cache}: nothing written: {left:?}");
+    }
+    // Huge finite values are copied as the file holds them, and the baked file passes `info`.
+    small_explosion_with(&dir.join("small.0007.vdb"), &[junk("junk", &[1.7e38, -1.7e38])], &[]);
+    let out = dir.join("baked.vdb");
+    let o = bake(&scene, &["-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let o = info(&out);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}{}", common::stderr(&o));
+    assert!(text.contains("junk") && text.contains("1.7000e38") && text.contains("scatter"), "{text}");
+    assert!(!text.contains("NaN/inf"), "{text}");
 }
