@@ -1,7 +1,8 @@
 //! The baked VDB of a frame (`pyrolight bake`): the input cache's grids copied as read, plus the
 //! scattered light as a vec3 grid ([`SCATTER_GRID`]) with its unit in the grid's metadata,
-//! written atomically through the OpenVDB shim; and [`check_complete_bake`], which tells a
-//! whole baked file from a cut-short one. Knows nothing of how the light was computed.
+//! written atomically through the OpenVDB shim (refused, before anything is written, when a
+//! value does not fit the grid); and [`check_complete_bake`], which tells a whole baked file
+//! from a cut-short one. Knows nothing of how the light was computed.
 
 use std::path::Path;
 
@@ -32,6 +33,7 @@ pub fn write_baked_vdb(
     grid_meta: Vec<(String, String)>,
     file_meta: &[(String, String)],
 ) -> Result<(), Error> {
+    check_holdable(input, field, half)?;
     let file = AtomicFile::new(target)?;
     let mut metadata = vec![("unit".to_string(), SCATTER_UNIT.to_string())];
     metadata.extend(grid_meta);
@@ -48,6 +50,35 @@ pub fn write_baked_vdb(
         e => Error::Vdb(e),
     })?;
     file.commit()
+}
+
+/// Refuses a field with a value the baked grid cannot hold — NaN, infinite, or with `half`
+/// beyond the largest half float — before anything is written, as the EXR refuses such an
+/// image: the error names the frame, the first such voxel and how many components are out.
+fn check_holdable(input: &CacheFile, field: &ScatterField, half: bool) -> Result<(), Error> {
+    let limit = if half { exr::prelude::f16::MAX.to_f32() } else { f32::MAX };
+    let holdable = |v: f32| v.abs() <= limit;
+    let mut out = field
+        .blocks
+        .iter()
+        .flat_map(|(o, values)| values.iter().enumerate().flat_map(move |(i, v)| v.iter().map(move |&c| (*o, i, c))));
+    let Some((origin, i, v)) = out.find(|&(_, _, c)| !holdable(c)) else {
+        return Ok(());
+    };
+    let beyond = 1 + out.filter(|&(_, _, c)| !holdable(c)).count();
+    let total = 3 * field.voxels;
+    let voxel = origin + crate::grid::local_coord(i);
+    let fix = if v.is_finite() {
+        "it exceeds the half-float range of --half: bake without --half, or lower"
+    } else {
+        "the light overflows 32-bit floats: lower"
+    };
+    Err(Error::Overflow(format!(
+        "{input}: {SCATTER_GRID} voxel ({}, {}, {}) is {v}, not a finite value the baked grid can hold \
+         ({beyond} of its {total} components are not); {fix} volume.emission.intensity or volume.density_scale \
+         (nothing was written)",
+        voxel.x, voxel.y, voxel.z
+    )))
 }
 
 /// Whether `path` is a whole baked file: it opens, lists its grids (the descriptors checked

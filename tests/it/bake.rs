@@ -276,3 +276,28 @@ fn a_bake_refuses_grids_it_cannot_copy_whole_and_its_output_passes_info() {
     assert!(text.contains("junk") && text.contains("1.7000e38") && text.contains("scatter"), "{text}");
     assert!(!text.contains("NaN/inf"), "{text}");
 }
+
+#[test]
+fn a_half_bake_beyond_the_half_range_is_refused_and_a_float_one_bakes() {
+    let dir = common::scratch("bake_half_overflow");
+    let scene = small_bake_scene(&dir);
+    common::write_small_explosion(&dir.join("small.0007.vdb"));
+    let out = dir.join("baked.vdb");
+    let hot = ["--set", "volume.emission.intensity=1e8"];
+    let o = bake(&scene, &[&["-o", out.to_str().unwrap(), "--half"][..], &hot].concat());
+    let e = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(7), "{e}");
+    for w in ["small.0007.vdb", "scatter voxel", "half-float range", "without --half", "nothing was written"] {
+        assert!(e.contains(w), "'{w}' not in: {e}");
+    }
+    assert_eq!(common::listing(&dir), ["scene.toml", "small.0007.vdb"], "nothing written");
+    // In 32-bit floats it bakes, finite.
+    let o = bake(&scene, &[&["-o", out.to_str().unwrap()][..], &hot].concat());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let [r, g, b] = read_vector_grid(&CacheFile::new(&out), "scatter").unwrap();
+    assert!(r.non_finite_count + g.non_finite_count + b.non_finite_count == 0);
+    assert!(r.value_max > 65504.0, "beyond half: {}", r.value_max);
+    // The default intensity fits in half.
+    let o = bake(&scene, &["-o", out.to_str().unwrap(), "--half"]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+}
