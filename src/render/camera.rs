@@ -68,6 +68,19 @@ impl Camera {
         Some(((u + 1.0) * 0.5 * self.width as f32, (1.0 - v) * 0.5 * self.height as f32))
     }
 
+    /// [`project`](Self::project) with the depth of `p` clamped at `near` (world units): a point
+    /// nearer the camera plane than `near`, or behind it, projects as if it were at `near` with
+    /// its offset across the view kept, so the result is finite. The flag says it was clamped.
+    pub fn project_clamped(&self, p: Vec3, near: f32) -> ((f32, f32), bool) {
+        let d = p - self.origin;
+        let z = d.dot(self.forward);
+        let clamped = !(z >= near);
+        let z = if clamped { near } else { z };
+        let u = d.dot(self.right) / (z * self.half_w);
+        let v = d.dot(self.up) / (z * self.half_h);
+        (((u + 1.0) * 0.5 * self.width as f32, (1.0 - v) * 0.5 * self.height as f32), clamped)
+    }
+
     /// OpenEXR's `worldToCamera` (column vectors; written transposed, Imath's row-vector
     /// convention): OpenEXR's (and RenderMan's) camera space, left-handed, with the camera at
     /// the origin, +X right and +Y up in the image and +Z the viewing direction.

@@ -5,10 +5,10 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::camera::Camera;
+use super::camera::{Camera, NDC_NEAR};
 use super::deep_pixels::DeepPixel;
 use super::frame_image::{FrameImage, SurfacePlanes};
 use super::integrator::RaySample;
@@ -238,6 +238,7 @@ fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress
     if !scene.surface.is_empty() && matches!(scene.render.method, Method::Lgh | Method::Reference) {
         image.surfaces = Some(SurfacePlanes::new((w * h) as usize));
     }
+    let mut clamped = 0usize;
     for (x, y, s) in results.into_iter().flatten() {
         let i = (y * w + x) as usize;
         image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
@@ -246,13 +247,24 @@ fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress
         image.multiple_scattering[i] = s.multiple.to_array();
         image.depth[i] = s.depth;
         if let Some(motion) = &mut image.motion {
-            motion[i] = screen_motion(&camera, &next, &s);
+            let (m, clamp) = screen_motion(&camera, &next, &s);
+            motion[i] = m;
+            clamped += clamp as usize;
         }
         if let Some(p) = &mut image.surfaces {
             p.surface[i] = s.surface.to_array();
             p.fire_light[i] = s.fire_light.to_array();
             p.shadow_catcher[i] = shadow_catcher(s.fire_light, s.unshadowed, weights).to_array();
         }
+    }
+    if clamped > 0 {
+        let file = scene.cache_file();
+        let next_frame = scene.frame.or(file.frame).map_or_else(String::new, |f| format!(" (frame {})", f + 1));
+        progress.warning(&format!(
+            "{file}: the next frame's camera{next_frame} is at or past the camera plane of what {clamped} pixels \
+             see, or they move more than the image's diagonal in a frame: their motion vectors are clamped (depth at \
+             the camera's near plane, {NDC_NEAR} world units; length at the diagonal)"
+        ));
     }
     image
 }
@@ -283,15 +295,25 @@ fn converged(half: (u32, f64), (n, sum): (u32, f64), alpha: f64, threshold: f64)
 
 /// The `motion` AOV of a pixel: where the weighted mean point its samples saw moves in one
 /// frame at their weighted mean velocity, seen by the next frame's camera (`next`), in pixels
-/// (x right, y up); 0 where nothing was seen.
-fn screen_motion(camera: &Camera, next: &Camera, s: &RaySample) -> [f32; 2] {
+/// (x right, y up); 0 where nothing was seen. A moved point nearer the next camera's plane
+/// than [`NDC_NEAR`] (a camera flying into the smoke) is projected from that depth, and a
+/// vector longer than the image's diagonal is shortened to it: every vector is finite and
+/// bounded. The flag says either clamp was applied.
+fn screen_motion(camera: &Camera, next: &Camera, s: &RaySample) -> ([f32; 2], bool) {
     if !(s.motion_weight > 0.0) {
-        return [0.0; 2];
+        return ([0.0; 2], false);
     }
     let p = s.motion_point / s.motion_weight;
     let v = s.motion_velocity / s.motion_weight;
-    match (camera.project(p), next.project(p + v)) {
-        (Some(a), Some(b)) => [b.0 - a.0, a.1 - b.1],
-        _ => [0.0; 2],
+    let Some(a) = camera.project(p) else { return ([0.0; 2], false) };
+    let (b, near) = next.project_clamped(p + v, NDC_NEAR);
+    let m = Vec2::new(b.0 - a.0, a.1 - b.1);
+    let diagonal = Vec2::new(camera.width as f32, camera.height as f32).length();
+    let length = m.length();
+    if length <= diagonal {
+        return (m.to_array(), near);
     }
+    // Longer than the diagonal, or not finite (a velocity of 10³⁸ still makes one).
+    let m = if length.is_finite() { m * (diagonal / length) } else { Vec2::ZERO };
+    (m.to_array(), true)
 }

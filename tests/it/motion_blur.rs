@@ -366,3 +366,41 @@ fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
     let ratio = row(&on.seconds, "render").unwrap() / row(&off.seconds, "render").unwrap();
     assert!((ratio - 1.5).abs() < 1e-9, "{ratio}");
 }
+
+/// A `camera.file` whose next frame's camera sits inside the moved smoke: the points the
+/// pixels see lie about its camera plane, where the projection divides by ~0 or a negative
+/// depth. Every motion vector stays finite and no longer than the image's diagonal, and a
+/// warning names the frame.
+#[test]
+fn motion_vectors_stay_finite_where_the_next_camera_is_inside_the_smoke() {
+    let dir = common::scratch("mb_vectors_inside");
+    write_blob(&dir.join("blob.0010.vdb"), 0.8);
+    // Frame 11's camera at the moved blob's centre (1.6 + 0.8 along x), looking along +y.
+    std::fs::write(
+        dir.join("cam.json"),
+        r#"{ "frames": [
+  { "frame": 10, "position": [1.6, -18.4, 1.6], "look_at": [1.6, 1.6, 1.6], "fov": 4 },
+  { "frame": 11, "position": [2.4, 1.6, 1.6], "look_at": [2.4, 2.6, 1.6], "fov": 90 }
+] }"#,
+    )
+    .unwrap();
+    let scene = blob_scene(&dir, "blob.0010.vdb", "");
+    let set = ["output.motion_vectors=true", "camera.file=cam.json", "render.spp=4"];
+    let image = common::render_on(&load(&scene, &set), 2).image;
+    let motion = image.motion.as_ref().unwrap();
+    let diagonal = (96f32 * 96.0 + 48.0 * 48.0).sqrt();
+    let moving = motion.iter().filter(|m| m[0] != 0.0 || m[1] != 0.0).count();
+    assert!(moving > 20, "{moving} pixels move");
+    for m in motion {
+        assert!(m[0].is_finite() && m[1].is_finite() && m[0].hypot(m[1]) <= diagonal * 1.0001, "{m:?}");
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .args(["render", scene.to_str().unwrap(), "-q", "-o", dir.join("inside.exr").to_str().unwrap()])
+        .args(set.iter().flat_map(|s| ["--set", s]))
+        .args(["--set", "output.png="])
+        .output()
+        .unwrap();
+    let err = common::stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("frame 11") && err.contains("motion vectors are clamped"), "{err}");
+}
