@@ -28,6 +28,7 @@ mod pipeline;
 mod pixel_samples;
 mod scatter_field;
 mod shutter_camera;
+mod shutter_energy;
 mod surface_lighting;
 mod thick_smoke;
 
@@ -53,5 +54,6 @@ pub use pipeline::{bake_frame, check_bake_method, lattice_plan, render_frame, Fr
 pub use pixel_samples::PixelSamples;
 pub use scatter_field::{scattered_emission, ScatterField};
 pub use shutter_camera::ShutterCamera;
+pub use shutter_energy::ShutterEnergy;
 pub use surface_lighting::SurfaceLighting;
 pub use thick_smoke::thick_smoke_shortfall;

@@ -27,6 +27,7 @@ use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings}
 use super::observer::{Progress, Silent};
 use super::path_tracer::PathTracer;
 use super::scatter_field::ScatterField;
+use super::shutter_energy::ShutterEnergy;
 use super::surface_lighting::SurfaceLighting;
 use super::thick_smoke::{
     coarse_first_level_in_thick_smoke, densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall,
@@ -381,6 +382,7 @@ fn frame_setup<'a>(
     let lights = if scatters || !scene.surface.is_empty() { emissive_lights(&model) } else { Vec::new() };
     let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
+    warn_shutter_energy(scene, grids, &medium, &model, progress);
 
     Ok(FrameSetup {
         frame: FrameContext { scene, progress, file, what, grids },
@@ -394,6 +396,45 @@ fn frame_setup<'a>(
         threads,
         timings,
     })
+}
+
+/// Where the blur's advection would change the smoke's mass or light by more than this at a
+/// shutter time (a ratio's distance from 1), a warning says so.
+const SHUTTER_ENERGY_WARNING: f32 = 0.1;
+
+/// With motion blur, warns (naming the frame) where the advection changes the smoke's mass or
+/// emitted light ([`ShutterEnergy`]) by more than [`SHUTTER_ENERGY_WARNING`] at some shutter
+/// time: the blurred image then gains light no smoke emitted.
+fn warn_shutter_energy(
+    scene: &SceneFile,
+    grids: &FrameGrids,
+    medium: &Medium<'_>,
+    model: &EmissionModel<'_>,
+    progress: Progress<'_>,
+) {
+    let Some(velocity) = grids.velocity().filter(|_| scene.motion_blur.blurs()) else { return };
+    let luminance = scene.volume.emission.color_space.luminance_weights();
+    let interval = scene.motion_blur.interval();
+    let Some(energy) = ShutterEnergy::of_frame(medium, model, luminance, &advection(scene, velocity), interval) else {
+        return;
+    };
+    let (worst, at) = energy.worst();
+    if (worst - 1.0).abs() > SHUTTER_ENERGY_WARNING {
+        let (mass, light) = energy.mean_gain();
+        let percent = |r: f32| format!("{:+.1}%", (r - 1.0) * 100.0);
+        progress.warning(&format!(
+            "{}: over the {}-frame shutter the advection by one frame's velocity would change the smoke's mass by \
+             {} and its emitted light by {} on average ({} at {:+} frames): reading x − τ·v is not volume-preserving \
+             where the smoke expands, and the blurred image gains about as much light; one frame's velocity cannot \
+             tell where the smoke is that far from the frame: shorten motion_blur.shutter",
+            grids.file,
+            scene.motion_blur.shutter,
+            percent(mass),
+            percent(light),
+            percent(worst),
+            at
+        ));
+    }
 }
 
 /// `pathtrace`: pilot paths for the time estimate, then every pixel path traced.

@@ -367,6 +367,43 @@ fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
     assert!((ratio - 1.5).abs() < 1e-9, "{ratio}");
 }
 
+/// Mean luminance of an image's beauty.
+fn mean_luminance(im: &FrameImage) -> f64 {
+    im.beauty.iter().map(|p| luminance([p[0], p[1], p[2]])).sum::<f64>() / im.beauty.len() as f64
+}
+
+/// Reading the expanding fireball of mantaflow64 frame 12 at x − τ·v over the shutter adds
+/// light no smoke emitted: a 2-frame shutter keeps the unblurred frame's mean luminance within
+/// a few per cent (emission only and lit) and does not warn; a 100-frame shutter warns, naming
+/// the frame and what the advection does to the smoke's light.
+#[test]
+fn a_long_shutter_that_adds_light_warns() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("mb_energy");
+    let cache = data.join("mantaflow64/explosion.0012.vdb");
+    let scene = common::example_view_scene(&dir, &cache, [64, 48], 4.0, "[render]\nspp = 4\n");
+    let mean = |o: &[&str]| mean_luminance(&common::render_on(&load(&scene, o), 2).image);
+    for lit in ["false", "true"] {
+        let scattering = format!("lighting.scattering={lit}");
+        let gain = mean(&[&scattering, "motion_blur.enabled=true", "motion_blur.shutter=2"]) / mean(&[&scattering]);
+        eprintln!("scattering {lit}, a 2-frame shutter: mean luminance × {gain:.4} of the unblurred frame's");
+        assert!((gain - 1.0).abs() < 0.04, "{scattering}: × {gain}");
+    }
+    let run = |shutter: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+            .args(["render", scene.to_str().unwrap(), "-q", "-o", dir.join("long.exr").to_str().unwrap()])
+            .args(["--set", "motion_blur.enabled=true", "--set", &format!("motion_blur.shutter={shutter}")])
+            .args(["--set", "output.png="])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        common::stderr(&o)
+    };
+    assert!(!run("2").contains("emitted light"), "a 2-frame shutter warns");
+    let err = run("100");
+    assert!(err.contains("frame 12") && err.contains("emitted light by +") && err.contains("shutter"), "{err}");
+}
+
 /// A `camera.file` whose next frame's camera sits inside the moved smoke: the points the
 /// pixels see lie about its camera plane, where the projection divides by ~0 or a negative
 /// depth. Every motion vector stays finite and no longer than the image's diagonal, and a
