@@ -25,7 +25,7 @@ const TIMES: usize = 9;
 const POINTS_PER_TIME: usize = 1 << 19;
 
 /// Seeds the lattice's jitter.
-const JITTER_SEED: u64 = 0x5348_5554_5445_52;
+const JITTER_SEED: u64 = 0x53_4855_5454_4552;
 
 /// The advected smoke's mass and emitted light over the shutter, as ratios to the frame's.
 #[derive(Debug, Clone, PartialEq)]
