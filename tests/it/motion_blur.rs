@@ -366,3 +366,78 @@ fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
     let ratio = row(&on.seconds, "render").unwrap() / row(&off.seconds, "render").unwrap();
     assert!((ratio - 1.5).abs() < 1e-9, "{ratio}");
 }
+
+/// Mean luminance of an image's beauty.
+fn mean_luminance(im: &FrameImage) -> f64 {
+    im.beauty.iter().map(|p| luminance([p[0], p[1], p[2]])).sum::<f64>() / im.beauty.len() as f64
+}
+
+/// Reading the expanding fireball of mantaflow64 frame 12 at x − τ·v over the shutter adds
+/// light no smoke emitted: a 2-frame shutter keeps the unblurred frame's mean luminance within
+/// a few per cent (emission only and lit) and does not warn; a 100-frame shutter warns, naming
+/// the frame and what the advection does to the smoke's light.
+#[test]
+fn a_long_shutter_that_adds_light_warns() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("mb_energy");
+    let cache = data.join("mantaflow64/explosion.0012.vdb");
+    let scene = common::example_view_scene(&dir, &cache, [64, 48], 4.0, "[render]\nspp = 4\n");
+    let mean = |o: &[&str]| mean_luminance(&common::render_on(&load(&scene, o), 2).image);
+    for lit in ["false", "true"] {
+        let scattering = format!("lighting.scattering={lit}");
+        let gain = mean(&[&scattering, "motion_blur.enabled=true", "motion_blur.shutter=2"]) / mean(&[&scattering]);
+        eprintln!("scattering {lit}, a 2-frame shutter: mean luminance × {gain:.4} of the unblurred frame's");
+        assert!((gain - 1.0).abs() < 0.04, "{scattering}: × {gain}");
+    }
+    let run = |shutter: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+            .args(["render", scene.to_str().unwrap(), "-q", "-o", dir.join("long.exr").to_str().unwrap()])
+            .args(["--set", "motion_blur.enabled=true", "--set", &format!("motion_blur.shutter={shutter}")])
+            .args(["--set", "output.png="])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        common::stderr(&o)
+    };
+    assert!(!run("2").contains("emitted light"), "a 2-frame shutter warns");
+    let err = run("100");
+    assert!(err.contains("frame 12") && err.contains("emitted light by +") && err.contains("shutter"), "{err}");
+}
+
+/// A `camera.file` whose next frame's camera sits inside the moved smoke: the points the
+/// pixels see lie about its camera plane, where the projection divides by ~0 or a negative
+/// depth. Every motion vector stays finite and no longer than the image's diagonal, and a
+/// warning names the frame.
+#[test]
+fn motion_vectors_stay_finite_where_the_next_camera_is_inside_the_smoke() {
+    let dir = common::scratch("mb_vectors_inside");
+    write_blob(&dir.join("blob.0010.vdb"), 0.8);
+    // Frame 11's camera at the moved blob's centre (1.6 + 0.8 along x), looking along +y.
+    std::fs::write(
+        dir.join("cam.json"),
+        r#"{ "frames": [
+  { "frame": 10, "position": [1.6, -18.4, 1.6], "look_at": [1.6, 1.6, 1.6], "fov": 4 },
+  { "frame": 11, "position": [2.4, 1.6, 1.6], "look_at": [2.4, 2.6, 1.6], "fov": 90 }
+] }"#,
+    )
+    .unwrap();
+    let scene = blob_scene(&dir, "blob.0010.vdb", "");
+    let set = ["output.motion_vectors=true", "camera.file=cam.json", "render.spp=4"];
+    let image = common::render_on(&load(&scene, &set), 2).image;
+    let motion = image.motion.as_ref().unwrap();
+    let diagonal = (96f32 * 96.0 + 48.0 * 48.0).sqrt();
+    let moving = motion.iter().filter(|m| m[0] != 0.0 || m[1] != 0.0).count();
+    assert!(moving > 20, "{moving} pixels move");
+    for m in motion {
+        assert!(m[0].is_finite() && m[1].is_finite() && m[0].hypot(m[1]) <= diagonal * 1.0001, "{m:?}");
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .args(["render", scene.to_str().unwrap(), "-q", "-o", dir.join("inside.exr").to_str().unwrap()])
+        .args(set.iter().flat_map(|s| ["--set", s]))
+        .args(["--set", "output.png="])
+        .output()
+        .unwrap();
+    let err = common::stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("frame 11") && err.contains("motion vectors are clamped"), "{err}");
+}
