@@ -430,7 +430,8 @@ fn warn_shutter_energy(
         progress.warning(&format!(
             "{}: over the {}-frame shutter the advection by one frame's velocity would change the smoke's mass by \
              {} and its emitted light by {} on average ({} at {:+} frames): reading x − τ·v is not volume-preserving \
-             where the smoke expands, and the blurred image gains about as much light; one frame's velocity cannot \
+             where the smoke expands, and the blurred image gains light with it (often more: thinner smoke absorbs \
+             less of its fire); one frame's velocity cannot \
              tell where the smoke is that far from the frame: shorten motion_blur.shutter",
             grids.file,
             scene.motion_blur.shutter,
