@@ -10,9 +10,9 @@ use super::sparse_index::{Lookup, SparseIndex, SparseIndexBuilder};
 
 /// A flat table may hold at most this many entries (64 MiB)…
 const FLAT_MAX_CELLS: usize = 1 << 24;
-/// …and at most this many per region that holds data (a flat table four times the two-level
-/// index's own tables), so memory follows the data either way.
-const FLAT_CELLS_PER_REGION: usize = 4 * 4096;
+/// …and at most this many per word of the two-level index's regions (a flat table four times
+/// the two-level index's own tables and lists), so memory follows the data either way.
+const FLAT_CELLS_PER_WORD: usize = 4;
 
 /// The flat table's fields sit in the struct itself and the two-level index behind one
 /// pointer, so the flat look-up costs what a plain array does plus one predictable test.
@@ -32,7 +32,7 @@ impl BlockIndex {
     }
 
     pub fn build(builder: SparseIndexBuilder, default: u32) -> Self {
-        let limit = FLAT_MAX_CELLS.min(FLAT_CELLS_PER_REGION * builder.region_count().max(1));
+        let limit = FLAT_MAX_CELLS.min(FLAT_CELLS_PER_WORD * builder.region_words().max(4096));
         match builder.into_flat(limit) {
             Ok((min, dims, entries)) => BlockIndex { min, dims, entries, default, sparse: None },
             Err(builder) => BlockIndex { sparse: Some(Box::new(builder.build())), ..Self::empty(default) },

@@ -168,10 +168,25 @@ impl<T: Lanes> PackedGrid<T> {
                 }
             }
         });
+        // A brick of background alone is left out: its samples are the background, which a
+        // block without a slot reads (an isolated voxel's block keeps one brick, not eight).
+        let kept: Vec<bool> = values
+            .par_chunks(BRICK_VOXELS)
+            .map(|brick| brick.iter().any(|v| (0..T::CHANNELS).any(|c| v.get(c).to_bits() != background.get(c).to_bits())))
+            .collect();
         let mut index = SparseIndexBuilder::new(NO_SLOT);
-        for (slot, &b) in blocks.iter().enumerate() {
-            index.set(b, slot as u32);
+        let mut slot = 0usize;
+        for (i, &b) in blocks.iter().enumerate() {
+            if kept[i] {
+                if slot != i {
+                    values.copy_within(i * BRICK_VOXELS..(i + 1) * BRICK_VOXELS, slot * BRICK_VOXELS);
+                }
+                index.set(b, slot as u32);
+                slot += 1;
+            }
         }
+        values.truncate(slot * BRICK_VOXELS);
+        values.shrink_to_fit();
         Some(PackedGrid { transform, index: BlockIndex::build(index, NO_SLOT), values, background })
     }
 

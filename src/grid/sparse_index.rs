@@ -1,7 +1,9 @@
 //! [`SparseIndex`]: a map from integer 3-D keys (block or brick coordinates) to `u32` entries
 //! whose memory follows the keys that are set, not their bounding box. Two levels: keys are
-//! grouped in regions of 16³; a region is either a 16³ table of entries or *uniform* (one entry
-//! for all its keys, so a huge constant tile costs one word per region). The top level over the
+//! grouped in regions of 16³; a region is a 16³ table of entries, a short sorted *list* of the
+//! few keys set in it (the rest the default: a stray block and its neighbours cost a few hundred
+//! bytes, not a 16 KiB table), or *uniform* (one entry for all its keys, so a huge constant
+//! tile costs one word per region). The top level over the
 //! regions is a dense array when the regions' bounding box is small (the common case of a
 //! simulation domain: one look-up more than a flat table) and a hash map otherwise (a stray
 //! voxel far from the rest). Built once, then read-only and `Sync`.
@@ -19,6 +21,10 @@ const REGION_KEYS: usize = 1 << (3 * REGION_SHIFT);
 const ABSENT: u32 = u32::MAX;
 /// Top-level flag: the region is uniform; the low bits index `uniform`.
 const UNIFORM: u32 = 1 << 31;
+/// Top-level flag: the region is a list of its set keys; the low bits index `lists`.
+const LIST: u32 = 1 << 30;
+/// A region's list holds at most this many keys (512 bytes); one more makes it a table.
+const LIST_MAX: usize = 64;
 /// The dense top level is used while it has at most this many cells (4 MiB).
 const DENSE_TOP_LIMIT: usize = 1 << 20;
 
@@ -61,6 +67,8 @@ pub struct SparseIndex {
     top: Top,
     tables: Vec<Box<[u32]>>,
     uniform: Vec<u32>,
+    /// (local key, entry) of the listed regions, sorted by local key.
+    lists: Vec<Box<[(u16, u32)]>>,
     /// Level k holds the cells of 16·32^k keys that contain a region, so that a long run of
     /// absent regions (keys far apart) is crossed in a few jumps.
     pyramid: Vec<rustc_hash::FxHashSet<IVec3>>,
@@ -73,6 +81,8 @@ pub struct SparseIndexBuilder {
     regions: FxHashMap<IVec3, u32>,
     tables: Vec<Box<[u32]>>,
     uniform: Vec<u32>,
+    /// (local key, entry) of the listed regions, in the order set.
+    lists: Vec<Vec<(u16, u32)>>,
 }
 
 #[inline]
@@ -83,7 +93,13 @@ fn local(key: IVec3) -> usize {
 
 impl SparseIndexBuilder {
     pub fn new(default: u32) -> Self {
-        SparseIndexBuilder { default, regions: FxHashMap::default(), tables: Vec::new(), uniform: Vec::new() }
+        SparseIndexBuilder {
+            default,
+            regions: FxHashMap::default(),
+            tables: Vec::new(),
+            uniform: Vec::new(),
+            lists: Vec::new(),
+        }
     }
 
     /// The current entry of `key`.
@@ -91,8 +107,25 @@ impl SparseIndexBuilder {
         match self.regions.get(&(key >> REGION_SHIFT)) {
             None => self.default,
             Some(&e) if e & UNIFORM != 0 => self.uniform[(e & !UNIFORM) as usize],
+            Some(&e) if e & LIST != 0 => {
+                let l = local(key) as u16;
+                self.lists[(e & !LIST) as usize].iter().find(|k| k.0 == l).map_or(self.default, |k| k.1)
+            }
             Some(&e) => self.tables[e as usize][local(key)],
         }
+    }
+
+    /// Turns listed region `region` (top entry `e`) into a table; returns the table's index.
+    fn list_to_table(&mut self, region: IVec3, e: u32) -> usize {
+        let list = std::mem::take(&mut self.lists[(e & !LIST) as usize]);
+        let mut table = vec![self.default; REGION_KEYS].into_boxed_slice();
+        for (l, v) in list {
+            table[l as usize] = v;
+        }
+        self.tables.push(table);
+        let t = self.tables.len() - 1;
+        self.regions.insert(region, t as u32);
+        t
     }
 
     /// Is `region` (a key >> [`REGION_SHIFT`]) stored, as a table or uniform?
@@ -108,10 +141,30 @@ impl SparseIndexBuilder {
         }
     }
 
-    /// Sets one key, turning a uniform or absent region into a table first.
+    /// Sets one key: an absent region becomes a list, a list of more than [`LIST_MAX`] keys or
+    /// a uniform region a table.
     pub fn set(&mut self, key: IVec3, entry: u32) {
         let region = key >> REGION_SHIFT;
         let t = match self.regions.get(&region).copied() {
+            None => {
+                self.lists.push(vec![(local(key) as u16, entry)]);
+                self.regions.insert(region, LIST | (self.lists.len() - 1) as u32);
+                return;
+            }
+            Some(e) if e & LIST != 0 && e & UNIFORM == 0 => {
+                let l = local(key) as u16;
+                let list = &mut self.lists[(e & !LIST) as usize];
+                let len = list.len();
+                match list.iter_mut().find(|k| k.0 == l) {
+                    Some(k) => k.1 = entry,
+                    None if len < LIST_MAX => list.push((l, entry)),
+                    None => {
+                        let t = self.list_to_table(region, e);
+                        self.tables[t][l as usize] = entry;
+                    }
+                }
+                return;
+            }
             Some(e) if e & UNIFORM == 0 => e as usize,
             other => {
                 let fill = match other {
@@ -152,6 +205,10 @@ impl SparseIndexBuilder {
                 let u = &mut self.uniform[(e & !UNIFORM) as usize];
                 *u = f(*u);
             }
+            Some(e) if e & LIST != 0 => {
+                let t = self.list_to_table(region, e);
+                self.tables[t].iter_mut().for_each(|x| *x = f(*x));
+            }
             Some(e) => self.tables[e as usize].iter_mut().for_each(|x| *x = f(*x)),
         }
     }
@@ -170,16 +227,34 @@ impl SparseIndexBuilder {
         }
         let (min, dims) = (lo * REGION_DIM, dims.as_ivec3());
         let mut entries = vec![self.default; cells as usize];
+        let key = |r: IVec3, l: usize| {
+            let d = r * REGION_DIM + IVec3::new((l >> 8) as i32, ((l >> 4) & 15) as i32, (l & 15) as i32) - min;
+            ((d.x * dims.y + d.y) * dims.z + d.z) as usize
+        };
         for (&r, &e) in &self.regions {
+            if e & LIST != 0 && e & UNIFORM == 0 {
+                // The rest of the region is the default already.
+                for &(l, v) in &self.lists[(e & !LIST) as usize] {
+                    entries[key(r, l as usize)] = v;
+                }
+                continue;
+            }
             for l in 0..REGION_KEYS {
-                let k = r * REGION_DIM + IVec3::new((l >> 8) as i32, ((l >> 4) & 15) as i32, (l & 15) as i32);
                 let v =
                     if e & UNIFORM != 0 { self.uniform[(e & !UNIFORM) as usize] } else { self.tables[e as usize][l] };
-                let d = k - min;
-                entries[((d.x * dims.y + d.y) * dims.z + d.z) as usize] = v;
+                entries[key(r, l)] = v;
             }
         }
         Ok((min, dims, entries))
+    }
+
+    /// Words the two-level index's regions hold: 4096 per table or uniform region (what a
+    /// table would), two per listed key.
+    pub fn region_words(&self) -> usize {
+        self.regions
+            .values()
+            .map(|&e| if e & LIST != 0 && e & UNIFORM == 0 { 2 * self.lists[(e & !LIST) as usize].len() } else { REGION_KEYS })
+            .sum()
     }
 
     /// Number of regions holding entries (tables or uniform).
@@ -210,7 +285,15 @@ impl SparseIndexBuilder {
         } else {
             Top::Hashed(self.regions)
         };
-        SparseIndex { default: self.default, top, tables: self.tables, uniform: self.uniform, pyramid }
+        let lists = self
+            .lists
+            .into_iter()
+            .map(|mut l| {
+                l.sort_unstable_by_key(|k| k.0);
+                l.into_boxed_slice()
+            })
+            .collect();
+        SparseIndex { default: self.default, top, tables: self.tables, uniform: self.uniform, lists, pyramid }
     }
 }
 
@@ -247,11 +330,22 @@ impl SparseIndex {
         let e = self.top_entry(key >> REGION_SHIFT);
         if e == ABSENT {
             Lookup::Absent
+        } else if e & (UNIFORM | LIST) == 0 {
+            Lookup::Table(self.tables[e as usize][local(key)])
         } else if e & UNIFORM != 0 {
             Lookup::Uniform(self.uniform[(e & !UNIFORM) as usize])
         } else {
-            Lookup::Table(self.tables[e as usize][local(key)])
+            Lookup::Table(self.listed_entry(e, key))
         }
+    }
+
+    /// The entry of `key` in its listed region (top entry `e`), out of line: listed regions
+    /// hold stray data, not the hot loops' smoke.
+    #[inline(never)]
+    fn listed_entry(&self, e: u32, key: IVec3) -> u32 {
+        let list = &self.lists[(e & !LIST) as usize];
+        let l = local(key) as u16;
+        list.binary_search_by_key(&l, |k| k.0).map_or(self.default, |i| list[i].1)
     }
 
     /// For a key whose region is absent: the largest cell around it that holds no region — its
@@ -278,14 +372,15 @@ impl SparseIndex {
         self.lookup(key).entry(self.default)
     }
 
-    /// Bytes held: the top level and 16 KiB per region table.
+    /// Bytes held: the top level, 16 KiB per region table and 8 bytes per listed key.
     pub fn memory_bytes(&self) -> usize {
         let top = match &self.top {
             Top::Dense { cells, .. } => cells.len() * 4,
             Top::Hashed(map) => map.capacity() * 16,
         };
         let pyramid: usize = self.pyramid.iter().map(|l| l.capacity() * 16).sum();
-        top + self.tables.len() * REGION_KEYS * 4 + self.uniform.len() * 4 + pyramid
+        let lists: usize = self.lists.iter().map(|l| l.len() * 8 + 16).sum();
+        top + self.tables.iter().map(|t| t.len() * 4).sum::<usize>() + self.uniform.len() * 4 + lists + pyramid
     }
 
     /// Is the top level hashed (the regions' bounding box was too large for a dense array)?
@@ -317,6 +412,40 @@ mod tests {
         }
         assert_eq!(idx.absent_cell(IVec3::new(-3, 5, 40)).1, 16, "beside a region: the region alone");
         assert!(idx.memory_bytes() < 64 * 1024, "{}", idx.memory_bytes());
+    }
+
+    #[test]
+    fn a_few_keys_in_a_region_are_listed_and_many_make_a_table() {
+        // Stray blocks far apart, each with its 26 neighbours set: listed, a few hundred bytes each.
+        let mut b = SparseIndexBuilder::new(0);
+        for s in 0..100 {
+            let c = IVec3::splat(5 + 1000 * s);
+            for n in 0..27 {
+                let d = IVec3::new(n / 9 - 1, n / 3 % 3 - 1, n % 3 - 1);
+                b.update(c + d, |e| e | 2);
+            }
+            b.set(c, 9);
+        }
+        // One region set key by key past the list's length, then as a whole.
+        for k in 0..(LIST_MAX as i32 + 10) {
+            b.set(IVec3::new(-16, -16, -16) + IVec3::new(k % 16, k / 16, 0), k as u32 + 1);
+        }
+        b.set(IVec3::new(-40, 0, 0), 4);
+        b.update_region(IVec3::new(-40, 0, 0) >> REGION_SHIFT, |e| e | 1);
+        let idx = b.build();
+        for s in 0..100 {
+            let c = IVec3::splat(5 + 1000 * s);
+            assert_eq!(idx.get(c), 9);
+            assert_eq!(idx.get(c + IVec3::X), 2);
+            assert_eq!(idx.get(c + IVec3::new(2, 0, 0)), 0);
+            assert_eq!(idx.lookup(c + IVec3::new(2, 0, 0)), Lookup::Table(0));
+        }
+        for k in 0..(LIST_MAX as i32 + 10) {
+            assert_eq!(idx.get(IVec3::new(-16, -16, -16) + IVec3::new(k % 16, k / 16, 0)), k as u32 + 1);
+        }
+        assert_eq!(idx.get(IVec3::new(-16, -16, -15)), 0);
+        assert_eq!((idx.get(IVec3::new(-40, 0, 0)), idx.get(IVec3::new(-41, 0, 0))), (5, 1));
+        assert!(idx.memory_bytes() < 100 * 1024 + 2 * REGION_KEYS * 4, "{}", idx.memory_bytes());
     }
 
     #[test]
