@@ -101,7 +101,7 @@ impl IlluminationCache {
                 let towards = if near_voxels > 0 { 3 * bins } else { 0 };
                 let first = *g.levels.start();
                 let (grids, reach) = (light.marched_grids(first), light.reach(first));
-                let evaluated: Vec<(IVec3, Planes)> = blocks
+                let evaluated: Vec<(IVec3, LatticeBlock)> = blocks
                     .par_iter()
                     .map(|(origin, mask)| {
                         let bricks = bricks_around(&grids, block_world_box(&ct, *origin), reach);
@@ -121,7 +121,7 @@ impl IlluminationCache {
                             }
                         }
                         tick();
-                        (*origin, planes)
+                        (*origin, LatticeBlock::of(&planes, mask))
                     })
                     .collect();
                 (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins + towards), g.levels.clone())
@@ -507,21 +507,51 @@ const CORNERS_READ: [u8; 8] = {
 struct LatticeField {
     blocks: FxHashMap<IVec3, usize>,
     planes: usize,
-    /// Block slot × 512 points × plane.
+    /// Per block slot, the place among `values`' points of each of its 512 points
+    /// ([`NOT_EVALUATED`]: a point no needed voxel reads, 0).
+    points: Vec<Box<[u32; BLOCK_VOXELS]>>,
+    /// Evaluated point × plane.
     values: Vec<f32>,
 }
 
+/// A lattice point that was not evaluated (it reads as 0).
+const NOT_EVALUATED: u32 = u32::MAX;
+
+/// One lattice block's evaluated points (those of its mask), each with its planes.
+struct LatticeBlock {
+    /// Local index of each evaluated point, ascending.
+    points: Vec<u16>,
+    /// Evaluated point × plane.
+    values: Vec<f32>,
+}
+
+impl LatticeBlock {
+    /// The points of `mask` in `planes` (a stray voxel's few lattice points keep a few
+    /// kilobytes, not the whole block's).
+    fn of(planes: &Planes, mask: &[bool; BLOCK_VOXELS]) -> Self {
+        let points: Vec<u16> = (0..BLOCK_VOXELS).filter(|&i| mask[i]).map(|i| i as u16).collect();
+        let values = points.iter().flat_map(|&i| planes.iter().map(move |plane| plane[i as usize])).collect();
+        LatticeBlock { points, values }
+    }
+}
+
 impl LatticeField {
-    fn new(evaluated: Vec<(IVec3, Planes)>, planes: usize) -> Self {
+    fn new(evaluated: Vec<(IVec3, LatticeBlock)>, planes: usize) -> Self {
         let mut blocks = FxHashMap::default();
-        let mut values = Vec::with_capacity(evaluated.len() * planes * BLOCK_VOXELS);
-        for (slot, (origin, p)) in evaluated.into_iter().enumerate() {
+        let total: usize = evaluated.iter().map(|(_, b)| b.values.len()).sum();
+        let mut values = Vec::with_capacity(total);
+        let mut points = Vec::with_capacity(evaluated.len());
+        for (slot, (origin, b)) in evaluated.into_iter().enumerate() {
             blocks.insert(origin >> BLOCK_SHIFT, slot);
-            for i in 0..BLOCK_VOXELS {
-                values.extend(p.iter().map(|plane| plane[i]));
+            let mut place = Box::new([NOT_EVALUATED; BLOCK_VOXELS]);
+            let first = (values.len() / planes.max(1)) as u32;
+            for (n, &i) in b.points.iter().enumerate() {
+                place[i as usize] = first + n as u32;
             }
+            points.push(place);
+            values.extend_from_slice(&b.values);
         }
-        LatticeField { blocks, planes, values }
+        LatticeField { blocks, planes, points, values }
     }
 
     /// The slots of the lattice blocks holding the lattice points `lo`…`hi` (at most two blocks
@@ -566,7 +596,11 @@ impl LatticeWindow<'_> {
             let c = i + d;
             let k = (c >> BLOCK_SHIFT) - self.base;
             let Some(slot) = self.slots[(k.x * 4 + k.y * 2 + k.z) as usize] else { continue };
-            let base = (slot * BLOCK_VOXELS + local_index(c)) * field.planes;
+            let point = field.points[slot][local_index(c)];
+            if point == NOT_EVALUATED {
+                continue;
+            }
+            let base = point as usize * field.planes;
             for (o, v) in out.iter_mut().zip(&field.values[base..base + field.planes]) {
                 *o += w * v;
             }
