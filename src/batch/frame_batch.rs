@@ -122,8 +122,10 @@ fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
 
 /// Renders the frame `scene` describes and writes its EXR, PNG and deep EXR (each atomically).
 pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameOutcome, Error> {
-    let frame = render_frame(scene, progress)?;
+    let mut frame = render_frame(scene, progress)?;
     let t = Instant::now();
+    // The deep samples move into the writer's image (no copy of what may be gigabytes).
+    let deep = frame.image.deep.take();
     let img = &frame.image;
     let exr = scene.output_path();
     let png = scene.png_path();
@@ -152,14 +154,14 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
         }
         None => None,
     };
-    let deep_file = match (scene.deep_path(), &img.deep) {
+    let deep_file = match (scene.deep_path(), deep) {
         (Some(p), Some(deep)) => {
             let f = AtomicFile::new(&p)?;
             let m = metadata(scene, &frame);
             let image = crate::vdb::DeepImage {
                 width: img.width,
                 height: img.height,
-                pixels: deep.clone(),
+                pixels: deep,
                 camera: m.camera,
                 chromaticities: Some(m.chromaticities),
                 pixel_aspect: m.pixel_aspect,

@@ -1,10 +1,10 @@
 //! [`SparseGrid`]: a block-sparse float grid. Storage is 8³ blocks (OpenVDB leaves) plus
 //! constant blocks (active tiles), found through a [`BlockIndex`] keyed by block coordinate (a
 //! flat table for compact data, else a two-level [`SparseIndex`](super::SparseIndex)):
-//! memory is 2 KiB per stored block, 16 KiB per 128³ region that holds (or borders) a block, and
-//! one word per region covered by a large tile — it follows the active data, never the
-//! bounding box (two voxels a million voxels apart cost two regions). Built once, immutable,
-//! `Sync`.
+//! memory is 2 KiB per stored block, 16 KiB per 128³ region that holds (or borders) many blocks
+//! (a few hundred bytes for one holding a stray block and its neighbours), and one word per
+//! region covered by a large tile — it follows the active data, never the bounding box (two
+//! voxels a million voxels apart cost two regions). Built once, immutable, `Sync`.
 
 use glam::{IVec3, Vec3};
 
@@ -507,6 +507,18 @@ impl SparseGrid {
                         f(origin + IVec3::new(x, y, z) * BLOCK_DIM, Block::Constant(self.constants[ci as usize]));
                     }
                 }
+            }
+        }
+    }
+
+    /// Visits the origin voxel of every stored block (dense, or a tile of one block) none of whose
+    /// 26 neighbours is stored: a stray block, far from the rest of the data. Large tiles are
+    /// never stray.
+    pub fn for_each_stray_block(&self, mut f: impl FnMut(IVec3)) {
+        let blocks = self.dense_origins.iter().map(|&o| o >> BLOCK_SHIFT).chain(self.small_tiles.iter().map(|t| t.0));
+        for b in blocks {
+            if (0..27).filter(|&n| n != 13).all(|n| self.block(b + neighbour_offset(n)).is_none()) {
+                f(b * BLOCK_DIM);
             }
         }
     }

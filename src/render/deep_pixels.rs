@@ -101,6 +101,8 @@ impl DeepPixel {
             }
             before = after;
         }
+        // Held for the whole frame: no room left over.
+        out.shrink_to_fit();
         out
     }
 }

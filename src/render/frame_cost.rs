@@ -17,6 +17,12 @@ use crate::volume::FrameGrids;
 /// Bytes per pixel at the render's peak: the image planes (beauty, AOVs, depth: 44 bytes) and
 /// the per-tile samples they are gathered from (52 bytes).
 const IMAGE_BYTES_PER_PIXEL: f64 = 96.0;
+/// Bytes per pixel of the deep EXR's buffers besides its samples: the per-pixel sample lists
+/// (24), the writer's sample counts and six channel pointers (52).
+const DEEP_BYTES_PER_PIXEL: f64 = 76.0;
+/// Bytes per deep sample: six floats, held twice while written (the pixels' lists and the
+/// writer's interleaved copy).
+const DEEP_BYTES_PER_SAMPLE: f64 = 2.0 * 24.0;
 /// Bytes per level-0 light: the light (24) and the hierarchy's vertex sums while it is built.
 const BYTES_PER_LIGHT: f64 = 128.0;
 /// The same when level 0 is below the first level used and only summed (not stored): res-256
@@ -39,6 +45,18 @@ const SECONDS_PER_COLLISION: f64 = 100e-9;
 const SECONDS_PER_PATH: f64 = 3e-6;
 /// Seconds of one thread per exact shadow-march sample of the `reference` method.
 const SECONDS_PER_SHADOW_SAMPLE: f64 = 10e-9;
+/// Bytes per stray density block (one none of whose 26 neighbours is stored: a voxel far from
+/// the smoke) at the peak of an `lgh` frame: the structures built over the smoke each hold it
+/// on its own — a block per filtered level, the cache's planes, each pass's grids and lights,
+/// the march's bricks — with their index entries.
+const BYTES_PER_STRAY_BLOCK: f64 = 384.0 * 1024.0;
+/// Seconds of one thread per stray block and voxel of its distance from the fire, for the
+/// illumination at α = 2: its cache voxels' shadow marches cross that distance at the coarse
+/// levels' steps.
+const SECONDS_PER_STRAY_BLOCK_DISTANCE: f64 = 2e-5;
+/// The same for each multiple-scattering pass, in whose hierarchy every stray voxel is also a
+/// light that the smoke's voxels query.
+const SECONDS_PER_STRAY_BLOCK_DISTANCE_PASS: f64 = 1e-5;
 
 /// An estimate of a frame's peak memory and time.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -232,6 +250,13 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     if scene.render.method != Method::Pathtrace {
         seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
     }
+    if scene.output.deep_samples > 0 {
+        // The deep pass marches the camera rays again; a pixel's samples are at most its bins,
+        // and at most the steps its rays take through the volume (each step lands in one bin).
+        let samples = (scene.output.deep_samples as f64).min(spp * steps_per_ray.max(1.0));
+        memory.push(("deep image", pixels * (DEEP_BYTES_PER_PIXEL + samples * DEEP_BYTES_PER_SAMPLE)));
+        seconds.push(("deep", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
+    }
 
     let scattering = scene.smoke_scatters() && density.is_some() && lights > 0;
     if !scattering {
@@ -248,6 +273,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     let lights = lights as f64;
     let density = density.expect("scattering needs density");
     let blocks = density.block_count() as f64;
+    let (stray, stray_distance) = stray_blocks(density, grids.get(scene.volume.emission.kelvin.source()));
     let cache_blocks = (blocks * cache_share).max(1.0);
     let cache_voxels = density.active_voxels() as f64 * 1.5 * cache_share;
     match scene.render.method {
@@ -260,6 +286,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
             memory.push(("lights", lights * per_light));
             // Filtered densities: about a third of the density's blocks over all levels.
             memory.push(("filtered density", blocks * 2048.0 * 0.35));
+            memory.push(("stray voxels", stray * BYTES_PER_STRAY_BLOCK));
             let a = scene.lighting.alpha as f64 / 2.0;
             match scene.lighting.placement {
                 Placement::Cache => {
@@ -297,6 +324,9 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
                         let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
                         seconds.push(("multiple scattering", single * per_pass * scene.lighting.bounces as f64));
                     }
+                    let far = stray * stray_distance * a * a * a / threads;
+                    let passes = scene.lighting.bounces as f64 * SECONDS_PER_STRAY_BLOCK_DISTANCE_PASS;
+                    seconds.push(("stray voxels", far * (SECONDS_PER_STRAY_BLOCK_DISTANCE + passes)));
                 }
                 Placement::Sample => {
                     let queries = pixels * spp * steps_per_ray * 0.5;
@@ -327,6 +357,23 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         }
     }
     FrameCost { memory, seconds }
+}
+
+/// The stray blocks of `density` ([`SparseGrid::for_each_stray_block`]) and their mean distance
+/// in voxels from the centre of `fire` (the emitting grid; the density's own centre without).
+fn stray_blocks(density: &crate::grid::SparseGrid, fire: Option<&crate::grid::SparseGrid>) -> (f64, f64) {
+    let t = density.transform();
+    let h = t.voxel_size().min_element();
+    let Some((lo, hi)) = fire.and_then(|g| g.world_bounds()).or_else(|| density.world_bounds()) else {
+        return (0.0, 0.0);
+    };
+    let centre = 0.5 * (lo + hi);
+    let (mut n, mut sum) = (0.0f64, 0.0f64);
+    density.for_each_stray_block(|origin| {
+        n += 1.0;
+        sum += ((t.voxel_centre(origin) - centre).length() / h) as f64;
+    });
+    (n, if n > 0.0 { sum / n } else { 0.0 })
 }
 
 /// The march's packed fields (`Integrator::with_packed_fields`) of a density with `blocks`

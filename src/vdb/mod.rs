@@ -342,7 +342,12 @@ pub fn write_deep_exr(path: &Path, image: &DeepImage) -> Result<(), String> {
         width: image.width,
         height: image.height,
         counts: image.pixels.iter().map(|p| p.len() as u32).collect(),
-        samples: image.pixels.iter().flatten().flatten().copied().collect(),
+        samples: {
+            // Sized once: the samples may be gigabytes.
+            let mut s = Vec::with_capacity(image.pixels.iter().map(|p| p.len() * 6).sum());
+            s.extend(image.pixels.iter().flatten().flatten().copied());
+            s
+        },
         world_to_camera: to_camera,
         world_to_ndc: to_ndc,
         chromaticities: image.chromaticities.map_or(Vec::new(), |c| c.iter().flatten().copied().collect()),

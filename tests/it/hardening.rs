@@ -134,6 +134,73 @@ fn voxels_far_apart_cost_memory_of_the_voxels_not_the_box() {
     }
 }
 
+/// The memory estimate a refused render printed ("would need about 1.2 GiB"), in MiB.
+fn estimated_mib(o: &Output) -> f64 {
+    let e = stderr(o);
+    let tail = e.split("would need about ").nth(1).unwrap_or_else(|| panic!("no estimate in: {e}"));
+    let mut parts = tail.split_whitespace();
+    let v: f64 = parts.next().unwrap().parse().unwrap();
+    match parts.next().unwrap() {
+        "KiB" => v / 1024.0,
+        "MiB" => v,
+        "GiB" => v * 1024.0,
+        u => panic!("unit {u}"),
+    }
+}
+
+#[test]
+fn stray_voxels_cost_kilobytes_each_and_the_estimate_bounds_them() {
+    let dir = common::scratch("hardening_stray");
+    // A small fire in its smoke, and beside it 1 000 stray voxels of smoke 300 voxels apart.
+    let ball = |v: f32| -> Vec<([i32; 3], f32)> {
+        let r = -3..=3;
+        r.clone()
+            .flat_map(|i| r.clone().flat_map(move |j| (-3..=3).map(move |k| ([40 + i, 40 + j, 30 + k], v))))
+            .collect()
+    };
+    let strays: Vec<([i32; 3], f32)> =
+        (0..1000).map(|n| ([100 + 300 * (n % 10), 100 + 300 * (n / 10 % 10), 100 + 300 * (n / 100)], 0.5)).collect();
+    let smoke = grid("density", 0.05, ball(0.5));
+    let fire = grid("flame", 0.05, ball(0.9));
+    write_fixture(&CacheFile::new(dir.join("alone.vdb")), &[smoke.clone(), fire.clone()]).unwrap();
+    let stray_smoke = FixtureGrid { voxels: [ball(0.5), strays].concat(), ..smoke };
+    write_fixture(&CacheFile::new(dir.join("stray.vdb")), &[stray_smoke, fire]).unwrap();
+    let lighting = "[lighting]\nalpha = 1.0\n\n[output]\npath = \"out.exr\"\n";
+    let peak = |cache: &str| {
+        let o = run(&[], &scene_for(&dir, cache, lighting));
+        assert!(o.status.success(), "{cache}: {}", stderr(&o));
+        reported_peak_mib(&o)
+    };
+    let (alone, stray) = (peak("alone.vdb"), peak("stray.vdb"));
+    let per_voxel_kib = (stray - alone).max(0.0) * 1024.0 / 1000.0;
+    assert!(per_voxel_kib < 512.0, "{per_voxel_kib:.1} KiB a stray voxel ({alone:.1} → {stray:.1} MiB)");
+    // The estimate, printed where a tiny limit refuses the frame, bounds what it took.
+    let o = run(&["--set", "render.memory_limit=0.000001"], &scene_for(&dir, "stray.vdb", lighting));
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stray voxels"), "{}", stderr(&o));
+    let estimate = estimated_mib(&o);
+    assert!(estimate >= stray, "estimated {estimate:.1} MiB, took {stray:.1} MiB");
+}
+
+#[test]
+fn a_deep_image_too_large_for_memory_is_refused_before_work() {
+    let dir = common::scratch("hardening_deep");
+    let scene = common::small_scene(&dir, "");
+    let t = std::time::Instant::now();
+    let o = run(
+        &["--res", "4096x4096", "--set", "output.deep_samples=1024", "--set", "render.memory_limit=8"],
+        &scene,
+    );
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert!(stderr(&o).contains("deep image") && stderr(&o).contains("GiB"), "{}", stderr(&o));
+    assert!(t.elapsed().as_secs_f64() < 20.0, "refused only after {:?}", t.elapsed());
+    // Without the deep image the same frame fits (its estimate, printed under a tiny limit).
+    let o = run(&["--res", "4096x4096", "--set", "render.memory_limit=0.000001"], &scene);
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("deep image") && estimated_mib(&o) < 8.0 * 1024.0, "{}", stderr(&o));
+    assert!(listing(&dir.join("out")).is_empty());
+}
+
 #[test]
 fn a_huge_active_tile_is_refused_with_numbers_not_a_crash() {
     let dir = common::scratch("hardening_tile");
