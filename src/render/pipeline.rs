@@ -266,7 +266,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
     let t = Instant::now();
     let inputs = FrameInputs::load(scene)?;
     timings.load = t.elapsed().as_secs_f64();
-    let setup = frame_setup(scene, &inputs, progress, timings)?;
+    let setup = frame_setup(scene, &inputs, progress, timings, true)?;
     match scene.render.method {
         Method::Pathtrace => render_path_traced(setup),
         Method::Manylight => render_many_light(setup),
@@ -311,7 +311,7 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake
     // light is computed.
     crate::vdb::check_bake_input(&inputs.file)?;
     timings.load = t.elapsed().as_secs_f64();
-    let setup = frame_setup(scene, &inputs, progress, timings)?;
+    let setup = frame_setup(scene, &inputs, progress, timings, false)?;
     let sigma_s_per_density = setup.medium.settings.density_scale * setup.medium.albedo();
     let grid = setup.frame.grids.density().or(setup.model.source()).map(|g| g.name().to_string());
     light_marched(setup, false, |lit| {
@@ -328,13 +328,24 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake
     })
 }
 
+/// What a bake's cost is of: the frame without its film (one pixel, no deep image, no footprint
+/// pyramid), so that a camera image the bake never makes is not priced.
+fn without_film(scene: &SceneFile) -> SceneFile {
+    let mut s = scene.clone();
+    s.camera.resolution = [1, 1];
+    s.output.deep_samples = 0;
+    s.render.footprint_filter = false;
+    s
+}
+
 /// Checks a loaded frame (missing grids, velocity, cost) and lowers it into what every method
-/// starts from.
+/// starts from. `film`: the frame makes an image (a bake makes none, and its cost has no film).
 fn frame_setup<'a>(
     scene: &'a SceneFile,
     inputs: &'a FrameInputs<'a>,
     progress: Progress<'a>,
     mut timings: StageTimings,
+    film: bool,
 ) -> Result<FrameSetup<'a>, Error> {
     let (file, grids) = (inputs.file.clone(), &inputs.grids);
     warn_missing_grids(scene, grids, progress)?;
@@ -372,7 +383,8 @@ fn frame_setup<'a>(
     let threads = rayon::current_num_threads();
     let limits = Limits::of(&scene.render);
     let what = frame_name(&file);
-    let cost = estimate_frame_cost(scene, grids, emissive_voxel_bound(grids, &scene.volume.emission), threads);
+    let priced = if film { std::borrow::Cow::Borrowed(scene) } else { std::borrow::Cow::Owned(without_film(scene)) };
+    let cost = estimate_frame_cost(&priced, grids, emissive_voxel_bound(grids, &scene.volume.emission), threads);
     // The path tracer's time is known once pilot paths ran (`render_path_traced`).
     if scene.render.method != Method::Pathtrace {
         check_and_announce(&limits, &what, &cost, threads, progress)?;

@@ -301,3 +301,22 @@ fn a_half_bake_beyond_the_half_range_is_refused_and_a_float_one_bakes() {
     let o = bake(&scene, &["-o", out.to_str().unwrap(), "--half"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
 }
+
+#[test]
+fn a_bake_is_not_priced_for_a_camera_image_it_never_makes() {
+    let dir = common::scratch("bake_no_film");
+    let scene = common::small_scene(&dir, "");
+    let out = dir.join("baked.vdb");
+    // A 16384² image with deep samples would be refused by a 1 GiB limit; a bake makes none.
+    let big = ["--set", "camera.resolution=[16384, 16384]", "--set", "output.deep_samples=64"];
+    let o = bake(&scene, &[&["-o", out.to_str().unwrap(), "--set", "render.memory_limit=1"][..], &big[..]].concat());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(out.is_file());
+    // The render of the same scene is refused before any work.
+    let o = pyrolight()
+        .args(["render", scene.to_str().unwrap(), "-q", "--set", "render.memory_limit=1"])
+        .args(big)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(6), "{}", common::stderr(&o));
+}
