@@ -18,6 +18,7 @@ use rustc_hash::FxHashMap;
 
 use super::blend;
 use super::dim_light_merge::merge_dim_lights;
+use super::fire_extent::{fire_extent, has_gap, FIRE_GAP_VOXELS, FIRE_STRAY_SHARE};
 use super::light_level::LightLevel;
 use crate::grid::{corner_offset, floor_ivec3};
 use crate::lights::{ball_falloff, ball_radius, PointLight};
@@ -128,14 +129,6 @@ impl Acc {
 }
 
 type VertexSums = Vec<(IVec3, Acc)>;
-
-/// [`LightHierarchy::fire_top_level`]: the largest share of the lights' luminance, at each end
-/// of each axis, that may lie beyond a gap and be left out of the fire's extent (1%).
-pub const FIRE_STRAY_SHARE: f64 = 0.01;
-
-/// [`LightHierarchy::fire_top_level`]: a gap along an axis wider than this many voxels with
-/// no light in it separates stragglers from the fire (4).
-pub const FIRE_GAP_VOXELS: f32 = 4.0;
 
 /// Lights per parallel chunk of the first splat (fixed, so sums do not depend on threads).
 const CHUNK: usize = 1 << 14;
@@ -302,64 +295,6 @@ fn lights_of(sums: &VertexSums, origin: Vec3, h: f32) -> Vec<PointLight> {
         .collect()
 }
 
-/// [`LightHierarchy::fire_top_level`]: at most this many distinct coordinates per axis are
-/// gathered by value (lights on a lattice: a few thousand); beyond, the lights are sorted.
-const MAX_DISTINCT_COORDINATES: usize = 1 << 16;
-
-/// The lights' distinct coordinates along `axis`, ascending, each with the summed weight of its
-/// lights; `None` when there are more than [`MAX_DISTINCT_COORDINATES`] (lights off a lattice).
-/// Memory follows the lattice's extent, not the lights (15 M lights: a sort of 15 M pairs and
-/// their weights, 250 MB and 1.4 s, before).
-fn distinct_coordinates(
-    lights: &[PointLight],
-    axis: usize,
-    weight: &dyn Fn(&PointLight) -> f64,
-) -> Option<Vec<(f32, f64)>> {
-    let mut by_value: FxHashMap<u32, f64> = FxHashMap::default();
-    // +0.0 and −0.0 are one coordinate.
-    let bits = |l: &PointLight| (l.position[axis] + 0.0).to_bits();
-    // A run of lights at one coordinate (a block's lights share x over 64 voxels, y over 8) is
-    // added to its sum with one look-up: the same additions in the same order as one a light.
-    for run in lights.chunk_by(|a, b| bits(a) == bits(b)) {
-        let sum = by_value.entry(bits(&run[0])).or_default();
-        *sum = run.iter().fold(*sum, |s, l| s + weight(l));
-        if by_value.len() > MAX_DISTINCT_COORDINATES {
-            return None;
-        }
-    }
-    let mut v: Vec<(f32, f64)> = by_value.into_iter().map(|(b, w)| (f32::from_bits(b), w)).collect();
-    v.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    Some(v)
-}
-
-/// [`distinct_coordinates`] for lights off a lattice: every light's coordinate and weight,
-/// ascending (ties in light order), sorted in place and in parallel.
-fn sorted_coordinates(lights: &[PointLight], axis: usize, weight: &dyn Fn(&PointLight) -> f64) -> Vec<(f32, f64)> {
-    let mut order: Vec<(f32, u32)> =
-        lights.iter().enumerate().map(|(i, l)| (l.position[axis] + 0.0, i as u32)).collect();
-    order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    order.into_iter().map(|(x, i)| (x, weight(&lights[i as usize]))).collect()
-}
-
-/// The fire's edge seen from one end of an axis, walking its coordinates (and their weights)
-/// from that end: the coordinate past the last gap wider than `gap` before the walked weight
-/// exceeds `cut`; the first coordinate when there is none.
-fn fire_edge(mut coordinates: impl Iterator<Item = (f32, f64)>, cut: f64, gap: f32) -> f32 {
-    let Some((first, w)) = coordinates.next() else { return 0.0 };
-    let (mut x, mut acc, mut edge) = (first, w, first);
-    for (next, w) in coordinates {
-        if acc > cut {
-            break;
-        }
-        if (next - x).abs() > gap {
-            edge = next;
-        }
-        x = next;
-        acc += w;
-    }
-    edge
-}
-
 impl LightHierarchy {
     /// Builds levels 0…ℓmax from the level-0 lights (voxel size `h0`).
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
@@ -476,17 +411,20 @@ impl LightHierarchy {
         Self::level_spanning((hi - lo).max_element() + h0, h0)
     }
 
-    /// The top level of the fire itself: [`natural_top_level`](Self::natural_top_level) of the
-    /// lights' extent without their stragglers: along each axis, the lights beyond a gap of
-    /// more than [`FIRE_GAP_VOXELS`] voxels from the rest, as long as they hold at most
-    /// [`FIRE_STRAY_SHARE`] of the luminance at that end. A stray emissive voxel far from the
-    /// fire widens the lights' extent, and so the hierarchy's top level, but not the fire's:
-    /// the levels that light the medium (`lighting.levels`) count down from this one. A fire
-    /// without such gaps (every shared frame, tested) keeps its natural top level. Lights
-    /// without luminance count by number. Never above the natural top level.
+    /// The top level of the fire itself: the level the largest of the frame's fires spans
+    /// (`fire_extent`): the lights split into fires wherever a gap of more than
+    /// [`FIRE_GAP_VOXELS`] voxels with no light in it separates them along an axis, the dimmest
+    /// fires holding together at most [`FIRE_STRAY_SHARE`] of the luminance left out
+    /// (stragglers). A stray emissive voxel far from the fire, or a second fire far from the
+    /// first, widens the lights' extent, and so the hierarchy's top level, but not the fire's:
+    /// the levels that light the medium (`lighting.levels`) count down from this one, so each
+    /// fire is lit at its own scale. A fire in one piece (every shared frame, tested) keeps
+    /// its natural top level. Lights without luminance count by number. Never above the
+    /// natural top level.
     pub fn fire_top_level(lights: &[PointLight], h0: f32, luminance: Vec3) -> usize {
         let natural = Self::natural_top_level(lights, h0);
-        if lights.len() < 2 {
+        let gap = FIRE_GAP_VOXELS * h0;
+        if lights.len() < 2 || !has_gap(lights, gap) {
             return natural;
         }
         let lum = |l: &PointLight| luminance.dot(l.intensity).max(0.0) as f64;
@@ -494,18 +432,8 @@ impl LightHierarchy {
         // Lights without luminance count by number.
         let weight = |l: &PointLight| if total > 0.0 { lum(l) } else { 1.0 };
         let cut = if total > 0.0 { total } else { lights.len() as f64 } * FIRE_STRAY_SHARE;
-        let gap = FIRE_GAP_VOXELS * h0;
-        // The three axes are walked on their own threads (each walk as it is alone).
-        let extent = (0..3)
-            .into_par_iter()
-            .map(|axis| {
-                let coordinates = distinct_coordinates(lights, axis, &weight)
-                    .unwrap_or_else(|| sorted_coordinates(lights, axis, &weight));
-                fire_edge(coordinates.iter().rev().copied(), cut, gap)
-                    - fire_edge(coordinates.iter().copied(), cut, gap)
-            })
-            .reduce(|| 0.0f32, f32::max);
-        Self::level_spanning(extent.max(0.0) + h0, h0).min(natural)
+        let extent = fire_extent(lights, &weight, cut, gap);
+        Self::level_spanning(extent + h0, h0).min(natural)
     }
 
     /// Level-ℓ lights by the direct Eq. 1 splat of level 0 (the definition; used to check the
@@ -601,48 +529,6 @@ impl LightHierarchy {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// `fire_top_level` walks each axis's distinct coordinates with their summed weights; the
-    /// walk over every light sorted by coordinate (the fallback off a lattice) finds the same
-    /// edges: a fire block, a dim straggler beyond a gap, a bright one, ties on every value.
-    #[test]
-    fn the_fire_edge_is_the_same_over_distinct_coordinates_and_over_every_light() {
-        let h0 = 0.25;
-        let mut lights = Vec::new();
-        for i in 0..2000u32 {
-            let ijk = IVec3::new((i % 13) as i32, ((i / 13) % 11) as i32, (i / 143) as i32);
-            let y = 1.0 + (i.wrapping_mul(2654435761) >> 24) as f32 / 64.0;
-            lights.push(PointLight { position: ijk.as_vec3() * h0 + 0.125, intensity: Vec3::splat(y) });
-        }
-        for (at, y) in [(IVec3::new(40, 3, 3), 0.5), (IVec3::new(-30, 2, 2), 300.0), (IVec3::new(5, 5, 60), 2.0)] {
-            lights.push(PointLight { position: at.as_vec3() * h0 + 0.125, intensity: Vec3::splat(y) });
-        }
-        let weight = |l: &PointLight| l.intensity.x as f64;
-        let total: f64 = lights.iter().map(weight).sum();
-        for share in [0.0, 0.001, 0.01, 0.3] {
-            let cut = total * share;
-            for axis in 0..3 {
-                let grouped = distinct_coordinates(&lights, axis, &weight).unwrap();
-                let every = sorted_coordinates(&lights, axis, &weight);
-                assert!(grouped.len() < every.len() / 10);
-                for forward in [true, false] {
-                    let edge = |c: &[(f32, f64)]| {
-                        if forward {
-                            fire_edge(c.iter().copied(), cut, FIRE_GAP_VOXELS * h0)
-                        } else {
-                            fire_edge(c.iter().rev().copied(), cut, FIRE_GAP_VOXELS * h0)
-                        }
-                    };
-                    assert_eq!(edge(&grouped), edge(&every), "axis {axis} share {share} forward {forward}");
-                }
-            }
-        }
-        // The dim x straggler (beyond a gap, 0.5 of ~5000) is left out at 1%; the bright one
-        // (300, over 1%) is kept.
-        let xs = distinct_coordinates(&lights, 0, &weight).unwrap();
-        assert_eq!(fire_edge(xs.iter().rev().copied(), total * 0.01, 1.0), 12.0 * h0 + 0.125);
-        assert_eq!(fire_edge(xs.iter().copied(), total * 0.01, 1.0), -30.0 * h0 + 0.125);
-    }
 
     /// lgh.md §2: every level is Eq. 1 applied to the level-0 lights. A hierarchy stored from
     /// level 2 or 3 splats that level directly; the full build reaches it by coarsening level 1.

@@ -8,6 +8,7 @@
 pub mod blend;
 mod brute_force;
 mod dim_light_merge;
+mod fire_extent;
 mod hierarchy;
 mod light_level;
 mod light_rig;

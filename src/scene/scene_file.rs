@@ -184,9 +184,9 @@ pub struct LightingSettings {
     /// At most this many levels, the fire's top level's and those below it, light the medium:
     /// the first level used is max(`l_min`, fire top − `levels` + 1), and with
     /// `first_on_lattice` it is evaluated on its lattice. The fire's top level is the level
-    /// its luminance spans (`LightHierarchy::fire_top_level`: a stray emissive voxel, or a
-    /// `top_level` raised above it for a shot, does not move it; a shot uses its frames'
-    /// largest). It follows the fire's extent, so a finer
+    /// its largest fire spans (`LightHierarchy::fire_top_level`: a stray emissive voxel, a
+    /// second fire far from the first, or a `top_level` raised above it for a shot, does not
+    /// move it; a shot uses its frames' largest). It follows the fire's extent, so a finer
     /// simulation of the same fire gets lights and lighting as fine as the default's and no
     /// finer: the lighting's cost follows the fire, not the simulation's resolution. Default
     /// 6 (the res-64 and res-128 caches keep level 0; res-256 starts at level 1). Measured on

@@ -144,6 +144,37 @@ fn a_shot_with_a_stray_voxel_renders_the_same_in_every_chunk() {
     }
 }
 
+/// A shot whose second frame's light is split between two voxels a million voxels apart (two
+/// fires, each one voxel): the shot's fire level stays the first frame's 3 (the span between
+/// the two gave 19, and every frame lit from level 14 came out 37% darker), the hierarchy's
+/// top level rises to 19, and the first frame renders within 1% of its mean alone.
+#[test]
+fn two_far_apart_fires_leave_the_shots_first_level_to_each_fire() {
+    let dir = common::scratch("fire_level_two_fires");
+    common::write_small_explosion(&dir.join("e.0001.vdb"));
+    common::write_small_smoke_with_flame(&dir.join("e.0002.vdb"), &[([40, 40, 30], 0.9), ([1_000_040, 40, 30], 0.9)]);
+    let split = scene_for(&dir, &dir.join("e.0002.vdb"), "");
+    let (fire, natural) = levels(&split);
+    assert_eq!((fire, natural), (0, 19), "each fire is one voxel; together they span 19 levels");
+    let path = dir.join("shot.toml");
+    std::fs::write(
+        &path,
+        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [48, 32]\n\n\
+         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 2\n\n[output]\npath = \"f.####.exr\"\n",
+    )
+    .unwrap();
+    let mut shot = SceneFile::load(&path, &[]).unwrap();
+    let alone = render(&shot.for_frame(1).unwrap());
+    let levels = pyrolight::batch::shot_levels(&shot, &[1, 2], 0, &pyrolight::render::Silent).unwrap();
+    assert_eq!((levels.fire, levels.top), (3, 19), "{levels:?}");
+    (shot.lighting.top_level, shot.lighting.shot_fire_level) = (Some(levels.top), Some(levels.fire));
+    let in_shot = render(&shot.for_frame(1).unwrap());
+    let mean = |im: &FrameImage| im.rgb().iter().map(|p| pyrolight::eval::luminance(*p)).sum::<f64>();
+    let ratio = mean(&in_shot) / mean(&alone);
+    eprintln!("frame 1 in the shot against alone: mean {ratio:.4}");
+    assert!((ratio - 1.0).abs() < 0.01, "{ratio}");
+}
+
 /// Settings with no meaning (issue 20): `lighting.l_min_ms` above the level the smoke spans
 /// warns and starts the passes there (before, multiple scattering dropped out silently, −11.5%),
 /// a march step over a quarter of the volume warns, and a step beyond 64 voxels is refused

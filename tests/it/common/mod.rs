@@ -46,7 +46,20 @@ pub fn write_small_explosion_as(path: &Path, base_resolution: [i32; 3]) {
 /// [`write_small_explosion_as`] with `extra_flame` voxels (index, flame value) added to the
 /// flame grid: a stray emissive voxel far from the fire, for example.
 pub fn write_small_explosion_with(path: &Path, base_resolution: [i32; 3], extra_flame: &[([i32; 3], f32)]) {
-    use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
+    let (density, mut flame) = small_explosion_voxels();
+    flame.extend_from_slice(extra_flame);
+    write_smoke_and_flame(path, base_resolution, density, flame);
+}
+
+/// The small explosion's smoke lit by `flame` alone (index, flame value): its fire replaced
+/// by these voxels.
+pub fn write_small_smoke_with_flame(path: &Path, flame: &[([i32; 3], f32)]) {
+    write_smoke_and_flame(path, [0; 3], small_explosion_voxels().0, flame.to_vec());
+}
+
+/// The small explosion's density and flame voxels (index, value): a ball of smoke of radius
+/// 10 voxels around (40, 40, 30), a fire of radius 6 in it.
+fn small_explosion_voxels() -> (Vec<([i32; 3], f32)>, Vec<([i32; 3], f32)>) {
     let mut density = Vec::new();
     let mut flame = Vec::new();
     for i in -12..=12 {
@@ -64,7 +77,16 @@ pub fn write_small_explosion_with(path: &Path, base_resolution: [i32; 3], extra_
             }
         }
     }
-    flame.extend_from_slice(extra_flame);
+    (density, flame)
+}
+
+fn write_smoke_and_flame(
+    path: &Path,
+    base_resolution: [i32; 3],
+    density: Vec<([i32; 3], f32)>,
+    flame: Vec<([i32; 3], f32)>,
+) {
+    use pyrolight::vdb::{write_fixture, CacheFile, FixtureGrid};
     let grids = [
         FixtureGrid {
             name: "density".into(),
