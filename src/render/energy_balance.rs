@@ -38,6 +38,23 @@ pub fn balance_factor(kept: DVec3, stopped: DVec3, weight: f32) -> Vec3 {
     k
 }
 
+/// The factor per RGB channel that holds a pass to what its secondary lights can emit: the
+/// light a pass stops in the smoke, Σ σt·F·ΔV, is at most its lights' power, the light the
+/// order before scattered, Σ σs·F_before·ΔV; with σs = albedo·σt, Σ ρ·F ≤ albedo·Σ ρ·F_before
+/// (`scattered` and `before` those sums of ρ·F, ρ the density, each pass's fluence read with
+/// its factor). 1 for a channel within the bound (or without light); below 1, the share of the
+/// pass the bound keeps.
+pub fn order_bound(before: DVec3, scattered: DVec3, albedo: Vec3) -> Vec3 {
+    let mut k = Vec3::ONE;
+    for c in 0..3 {
+        let most = albedo[c] as f64 * before[c];
+        if scattered[c] > most && scattered[c] > 0.0 {
+            k[c] = (most / scattered[c]) as f32;
+        }
+    }
+    k
+}
+
 /// Directions of each secondary light's escape: enough that the escape of a power-weighted
 /// sum of thousands of lights is steady to a fraction of a per cent.
 const ESCAPE_DIRECTIONS: usize = 32;
@@ -123,5 +140,21 @@ mod tests {
         assert!((balance_factor(kept, stopped, 0.5) - Vec3::new(1.05, 1.0, 1.0)).abs().max_element() < 1e-6);
         assert_eq!(balance_factor(kept, stopped, 0.0), Vec3::ONE);
         assert_eq!(balance_factor(DVec3::ONE, DVec3::ZERO, 1.0), Vec3::ONE);
+    }
+
+    /// A pass within the albedo's share of the order before is left as it is; one that
+    /// scattered more (secondary lights carrying more than the order before scattered) is
+    /// scaled to exactly that share, per channel; a channel without light in either stays
+    /// unscaled.
+    #[test]
+    fn order_bound_holds_a_pass_to_the_albedos_share_of_the_order_before() {
+        let albedo = Vec3::new(0.8, 0.5, 1.0);
+        let before = DVec3::new(10.0, 10.0, 0.0);
+        assert_eq!(order_bound(before, DVec3::new(8.0, 2.0, 0.0), albedo), Vec3::ONE);
+        let k = order_bound(before, DVec3::new(570.0, 5.0, 0.0), albedo);
+        assert!((k - Vec3::new(8.0 / 570.0, 1.0, 1.0)).abs().max_element() < 1e-7, "{k}");
+        assert!((570.0 * k.x as f64 - 8.0).abs() < 1e-5);
+        // Without albedo (or from an order without light) nothing may be scattered.
+        assert_eq!(order_bound(before, DVec3::new(10.0, 10.0, 1.0), Vec3::ZERO), Vec3::ZERO);
     }
 }

@@ -20,7 +20,10 @@
 //! rule) the secondary lights sit at the vertices of level ℓmin_ms, from the density filtered
 //! to that level there (one [`FilteredDensity`] for all passes) and the fluence at the vertex;
 //! levels ℓmin … ℓmin_ms of their hierarchy then hold the same lights, so the query from
-//! ℓmin_ms sees exactly that set with its own blend. `voxels` makes one light per scattering
+//! ℓmin_ms sees exactly that set with its own blend (their hierarchy reaches at least level
+//! ℓmin_ms however few they are, so each lights its surroundings with its cell's near field).
+//! The pipeline keeps ℓmin_ms below the level the smoke's extent spans, where a vertex or two
+//! would stand for the whole smoke. `voxels` makes one light per scattering
 //! voxel and lets the hierarchy sum them up to ℓmin_ms (thin smoke only). The notes also merge
 //! the coarser levels of both light sets (the fire's and the secondary ones) into one
 //! hierarchy: that saves a query where both are evaluated at the same points (per camera
@@ -46,6 +49,15 @@
 //! Σ σt·F·ΔV, is that ([`balance_factor`](super::energy_balance::balance_factor)) — one factor a pass for the whole frame, so light
 //! lost in one region is restored over all of it. It is applied where it was measured to help
 //! ([`balance_weight`](super::thick_smoke::balance_weight): densest cell's σt·h from 0.5 to 8); thinner smoke is left bit for bit.
+//!
+//! **Order bound**: the light a pass stops in the smoke, Σ σt·F·ΔV, cannot exceed its lights'
+//! power, the light the order before scattered, Σ σs·F_before·ΔV; so Σ ρ·F ≤ albedo·Σ ρ·F_before
+//! per RGB channel. A pass of the scene's own keys beyond it (its lights carried more than the
+//! order before scattered: a wrong setting; never the defaults on the shared frames) is scaled
+//! to the bound ([`order_bound`](super::energy_balance::order_bound)) and the pipeline warns.
+//! Thick smoke's fitted passes are left to their balance: in opaque cells (σt·h ≫ 1) their
+//! centre-to-centre transport stops more than that in a channel, and their tails and balance
+//! were fitted to the path tracer with it.
 //!
 //! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken
 //! as a geometric series, F_last · r/(1 − r) per voxel and RGB channel, r the ratio of the
@@ -75,7 +87,7 @@ use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
 
 use super::diffusion_tail::DiffusionTail;
-use super::energy_balance::{balance_factor, footprint_spread, LightEscapes};
+use super::energy_balance::{balance_factor, footprint_spread, order_bound, LightEscapes};
 use super::illumination_cache::IlluminationCache;
 use super::lattice_plan::{LatticeFractions, LatticePlan};
 use super::light_source::LightSource;
@@ -112,6 +124,10 @@ pub struct MultipleScatteringSettings {
     /// With `tail`, the orders after the last pass solved as diffusion where the smoke is
     /// thick and nearly white (`lighting.diffusion_ms`, `thick_smoke::diffusion_weight`).
     pub diffusion: bool,
+    /// Each pass held to what the order before scattered (`energy_balance::order_bound`): the
+    /// passes the scene's keys set; thick smoke's fitted passes (`with_fitted_passes`) keep
+    /// their balance against the path tracer.
+    pub order_bound: bool,
     pub shadows: ShadowSettings,
 }
 
@@ -141,16 +157,19 @@ impl MultipleScatteringSettings {
             vertex_lights: l.lights_ms == SecondaryLights::Vertices,
             balance: l.balance_ms,
             diffusion: l.diffusion_ms,
+            order_bound: true,
             shadows: l.shadows,
         }
     }
 }
 
-/// One pass: its secondary lights and its time.
+/// One pass: its secondary lights, its time, and the factor per RGB channel that held it to
+/// what the order before scattered (`energy_balance::order_bound`; 1 for a pass within it).
 #[derive(Debug, Clone, Copy)]
 pub struct ScatteringPass {
     pub lights: usize,
     pub seconds: f64,
+    pub bound: Vec3,
 }
 
 pub struct MultipleScattering {
@@ -189,6 +208,8 @@ impl MultipleScattering {
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
         // Each pass's cache and the factor its fluence is read with.
         let mut caches: Vec<(IlluminationCache, Vec3)> = Vec::with_capacity(s.bounces);
+        // Σ ρ·F of the order before the next pass (its fluence read with its factor).
+        let mut before = density_weighted_fluence(density, single);
         for bounce in 1..=s.bounces {
             let t = Instant::now();
             let (previous, scale) = caches.last().map_or((single, Vec3::ONE), |(c, k)| (c, *k));
@@ -211,8 +232,11 @@ impl MultipleScattering {
             let kept = escapes.as_mut().map(|e| e.kept_power(&lights));
             // At least the lights' own top level: a shot's fixed top level (the fire's, from
             // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
-            // frame and the same frame alone agree.
-            let natural = LightHierarchy::natural_top_level(&lights, h);
+            // frame and the same frame alone agree. And at least the level the lights sit at: a
+            // few vertex lights (one, in smoke no wider than a cell of theirs) span fewer levels
+            // than that, and a hierarchy topped below it lit with each one's near field as a
+            // voxel's, its whole cell's light within a voxel's ball.
+            let natural = LightHierarchy::natural_top_level(&lights, h).max(light_level);
             let hs = HierarchySettings { top_level: Some(s.top_level.map_or(natural, |t| t.max(natural))), ..hs };
             let hierarchy = LightHierarchy::build(lights, h, &hs);
             let top = hierarchy.top_level();
@@ -223,16 +247,25 @@ impl MultipleScattering {
             let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
                 progress(bounce, d, n)
             });
+            let scattered = density_weighted_fluence(density, &cache);
             let factor = match kept {
                 Some(kept) => {
-                    let stopped = density_weighted_fluence(density, &cache)
-                        * (medium.settings.density_scale as f64 * density.transform().voxel_volume() as f64);
+                    let stopped =
+                        scattered * (medium.settings.density_scale as f64 * density.transform().voxel_volume() as f64);
                     balance_factor(kept, stopped, balance)
                 }
                 None => Vec3::ONE,
             };
+            // No pass stops more light than the order before scattered.
+            let bound = if s.order_bound {
+                order_bound(before, scattered * factor.as_dvec3(), medium.albedo())
+            } else {
+                Vec3::ONE
+            };
+            let factor = factor * bound;
+            before = scattered * factor.as_dvec3();
             caches.push((cache, factor));
-            passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64() });
+            passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64(), bound });
         }
         let tail = match (s.tail, caches.len()) {
             (true, n) if n > 0 => {

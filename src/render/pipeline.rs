@@ -645,18 +645,22 @@ fn light_marched<R>(
     let multiple = match (&cache, cache_medium.density()) {
         (Some(single), Some(density)) if scene.lighting.bounces > 0 && scene.render.method == Method::Lgh => {
             // The secondary lights fill the smoke: a first level above the level its extent
-            // spans has no vertices to put them at (the passes would drop out silently).
+            // spans has no vertices to put them at (the passes would drop out silently), and
+            // at that level a few vertices each stand for a cell as wide as half the smoke,
+            // lit as the fluence at the vertex: one by the fire carries its cell's smoke lit as
+            // the fire's core is. The passes start at most one level finer.
             let smoke_level = density
                 .world_bounds()
                 .map_or(0, |(lo, hi)| LightHierarchy::level_spanning((hi - lo).max_element(), medium.voxel_size()));
+            let coarsest_ms = smoke_level.saturating_sub(1);
             // The optical depth across the densest cell of the grid the passes live on; thick
             // smoke runs them from the defaults' first level (`with_fitted_passes`, warned below).
             let tau = densest_cell_depth(density, ms.density_scale);
             let w = thin_lattice_weight(tau);
-            if scene.lighting.l_min_ms > smoke_level && w > 0.0 {
+            if scene.lighting.l_min_ms >= smoke_level && smoke_level > 0 && w > 0.0 {
                 progress.warning(&format!(
-                    "{what}: lighting.l_min_ms {} is above the level the smoke spans ({smoke_level}); the passes start \
-                     there",
+                    "{what}: lighting.l_min_ms {} is at or above the level the smoke spans ({smoke_level}); the passes \
+                     start at level {coarsest_ms}",
                     scene.lighting.l_min_ms
                 ));
             }
@@ -671,7 +675,7 @@ fn light_marched<R>(
             // 3 and 4), never finer than the single scattering's first level.
             let top = hierarchy.as_ref().map_or(first, |h| h.top_level());
             let passes_settings = |l: &LightingSettings| {
-                let first_ms = l.first_level_ms(first, top).min(smoke_level);
+                let first_ms = l.first_level_ms(first, top).min(coarsest_ms);
                 MultipleScatteringSettings::of_lighting(l, first_ms, cache_shift, hs.luminance, ms.density_scale)
             };
             let settings = passes_settings(&scene.lighting);
@@ -679,7 +683,11 @@ fn light_marched<R>(
             // default), thick smoke with those its rules were fitted to, on twice the spacing
             // (`with_fitted_passes`), the two blended in between (`thin_lattice_weight`).
             let fitted = scene.lighting.with_fitted_passes();
-            let thick = MultipleScatteringSettings { lattice: 2.0 * fitted.lattice_ms, ..passes_settings(&fitted) };
+            let thick = MultipleScatteringSettings {
+                lattice: 2.0 * fitted.lattice_ms,
+                order_bound: false,
+                ..passes_settings(&fitted)
+            };
             let run = |s: &MultipleScatteringSettings| {
                 MultipleScattering::build(density, &cache_medium, single, s, &|b, d, n| {
                     progress.progress(&format!("multiple scattering {b}"), d, n)
@@ -697,6 +705,17 @@ fn light_marched<R>(
             } else {
                 MultipleScattering::blended(density, run(&settings), run(&thick), w)
             };
+            // A pass held to what the order before scattered (`energy_balance::order_bound`).
+            let held = passes.passes().iter().map(|p| p.bound.min_element()).fold(1.0f32, f32::min);
+            if held < 1.0 {
+                let keys = scene.lighting.unfitted_passes();
+                let with = if keys.is_empty() { String::new() } else { format!(" (with {})", keys.join(", ")) };
+                progress.warning(&format!(
+                    "{what}: a multiple-scattering pass stopped {:.3}× the light the order before scattered{with}, \
+                     more than energy allows; it is scaled down to that",
+                    1.0 / held
+                ));
+            }
             timings.bounces = passes.passes().iter().map(|p| p.seconds).collect();
             Some(passes)
         }

@@ -271,7 +271,8 @@ pub struct LightingSettings {
     /// many levels as `levels` raises the single scattering's first level
     /// ([`first_level_ms`](LightingSettings::first_level_ms)). Default 1 (measured in
     /// `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs twice as
-    /// much). Thin smoke only, as `lattice_ms`.
+    /// much). Thin smoke only, as `lattice_ms`. At or above the level the smoke's extent
+    /// spans, the passes start a level below it (warned).
     pub l_min_ms: usize,
     /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
     /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;

@@ -176,7 +176,8 @@ fn two_far_apart_fires_leave_the_shots_first_level_to_each_fire() {
 }
 
 /// Settings with no meaning (issue 20): `lighting.l_min_ms` above the level the smoke spans
-/// warns and starts the passes there (before, multiple scattering dropped out silently, −11.5%),
+/// warns and starts the passes a level below it (before, multiple scattering dropped out
+/// silently, −11.5%),
 /// a march step over a quarter of the volume warns, and a step beyond 64 voxels is refused
 /// (exit 4) naming the key.
 #[test]
@@ -197,7 +198,10 @@ fn meaningless_settings_are_warned_or_refused() {
     let o = run(&["lighting.l_min_ms=12"]);
     assert!(o.status.success());
     let e = common::stderr(&o);
-    assert!(e.contains("lighting.l_min_ms 12 is above the level the smoke spans (4); the passes start there"), "{e}");
+    assert!(
+        e.contains("lighting.l_min_ms 12 is at or above the level the smoke spans (4); the passes start at level 3"),
+        "{e}"
+    );
     let o = run(&["render.step=8"]);
     assert!(o.status.success());
     assert!(common::stderr(&o).contains("render.step 8 voxels is over a quarter"), "{}", common::stderr(&o));

@@ -419,3 +419,48 @@ fn thick_smoke_keeps_the_passes_its_rules_were_fitted_to() {
     assert!(!thin_log.contains("were fitted to") && !thin_log.contains("raises the first level"), "{thin_log}");
     assert!(thin_defaults != thin_knobbed, "lattice_ms 0 changed nothing in thin smoke");
 }
+
+/// Collects a render's warnings.
+struct Warnings(std::sync::Mutex<Vec<String>>);
+
+impl pyrolight::render::Observer for Warnings {
+    fn progress(&self, _: &str, _: usize, _: usize) {}
+    fn warning(&self, message: &str) {
+        self.0.lock().unwrap().push(message.to_string());
+    }
+}
+
+/// `lighting.l_min_ms` at the level the smoke spans is lowered a level with a warning naming
+/// the key, as above it: at that level a few vertices each stand for a cell half as wide as
+/// the smoke, lit as their own voxel is, and the passes blew up (mantaflow64 frame 12 at
+/// density ×4, albedo 0.8, 64×48: the multiple-scattering AOV's mean 57× the defaults'). At
+/// every level the passes accept, the AOV's mean stays within 1.5× the defaults'.
+#[test]
+fn l_min_ms_at_the_level_the_smoke_spans_is_lowered_and_no_pass_gains_light() {
+    let Some(data) = common::shared_data() else { return };
+    let dir = common::scratch("ms_l_min_ms_spanned");
+    let cache = data.join("mantaflow64/explosion.0012.vdb");
+    let path = common::example_view_scene(&dir, &cache, [64, 48], 4.0, "[render]\nspp = 1\n");
+    let scene = |o: &[String]| SceneFile::load(&path, o).unwrap();
+    let smoke_level = {
+        let s = scene(&[]);
+        let inputs = pyrolight::render::FrameInputs::load(&s).unwrap();
+        let medium = inputs.medium();
+        let (lo, hi) = medium.density().unwrap().world_bounds().unwrap();
+        pyrolight::lgh::LightHierarchy::level_spanning((hi - lo).max_element(), medium.voxel_size())
+    };
+    let render = |o: &[String]| {
+        let warnings = Warnings(Default::default());
+        let image = pyrolight::render::render_frame(&scene(o), &warnings).unwrap().image;
+        (mean_lum(&image.multiple_scattering), warnings.0.into_inner().unwrap())
+    };
+    let (defaults, quiet) = render(&[]);
+    assert!(defaults > 0.0 && quiet.is_empty(), "{quiet:?}");
+    for level in 2..=smoke_level + 1 {
+        let (mean, warnings) = render(&[format!("lighting.l_min_ms={level}")]);
+        eprintln!("l_min_ms {level} (the smoke spans {smoke_level}): {:.3}× the defaults' mean", mean / defaults);
+        assert!(mean <= 1.5 * defaults, "l_min_ms {level}: {mean} against {defaults}");
+        let named = warnings.iter().any(|w| w.contains(&format!("lighting.l_min_ms {level} is at or above")));
+        assert_eq!(named, level >= smoke_level, "l_min_ms {level}: {warnings:?}");
+    }
+}

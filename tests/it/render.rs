@@ -440,6 +440,7 @@ fn the_packed_march_returns_what_the_grids_read_alone_return_bit_for_bit() {
             vertex_lights: true,
             balance: true,
             diffusion: true,
+            order_bound: true,
             shadows: Default::default(),
         };
         let passes = MultipleScattering::build(cache_grid, &cache_medium, &single, &settings, &|_, _, _| {});
