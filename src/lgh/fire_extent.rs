@@ -16,6 +16,11 @@ use crate::lights::PointLight;
 /// the lights beyond a gap at an end of an axis of a fire, and be left out as stragglers (1%).
 pub const FIRE_STRAY_SHARE: f64 = 0.01;
 
+/// How many times the larger of two pieces' extents the gap between them must exceed for them
+/// to be two fires: the levels that span both are then at least three coarser than either
+/// needs (a level doubles the cell), where one fire's puffs a few of its sizes apart stay one.
+pub const FIRE_SEPARATION: f32 = 8.0;
+
 /// A gap along an axis wider than this many voxels with no light in it may separate two fires
 /// ([`fire_clusters`]) or stragglers from a fire ([`straggler_free_extent`]) (4).
 pub const FIRE_GAP_VOXELS: f32 = 4.0;
@@ -134,8 +139,8 @@ pub fn straggler_free_extent(
 
 /// The lights (indices into `lights`) split into fires far apart: a set sorted along an axis
 /// is cut at the first gap between consecutive coordinates wider than `gap` (world units) and
-/// than the set's extent on either side of it along that axis (two fires farther apart than
-/// either is wide), and each piece is split again, until no piece has such a gap along any
+/// than [`FIRE_SEPARATION`] times the set's larger extent on either side of it along that axis
+/// (two fires much farther apart than either is wide), and each piece is split again, until no piece has such a gap along any
 /// axis. Nearer pieces stay one fire (its stragglers are [`straggler_free_extent`]'s).
 /// Deterministic (sorts break ties by index; no threads), each fire's indices ascending.
 pub fn fire_clusters(lights: &[PointLight], gap: f32) -> Vec<Vec<u32>> {
@@ -149,7 +154,7 @@ pub fn fire_clusters(lights: &[PointLight], gap: f32) -> Vec<Vec<u32>> {
             let (lo, hi) = (x(set[0]), x(set[set.len() - 1]));
             cut = (1..set.len()).find(|&k| {
                 let g = x(set[k]) - x(set[k - 1]);
-                g > gap && g > x(set[k - 1]) - lo && g > hi - x(set[k])
+                g > gap && g > FIRE_SEPARATION * (x(set[k - 1]) - lo).max(hi - x(set[k]))
             });
             if cut.is_some() {
                 break;
