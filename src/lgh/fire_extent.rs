@@ -253,11 +253,14 @@ mod tests {
         // Two single voxels far apart (a frame whose light is split between them): a voxel each.
         let pair = [fire[0], PointLight { position: fire[0].position + Vec3::X * 1e6 * h0, ..fire[0] }];
         assert_eq!(fire_extent(&pair, &weight, 0.02, gap), 0.0);
-        // Two blocks of 4 voxels 6 apart (farther than they are wide) are two fires; blocks of
-        // 10 voxels 6 apart are one fire with a gap in it, of their whole extent.
-        let mut apart = block(IVec3::ZERO, 4, h0, 1.0);
-        apart.extend(block(IVec3::new(9, 0, 0), 4, h0, 1.0));
-        assert_eq!(fire_clusters(&apart, gap).len(), 2);
+        // Two blocks of 4 voxels 30 apart (over FIRE_SEPARATION times as far as they are wide)
+        // are two fires, 6 apart one; blocks of 10 voxels 6 apart are one fire with a gap in
+        // it, of their whole extent.
+        for (at, fires) in [(33, 2), (9, 1)] {
+            let mut apart = block(IVec3::ZERO, 4, h0, 1.0);
+            apart.extend(block(IVec3::new(at, 0, 0), 4, h0, 1.0));
+            assert_eq!(fire_clusters(&apart, gap).len(), fires, "{at}");
+        }
         let mut near = block(IVec3::ZERO, 10, h0, 1.0);
         near.extend(block(IVec3::new(15, 0, 0), 10, h0, 1.0));
         assert!(has_gap(&near, gap));
