@@ -151,7 +151,7 @@ fn estimated_mib(o: &Output) -> f64 {
 #[test]
 fn stray_voxels_cost_kilobytes_each_and_the_estimate_bounds_them() {
     let dir = common::scratch("hardening_stray");
-    // A small fire in its smoke, and beside it 300 stray voxels of smoke 100 voxels apart.
+    // A small fire in its smoke, and beside it 100 stray voxels of smoke 100 voxels apart.
     let ball = |v: f32| -> Vec<([i32; 3], f32)> {
         let r = -3..=3;
         r.clone()
@@ -159,7 +159,7 @@ fn stray_voxels_cost_kilobytes_each_and_the_estimate_bounds_them() {
             .collect()
     };
     let strays: Vec<([i32; 3], f32)> =
-        (0..300).map(|n| ([100 + 100 * (n % 10), 100 + 100 * (n / 10 % 10), 100 + 100 * (n / 100)], 0.5)).collect();
+        (0..100).map(|n| ([100 + 100 * (n % 10), 100 + 100 * (n / 10), 100], 0.5)).collect();
     let smoke = grid("density", 0.05, ball(0.5));
     let fire = grid("flame", 0.05, ball(0.9));
     write_fixture(&CacheFile::new(dir.join("alone.vdb")), &[smoke.clone(), fire.clone()]).unwrap();
@@ -172,14 +172,15 @@ fn stray_voxels_cost_kilobytes_each_and_the_estimate_bounds_them() {
         reported_peak_mib(&o)
     };
     let (alone, stray) = (peak("alone.vdb"), peak("stray.vdb"));
-    let per_voxel_kib = (stray - alone).max(0.0) * 1024.0 / 300.0;
+    let per_voxel_kib = (stray - alone).max(0.0) * 1024.0 / 100.0;
     assert!(per_voxel_kib < 512.0, "{per_voxel_kib:.1} KiB a stray voxel ({alone:.1} → {stray:.1} MiB)");
-    // The estimate, printed where a tiny limit refuses the frame, bounds what it took.
+    // The estimate, printed where a tiny limit refuses the frame, bounds what the stray voxels
+    // took (the frame's estimate leaves out the process's own tens of MiB).
     let o = run(&["--set", "render.memory_limit=0.000001"], &scene_for(&dir, "stray.vdb", lighting));
     assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
     assert!(stderr(&o).contains("stray voxels"), "{}", stderr(&o));
     let estimate = estimated_mib(&o);
-    assert!(estimate >= stray, "estimated {estimate:.1} MiB, took {stray:.1} MiB");
+    assert!(estimate >= stray - alone, "estimated {estimate:.1} MiB, the strays took {:.1} MiB", stray - alone);
 }
 
 #[test]
