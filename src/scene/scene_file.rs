@@ -340,7 +340,7 @@ impl LightingSettings {
     /// The first level [`first_level`](Self::first_level) gives at the default `l_min` and
     /// `levels`, and the scene's keys among those two that differ from the defaults, as `key =
     /// value`: what a first level raised above the defaults' is warned with where the smoke is
-    /// thick (`render::thick_smoke::coarse_first_level_in_thick_smoke`).
+    /// thick (`render::scattering::thick_smoke::coarse_first_level_in_thick_smoke`).
     pub fn first_level_at_defaults(&self, fire: usize, top: usize) -> (usize, Vec<String>) {
         let d = LightingSettings::default();
         let keys = [changed_key("l_min", self.l_min, d.l_min), changed_key("levels", self.levels, d.levels)];
@@ -348,7 +348,7 @@ impl LightingSettings {
     }
 
     /// These settings with the passes' keys at the values the thick-smoke rules
-    /// (`render::thick_smoke`: the energy balance, the geometric and the diffusion tails) were
+    /// (`render::scattering::thick_smoke`: the energy balance, the geometric and the diffusion tails) were
     /// fitted at, their defaults: `l_min_ms`, `lattice_ms` (thick smoke runs on twice it),
     /// `lights_ms` and `near_shadow_ms`. Smoke a mean free path thick runs its passes with
     /// these whatever the scene says (the pipeline; warned,

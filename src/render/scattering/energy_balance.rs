@@ -26,7 +26,7 @@ pub fn footprint_spread(h: f32, level: usize) -> f32 {
 
 /// The factor per RGB channel that makes a pass stop `kept` (its lights' power that does not
 /// leave the smoke) where it stopped `stopped` (Σ σt·F·ΔV), applied with `weight`
-/// ([`balance_weight`](super::thick_smoke::balance_weight)): 1 + weight·(kept/stopped − 1), 1 for a channel without light.
+/// ([`balance_weight`](crate::render::scattering::thick_smoke::balance_weight)): 1 + weight·(kept/stopped − 1), 1 for a channel without light.
 pub fn balance_factor(kept: DVec3, stopped: DVec3, weight: f32) -> Vec3 {
     let mut k = Vec3::ONE;
     for c in 0..3 {

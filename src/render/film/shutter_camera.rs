@@ -4,7 +4,7 @@
 
 use glam::{Mat3, Quat};
 
-use super::camera::Camera;
+use crate::render::film::camera::Camera;
 use crate::scene::SceneFile;
 
 /// The cameras of the frames the shutter spans (`first` is the camera of frame `frame + start`).

@@ -13,7 +13,7 @@
 //! `LightingSettings::first_level_ms`). The secondary light is smooth, so every level, the
 //! first included, is evaluated on a lattice (`lighting.lattice_ms`, default 1: each level's
 //! own spacing; in thick smoke twice it whatever the scene says,
-//! [`thin_lattice_weight`](super::thick_smoke::thin_lattice_weight),
+//! [`thin_lattice_weight`](crate::render::scattering::thick_smoke::thin_lattice_weight),
 //! `LightingSettings::with_fitted_passes`) and interpolated, without
 //! the near shadow (`lighting.near_shadow_ms`: measured, it costs more and errs more there;
 //! thin smoke only). With `lighting.lights_ms = "vertices"` (default; the companion notes'
@@ -46,15 +46,15 @@
 //! transmittance to the edge of the volume along 32 directions, from the 8 points that match
 //! the footprint's spread, `shadow::footprint_escape`; found once per light position, a voxel
 //! a step). Each pass's fluence is scaled per RGB channel so that the light it stops,
-//! Σ σt·F·ΔV, is that ([`balance_factor`](super::energy_balance::balance_factor)) — one factor a pass for the whole frame, so light
+//! Σ σt·F·ΔV, is that ([`balance_factor`](crate::render::scattering::energy_balance::balance_factor)) — one factor a pass for the whole frame, so light
 //! lost in one region is restored over all of it. It is applied where it was measured to help
-//! ([`balance_weight`](super::thick_smoke::balance_weight): densest cell's σt·h from 0.5 to 8); thinner smoke is left bit for bit.
+//! ([`balance_weight`](crate::render::scattering::thick_smoke::balance_weight): densest cell's σt·h from 0.5 to 8); thinner smoke is left bit for bit.
 //!
 //! **Order bound**: the light a pass stops in the smoke, Σ σt·F·ΔV, cannot exceed its lights'
 //! power, the light the order before scattered, Σ σs·F_before·ΔV; so Σ ρ·F ≤ albedo·Σ ρ·F_before
 //! per RGB channel. A pass of the scene's own keys beyond it (its lights carried more than the
 //! order before scattered: a wrong setting; never the defaults on the shared frames) is scaled
-//! to the bound ([`order_bound`](super::energy_balance::order_bound)) and the pipeline warns.
+//! to the bound ([`order_bound`](crate::render::scattering::energy_balance::order_bound)) and the pipeline warns.
 //! Thick smoke's fitted passes are left to their balance: in opaque cells (σt·h ≫ 1) their
 //! centre-to-centre transport stops more than that in a channel, and their tails and balance
 //! were fitted to the path tracer with it.
@@ -72,7 +72,7 @@
 //! then 0.84, 0.62 and 0.34 of its light over orders 10–17, 18–33 and 34–65), which the
 //! geometric series of the first orders' ratio cannot follow. There the remaining orders are
 //! solved as flux-limited diffusion over the voxels (`DiffusionTail`), blended with the series
-//! by [`diffusion_weight`](super::thick_smoke::diffusion_weight) (the series' ratio, the albedo, and cells not opaque).
+//! by [`diffusion_weight`](crate::render::scattering::thick_smoke::diffusion_weight) (the series' ratio, the albedo, and cells not opaque).
 //!
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
@@ -86,12 +86,12 @@ use std::time::Instant;
 use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
 
-use super::diffusion_tail::DiffusionTail;
-use super::energy_balance::{balance_factor, footprint_spread, order_bound, LightEscapes};
-use super::illumination_cache::IlluminationCache;
-use super::lattice_plan::{LatticeFractions, LatticePlan};
-use super::light_source::LightSource;
-use super::thick_smoke::{balance_weight, densest_cell_depth, diffusion_weight};
+use crate::render::scattering::diffusion_tail::DiffusionTail;
+use crate::render::scattering::energy_balance::{balance_factor, footprint_spread, order_bound, LightEscapes};
+use crate::render::lighting::illumination_cache::IlluminationCache;
+use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan};
+use crate::render::lighting::light_source::LightSource;
+use crate::render::scattering::thick_smoke::{balance_weight, densest_cell_depth, diffusion_weight};
 use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
 use crate::lights::{scattered_lights, scattered_vertex_lights};

@@ -1,5 +1,5 @@
 //! [`PathTracer`]: the unbiased volumetric path tracer of lgh.md §0 — the same medium, emission
-//! model, camera and pixel seeding as the [`Integrator`](super::Integrator), with light that
+//! model, camera and pixel seeding as the [`Integrator`](crate::render::Integrator), with light that
 //! scatters any number of times. It is the reference of multiple scattering and the method a
 //! user would otherwise reach for.
 //!
@@ -22,8 +22,8 @@
 
 use glam::Vec3;
 
-use super::camera::Camera;
-use super::integrator::RaySample;
+use crate::render::film::camera::Camera;
+use crate::render::march::integrator::RaySample;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
 use crate::medium::{direction_about, sample_henyey_greenstein, Medium};
@@ -183,7 +183,7 @@ impl<'a> PathTracer<'a> {
     /// [`PILOT_PATHS`] paths through a grid of pixels (deterministic: seeded like the frame's
     /// own samples), each stopped after [`PILOT_CAP`] collisions (its count then a lower
     /// bound). It follows the density: ×10 the density, about ×10 the collisions of a dense
-    /// medium. [`frame_cost`](super::frame_cost) turns it into seconds.
+    /// medium. [`frame_cost`](crate::render::frame::frame_cost) turns it into seconds.
     pub fn pilot_collisions(&self, camera: &Camera, seed: u64) -> f64 {
         let n = (PILOT_PATHS as f64).sqrt().ceil() as u32;
         let mut total = 0.0;

@@ -6,11 +6,11 @@
 
 use glam::{Vec2, Vec3};
 
-use super::footprint_pyramid::{footprint_levels_needed, FootprintLevel, FootprintPyramid};
-use super::illumination_cache::IlluminationCache;
-use super::light_source::LightSource;
-use super::multiple_scattering::MultipleScattering;
-use super::opaque_steps::OpaqueSteps;
+use crate::render::march::footprint_pyramid::{footprint_levels_needed, FootprintLevel, FootprintPyramid};
+use crate::render::lighting::illumination_cache::IlluminationCache;
+use crate::render::lighting::light_source::LightSource;
+use crate::render::scattering::multiple_scattering::MultipleScattering;
+use crate::render::march::opaque_steps::OpaqueSteps;
 use crate::emission::EmissionModel;
 use crate::grid::{
     box_corners, GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid,

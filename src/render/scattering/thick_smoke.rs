@@ -130,7 +130,7 @@ pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
 /// - from τ 1 the centre-to-centre transport loses light that the balance restores (×16, τ 1:
 ///   0.982 → 1.001; ×40, τ 2.5: 0.978 → 1.000; at albedo 1 0.88 → 0.91 and 0.70 → 0.75);
 /// - in cells many mean free paths thick the light is born in each cell's lit skin, which the
-///   footprint ([`footprint_spread`](super::energy_balance::footprint_spread)) does not locate, and the balance overshoots the other way
+///   footprint ([`footprint_spread`](crate::render::scattering::energy_balance::footprint_spread)) does not locate, and the balance overshoots the other way
 ///   (×100, τ 6.4: 1.009 → 0.984; ×200, τ 12.8: 0.984 → 0.947; ×1000: 0.90 → 0.84).
 pub fn balance_weight(tau: f32) -> f32 {
     // NaN (no density) weighs nothing.

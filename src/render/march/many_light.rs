@@ -19,7 +19,7 @@
 
 use glam::Vec3;
 
-use super::integrator::{Integrator, RaySample};
+use crate::render::march::integrator::{Integrator, RaySample};
 use crate::lights::PowerSampler;
 use crate::medium::henyey_greenstein_from;
 use crate::sampling::PixelRng;

@@ -10,26 +10,26 @@ use std::time::Instant;
 use glam::{IVec3, Vec3};
 use serde::Serialize;
 
-use super::camera::Camera;
-use super::film::{check_finite, render_deep, render_image, render_image_every_sample};
-use super::frame_cost::{
+use crate::render::film::camera::Camera;
+use crate::render::film::film::{check_finite, render_deep, render_image, render_image_every_sample};
+use crate::render::frame::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, shadow_map_bytes, FrameCost, Limits,
 };
-use super::frame_image::FrameImage;
-use super::frame_inputs::{advection, hierarchy_settings, velocity_units, FrameInputs};
-use super::illumination_cache::IlluminationCache;
-use super::integrator::RaySample;
-use super::integrator::{Integrator, Lighting};
-use super::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
-use super::light_source::{LightSource, SurfaceQuery};
-use super::many_light::ManyLight;
-use super::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
-use super::observer::{Progress, Silent};
-use super::path_tracer::PathTracer;
-use super::scatter_field::ScatterField;
-use super::shutter_energy::ShutterEnergy;
-use super::surface_lighting::SurfaceLighting;
-use super::thick_smoke::{
+use crate::render::film::frame_image::FrameImage;
+use crate::render::frame::frame_inputs::{advection, hierarchy_settings, velocity_units, FrameInputs};
+use crate::render::lighting::illumination_cache::IlluminationCache;
+use crate::render::march::integrator::RaySample;
+use crate::render::march::integrator::{Integrator, Lighting};
+use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
+use crate::render::lighting::light_source::{LightSource, SurfaceQuery};
+use crate::render::march::many_light::ManyLight;
+use crate::render::scattering::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
+use crate::render::frame::observer::{Progress, Silent};
+use crate::render::march::path_tracer::PathTracer;
+use crate::render::lighting::scatter_field::ScatterField;
+use crate::render::frame::shutter_energy::ShutterEnergy;
+use crate::render::lighting::surface_lighting::SurfaceLighting;
+use crate::render::scattering::thick_smoke::{
     coarse_first_level_in_thick_smoke, densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall,
     thin_lattice_weight,
 };

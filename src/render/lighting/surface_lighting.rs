@@ -9,8 +9,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::camera::Camera;
-use super::light_source::{LightSource, SurfaceQuery};
+use crate::render::film::camera::Camera;
+use crate::render::lighting::light_source::{LightSource, SurfaceQuery};
 use crate::medium::Medium;
 use crate::surface::{nearest_hit, Surface, SurfaceHit};
 

@@ -223,7 +223,7 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     // Through opaque smoke the steps are thinner (`OpaqueSteps`): counted as if every ray met
     // the densest voxel.
     let sigma_max = density.map_or(0.0, |d| d.max_value() * scene.volume.density_scale);
-    let opaque = super::opaque_steps::worst_march_factor(sigma_max, scene.render.step * voxel) as f64;
+    let opaque = crate::render::march::opaque_steps::worst_march_factor(sigma_max, scene.render.step * voxel) as f64;
     let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5 * opaque;
     // Motion blur: the velocity grid, and the march's velocity look-ups.
     let blurred = scene.motion_blur.blurs() && grids.velocity().is_some();
@@ -237,9 +237,9 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
         // channels while a field is reduced, then about a seventh of the blocks over all
         // levels, each 12 packed floats on 9³ bricks and four skip grids.
         let eye = Vec3::from(scene.camera.position);
-        let pixel = super::Camera::new(&scene.camera).pixel_footprint();
+        let pixel = crate::render::Camera::new(&scene.camera).pixel_footprint();
         let bias = scene.render.footprint_bias;
-        if super::footprint_levels_needed(eye, &box_corners(lo, hi), pixel, voxel, bias) > 0 {
+        if crate::render::footprint_levels_needed(eye, &box_corners(lo, hi), pixel, voxel, bias) > 0 {
             let blocks = d.block_count() as f64;
             memory.push((
                 "footprint pyramid",
@@ -384,7 +384,7 @@ fn march_field_bytes(blocks: f64, floats: f64) -> f64 {
 }
 
 /// The `pathtrace` method's time from the mean tentative collisions of one camera sample
-/// (measured on pilot paths, [`PathTracer::pilot_collisions`](super::PathTracer::pilot_collisions)):
+/// (measured on pilot paths, [`PathTracer::pilot_collisions`](crate::render::PathTracer::pilot_collisions)):
 /// pixels × spp × (collisions × [`SECONDS_PER_COLLISION`] + [`SECONDS_PER_PATH`]), in `cost`
 /// (the frame's estimate, whose memory it keeps).
 pub fn path_tracer_cost(
