@@ -7,10 +7,11 @@ use std::path::Path;
 use glam::{IVec3, Vec3};
 use pyrolight::eval::luminance;
 use pyrolight::grid::{local_coord, SparseGrid};
-use pyrolight::lgh::LightHierarchy;
+use pyrolight::lgh::{LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
 use pyrolight::render::{
-    frame_emission, frame_medium, hierarchy_settings, lattice_plan, FrameInputs, IlluminationCache, LightSource,
+    frame_emission, frame_medium, hierarchy_settings, lattice_plan, lgh_plan, FrameInputs, IlluminationCache, Levels,
+    LightSource,
 };
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
@@ -52,11 +53,13 @@ pub fn cache_fluence(s: &SceneFile, grids: &FrameGrids, points: &[IVec3]) -> Vec
     let (medium, model) = (frame_medium(s, grids), frame_emission(s, grids));
     let lights = emissive_lights(&model);
     let h0 = model.voxel_size().unwrap();
-    let h = LightHierarchy::build(lights.clone(), h0, &hierarchy_settings(s, &model));
-    let fire = s.fire_level(&lights, h0);
-    let first = s.lighting.first_level(fire, h.top_level());
-    let sl = ShadowedLighting::build(&h, &medium, s.query_params(first), s.lighting.shadows, &|_, _| {});
-    let plan = lattice_plan(s, &h, (first, fire), &medium);
+    let lgh = lgh_plan(&s.lighting, hierarchy_settings(s, &model), medium.settings.density_scale);
+    let h = LightHierarchy::build(lights.clone(), h0, &lgh.hierarchy);
+    let fire = lgh.levels.fire_level(&lights, h0, lgh.hierarchy.luminance);
+    let first = lgh.levels.first_level(fire, h.top_level());
+    let sl =
+        ShadowedLighting::build(&h, &medium, QueryParams { alpha: lgh.alpha, l_min: first }, lgh.shadows, &|_, _| {});
+    let plan = lattice_plan(&lgh, &h, Levels { first, fire }, &medium);
     let c = IlluminationCache::build(grids.density().unwrap(), &LightSource::Lgh(&sl), &plan, false, None, &|_, _| {});
     points.iter().map(|&p| c.fluence(p)).collect()
 }

@@ -11,7 +11,7 @@ use crate::error::Error;
 use crate::lgh::{FrameLevels, LightRig};
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget, RigDescription};
-use crate::render::FrameInputs;
+use crate::render::{FrameInputs, Purpose, RenderPlan, Silent};
 use crate::scene::{expand_frame_pattern, SceneFile};
 use crate::shadow::{escape_transmittance, sphere_directions};
 use crate::volume::GridRole;
@@ -76,37 +76,7 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     if args.shadowed {
         roles.push(GridRole::Density);
     }
-    let directions = sphere_directions(SHADOW_DIRECTIONS);
-    let mut frames = Vec::with_capacity(scenes.len());
-    let mut voxel: Option<f32> = None;
-    // Frames without density to shadow their lights (`--shadowed`).
-    let mut unshadowed = Vec::new();
-    for s in &scenes {
-        let inputs = FrameInputs::load_roles(s, &roles)?;
-        let model = inputs.emission();
-        let lights = emissive_lights(&model);
-        let h0 = model.voxel_size().unwrap_or(1.0);
-        if let Some(v) = voxel.filter(|&v| (v - h0).abs() > 1e-6 * v) {
-            return Err(Error::Usage(format!(
-                "{}: voxel size {h0} differs from the first frame's {v}: one rig needs one lattice",
-                inputs.file
-            )));
-        }
-        voxel = Some(h0);
-        let frame = s.frame.or(inputs.file.frame).unwrap_or(0);
-        let mut levels = FrameLevels::new(frame, lights, h0, &inputs.hierarchy_settings(&model), args.max_lights);
-        if args.shadowed {
-            let medium = inputs.medium();
-            if inputs.grids.density().is_none() {
-                unshadowed.push(frame);
-            }
-            levels.scale_intensities(&|_, p| escape_transmittance(&medium, p, &directions));
-        }
-        frames.push(levels);
-        if !args.json {
-            err!("rig: read {}", inputs.file);
-        }
-    }
+    let (frames, voxel, unshadowed) = rig_frames(args, &scenes, &roles)?;
     let h0 = voxel.unwrap_or(1.0);
     let rig = LightRig::assemble(&frames, h0, args.max_lights)
         .map_err(|why| Error::Usage(format!("--max-lights {}: {why}", args.max_lights)))?;
@@ -146,4 +116,47 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
         4.0 * std::f32::consts::PI * fire.z
     );
     Ok(())
+}
+
+/// Each frame's levels of the rig (the lights of its hierarchy, scaled by their escape through
+/// the smoke with `--shadowed`), the voxel size they share, and the frames that had no density
+/// to shadow their lights with.
+fn rig_frames(
+    args: &LightsArgs,
+    scenes: &[SceneFile],
+    roles: &[GridRole],
+) -> Result<(Vec<FrameLevels>, Option<f32>, Vec<i64>), Error> {
+    let directions = sphere_directions(SHADOW_DIRECTIONS);
+    let mut frames = Vec::with_capacity(scenes.len());
+    let mut voxel: Option<f32> = None;
+    // Frames without density to shadow their lights (`--shadowed`).
+    let mut unshadowed = Vec::new();
+    for s in scenes {
+        let inputs = FrameInputs::load_roles(s, roles)?;
+        let plan = RenderPlan::lower(&inputs, Purpose::Lights, &Silent)?;
+        let lgh = plan.lgh().expect("a lights plan holds the hierarchy's");
+        let lights = emissive_lights(&plan.model);
+        let h0 = plan.model.voxel_size().unwrap_or(1.0);
+        if let Some(v) = voxel.filter(|&v| (v - h0).abs() > 1e-6 * v) {
+            return Err(Error::Usage(format!(
+                "{}: voxel size {h0} differs from the first frame's {v}: one rig needs one lattice",
+                inputs.file
+            )));
+        }
+        voxel = Some(h0);
+        let frame = s.frame.or(inputs.file.frame).unwrap_or(0);
+        let mut levels = FrameLevels::new(frame, lights, h0, &lgh.hierarchy, args.max_lights);
+        if args.shadowed {
+            let medium = plan.medium;
+            if inputs.grids.density().is_none() {
+                unshadowed.push(frame);
+            }
+            levels.scale_intensities(&|_, p| escape_transmittance(&medium, p, &directions));
+        }
+        frames.push(levels);
+        if !args.json {
+            err!("rig: read {}", inputs.file);
+        }
+    }
+    Ok((frames, voxel, unshadowed))
 }

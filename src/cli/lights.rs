@@ -14,9 +14,9 @@ use serde::Serialize;
 use super::lights_args::LightsArgs;
 use crate::emission::BlackbodyMode;
 use crate::error::Error;
-use crate::lgh::{LevelStats, LightHierarchy};
+use crate::lgh::{LevelStats, LightHierarchy, QueryParams};
 use crate::lights::emissive_lights;
-use crate::render::{emissive_voxel_bound, lights_memory_bytes, FrameCost, FrameInputs, Limits};
+use crate::render::{emissive_voxel_bound, lights_memory_bytes, FrameCost, FrameInputs, Purpose, RenderPlan, Silent};
 use crate::scene::{expand_frame_pattern, SceneFile};
 use crate::shadow::{ShadowLevelStats, ShadowedLighting};
 
@@ -123,25 +123,26 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
     }
     let inputs = FrameInputs::load_roles(&scene, &roles)?;
     let (file, grids) = (&inputs.file, &inputs.grids);
+    let plan = RenderPlan::lower(&inputs, Purpose::Lights, &Silent)?;
+    let lgh_plan = plan.lgh().expect("a lights plan holds the hierarchy's");
     let load_seconds = t.elapsed().as_secs_f64();
     // The lights (one per emissive voxel) and the hierarchy must fit in memory.
-    let lights_bytes = lights_memory_bytes(emissive_voxel_bound(grids, &scene.volume.emission));
+    let lights_bytes = lights_memory_bytes(emissive_voxel_bound(grids, &plan.emission_roles));
     let cost = FrameCost { memory: vec![("lights", lights_bytes)], seconds: vec![] };
-    let limits = Limits::of(&scene.render);
-    limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
+    plan.limits.check(&file.to_string(), &cost).map_err(Error::Refused)?;
     let t = Instant::now();
-    let model = inputs.emission();
-    let lights = emissive_lights(&model);
-    let h0 = model.voxel_size().unwrap_or(1.0);
+    let lights = emissive_lights(&plan.model);
+    let h0 = plan.model.voxel_size().unwrap_or(1.0);
     let lights_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let hs = inputs.hierarchy_settings(&model);
-    let lgh = LightHierarchy::build(lights, h0, &hs);
+    // Every level from level 0: `lights` shows the whole hierarchy, not only the levels a
+    // render queries.
+    let lgh = LightHierarchy::build(lights, h0, &lgh_plan.hierarchy);
     let hierarchy_seconds = t.elapsed().as_secs_f64();
-    let params = scene.query_params(0);
+    let params = QueryParams { alpha: lgh_plan.alpha, l_min: 0 };
     let shadows = if args.shadows {
-        let ss = scene.lighting.shadows;
-        let medium = inputs.medium();
+        let ss = lgh_plan.shadows;
+        let medium = plan.medium;
         let t = Instant::now();
         let step = AtomicUsize::new(0);
         let progress = |done: usize, total: usize| {
@@ -152,7 +153,7 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         };
         let sl = ShadowedLighting::build(&lgh, &medium, params, ss, &progress);
         Some(ShadowReport {
-            density_scale: scene.volume.density_scale,
+            density_scale: medium.settings.density_scale,
             seconds: t.elapsed().as_secs_f64(),
             memory_bytes: sl.memory_bytes(),
             levels: sl.stats().to_vec(),
@@ -174,12 +175,18 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
         out!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());
     }
+    print_report(file, &report);
+    Ok(())
+}
+
+/// The report as the table `pyrolight lights` prints: a row per level, then the shadows'.
+fn print_report(file: &crate::vdb::CacheFile, report: &Report) {
     out!(
         "{file}: α = {}, load {:.1} ms, lights {:.1} ms, hierarchy {:.1} ms",
-        params.alpha,
-        load_seconds * 1e3,
-        lights_seconds * 1e3,
-        hierarchy_seconds * 1e3
+        report.alpha,
+        report.load_seconds * 1e3,
+        report.lights_seconds * 1e3,
+        report.hierarchy_seconds * 1e3
     );
     out!(
         "  {:>5} {:>9} {:>9} {:>9}  {:<36} {:>10} {:>9}",
@@ -231,5 +238,4 @@ pub fn run(args: &LightsArgs) -> Result<(), Error> {
             );
         }
     }
-    Ok(())
 }

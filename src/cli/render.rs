@@ -16,7 +16,7 @@ use crate::batch::FrameJob;
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
-use crate::render::{estimate_reference_cost, FrameInputs};
+use crate::render::{estimate_reference_cost, FrameInputs, Purpose, RenderPlan, Silent};
 use crate::scene::{Method, SceneFile};
 
 #[derive(Args, Debug)]
@@ -117,8 +117,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
     let inputs = FrameInputs::load(scene)?;
-    let n = emissive_lights(&inputs.emission()).len();
-    let cost = estimate_reference_cost(scene, &inputs.grids, n);
+    let plan = RenderPlan::lower(&inputs, Purpose::Image, &Silent)?;
+    let n = emissive_lights(&plan.model).len();
+    let cost = estimate_reference_cost(&plan, &inputs.grids, n);
     err!(
         "reference: {n} lights with exact shadows, about {cost:.2e} shadow-march samples (~{:.0} s on {threads} threads at 10 ns per sample)",
         cost * 1e-8 / threads as f64,

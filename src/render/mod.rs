@@ -20,25 +20,34 @@ mod scattering;
 pub use film::camera::Camera;
 pub use film::deep_pixels::{flatten, DeepPixel};
 pub use film::film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
-pub use march::footprint_pyramid::{footprint_level, footprint_levels_needed, FootprintPyramid, MAX_FOOTPRINT_LEVEL};
+pub use film::frame_image::{FrameImage, SurfacePlanes};
+pub use film::pixel_samples::PixelSamples;
+pub use film::shutter_camera::ShutterCamera;
 pub use frame::frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
 };
-pub use film::frame_image::{FrameImage, SurfacePlanes};
-pub use frame::frame_inputs::{advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs};
-pub use lighting::illumination_cache::IlluminationCache;
-pub use march::integrator::{Integrator, Lighting, MarchStep, RaySample};
-pub use lighting::lattice_plan::{lattice_spacing, LatticeFractions, LatticeGroup, LatticePlan, Refinement, MAX_LATTICE_SPACING};
-pub use lighting::light_source::{LightSource, SurfaceQuery};
-pub use march::many_light::ManyLight;
-pub use scattering::multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
+pub use frame::frame_inputs::{
+    advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs,
+};
+pub use frame::frame_plan::{
+    lgh_plan, FilmPlan, LghPlan, MarchPlan, MethodPlan, PassesPlan, Purpose, RenderPlan, SurfacePlan,
+};
+pub use frame::level_policy::LevelPolicy;
+pub use frame::lit_frame::{lattice_plan, Levels};
 pub use frame::observer::{Observer, Progress, Silent};
-pub use march::path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
-pub use frame::pipeline::{bake_frame, check_bake_method, lattice_plan, render_frame, FrameBake, FrameRender, StageTimings};
-pub use film::pixel_samples::PixelSamples;
-pub use lighting::scatter_field::{scattered_emission, ScatterField};
-pub use film::shutter_camera::ShutterCamera;
+pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, FrameBake, FrameRender, StageTimings};
 pub use frame::shutter_energy::ShutterEnergy;
+pub use lighting::illumination_cache::IlluminationCache;
+pub use lighting::lattice_plan::{
+    lattice_spacing, LatticeFractions, LatticeGroup, LatticePlan, Refinement, MAX_LATTICE_SPACING,
+};
+pub use lighting::light_source::{LightSource, SurfaceQuery};
+pub use lighting::scatter_field::{scattered_emission, ScatterField};
 pub use lighting::surface_lighting::SurfaceLighting;
+pub use march::footprint_pyramid::{footprint_level, footprint_levels_needed, FootprintPyramid, MAX_FOOTPRINT_LEVEL};
+pub use march::integrator::{Integrator, Lighting, MarchStep, RaySample};
+pub use march::many_light::ManyLight;
+pub use march::path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
+pub use scattering::multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use scattering::thick_smoke::thick_smoke_shortfall;

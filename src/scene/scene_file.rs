@@ -7,8 +7,6 @@ use serde::{Deserialize, Serialize};
 use super::{CameraTrack, HostPreset, KeyOrigin};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
-use crate::lgh::{LightHierarchy, QueryParams};
-use crate::lights::PointLight;
 use crate::medium::MediumSettings;
 use crate::motion::MotionBlurSettings;
 use crate::shadow::ShadowSettings;
@@ -269,7 +267,7 @@ pub struct LightingSettings {
     /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
     /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice), raised by as
     /// many levels as `levels` raises the single scattering's first level
-    /// ([`first_level_ms`](LightingSettings::first_level_ms)). Default 1 (measured in
+    /// (`LevelPolicy::first_level_ms`). Default 1 (measured in
     /// `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs twice as
     /// much). Thin smoke only, as `lattice_ms`. At or above the level the smoke's extent
     /// spans, the passes start a level below it (warned).
@@ -280,7 +278,7 @@ pub struct LightingSettings {
     /// level's spacing whatever this says, with `l_min_ms`, `lights_ms` and `near_shadow_ms`
     /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`;
     /// the rules its energy balance and tails were fitted to, warned where the scene asks for
-    /// others: [`with_fitted_passes`](LightingSettings::with_fitted_passes)). Unitless, ≥ 0;
+    /// others: `frame_plan::with_fitted_passes`). Unitless, ≥ 0;
     /// 0 = every voxel. Default 1 (measured against the converged path tracer, dense look:
     /// res-128 2.20% → 1.68% against 2, res-256 with the passes following the fire 3.74% →
     /// 2.30%; 4 errs 18%).
@@ -318,97 +316,6 @@ pub struct LightingSettings {
     /// level; `None` takes each frame's own.
     #[serde(skip)]
     pub shot_fire_level: Option<usize>,
-}
-
-impl LightingSettings {
-    /// The first level used on a hierarchy whose top level is `top` for a fire spanning
-    /// `fire` levels: `l_min`, raised so that at most `levels` levels up to the fire's top are
-    /// used (never above `top`).
-    pub fn first_level(&self, fire: usize, top: usize) -> usize {
-        self.l_min.max((fire.min(top) + 1).saturating_sub(self.levels.max(1))).min(top)
-    }
-
-    /// The multiple-scattering passes' first level, given the single scattering's `first`
-    /// ([`first_level`](Self::first_level)) on a hierarchy whose top level is `top`: `l_min_ms`
-    /// raised by as many levels as `levels` raised `first` above `l_min`, so that the passes
-    /// follow the fire as the single scattering does (the same world spacing whatever the
-    /// cache's resolution), and never finer than `first`.
-    pub fn first_level_ms(&self, first: usize, top: usize) -> usize {
-        (self.l_min_ms + first.saturating_sub(self.l_min.min(top))).max(first)
-    }
-
-    /// The first level [`first_level`](Self::first_level) gives at the default `l_min` and
-    /// `levels`, and the scene's keys among those two that differ from the defaults, as `key =
-    /// value`: what a first level raised above the defaults' is warned with where the smoke is
-    /// thick (`render::scattering::thick_smoke::coarse_first_level_in_thick_smoke`).
-    pub fn first_level_at_defaults(&self, fire: usize, top: usize) -> (usize, Vec<String>) {
-        let d = LightingSettings::default();
-        let keys = [changed_key("l_min", self.l_min, d.l_min), changed_key("levels", self.levels, d.levels)];
-        (d.first_level(fire, top), keys.into_iter().flatten().collect())
-    }
-
-    /// These settings with the passes' keys at the values the thick-smoke rules
-    /// (`render::scattering::thick_smoke`: the energy balance, the geometric and the diffusion tails) were
-    /// fitted at, their defaults: `l_min_ms`, `lattice_ms` (thick smoke runs on twice it),
-    /// `lights_ms` and `near_shadow_ms`. Smoke a mean free path thick runs its passes with
-    /// these whatever the scene says (the pipeline; warned,
-    /// [`unfitted_passes`](Self::unfitted_passes)). With the scene's own, thick smoke gained or
-    /// lost light, mantaflow64 frame 12 against the path tracer (mean luminance; at the
-    /// defaults ×40 albedo 0.8 0.99, albedo 1 0.85, ×1000 albedo 0.8 0.90, albedo 1 1.07):
-    /// `lattice_ms` 0 ×40 albedo 0.8 1.77, ×1000 albedo 1 0.16; 0.5 ×1000 albedo 0.8 1.10; 2
-    /// ×1000 albedo 1 1.38; `near_shadow_ms` ×40 albedo 0.8 1.84, ×1000 albedo 1 0.03;
-    /// `lights_ms = "voxels"` ×1000 albedo 0.8 0.59, albedo 1 0.03; `l_min_ms` 2 ×40 albedo 1
-    /// 0.53, ×1000 albedo 1 1.51; 0 ×1000 albedo 0.8 0.78. Thin smoke (×1) held within 1% with
-    /// each; between (×8, ×12: σt·h 0.5 and 0.75, the thin share running them) within 11%, as
-    /// far as `near_shadow_ms` errs in thin smoke.
-    pub fn with_fitted_passes(&self) -> LightingSettings {
-        let d = LightingSettings::default();
-        LightingSettings {
-            l_min_ms: d.l_min_ms,
-            lattice_ms: d.lattice_ms,
-            lights_ms: d.lights_ms,
-            near_shadow_ms: d.near_shadow_ms,
-            ..self.clone()
-        }
-    }
-
-    /// The passes' keys [`with_fitted_passes`](Self::with_fitted_passes) replaces, as
-    /// `key = value` (none at the defaults; `lights_ms = "voxels"` only where it changes
-    /// something: at `l_min_ms` 0 the vertices are the voxels).
-    pub fn unfitted_passes(&self) -> Vec<String> {
-        let d = LightingSettings::default();
-        // At level 0 the vertices are the voxels: `voxels` changes nothing there.
-        let voxels = self.lights_ms != d.lights_ms && self.l_min_ms > 0;
-        [
-            changed_key("l_min_ms", self.l_min_ms, d.l_min_ms),
-            changed_key("lattice_ms", self.lattice_ms, d.lattice_ms),
-            voxels.then(|| "lighting.lights_ms = \"voxels\"".to_string()),
-            changed_key("near_shadow_ms", self.near_shadow_ms, d.near_shadow_ms),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-
-    /// Whether the first level `first` (of a hierarchy whose top level is `top`) is evaluated
-    /// on its lattice: one that `levels` raised above `l_min` sits at the resolution of the
-    /// levels kept (`first_on_lattice`); an `l_min` the scene asks for stays at the voxels.
-    pub fn first_on_its_lattice(&self, first: usize, top: usize) -> bool {
-        self.first_on_lattice && first > self.l_min.min(top)
-    }
-
-    /// Whether the illumination cache and the passes live on the density filtered to the first
-    /// level (`coarse_cache`): a first level ≥ 2 on its lattice lights the medium no finer than
-    /// h_ℓ.
-    pub fn coarse_cache_applies(&self, first: usize, top: usize) -> bool {
-        self.coarse_cache && self.lattice > 0.0 && first >= 2 && self.first_on_its_lattice(first, top)
-    }
-}
-
-/// `lighting.key = value` where the scene's `value` is not the `default` (for warnings that
-/// name what the scene changed).
-fn changed_key<T: PartialEq + std::fmt::Display>(key: &str, value: T, default: T) -> Option<String> {
-    (value != default).then(|| format!("lighting.{key} = {value}"))
 }
 
 impl Default for LightingSettings {
@@ -620,24 +527,10 @@ fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
 }
 
 impl SceneFile {
-    /// The fire's top level: the shot's when a batch fixed it, else that of the level-0
-    /// `lights` (voxel size `h0`; [`LightHierarchy::fire_top_level`]).
-    pub fn fire_level(&self, lights: &[PointLight], h0: f32) -> usize {
-        self.lighting.shot_fire_level.unwrap_or_else(|| {
-            LightHierarchy::fire_top_level(lights, h0, self.volume.emission.color_space.luminance_weights())
-        })
-    }
-
     /// Whether the smoke scatters light: `lighting.scattering` on and an albedo above 0 in some
     /// channel. Light reaches it only where the frame has density; without, nothing is lit.
     pub fn smoke_scatters(&self) -> bool {
         self.lighting.scattering && self.volume.albedo.iter().any(|&a| a > 0.0)
-    }
-
-    /// The hierarchy query this scene asks for from level `first`
-    /// ([`LightingSettings::first_level`] of the [`fire_level`](Self::fire_level)).
-    pub fn query_params(&self, first: usize) -> QueryParams {
-        QueryParams { alpha: self.lighting.alpha, l_min: first }
     }
 
     /// Reads a scene file and applies `key=value` overrides (TOML values; bare words are
@@ -843,41 +736,6 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), Strin
 mod tests {
     use super::*;
 
-    /// Thick smoke's passes take the keys its rules were fitted at, the defaults, and keep the
-    /// scene's others; only the keys that change something are named.
-    #[test]
-    fn the_fitted_passes_are_the_defaults_and_the_others_are_named() {
-        let d = LightingSettings::default();
-        assert!(d.unfitted_passes().is_empty());
-        assert_eq!(d.with_fitted_passes(), d);
-        let knobs = LightingSettings {
-            l_min_ms: 2,
-            lattice_ms: 0.0,
-            lights_ms: SecondaryLights::Voxels,
-            near_shadow_ms: true,
-            bounces: 5,
-            alpha: 3.0,
-            ..d.clone()
-        };
-        assert_eq!(
-            knobs.unfitted_passes(),
-            [
-                "lighting.l_min_ms = 2",
-                "lighting.lattice_ms = 0",
-                "lighting.lights_ms = \"voxels\"",
-                "lighting.near_shadow_ms = true"
-            ]
-        );
-        assert_eq!(knobs.with_fitted_passes(), LightingSettings { bounces: 5, alpha: 3.0, ..d.clone() });
-        let level0 = LightingSettings { l_min_ms: 0, lights_ms: SecondaryLights::Voxels, ..d.clone() };
-        assert_eq!(level0.unfitted_passes(), ["lighting.l_min_ms = 0"]);
-        // A fire spanning 5 levels: the defaults start at 0 (6 levels), `levels` 4 at 2.
-        let raised = LightingSettings { levels: 4, ..d.clone() };
-        assert_eq!(raised.first_level(5, 5), 2);
-        assert_eq!(raised.first_level_at_defaults(5, 5), (0, vec!["lighting.levels = 4".to_string()]));
-        assert_eq!(d.first_level_at_defaults(5, 5), (0, vec![]));
-    }
-
     const MINIMAL: &str = "[volume]\npath = \"x.vdb\"\n";
 
     #[test]
@@ -949,40 +807,5 @@ mod tests {
         let text = format!("[lighting]\ntop_level = 2\nl_min = 4\n{MINIMAL}");
         let e = SceneFile::parse(&text, Path::new("s.toml"), &[]).unwrap_err().to_string();
         assert!(e.contains("line 3: lighting.l_min: 4 is above lighting.top_level (2)"), "{e}");
-    }
-
-    #[test]
-    fn levels_raise_the_first_level_only_on_deep_hierarchies() {
-        let mut l = LightingSettings::default();
-        // The defaults' 6 levels: res-64 (top 4) and res-128 (top 5) keep level 0, res-256 (top 6) starts at 1.
-        let f = |l: &LightingSettings, top| l.first_level(top, top);
-        assert_eq!((f(&l, 4), f(&l, 5), f(&l, 6), f(&l, 8)), (0, 0, 1, 3));
-        // A top level raised above the fire's (a shot, `top_level`, a stray voxel) keeps the
-        // fire's first level.
-        assert_eq!((l.first_level(4, 10), l.first_level(6, 30), l.first_level(8, 8)), (0, 1, 3));
-        l.l_min = 2;
-        assert_eq!((f(&l, 5), f(&l, 8), f(&l, 1)), (2, 3, 1));
-        assert_eq!(l.first_level(4, 10), 2);
-        l.levels = 0;
-        assert_eq!(f(&l, 3), 3, "at least the top level");
-        assert_eq!(l.first_level(3, 5), 3, "at least the fire's top level");
-    }
-
-    #[test]
-    fn the_passes_first_level_rises_with_the_single_scatterings() {
-        let mut l = LightingSettings::default();
-        // res-64 … res-256 ×4 (fire tops 4 … 8; first levels 0, 0, 1, 2, 3): the passes' first
-        // level keeps its offset of one above it.
-        let ms = |l: &LightingSettings, fire: usize| l.first_level_ms(l.first_level(fire, fire), fire);
-        assert_eq!([4, 5, 6, 7, 8].map(|f| ms(&l, f)), [1, 1, 2, 3, 4]);
-        // A top level raised above the fire's keeps the fire's passes.
-        assert_eq!(l.first_level_ms(l.first_level(6, 12), 12), 2);
-        // An l_min the scene asks for is not a raise; the passes are never finer than it, and
-        // `levels` raises them with it (fire 10: first level 5, the passes there too).
-        l.l_min = 3;
-        assert_eq!((ms(&l, 5), ms(&l, 8), ms(&l, 10)), (3, 3, 5));
-        l.l_min = 0;
-        l.l_min_ms = 0;
-        assert_eq!([5, 6, 8].map(|f| ms(&l, f)), [0, 1, 3]);
     }
 }

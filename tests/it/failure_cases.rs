@@ -64,6 +64,7 @@ fn finer_lattices_meet_the_goals() {
 }
 
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
 fn a_moving_emitter_does_not_pop() {
     check(&moving_emitter(true).unwrap());
 }

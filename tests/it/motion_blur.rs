@@ -357,7 +357,7 @@ fn the_frame_estimate_counts_the_velocity_and_the_blurred_march() {
     let cost = |o: &[&str]| {
         let s = load(&scene, o);
         let inputs = FrameInputs::load(&s).unwrap();
-        pyrolight::render::estimate_frame_cost(&s, &inputs.grids, 1000, 2)
+        common::frame_cost(&inputs)
     };
     let row = |rows: &[(&'static str, f64)], name: &str| rows.iter().find(|r| r.0 == name).map(|r| r.1);
     let (off, on) = (cost(&[]), cost(&["motion_blur.enabled=true"]));

@@ -58,7 +58,11 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
             scene.render.footprint * Camera::new(&scene.camera).pixel_footprint(),
             Vec3::from(scene.camera.position),
         );
-    let image = render_image(&scene, &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time), &Silent);
+    let image = render_image(
+        &pyrolight::render::FilmPlan::of(&scene),
+        &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time),
+        &Silent,
+    );
 
     assert!(
         frame.image.beauty.iter().flatten().zip(image.beauty.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits()),

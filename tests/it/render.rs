@@ -310,7 +310,7 @@ fn opaque_smoke_is_marched_at_steps_a_mean_free_path_thin() {
     let march_seconds = |scale: f32| {
         let s = SceneFile::load(&common::example_view_scene(&dir, &frame, [24, 18], scale, ""), &[]).unwrap();
         let inputs = pyrolight::render::FrameInputs::load(&s).unwrap();
-        let cost = pyrolight::render::estimate_frame_cost(&s, &inputs.grids, 1000, 2);
+        let cost = common::frame_cost(&inputs);
         cost.seconds.iter().find(|r| r.0 == "render").map(|r| r.1).unwrap()
     };
     let (thin, hundred, opaque) = (march_seconds(1.0), march_seconds(100.0), march_seconds(1000.0));
@@ -505,7 +505,7 @@ fn an_emission_only_march_packs_two_fields_and_makes_no_lights() {
     assert!(lit > 100, "only {lit} rays saw the fire: the test shows little");
 
     let row = |rows: &[(&'static str, f64)], name: &str| rows.iter().find(|r| r.0 == name).map(|r| r.1);
-    let cost = pyrolight::render::estimate_frame_cost(&scene, &inputs.grids, 1000, 2);
+    let cost = common::frame_cost(&inputs);
     assert!(row(&cost.memory, "march fields").unwrap() >= 2.0 * bricks as f64, "{:?}", cost.memory);
     assert_eq!(row(&cost.memory, "lights"), None, "{:?}", cost.memory);
     assert_eq!(common::render_on(&scene, 2).lights, 0);

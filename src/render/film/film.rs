@@ -8,16 +8,16 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::error::Error;
 use crate::render::film::camera::{Camera, NDC_NEAR};
 use crate::render::film::deep_pixels::DeepPixel;
 use crate::render::film::frame_image::{FrameImage, SurfacePlanes};
-use crate::render::march::integrator::RaySample;
-use crate::render::frame::observer::Progress;
 use crate::render::film::pixel_samples::PixelSamples;
 use crate::render::film::shutter_camera::ShutterCamera;
-use crate::error::Error;
+use crate::render::frame::frame_plan::FilmPlan;
+use crate::render::frame::observer::Progress;
+use crate::render::march::integrator::RaySample;
 use crate::sampling::PixelRng;
-use crate::scene::{Method, SceneFile};
 
 const TILE: u32 = 16;
 
@@ -26,8 +26,8 @@ const HALF_MAX: f32 = 65504.0;
 
 /// Refuses an image with a non-finite value, or one a half-float EXR cannot hold, in any
 /// colour plane (Z is +∞ by design where the volume never becomes opaque).
-pub fn check_finite(scene: &SceneFile, what: &str, image: &FrameImage) -> Result<(), Error> {
-    let limit = if scene.output.half { HALF_MAX } else { f32::MAX };
+pub fn check_finite(film: &FilmPlan, what: &str, image: &FrameImage) -> Result<(), Error> {
+    let limit = if film.half { HALF_MAX } else { f32::MAX };
     let planes: [(&str, Box<dyn Iterator<Item = f32> + '_>); 4] = [
         ("beauty", Box::new(image.beauty.iter().flatten().copied())),
         ("emission", Box::new(image.emission.iter().flatten().copied())),
@@ -73,32 +73,28 @@ pub type CameraSample<'t> = &'t (dyn Fn(&CameraRay, &mut PixelRng) -> RaySample 
 /// Renders every pixel, in parallel over 16×16 tiles; each pixel's samples come from its own
 /// seeded generator, so the image does not depend on the number of threads. With adaptive
 /// sampling (`render.adaptive_threshold`) a pixel may stop before `render.spp`.
-pub fn render_image(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
-    render_samples(scene, trace, progress, true)
+pub fn render_image(film: &FilmPlan, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+    render_samples(film, trace, progress, true)
 }
 
 /// [`render_image`] with every pixel taking all `render.spp` samples of the set adaptive
 /// sampling draws from: a pass that must see every sample the image may take (the voxels a
 /// `reference` cache must hold).
-pub fn render_image_every_sample(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
-    render_samples(scene, trace, progress, false)
+pub fn render_image_every_sample(film: &FilmPlan, trace: CameraSample<'_>, progress: Progress<'_>) -> FrameImage {
+    render_samples(film, trace, progress, false)
 }
 
 /// The camera rays of a frame's samples: where sample `s` of pixel (x, y) looks from, at its
 /// shutter time (the film and the deep pass take the same rays).
 struct SampleRays<'s> {
     camera: Camera,
-    shutter: ShutterCamera,
+    shutter: &'s ShutterCamera,
     blur: Option<&'s crate::motion::MotionBlurSettings>,
 }
 
 impl<'s> SampleRays<'s> {
-    fn new(scene: &'s SceneFile) -> Self {
-        SampleRays {
-            camera: Camera::new(&scene.camera),
-            shutter: ShutterCamera::new(scene),
-            blur: scene.motion_blur.blurs().then_some(&scene.motion_blur),
-        }
+    fn new(film: &'s FilmPlan) -> Self {
+        SampleRays { camera: film.camera, shutter: &film.shutter, blur: film.blur.as_ref() }
     }
 
     #[inline]
@@ -117,15 +113,15 @@ impl<'s> SampleRays<'s> {
 /// earlier) — marched by `march` into its [`DeepPixel`] of `bins` bins over where its rays
 /// cross the volume (`clip`), in parallel over rows.
 pub fn render_deep(
-    scene: &SceneFile,
+    film: &FilmPlan,
     clip: &(dyn Fn(Vec3, Vec3) -> Option<(f32, f32)> + Sync),
     march: &(dyn Fn(&CameraRay, &mut DeepPixel) + Sync),
     bins: usize,
     progress: Progress<'_>,
 ) -> Vec<Vec<[f32; 6]>> {
-    let rays = SampleRays::new(scene);
+    let rays = SampleRays::new(film);
     let (w, h) = (rays.camera.width, rays.camera.height);
-    let spp = scene.render.spp;
+    let spp = film.spp;
     let done = AtomicUsize::new(0);
     let rows: Vec<Vec<Vec<[f32; 6]>>> = (0..h)
         .into_par_iter()
@@ -134,7 +130,7 @@ pub fn render_deep(
             let mut pixel_rays = Vec::with_capacity(spp as usize);
             let row = (0..w)
                 .map(|x| {
-                    let samples = PixelSamples::new(scene.render.seed, x, y, spp);
+                    let samples = PixelSamples::new(film.seed, x, y, spp);
                     pixel_rays.clear();
                     pixel_rays.extend((0..spp).map(|s| rays.ray(&samples, x, y, s)));
                     let span = pixel_rays
@@ -157,89 +153,116 @@ pub fn render_deep(
     rows.into_iter().flatten().collect()
 }
 
-fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress<'_>, may_stop: bool) -> FrameImage {
-    let rays = SampleRays::new(scene);
+fn render_samples(film: &FilmPlan, trace: CameraSample<'_>, progress: Progress<'_>, may_stop: bool) -> FrameImage {
+    let rays = SampleRays::new(film);
     let camera = rays.camera;
     let (w, h) = (camera.width, camera.height);
     let tiles_x = w.div_ceil(TILE);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..tiles_x).map(move |tx| (tx, ty))).collect();
     let done = AtomicUsize::new(0);
-    let spp = scene.render.spp;
-    // Adaptive sampling ([`converged`]; 0: every pixel takes `spp`).
-    let threshold = scene.render.adaptive_threshold as f64;
-    let weights = scene.volume.emission.color_space.luminance_weights();
     let results: Vec<Vec<(u32, u32, RaySample)>> = tiles
         .par_iter()
         .map(|&(tx, ty)| {
             let mut out = Vec::with_capacity((TILE * TILE) as usize);
             for y in ty * TILE..((ty + 1) * TILE).min(h) {
                 for x in tx * TILE..((tx + 1) * TILE).min(w) {
-                    let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
-                    let samples = PixelSamples::new(scene.render.seed, x, y, spp);
-                    let samples = if threshold > 0.0 { samples.progressive() } else { samples };
-                    // Samples, their luminance and alpha sums, and the sums at the last power of two.
-                    let (mut n, mut sum, mut alpha) = (0u32, 0.0f64, 0.0f64);
-                    let mut half = (0u32, 0.0f64);
-                    for s in 0..spp {
-                        let mut rng = PixelRng::new(scene.render.seed, x, y, s);
-                        let r = trace(&rays.ray(&samples, x, y, s), &mut rng);
-                        acc.radiance += r.radiance;
-                        acc.alpha += r.alpha;
-                        acc.emission += r.emission;
-                        acc.scattering += r.scattering;
-                        acc.multiple += r.multiple;
-                        acc.depth = acc.depth.min(r.depth);
-                        acc.motion_weight += r.motion_weight;
-                        acc.motion_point += r.motion_point;
-                        acc.motion_velocity += r.motion_velocity;
-                        acc.surface += r.surface;
-                        acc.fire_light += r.fire_light;
-                        acc.unshadowed += r.unshadowed;
-                        n += 1;
-                        if threshold > 0.0 {
-                            sum += r.radiance.dot(weights) as f64;
-                            alpha += r.alpha as f64;
-                            if n.is_power_of_two() {
-                                if may_stop
-                                    && n >= ADAPTIVE_MIN
-                                    && n < spp
-                                    && converged(half, (n, sum), alpha, threshold)
-                                {
-                                    break;
-                                }
-                                half = (n, sum);
-                            }
-                        }
-                    }
-                    let inv = 1.0 / n as f32;
-                    acc.radiance *= inv;
-                    acc.alpha *= inv;
-                    acc.emission *= inv;
-                    acc.scattering *= inv;
-                    acc.multiple *= inv;
-                    acc.surface *= inv;
-                    acc.fire_light *= inv;
-                    acc.unshadowed *= inv;
-                    out.push((x, y, acc));
+                    out.push((x, y, pixel_mean(film, &rays, trace, (x, y), may_stop)));
                 }
             }
             progress.progress("render", done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
             out
         })
         .collect();
+    let (image, clamped) = gathered_image(film, results.into_iter().flatten());
+    if clamped > 0 {
+        let file = &film.file;
+        let next_frame = film.frame.or(file.frame).map_or_else(String::new, |f| format!(" (frame {})", f + 1));
+        progress.warning(&format!(
+            "{file}: the next frame's camera{next_frame} is at or past the camera plane of what {clamped} pixels \
+             see, or they move more than the image's diagonal in a frame: their motion vectors are clamped (depth at \
+             the camera's near plane, {NDC_NEAR} world units; length at the diagonal)"
+        ));
+    }
+    image
+}
+
+/// The mean of pixel (x, y)'s camera samples: all `spp` of them, or with adaptive sampling
+/// (`render.adaptive_threshold`, [`converged`]) and `may_stop`, as many as its own light needs.
+/// Depth is the nearest sample's; the motion sums stay sums (weighted by the screen motion).
+#[inline]
+fn pixel_mean(
+    film: &FilmPlan,
+    rays: &SampleRays<'_>,
+    trace: CameraSample<'_>,
+    (x, y): (u32, u32),
+    may_stop: bool,
+) -> RaySample {
+    let spp = film.spp;
+    let threshold = film.adaptive_threshold as f64;
+    let weights = film.luminance;
+    let mut acc = RaySample { depth: f32::INFINITY, ..Default::default() };
+    let samples = PixelSamples::new(film.seed, x, y, spp);
+    let samples = if threshold > 0.0 { samples.progressive() } else { samples };
+    // Samples, their luminance and alpha sums, and the sums at the last power of two.
+    let (mut n, mut sum, mut alpha) = (0u32, 0.0f64, 0.0f64);
+    let mut half = (0u32, 0.0f64);
+    for s in 0..spp {
+        let mut rng = PixelRng::new(film.seed, x, y, s);
+        let r = trace(&rays.ray(&samples, x, y, s), &mut rng);
+        acc.radiance += r.radiance;
+        acc.alpha += r.alpha;
+        acc.emission += r.emission;
+        acc.scattering += r.scattering;
+        acc.multiple += r.multiple;
+        acc.depth = acc.depth.min(r.depth);
+        acc.motion_weight += r.motion_weight;
+        acc.motion_point += r.motion_point;
+        acc.motion_velocity += r.motion_velocity;
+        acc.surface += r.surface;
+        acc.fire_light += r.fire_light;
+        acc.unshadowed += r.unshadowed;
+        n += 1;
+        if threshold > 0.0 {
+            sum += r.radiance.dot(weights) as f64;
+            alpha += r.alpha as f64;
+            if n.is_power_of_two() {
+                if may_stop && n >= ADAPTIVE_MIN && n < spp && converged(half, (n, sum), alpha, threshold) {
+                    break;
+                }
+                half = (n, sum);
+            }
+        }
+    }
+    let inv = 1.0 / n as f32;
+    acc.radiance *= inv;
+    acc.alpha *= inv;
+    acc.emission *= inv;
+    acc.scattering *= inv;
+    acc.multiple *= inv;
+    acc.surface *= inv;
+    acc.fire_light *= inv;
+    acc.unshadowed *= inv;
+    acc
+}
+
+/// The image of the pixels' means (`results`: x, y and the mean), with the motion AOV and the
+/// surface planes the film writes, and how many motion vectors were clamped.
+fn gathered_image(film: &FilmPlan, results: impl Iterator<Item = (u32, u32, RaySample)>) -> (FrameImage, usize) {
+    let (camera, weights) = (film.camera, film.luminance);
+    let (w, h) = (camera.width, camera.height);
     let mut image = FrameImage::new(w, h);
     // Motion vectors see the camera's own motion too: where a point is one frame later, seen
     // by the next frame's camera.
-    let next = ShutterCamera::next_frame(scene).unwrap_or(camera);
-    if scene.output.motion_vectors {
+    let next = film.next_camera;
+    if film.motion_vectors {
         image.motion = Some(vec![[0.0; 2]; (w * h) as usize]);
     }
     // `pathtrace` and `manylight` leave the surfaces out (a warning says so).
-    if !scene.surface.is_empty() && matches!(scene.render.method, Method::Lgh | Method::Reference) {
+    if film.surface_planes {
         image.surfaces = Some(SurfacePlanes::new((w * h) as usize));
     }
     let mut clamped = 0usize;
-    for (x, y, s) in results.into_iter().flatten() {
+    for (x, y, s) in results {
         let i = (y * w + x) as usize;
         image.beauty[i] = [s.radiance.x, s.radiance.y, s.radiance.z, s.alpha];
         image.emission[i] = s.emission.to_array();
@@ -257,16 +280,7 @@ fn render_samples(scene: &SceneFile, trace: CameraSample<'_>, progress: Progress
             p.shadow_catcher[i] = shadow_catcher(s.fire_light, s.unshadowed, weights).to_array();
         }
     }
-    if clamped > 0 {
-        let file = scene.cache_file();
-        let next_frame = scene.frame.or(file.frame).map_or_else(String::new, |f| format!(" (frame {})", f + 1));
-        progress.warning(&format!(
-            "{file}: the next frame's camera{next_frame} is at or past the camera plane of what {clamped} pixels \
-             see, or they move more than the image's diagonal in a frame: their motion vectors are clamped (depth at \
-             the camera's near plane, {NDC_NEAR} world units; length at the diagonal)"
-        ));
-    }
-    image
+    (image, clamped)
 }
 
 /// The shadow catcher of a pixel: the luminance of the fire's light on the surface with the

@@ -3,8 +3,8 @@
 //! or of lighting: a camera sample is a closure handed in by the frame.
 
 pub(crate) mod camera;
-pub(crate) mod shutter_camera;
-pub(crate) mod pixel_samples;
-pub(crate) mod film;
 pub(crate) mod deep_pixels;
+pub(crate) mod film;
 pub(crate) mod frame_image;
+pub(crate) mod pixel_samples;
+pub(crate) mod shutter_camera;

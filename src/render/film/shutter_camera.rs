@@ -1,11 +1,11 @@
 //! [`ShutterCamera`]: the camera at a shutter time. Still, it is the frame's camera; with motion
 //! blur and a `camera.file`, it moves between the file's neighbouring frames — position
-//! linearly, orientation by quaternion slerp, field of view linearly.
+//! linearly, orientation by quaternion slerp, field of view linearly. The planner finds the
+//! cameras (`frame_plan::shutter_camera`).
 
 use glam::{Mat3, Quat};
 
 use crate::render::film::camera::Camera;
-use crate::scene::SceneFile;
 
 /// The cameras of the frames the shutter spans (`first` is the camera of frame `frame + start`).
 #[derive(Debug, Clone)]
@@ -17,47 +17,15 @@ pub struct ShutterCamera {
 }
 
 impl ShutterCamera {
-    pub fn new(scene: &SceneFile) -> Self {
-        let still = Camera::new(&scene.camera);
-        // A single render's frame is the one its cache's name carries (as its camera is).
-        let frame = scene.frame.or(scene.cache_file().frame);
-        let moving = (scene.motion_blur.blurs()).then_some(()).and(scene.camera_track.as_ref()).zip(frame);
-        let Some((track, frame)) = moving else {
-            return ShutterCamera { still, keys: Vec::new(), start: 0 };
-        };
-        let (open, close) = scene.motion_blur.interval();
-        let (start, end) = (open.floor() as i64, close.ceil() as i64);
-        // The frame's own camera is the scene's; a frame the file lacks keeps the camera of
-        // the covered frame nearer the frame.
-        let found: Vec<Option<Camera>> = (start..=end)
-            .map(|k| match k {
-                0 => Some(still),
-                _ => track.camera(frame + k, &scene.camera).ok().map(|mut c| {
-                    c.resolution = scene.camera.resolution;
-                    c.pixel_aspect = scene.camera.pixel_aspect;
-                    Camera::new(&c)
-                }),
-            })
-            .collect();
-        let own = (-start) as usize;
-        let mut keys = vec![still; found.len()];
-        for i in (0..own).rev() {
-            keys[i] = found[i].unwrap_or(keys[i + 1]);
-        }
-        for i in own + 1..found.len() {
-            keys[i] = found[i].unwrap_or(keys[i - 1]);
-        }
-        ShutterCamera { still, keys, start }
+    /// A camera still over the shutter.
+    pub fn still(still: Camera) -> Self {
+        ShutterCamera { still, keys: Vec::new(), start: 0 }
     }
 
-    /// The camera one frame after the scene's (a `camera.file` camera that has that frame), for
-    /// motion vectors; `None` when the camera is still or the file lacks the frame.
-    pub fn next_frame(scene: &SceneFile) -> Option<Camera> {
-        let frame = scene.frame.or(scene.cache_file().frame)?;
-        let mut c = scene.camera_track.as_ref()?.camera(frame + 1, &scene.camera).ok()?;
-        c.resolution = scene.camera.resolution;
-        c.pixel_aspect = scene.camera.pixel_aspect;
-        Some(Camera::new(&c))
+    /// The camera `still` at the frame, moving through `keys`, the cameras at whole frames
+    /// `start`, `start + 1`, … from the frame (one of them the frame's own).
+    pub fn moving(still: Camera, keys: Vec<Camera>, start: i64) -> Self {
+        ShutterCamera { still, keys, start }
     }
 
     /// Whether the camera moves during the shutter.

@@ -1,4 +1,4 @@
-//! [`FrameCost`]: what a frame will take, estimated before the work starts from the scene and
+//! [`FrameCost`]: what a frame will take, estimated before the work starts from its plan and
 //! the loaded grids' sizes — peak memory by structure and seconds by stage — and the
 //! [`Limits`] a run refuses to exceed (with the numbers, before any work), so that a typo such
 //! as `spp = 4294967295` or `step = 1e-9`, or a cache with a billion active voxels, is a clear
@@ -7,12 +7,12 @@
 
 use glam::Vec3;
 
-use crate::emission::EmissionSettings;
 use crate::grid::box_corners;
 use crate::lgh::{LightHierarchy, MAX_TOP_LEVEL};
-use crate::scene::{Method, Placement, SceneFile};
+use crate::render::frame::frame_plan::{LghPlan, MethodPlan, RenderPlan};
+use crate::scene::RenderSettings;
 use crate::shadow::{ExactShadowedTwin, ShadowSettings};
-use crate::volume::FrameGrids;
+use crate::volume::{FrameGrids, GridRole};
 
 /// Bytes per pixel at the render's peak: the image planes (beauty, AOVs, depth: 44 bytes) and
 /// the per-tile samples they are gathered from (52 bytes).
@@ -103,7 +103,7 @@ impl Limits {
 
     /// The limits of `render.memory_limit` (GiB; absent: 90% of the memory available) and
     /// `render.time_limit` (hours); 0 is no limit.
-    pub fn of(render: &crate::scene::RenderSettings) -> Self {
+    pub fn of(render: &RenderSettings) -> Self {
         let gib = 1024f64.powi(3);
         let memory_bytes = match render.memory_limit {
             Some(l) if l > 0.0 => Some(l as f64 * gib),
@@ -197,21 +197,71 @@ const MOTION_BLUR_MARCH_FACTOR: f64 = 1.5;
 
 /// The frame's cost before anything but the grids is built. `lights` is the number of
 /// emissive voxels (an upper bound of the level-0 lights); `threads` the worker threads.
-pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, threads: usize) -> FrameCost {
-    // The first level the hierarchy is expected to light from (`lighting.levels`), read from
-    // the emitting grid's extent before any light exists: the cache, the passes and the stored
-    // lights follow it.
-    let first = expected_first_level(scene, grids);
-    let coarse = scene.lighting.coarse_cache_applies(first, MAX_TOP_LEVEL);
-    // A coarse cache holds 1/8 of the voxels per level above 1 (ρ_ℓ stored at 2^(ℓ−1) voxels).
-    let cache_share = if coarse { 0.125f64.powi(first as i32 - 1) } else { 1.0 };
+pub fn estimate_frame_cost(plan: &RenderPlan<'_>, grids: &FrameGrids, lights: u64, threads: usize) -> FrameCost {
     let threads = threads.max(1) as f64;
-    let [w, h] = scene.camera.resolution;
-    let pixels = w as f64 * h as f64;
-    let spp = scene.render.spp as f64;
-    let mut memory = vec![("image", pixels * IMAGE_BYTES_PER_PIXEL)];
-    let mut seconds = Vec::new();
+    let mut cost = FrameCost::default();
+    let load = march_cost(plan, grids, threads, &mut cost);
+    let density = grids.density();
+    let path_traced = matches!(plan.method, MethodPlan::Pathtrace { .. });
+    let scattering = plan.scatters && lights > 0;
+    if !scattering {
+        // The march still packs the density and the emission source, and the fire's lights
+        // exist when it lights a surface.
+        if let (Some(d), true) = (density, !path_traced) {
+            cost.memory.push(("march fields", march_field_bytes(d.block_count() as f64, 2.0)));
+        }
+        if plan.surfaces.is_some() {
+            cost.memory.push(("lights", lights as f64 * BYTES_PER_LIGHT));
+        }
+        return cost;
+    }
+    let lights = lights as f64;
+    let density = density.expect("scattering needs density");
+    let blocks = density.block_count() as f64;
+    let g = plan.medium.settings.g;
+    match &plan.method {
+        MethodPlan::Lgh(lgh) => lgh_cost(plan, lgh, (grids, density), lights, threads, load, &mut cost),
+        MethodPlan::Pathtrace { .. } => {
+            // Its time follows the collisions its paths make, which only paths tell: the
+            // pipeline measures them on pilot paths ([`path_tracer_cost`]).
+        }
+        MethodPlan::Manylight => {
+            // One exact shadow ray per camera sample (the march itself is counted above).
+            cost.memory.push(("lights", lights * 40.0));
+            cost.memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(Some(density)) as f64));
+            let samples = load.pixels * load.spp * shadow_ray_samples(density);
+            cost.seconds.push(("scattering", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+        }
+        MethodPlan::Reference { cache } => {
+            if *cache {
+                let channels = if g != 0.0 { 12.0 } else { 3.0 };
+                cost.memory.push(("illumination cache", blocks * 2048.0 * channels));
+            }
+            cost.memory.push(("lights", lights * 24.0));
+            cost.memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(grids.density()) as f64));
+            let samples = estimate_reference_cost(plan, grids, lights as usize);
+            cost.seconds.push(("illumination", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+        }
+    }
+    cost
+}
 
+/// What the camera march costs per pixel: the film's pixels (one for a bake), its samples per
+/// pixel and the march steps of a ray.
+#[derive(Debug, Clone, Copy)]
+struct MarchLoad {
+    pixels: f64,
+    spp: f64,
+    steps_per_ray: f64,
+}
+
+/// The image, velocity, footprint pyramid and deep image's memory and the camera march's and
+/// deep pass's time, into `cost`.
+fn march_cost(plan: &RenderPlan<'_>, grids: &FrameGrids, threads: f64, cost: &mut FrameCost) -> MarchLoad {
+    // A bake makes no image: its film is one pixel.
+    let pixels = if plan.makes_image() { plan.film.camera.width as f64 * plan.film.camera.height as f64 } else { 1.0 };
+    let spp = plan.film.spp as f64;
+    cost.memory.push(("image", pixels * IMAGE_BYTES_PER_PIXEL));
     let density = grids.density();
     let bounds = grids
         .roles()
@@ -222,141 +272,121 @@ pub fn estimate_frame_cost(scene: &SceneFile, grids: &FrameGrids, lights: u64, t
     // Rays cross about half the box diagonal; empty-space skipping leaves about half the steps.
     // Through opaque smoke the steps are thinner (`OpaqueSteps`): counted as if every ray met
     // the densest voxel.
-    let sigma_max = density.map_or(0.0, |d| d.max_value() * scene.volume.density_scale);
-    let opaque = crate::render::march::opaque_steps::worst_march_factor(sigma_max, scene.render.step * voxel) as f64;
-    let steps_per_ray = (0.5 * diag_voxels / scene.render.step as f64).max(1.0) * 0.5 * opaque;
+    let sigma_max = density.map_or(0.0, |d| d.max_value() * plan.medium.settings.density_scale);
+    let step = plan.march.step_voxels;
+    let opaque = crate::render::march::opaque_steps::worst_march_factor(sigma_max, step * voxel) as f64;
+    let steps_per_ray = (0.5 * diag_voxels / step as f64).max(1.0) * 0.5 * opaque;
     // Motion blur: the velocity grid, and the march's velocity look-ups.
-    let blurred = scene.motion_blur.blurs() && grids.velocity().is_some();
+    let blurred = plan.march.motion.is_some();
     if let Some(v) = grids.velocity() {
-        memory.push(("velocity", v.memory_bytes() as f64));
+        cost.memory.push(("velocity", v.memory_bytes() as f64));
     }
     let march = if blurred { MOTION_BLUR_MARCH_FACTOR } else { 1.0 };
-    let pyramid = scene.render.footprint_filter && scene.render.method == Method::Lgh;
-    if let (Some(d), Some((lo, hi)), true) = (density, bounds, pyramid) {
+    if let (Some(d), Some((lo, hi)), Some(pyramid)) = (density, bounds, plan.march.pyramid) {
         // The footprint pyramid, where some pixel reads a level: three full-resolution
         // channels while a field is reduced, then about a seventh of the blocks over all
         // levels, each 12 packed floats on 9³ bricks and four skip grids.
-        let eye = Vec3::from(scene.camera.position);
-        let pixel = crate::render::Camera::new(&scene.camera).pixel_footprint();
-        let bias = scene.render.footprint_bias;
+        let (eye, pixel, bias) = (plan.march.eye, pyramid.pixel_footprint, pyramid.bias);
         if crate::render::footprint_levels_needed(eye, &box_corners(lo, hi), pixel, voxel, bias) > 0 {
             let blocks = d.block_count() as f64;
-            memory.push((
+            cost.memory.push((
                 "footprint pyramid",
                 blocks * 2048.0 * 3.0 + blocks / 7.0 * (1.3 * 729.0 * 48.0 + 4.0 * 2048.0),
             ));
         }
     }
-    if scene.render.method != Method::Pathtrace {
-        seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
+    if !matches!(plan.method, MethodPlan::Pathtrace { .. }) {
+        cost.seconds.push(("render", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
     }
-    if scene.output.deep_samples > 0 {
+    let deep_samples = if plan.makes_image() { plan.film.deep_samples } else { 0 };
+    if deep_samples > 0 {
         // The deep pass marches the camera rays again; a pixel's samples are at most its bins,
         // and at most the steps its rays take through the volume (each step lands in one bin).
-        let samples = (scene.output.deep_samples as f64).min(spp * steps_per_ray.max(1.0));
-        memory.push(("deep image", pixels * (DEEP_BYTES_PER_PIXEL + samples * DEEP_BYTES_PER_SAMPLE)));
-        seconds.push(("deep", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
+        let samples = (deep_samples as f64).min(spp * steps_per_ray.max(1.0));
+        cost.memory.push(("deep image", pixels * (DEEP_BYTES_PER_PIXEL + samples * DEEP_BYTES_PER_SAMPLE)));
+        cost.seconds.push(("deep", pixels * spp * steps_per_ray * SECONDS_PER_MARCH_STEP * march / threads));
     }
 
-    let scattering = scene.smoke_scatters() && density.is_some() && lights > 0;
-    if !scattering {
-        // The march still packs the density and the emission source, and the fire's lights
-        // exist when it lights a surface.
-        if let (Some(d), true) = (density, scene.render.method != Method::Pathtrace) {
-            memory.push(("march fields", march_field_bytes(d.block_count() as f64, 2.0)));
-        }
-        if !scene.surface.is_empty() {
-            memory.push(("lights", lights as f64 * BYTES_PER_LIGHT));
-        }
-        return FrameCost { memory, seconds };
-    }
-    let lights = lights as f64;
-    let density = density.expect("scattering needs density");
+    MarchLoad { pixels, spp, steps_per_ray }
+}
+
+/// The `lgh` method's lights, filtered densities, stray voxels, cache and passes, into `cost`.
+fn lgh_cost(
+    plan: &RenderPlan<'_>,
+    lgh: &LghPlan,
+    (grids, density): (&FrameGrids, &crate::grid::SparseGrid),
+    lights: f64,
+    threads: f64,
+    load: MarchLoad,
+    cost: &mut FrameCost,
+) {
+    // The first level the hierarchy is expected to light from (`lighting.levels`), read from
+    // the emitting grid's extent before any light exists: the cache, the passes and the stored
+    // lights follow it.
+    let first = expected_first_level(lgh, plan, grids);
+    let coarse = lgh.levels.coarse_cache_applies(first, MAX_TOP_LEVEL);
+    // A coarse cache holds 1/8 of the voxels per level above 1 (ρ_ℓ stored at 2^(ℓ−1) voxels).
+    let cache_share = if coarse { 0.125f64.powi(first as i32 - 1) } else { 1.0 };
     let blocks = density.block_count() as f64;
-    let (stray, stray_distance) = stray_blocks(density, grids.get(scene.volume.emission.kelvin.source()));
+    let (stray, stray_distance) = stray_blocks(density, grids.get(plan.fire_grid));
     let cache_blocks = (blocks * cache_share).max(1.0);
     let cache_voxels = density.active_voxels() as f64 * 1.5 * cache_share;
-    match scene.render.method {
-        Method::Lgh => {
-            let per_light = match first {
-                0 => BYTES_PER_LIGHT,
-                1 => BYTES_PER_SUMMED_LIGHT,
-                _ => BYTES_PER_SPLATTED_LIGHT,
+    let g = plan.medium.settings.g;
+    let (pixels, spp, steps_per_ray) = (load.pixels, load.spp, load.steps_per_ray);
+    let per_light = match first {
+        0 => BYTES_PER_LIGHT,
+        1 => BYTES_PER_SUMMED_LIGHT,
+        _ => BYTES_PER_SPLATTED_LIGHT,
+    };
+    cost.memory.push(("lights", lights * per_light));
+    // Filtered densities: about a third of the density's blocks over all levels.
+    cost.memory.push(("filtered density", blocks * 2048.0 * 0.35));
+    cost.memory.push(("stray voxels", stray * BYTES_PER_STRAY_BLOCK));
+    let a = lgh.alpha as f64 / 2.0;
+    match lgh.cache {
+        true => {
+            let channels = if g != 0.0 { 12.0 } else { 3.0 };
+            cost.memory.push(("illumination cache", cache_blocks * 2048.0 * channels));
+            // The march's packed fields: 8 floats a voxel, or the density and the
+            // source alone (2 floats) beside a coarse or anisotropic cache.
+            let floats = if !coarse && g == 0.0 { 8.0 } else { 2.0 };
+            cost.memory.push(("march fields", march_field_bytes(blocks, floats)));
+            // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
+            // about a sixth of the per-voxel time).
+            let lattice = if lgh.lattices.fraction >= 1.0 {
+                1.0 / 6.0
+            } else if lgh.lattices.fraction > 0.0 {
+                0.5
+            } else {
+                1.0
             };
-            memory.push(("lights", lights * per_light));
-            // Filtered densities: about a third of the density's blocks over all levels.
-            memory.push(("filtered density", blocks * 2048.0 * 0.35));
-            memory.push(("stray voxels", stray * BYTES_PER_STRAY_BLOCK));
-            let a = scene.lighting.alpha as f64 / 2.0;
-            match scene.lighting.placement {
-                Placement::Cache => {
-                    let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
-                    memory.push(("illumination cache", cache_blocks * 2048.0 * channels));
-                    // The march's packed fields: 8 floats a voxel, or the density and the
-                    // source alone (2 floats) beside a coarse or anisotropic cache.
-                    let floats = if !coarse && scene.volume.g == 0.0 { 8.0 } else { 2.0 };
-                    memory.push(("march fields", march_field_bytes(blocks, floats)));
-                    // Coarse lattices leave the first levels at the voxels (measured at lattice 1:
-                    // about a sixth of the per-voxel time).
-                    let lattice = if scene.lighting.lattice >= 1.0 {
-                        1.0 / 6.0
-                    } else if scene.lighting.lattice > 0.0 {
-                        0.5
-                    } else {
-                        1.0
-                    };
-                    seconds
-                        .push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
-                    if scene.lighting.bounces > 0 {
-                        // Per pass every scattering voxel is a light; measured on res-128 frame 16
-                        // (l_min_ms 0, 1, 2, lattice_ms 1 with the near shadow): 1.5, 0.5, 0.15 ×
-                        // the single-scattering illumination; lattice_ms 2 without the near shadow
-                        // about a fifth of that, every voxel (0) about 3×.
-                        let l = &scene.lighting;
-                        let lattice_ms = match (l.lattice_ms, l.near_shadow_ms) {
-                            (x, _) if x <= 0.0 => 3.0,
-                            (x, false) if x >= 2.0 => 0.2,
-                            (x, true) if x >= 2.0 => 0.35,
-                            (_, false) => 0.6,
-                            _ => 1.0,
-                        };
-                        let per_pass = [1.5, 0.5, 0.15][scene.lighting.l_min_ms.min(2)] * lattice_ms;
-                        let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
-                        seconds.push(("multiple scattering", single * per_pass * scene.lighting.bounces as f64));
-                    }
-                    let far = stray * stray_distance * a * a * a / threads;
-                    let passes = scene.lighting.bounces as f64 * SECONDS_PER_STRAY_BLOCK_DISTANCE_PASS;
-                    seconds.push(("stray voxels", far * (SECONDS_PER_STRAY_BLOCK_DISTANCE + passes)));
-                }
-                Placement::Sample => {
-                    let queries = pixels * spp * steps_per_ray * 0.5;
-                    seconds.push(("illumination", queries * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
-                }
+            cost.seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
+            if let Some(passes) = &lgh.passes {
+                // Per pass every scattering voxel is a light; measured on res-128 frame 16
+                // (l_min_ms 0, 1, 2, lattice_ms 1 with the near shadow): 1.5, 0.5, 0.15 ×
+                // the single-scattering illumination; lattice_ms 2 without the near shadow
+                // about a fifth of that, every voxel (0) about 3×.
+                let lattice_ms = match (passes.thin.lattice, passes.thin.near_shadow.is_some()) {
+                    (x, _) if x <= 0.0 => 3.0,
+                    (x, false) if x >= 2.0 => 0.2,
+                    (x, true) if x >= 2.0 => 0.35,
+                    (_, false) => 0.6,
+                    _ => 1.0,
+                };
+                let per_pass = [1.5, 0.5, 0.15][passes.thin_l_min_ms.min(2)] * lattice_ms;
+                let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
+                cost.seconds.push(("multiple scattering", single * per_pass * passes.thin.bounces as f64));
             }
+            let far = stray * stray_distance * a * a * a / threads;
+            let bounces = lgh.passes.as_ref().map_or(0, |p| p.thin.bounces);
+            let passes = bounces as f64 * SECONDS_PER_STRAY_BLOCK_DISTANCE_PASS;
+            cost.seconds.push(("stray voxels", far * (SECONDS_PER_STRAY_BLOCK_DISTANCE + passes)));
         }
-        Method::Pathtrace => {
-            // Its time follows the collisions its paths make, which only paths tell: the
-            // pipeline measures them on pilot paths ([`path_tracer_cost`]).
-        }
-        Method::Manylight => {
-            // One exact shadow ray per camera sample (the march itself is counted above).
-            memory.push(("lights", lights * 40.0));
-            memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(Some(density)) as f64));
-            let samples = pixels * spp * shadow_ray_samples(density);
-            seconds.push(("scattering", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
-        }
-        Method::Reference => {
-            if scene.lighting.placement == Placement::Cache {
-                let channels = if scene.volume.g != 0.0 { 12.0 } else { 3.0 };
-                memory.push(("illumination cache", blocks * 2048.0 * channels));
-            }
-            memory.push(("lights", lights * 24.0));
-            memory.push(("dense density copy", ExactShadowedTwin::brick_bytes(grids.density()) as f64));
-            let samples = estimate_reference_cost(scene, grids, lights as usize);
-            seconds.push(("illumination", samples * SECONDS_PER_SHADOW_SAMPLE / threads));
+        false => {
+            let queries = pixels * spp * steps_per_ray * 0.5;
+            cost.seconds.push(("illumination", queries * SECONDS_PER_CACHE_VOXEL * a * a * a / threads));
         }
     }
-    FrameCost { memory, seconds }
 }
 
 /// The stray blocks of `density` ([`SparseGrid::for_each_stray_block`]) and their mean distance
@@ -389,12 +419,12 @@ fn march_field_bytes(blocks: f64, floats: f64) -> f64 {
 /// (the frame's estimate, whose memory it keeps).
 pub fn path_tracer_cost(
     mut cost: FrameCost,
-    scene: &SceneFile,
+    plan: &RenderPlan<'_>,
     collisions_per_sample: f64,
     threads: usize,
 ) -> FrameCost {
-    let [w, h] = scene.camera.resolution;
-    let samples = w as f64 * h as f64 * scene.render.spp as f64;
+    let camera = &plan.film.camera;
+    let samples = camera.width as f64 * camera.height as f64 * plan.film.spp as f64;
     cost.seconds.push((
         "path tracing",
         samples * (collisions_per_sample * SECONDS_PER_COLLISION + SECONDS_PER_PATH) / threads.max(1) as f64,
@@ -403,18 +433,19 @@ pub fn path_tracer_cost(
 }
 
 /// Rough cost of the `reference` method in shadow-march samples: shading points × lights ×
-/// samples per exact shadow ray, for the scene's placement.
-pub fn estimate_reference_cost(scene: &SceneFile, grids: &FrameGrids, lights: usize) -> f64 {
+/// samples per exact shadow ray, for the plan's placement.
+pub fn estimate_reference_cost(plan: &RenderPlan<'_>, grids: &FrameGrids, lights: usize) -> f64 {
     let Some(density) = grids.density() else { return 0.0 };
     let h = density.transform().voxel_size().max_element();
     let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
     let diag = (hi - lo).length();
     let steps_per_shadow_ray = shadow_ray_samples(density);
-    let points = match scene.lighting.placement {
-        Placement::Cache => density.active_voxels() as f64 * 1.5,
-        Placement::Sample => {
-            let [w, hgt] = scene.camera.resolution;
-            w as f64 * hgt as f64 * scene.render.spp as f64 * (diag / (scene.render.step * h)) as f64 * 0.3
+    let cache = matches!(plan.method, MethodPlan::Reference { cache: true }) || plan.lgh().is_some_and(|lgh| lgh.cache);
+    let points = match cache {
+        true => density.active_voxels() as f64 * 1.5,
+        false => {
+            let (w, hgt) = (plan.film.camera.width, plan.film.camera.height);
+            w as f64 * hgt as f64 * plan.film.spp as f64 * (diag / (plan.march.step_voxels * h)) as f64 * 0.3
         }
     };
     points * lights as f64 * steps_per_shadow_ray
@@ -434,21 +465,22 @@ fn shadow_ray_samples(density: &crate::grid::SparseGrid) -> f64 {
 /// fire's voxels below the emission threshold. A stray emissive voxel far from the fire widens
 /// the grid's extent but not the fire's, so such a frame is expected coarser than it is. 0
 /// without an emitting grid.
-pub fn expected_first_level(scene: &SceneFile, grids: &FrameGrids) -> usize {
-    let source = grids.get(scene.volume.emission.kelvin.source());
+pub fn expected_first_level(lgh: &LghPlan, plan: &RenderPlan<'_>, grids: &FrameGrids) -> usize {
+    let source = grids.get(plan.fire_grid);
     let Some((lo, hi)) = source.and_then(|g| g.voxel_bounds()) else { return 0 };
     let h0 = source.map_or(1.0, |g| g.transform().voxel_size().max_element());
     let extent = (hi - lo).max_element() as f32 * h0 + h0;
     let spanned = LightHierarchy::level_spanning(extent, h0);
-    let fire = scene.lighting.shot_fire_level.unwrap_or(spanned);
-    let top = scene.lighting.top_level.unwrap_or(spanned).max(fire);
-    scene.lighting.first_level(fire, top).saturating_sub(1).max(scene.lighting.l_min.min(top))
+    let l = &lgh.levels;
+    let fire = l.shot_fire_level.unwrap_or(spanned);
+    let top = l.top_level.unwrap_or(spanned).max(fire);
+    l.first_level(fire, top).saturating_sub(1).max(l.l_min.min(top))
 }
 
 /// An upper bound of a frame's level-0 lights: the active voxels of the largest grid its
 /// emission reads (every light is an emissive voxel).
-pub fn emissive_voxel_bound(grids: &FrameGrids, emission: &EmissionSettings) -> u64 {
-    emission.roles().iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max().unwrap_or(0)
+pub fn emissive_voxel_bound(grids: &FrameGrids, emission_roles: &[GridRole]) -> u64 {
+    emission_roles.iter().filter_map(|&r| grids.get(r)).map(|g| g.active_voxels()).max().unwrap_or(0)
 }
 
 /// Memory the level-0 lights and the hierarchy's build need for `lights` lights.

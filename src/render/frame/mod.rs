@@ -2,8 +2,11 @@
 //! lights, hierarchy, shadows and lighting and renders or bakes the frame, its cost estimate and
 //! the observer the stages report to. Owns the order of the stages; writes no files.
 
-pub(crate) mod pipeline;
-pub(crate) mod frame_inputs;
 pub(crate) mod frame_cost;
+pub(crate) mod frame_inputs;
+pub(crate) mod frame_plan;
+pub(crate) mod level_policy;
+pub(crate) mod lit_frame;
 pub(crate) mod observer;
+pub(crate) mod pipeline;
 pub(crate) mod shutter_energy;

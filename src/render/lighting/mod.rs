@@ -5,5 +5,5 @@
 pub(crate) mod illumination_cache;
 pub(crate) mod lattice_plan;
 pub(crate) mod light_source;
-pub(crate) mod surface_lighting;
 pub(crate) mod scatter_field;
+pub(crate) mod surface_lighting;

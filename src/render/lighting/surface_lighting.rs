@@ -9,9 +9,9 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
+use crate::medium::Medium;
 use crate::render::film::camera::Camera;
 use crate::render::lighting::light_source::{LightSource, SurfaceQuery};
-use crate::medium::Medium;
 use crate::surface::{nearest_hit, Surface, SurfaceHit};
 
 /// One pixel centre's view of the surfaces: which surface, and its irradiance there.

@@ -19,9 +19,9 @@
 
 use glam::Vec3;
 
-use crate::render::march::integrator::{Integrator, RaySample};
 use crate::lights::PowerSampler;
 use crate::medium::henyey_greenstein_from;
+use crate::render::march::integrator::{Integrator, RaySample};
 use crate::sampling::PixelRng;
 use crate::shadow::ExactShadowedTwin;
 

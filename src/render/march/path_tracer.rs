@@ -22,12 +22,12 @@
 
 use glam::Vec3;
 
-use crate::render::film::camera::Camera;
-use crate::render::march::integrator::RaySample;
 use crate::emission::EmissionModel;
 use crate::grid::{GridTransform, MajorantGrid, MajorantSource};
 use crate::medium::{direction_about, sample_henyey_greenstein, Medium};
 use crate::motion::Advection;
+use crate::render::film::camera::Camera;
+use crate::render::march::integrator::RaySample;
 use crate::sampling::PixelRng;
 
 /// Tentative collisions per voxel of the emission grid where it is non-zero (the floor of σ̄

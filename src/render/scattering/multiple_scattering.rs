@@ -86,17 +86,16 @@ use std::time::Instant;
 use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
 
-use crate::render::scattering::diffusion_tail::DiffusionTail;
-use crate::render::scattering::energy_balance::{balance_factor, footprint_spread, order_bound, LightEscapes};
-use crate::render::lighting::illumination_cache::IlluminationCache;
-use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan};
-use crate::render::lighting::light_source::LightSource;
-use crate::render::scattering::thick_smoke::{balance_weight, densest_cell_depth, diffusion_weight};
 use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
 use crate::lights::{scattered_lights, scattered_vertex_lights};
 use crate::medium::Medium;
-use crate::scene::{LightingSettings, SecondaryLights};
+use crate::render::lighting::illumination_cache::IlluminationCache;
+use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan};
+use crate::render::lighting::light_source::LightSource;
+use crate::render::scattering::diffusion_tail::DiffusionTail;
+use crate::render::scattering::energy_balance::{balance_factor, footprint_spread, order_bound, LightEscapes};
+use crate::render::scattering::thick_smoke::{balance_weight, densest_cell_depth, diffusion_weight};
 use crate::shadow::{FilteredDensity, ShadowSettings, ShadowedLighting};
 
 /// How the passes are made (from `[lighting]`).
@@ -132,33 +131,15 @@ pub struct MultipleScatteringSettings {
 }
 
 impl MultipleScatteringSettings {
-    /// The passes' settings from the scene's `[lighting]` keys (the `*_ms` keys and those the
-    /// passes share with single scattering): the one place they are lowered. `first_ms` is the
-    /// passes' first level in the density's voxel levels (the pipeline raises `l_min_ms` to the
-    /// single scattering's first level and caps it at the level the smoke spans); on a coarse
-    /// cache the passes count their levels from that cache's grid, `cache_shift` levels up.
-    /// σt per unit density is `density_scale`; `luminance` weighs the channels.
-    pub fn of_lighting(
-        l: &LightingSettings,
-        first_ms: usize,
-        cache_shift: usize,
-        luminance: Vec3,
-        density_scale: f32,
-    ) -> Self {
+    /// These settings with the passes' first level `first_ms`, counted in the density's voxel
+    /// levels (the pipeline raises `l_min_ms` to the single scattering's first level and caps it
+    /// at the level the smoke spans): on a coarse cache the passes count their levels, and the
+    /// top level, from that cache's grid, `cache_shift` levels up.
+    pub fn at_levels(&self, first_ms: usize, cache_shift: usize) -> Self {
         MultipleScatteringSettings {
-            bounces: l.bounces,
             l_min_ms: first_ms.saturating_sub(cache_shift),
-            alpha: l.alpha,
-            top_level: l.top_level.map(|t| t.saturating_sub(cache_shift)),
-            luminance,
-            lattice: l.lattice_ms,
-            near_shadow: l.near_shadow_ms.then_some(density_scale),
-            tail: l.tail_ms,
-            vertex_lights: l.lights_ms == SecondaryLights::Vertices,
-            balance: l.balance_ms,
-            diffusion: l.diffusion_ms,
-            order_bound: true,
-            shadows: l.shadows,
+            top_level: self.top_level.map(|t| t.saturating_sub(cache_shift)),
+            ..*self
         }
     }
 }

@@ -208,3 +208,10 @@ pub fn compare_seed_pairs(
     let expected = ((noise_test * noise_test + noise_reference * noise_reference) / 2.0).sqrt();
     SeedPairs { metrics, noise_test, noise_reference, expected }
 }
+
+/// The cost estimate of a loaded frame's image, for 1000 lights on 2 threads.
+pub fn frame_cost(inputs: &pyrolight::render::FrameInputs<'_>) -> pyrolight::render::FrameCost {
+    use pyrolight::render::{estimate_frame_cost, Purpose, RenderPlan, Silent};
+    let plan = RenderPlan::lower(inputs, Purpose::Image, &Silent).unwrap();
+    estimate_frame_cost(&plan, &inputs.grids, 1000, 2)
+}
