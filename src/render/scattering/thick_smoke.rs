@@ -1,28 +1,24 @@
-//! Where the multiple-scattering passes' thick-smoke rules apply, and how much: pure functions
-//! of the densest cell's optical depth σt·h on the passes' grid, the albedo and the tail's
-//! ratio, each fitted to issue 20's sweep (`tests/it/multiple_scattering.rs`: mantaflow64
-//! frame 12 against the path tracer) and documented with what it was measured on — the thin
-//! lattice's share ([`thin_lattice_weight`]), the energy balance's ([`balance_weight`]), the
-//! diffusion tail's ([`diffusion_weight`]) and the warnings where the passes are known to miss
-//! light ([`thick_smoke_shortfall`]) or run as fitted, not as the scene asked
-//! ([`fitted_passes_in_thick_smoke`]). Owns the rules; knows nothing of lights, caches or how
-//! the passes apply them (`MultipleScattering`).
+//! The multiple-scattering passes' thick-smoke rules: pure functions of the densest cell's
+//! optical depth τ = σt·h on the passes' grid (unitless), the albedo and the tail's ratio r,
+//! giving each frame's share of the thin lattice ([`thin_lattice_weight`]), of the energy
+//! balance ([`balance_weight`]) and of the diffusion tail ([`diffusion_weight`]), and the
+//! warnings where the passes are known to miss light ([`thick_smoke_shortfall`]), run as
+//! fitted rather than as the scene asked ([`fitted_passes_in_thick_smoke`]) or start at a
+//! coarse level ([`coarse_first_level_in_thick_smoke`]). Fitted to the multiple-scattering
+//! sweep (`tests/it/multiple_scattering.rs`: mantaflow64 frame 12 against the path tracer);
+//! the measurements are in `benches/RESULTS.md`, "Thick-smoke rules". Owns the rules; knows
+//! nothing of lights, caches or how the passes apply them (`MultipleScattering`).
 
 use glam::Vec3;
 
 use crate::grid::SparseGrid;
 
-/// The share of the passes evaluated on `lighting.lattice_ms` rather than on twice it, from
-/// the densest cell's σt·h `tau` on the passes' grid: 1 up to τ 0.5, 0 from τ 1, smooth
-/// between — the complement of the energy balance's rise ([`balance_weight`]). Thin smoke
-/// (every shared cache at the looks the evaluation uses: res-128 dense τ 0.17, res-256 0.10)
-/// follows the light of a level best on a lattice of its own spacing (res-128 frame 16 dense
-/// against the converged path tracer at 64×48: 2.20% → 1.68%); where cells are a mean free
-/// path thick and more, the balance, the geometric tail and the diffusion tail were fitted
-/// to the passes on twice that spacing, and on their own spacing the passes gain light
-/// (mantaflow64 frame 12 ×1000, albedo 0.8: 1.061 of the path tracer against 0.871;
-/// `benches/RESULTS.md`): the thick share runs those passes whatever `lighting.lattice_ms` says
-/// (`LightingSettings::with_fitted_passes`, [`fitted_passes_in_thick_smoke`]).
+/// Share (0…1) of the passes evaluated on `lighting.lattice_ms` rather than on twice it, from
+/// the densest cell's σt·h `tau`: 1 up to τ 0.5, 0 from τ 1, smoothstep between (the
+/// complement of [`balance_weight`]'s rise). Thin smoke follows a level best on a lattice of
+/// its own spacing; from a mean free path per cell the balance and the tails were fitted to
+/// passes on twice it, so the thick share runs those passes whatever `lighting.lattice_ms`
+/// says (`LightingSettings::with_fitted_passes`, [`fitted_passes_in_thick_smoke`]).
 pub fn thin_lattice_weight(tau: f32) -> f32 {
     // NaN (no density) takes the thin lattice, as it takes no balance.
     1.0 - smoothstep(0.5, 1.0, tau)
@@ -46,15 +42,10 @@ pub fn fitted_passes_in_thick_smoke(tau: f32, replaced: &[String]) -> Option<Str
 }
 
 /// The warning where the scene's `keys` (`lighting.l_min`, `lighting.levels`) raise the first
-/// level to `first`, above the defaults' `default_first`, in smoke `tau` thick across its
-/// densest voxel (σt·h ≥ 0.5, where the passes' thick-smoke rules begin); `None` otherwise. A
-/// coarse level's lights sit at the centres of cells that stop much of their light, and the
-/// passes follow that first level. Measured on mantaflow64 frame 12 at 32×24 against the path
-/// tracer (mean luminance; at the defaults, first level 0: ×40 albedo 0.8 0.99, albedo 1 0.85,
-/// ×1000 albedo 0.8 0.90, albedo 1 1.07): `l_min` 1 0.86, 0.71, 0.45, 0.05; `levels` 4 (first
-/// level 1, on its lattice) 0.65, 0.30, 0.45, 0.05; single scattering alone 7–17% below the
-/// defaults' at `l_min` 1 from ×40 to ×1000. Thin smoke (×1): within 1% of the defaults' with
-/// either.
+/// level to `first`, above the defaults' `default_first`, in smoke `tau` ≥ 0.5 thick across its
+/// densest voxel (where the thick-smoke rules begin); `None` otherwise. Why: a coarse level's
+/// lights sit at the centres of cells that stop much of their light, and the passes follow
+/// that first level.
 pub fn coarse_first_level_in_thick_smoke(
     tau: f32,
     first: usize,
@@ -76,25 +67,20 @@ pub fn coarse_first_level_in_thick_smoke(
     })
 }
 
-/// The optical depth σt·h across the densest voxel of `density` (the grid the passes live on),
-/// σt = density × `density_scale`: what the energy balance ([`balance_weight`]) and the
-/// thick-smoke warning ([`thick_smoke_shortfall`]) go by.
+/// The optical depth σt·h (unitless) across the densest voxel of `density` (the grid the
+/// passes live on), σt = density × `density_scale`, h the voxel's largest side: what the
+/// energy balance ([`balance_weight`]) and the thick-smoke warning ([`thick_smoke_shortfall`])
+/// go by.
 pub fn densest_cell_depth(density: &SparseGrid, density_scale: f32) -> f32 {
     density.max_value() * density_scale * density.transform().voxel_size().max_element()
 }
 
-/// Where the passes are known to miss light (issue 20's sweep, `tests/it/multiple_scattering.rs`,
-/// and `opaque_nearly_white_smoke_keeps_its_light`: mantaflow64 frame 12 against the path
-/// tracer, mean luminance LGH / path tracer): `tau` is the densest voxel's optical depth across
-/// itself (σt·h) and `albedo` the largest channel's. At albedo 1 light is passed on through
-/// hundreds of orders, which the passes and the tails follow only in part: τ 1 → 0.90, τ 2.6 →
-/// 0.85, τ 12.8 → 0.97, τ 26 → 0.90, τ 64 → 1.07 (against 65536 bounces; uncertain by several
-/// per cent); at albedo 0.98–0.99 τ 26–64 → 0.85 (res-128 frame 16 at τ 64, albedo 0.98: 0.72);
-/// at albedo 0.95 τ 1–2.5 → 0.95–0.97, τ 64 → 0.90. At albedo 0.5–0.8 the smoke absorbs most
-/// of it and only τ 64 errs (0.90–0.91: the fire's voxel lights sit at the centres of cells 64
-/// mean free paths thick, and the light the path tracer's fire sends from each cell's skin is
-/// missed). `None` where the passes held the sweep's few-per-cent bound (albedo below 0.95 up
-/// to τ 2.5, any albedo up to τ ≈ 0.4).
+/// The warning where the passes are known to miss light against the path tracer; `tau` is the
+/// densest voxel's σt·h, `albedo` the largest channel's. Albedo ≥ 0.95 from τ 1: light is
+/// passed on through hundreds of orders, which the passes and the tails follow only in part.
+/// Any albedo > 0 from τ 30: the fire's voxel lights sit at the centres of cells that stop
+/// their light, and what each cell's skin sends out is missed. `None` where the
+/// multiple-scattering sweep held its few-per-cent bound.
 pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     let (missed, measured, bounces) = if albedo >= 0.95 && tau >= 1.0 {
         (
@@ -120,58 +106,32 @@ pub fn thick_smoke_shortfall(tau: f32, albedo: f32) -> Option<String> {
     ))
 }
 
-/// How much of the energy balance a frame gets from the optical depth `tau` = σt·h across the
-/// densest cell of the passes' grid: none up to 0.5, all from 1 to 3, none again from 8,
-/// smoothly between — where it was measured to help (mantaflow64 frame 12 at 32×24 against the
-/// path tracer, mean luminance, albedo 0.8; unbalanced → balanced in full):
-/// - thin cells conserve energy already (res-128 frame 16 ×8, τ 0.25: the balance would scale
-///   its passes by 0.996–1.002; ×8, τ 0.5: 0.997 → 1.002), and the balance's own estimate is
-///   least sure where little of the light is stopped;
-/// - from τ 1 the centre-to-centre transport loses light that the balance restores (×16, τ 1:
-///   0.982 → 1.001; ×40, τ 2.5: 0.978 → 1.000; at albedo 1 0.88 → 0.91 and 0.70 → 0.75);
-/// - in cells many mean free paths thick the light is born in each cell's lit skin, which the
-///   footprint ([`footprint_spread`](crate::render::scattering::energy_balance::footprint_spread)) does not locate, and the balance overshoots the other way
-///   (×100, τ 6.4: 1.009 → 0.984; ×200, τ 12.8: 0.984 → 0.947; ×1000: 0.90 → 0.84).
+/// Share (0…1) of the energy balance from the densest cell's σt·h `tau` on the passes' grid: 0
+/// up to 0.5, 1 from 1 to 3, 0 again from 8, smoothstep between. Thin cells conserve energy
+/// already (and the balance's estimate is least sure where little light is stopped); from τ 1
+/// the centre-to-centre transport loses light that the balance restores; in cells many mean
+/// free paths thick the light is born in each cell's lit skin, which the footprint
+/// ([`footprint_spread`](crate::render::scattering::energy_balance::footprint_spread)) does
+/// not locate, and the balance overshoots.
 pub fn balance_weight(tau: f32) -> f32 {
     // NaN (no density) weighs nothing.
     smoothstep(0.5, 1.0, tau) * (1.0 - smoothstep(3.0, 8.0, tau))
 }
 
-/// How much of the tail is the diffusion solve (`DiffusionTail`) rather than the geometric
-/// series, per RGB channel, from the series' own factor `tail` = r/(1 − r) (r the measured
-/// ratio of the last two orders, [`tail_factor`]), the densest cell's σt·h `tau` on the passes'
-/// grid and the channel's albedo: the product of a rise with r from 0.75 to 0.85 (the orders
-/// after the passes outweigh them several times: a property of the smoke, not of its
-/// voxels, so a finer cache of the same fire gets the same tail), a rise with the albedo from
-/// 0.9 to 0.97, and a fall with `tau` from 8 to 30 except from albedo 0.98 (the fall fades
-/// in below 0.98, down to 0.95; a quarter of it above 0.995, in full at 1); smooth in all
-/// three, so a frame whose smoke thickens or whitens changes gradually. Measured on mantaflow64 frame 12 at 32×24
-/// against the path tracer (2048 spp, 512 bounces), mean luminance and luminance relative
-/// RMSE, geometric → diffusion in full:
-/// - albedo 1: ×16 (r 0.80) 0.922, 48% → 0.913, 40%; ×40 (r 0.89) 0.752, 100% → 0.880, 48%;
-///   ×100 (r capped at 0.9, 512 spp) 0.40, 202% → 1.000, 49%; ×4 (r 0.47) 0.998, 16.0% →
-///   0.987, 17.5% — hence none below r 0.75; res-256 frame 16 ×40 at 64×48 (r capped, 256
-///   spp) 0.750, 111% → 0.873, 57%;
-/// - albedo 0.95: ×16 0.966, 32% → 0.945, 29%; ×40 0.951, 39% → 0.925, 35%;
-/// - albedo 0.8, where the geometric tail is right: ×16 1.002, 18.6% → 0.986, 18.2%; ×40
-///   1.003, 20.7% → 0.969, 21.7% — hence none below albedo 0.9;
-/// - ×1000 (τ 64), albedo 0.95: 0.893 → 0.807 (the light is born in a skin much thinner than
-///   a voxel, as for the balance) — hence the fall above τ 8;
-/// - but not from albedo 0.98, where the geometric tail misses most of the light and the
-///   solve keeps it. Measured with the camera marched a mean free path thin in opaque smoke
-///   (`render::opaque_steps`), against path tracers that converge there (256 spp; 1024
-///   bounces below albedo 0.995, 4096 at 0.995, 65536 at 1), the fall in full → none:
-///   mantaflow64 frame 12 ×1000 albedo 0.95 0.899 → 0.788 (so the fall stays below 0.98),
-///   0.995 0.673 → 0.921, albedo 1 ×1000 0.082 → 1.39, ×400 0.249 → 1.121, ×200 (τ 12.8)
-///   0.898 → 0.988; res-128 frame 16 (32×24) ×3100 (τ 64) albedo 0.995 0.591 → 0.877, albedo 1
-///   0.037 → 1.437, ×1200 (τ 25) 0.204 → 1.025. At albedo 1 the solve alone gains light in
-///   the most opaque smoke, so a quarter of the fall is kept there: ×1000 1.065, ×400 0.903,
-///   ×200 0.966; res-128 ×3100 1.087, ×1200 0.820 (the path tracers still gain light from
-///   16384 to 65536 bounces at ×1000: 0.81 → 0.90 of 65536's mean at 128 spp). Before the
-///   camera's steps were thin there, the fall was measured needed above 0.99 (albedo 1 ×400
-///   2.1, ×1000 5.2 times path tracers at 1024 bounces, which leave most of the light out):
-///   those steps read the smoke below its lit skin. At 0.98–0.99 it is 0.846 (0.98 ×400) and
-///   0.845 (0.99 ×1000); res-128 ×3100 albedo 0.98 0.722.
+/// Share (0…1 per RGB channel) of the tail solved as diffusion (`DiffusionTail`) rather than as
+/// the geometric series, from the series' factor `tail` = r/(1 − r) (r the measured ratio of
+/// the last two orders, `tail_factor`), the densest cell's σt·h `tau` on the passes' grid and
+/// the channel's albedo. The product of three smoothsteps:
+/// - a rise with r from 0.75 to 0.85: the orders after the passes outweigh them several times
+///   (a property of the smoke, not of its voxels, so a finer cache of the same fire gets the
+///   same tail);
+/// - a rise with the albedo from 0.9 to 0.97: below, the geometric tail is right;
+/// - a fall with `tau` from 8 to 30 (the light is born in a skin much thinner than a voxel),
+///   faded out between albedo 0.95 and 0.98, where the geometric tail misses most of the light
+///   and the solve keeps it; a quarter of the fall comes back from 0.995 to 1, where the solve
+///   alone gains light in the most opaque smoke.
+///
+/// Smooth in all three, so a frame whose smoke thickens or whitens changes gradually.
 pub fn diffusion_weight(tail: Vec3, tau: f32, albedo: Vec3) -> Vec3 {
     let fade = smoothstep(8.0, 30.0, tau);
     let mut w = Vec3::ZERO;
