@@ -1,4 +1,4 @@
-//! Where methods fail (issue 9): the small synthetic scenes of `pyrolight::eval::failure_cases`
+//! Where methods fail: the small synthetic scenes of `pyrolight::eval::failure_cases`
 //! at their quick sizes, each against its stated bound (the measured values and their
 //! headroom are in the library's docs and the evaluation report).
 
@@ -17,7 +17,7 @@ fn camera_inside_the_fire_has_no_fireflies() {
     check(&camera_inside_fire(true).unwrap());
 }
 
-/// The sheet's goal (issue 20: at most 1.5× the light) is its bound, met at the defaults by
+/// The sheet's goal (at most 1.5× the light) is its bound, met at the defaults by
 /// the voxels near the sheet evaluating the coarse levels themselves (`lighting.refine_depth`);
 /// without that refinement the coarse lattices let the light through (measured 1.07: 2.07×).
 #[test]
@@ -30,7 +30,7 @@ fn a_thin_dense_sheet_keeps_its_shadow() {
     assert!(!interpolated.meets_goal(), "{interpolated:?}");
 }
 
-/// The goals of the bright voxel and the dim far field (issue 20: within 5%) are their bounds,
+/// The goals of the bright voxel and the dim far field (within 5%) are their bounds,
 /// met at the defaults by the top level's finer lattice (`lighting.top_lattice`); on the
 /// lattice of its own spacing the two miss them (measured 21% and 16%).
 #[test]
@@ -45,7 +45,7 @@ fn one_bright_voxel_and_a_dim_far_field() {
     }
 }
 
-/// The goals of the sheet, the bright voxel and the dim far field (issue 20: 1.5× the light,
+/// The goals of the sheet, the bright voxel and the dim far field (1.5× the light,
 /// 5%, 5%) are met with lattices of half the level spacing (`lighting.lattice = 0.5`) and
 /// with every level evaluated at every voxel (`lighting.lattice = 0`): where the defaults miss
 /// them, it is the coarse lattices' interpolation (see the library's docs), not the hierarchy
@@ -75,7 +75,8 @@ fn extreme_settings_are_refused_clamped_or_rendered() {
     }
 }
 
-/// The full sizes of the evaluation report (minutes): `cargo test --test failure_cases -- --ignored`.
+/// The full sizes of the evaluation report (minutes):
+/// `cargo test --test it failure_cases::full_sizes -- --ignored`.
 #[test]
 #[ignore]
 fn full_sizes() {

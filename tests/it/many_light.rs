@@ -1,4 +1,4 @@
-//! Many-light Monte Carlo (`render.method = "manylight"`, issue 9): bit-identical for any
+//! Many-light Monte Carlo (`render.method = "manylight"`): bit-identical for any
 //! thread count, another seed another image, the emission part bit-identical to the other
 //! methods', albedo 0 the emission-only image, and convergence to the `reference` method within
 //! the Monte Carlo error measured from two seeds.
@@ -110,7 +110,7 @@ fn manylight_converges_to_the_reference() {
 /// The sample ladder of the report: the bundled frame at 64×48 at 1, 4, 16, 64 spp. Its error
 /// against the reference is estimated from two seeds, RMSE(a − b)/√2 (the method is unbiased:
 /// the convergence test above finds the error against the reference 1.03× that noise);
-/// `cargo test --test many_light -- --ignored --nocapture` (not run by default).
+/// `cargo test --test it many_light::spp_ladder -- --ignored --nocapture` (not run by default).
 #[test]
 #[ignore]
 fn spp_ladder() {
