@@ -1,4 +1,4 @@
-//! [`failure_cases`]: the small synthetic scenes where approximations break (issue 9), each
+//! [`failure_cases`]: the small synthetic scenes where approximations break, each
 //! measured against its target and checked against a stated bound — one code path for the
 //! tests (`tests/it/failure_cases.rs`, `quick`) and the evaluation report (full sizes).
 //!
@@ -9,9 +9,9 @@
 //! so a voxel's light is proportional to its flame value. Scattering errors are measured on the
 //! `scattering` AOV (the emission is the same march in both methods). Owns no rendering code.
 //!
-//! Bounds: the issue's where it gives one (1.5× for the brightest pixel, the background
-//! exactly, and issue 20's quality goals, now met: the light behind the thin sheet at most 1.5×
-//! the reference's, the bright voxel and the dim far field within 5%), else the value measured
+//! Bounds: the stated goal where there is one (1.5× for the brightest pixel, the background
+//! exactly, and the lattices' accuracy goals, now met: the light behind the thin sheet at most
+//! 1.5× the reference's, the bright voxel and the dim far field within 5%), else the value measured
 //! at the quick sizes with ~25% headroom: those guard against regressions, they do not bless
 //! the value. Each goal is also the case's `goal`, reported beside the bound; the cases take
 //! overrides (`*_with`) so that the report and the tests can show which settings meet it.

@@ -150,7 +150,7 @@ mod tests {
         assert_eq!(e("a%0.vdb", 5), None);
     }
 
-    /// Issue 24: paddings no file system can name and widths that are not digits are scene
+    /// Paddings no file system can name and widths that are not digits are scene
     /// errors; the most negative frame keeps one sign.
     #[test]
     fn impossible_patterns_are_named() {

@@ -1,4 +1,4 @@
-//! `pyrolight bake` (issue 23): the baked VDB's grids (the cache's copied as read, the
+//! `pyrolight bake`: the baked VDB's grids (the cache's copied as read, the
 //! `scatter` grid with its unit), the bake closing on the lit render when pyrolight renders it
 //! back as emission with scattering off, and its farm and bad-input behaviour. Runs on the
 //! bundled example frame (mantaflow128 frame 16), at small frames.

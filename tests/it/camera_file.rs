@@ -1,4 +1,4 @@
-//! A moving camera (issue 13): `camera.file`, per-frame camera values from a JSON file, over a
+//! A moving camera: `camera.file`, per-frame camera values from a JSON file, over a
 //! frame range renders each frame as a single render with that frame's camera would.
 
 use crate::common;

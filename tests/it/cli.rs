@@ -161,7 +161,7 @@ fn compare_measures_against_a_reference_box_averaged_to_the_image_and_names_bad_
     let out = pyrolight().arg("compare").arg(&reference).arg(dir.join("missing.exr")).output().unwrap();
     assert_eq!(out.status.code(), Some(3));
     assert!(common::stderr(&out).contains("missing.exr"));
-    // Issue 24: NaN or infinite pixels, in the image or the reference, and a black reference
+    // NaN or infinite pixels, in the image or the reference, and a black reference
     // are input errors naming the file, not NaN % or 1e298 % with exit 0.
     let (nan, inf, black) = (dir.join("nan.exr"), dir.join("inf.exr"), dir.join("black.exr"));
     write_grey_exr(&nan, 2, 1, |x, _| [1.0, f32::NAN][x]);

@@ -1,4 +1,4 @@
-//! pyrolight against Blender Cycles 3.4 (issue 13): Cycles' blackbody colour per channel on a
+//! pyrolight against Blender Cycles 3.4: Cycles' blackbody colour per channel on a
 //! ladder of temperatures, and a whole frame rendered by both. The Cycles images were rendered
 //! once with Debian's Blender 3.4.1 by the scripts beside them (`tests/data/cycles/`,
 //! `tests/data/cycles/cycles_swatches.py`); Blender is never run here.

@@ -1,4 +1,4 @@
-//! The deep EXR (`output.deep_samples`, issue 23): written with OpenEXR's C++ library beside the
+//! The deep EXR (`output.deep_samples`): written with OpenEXR's C++ library beside the
 //! EXR, at most N volumetric samples per pixel, which flatten (front-to-back over) to the
 //! beauty; `exrheader` reads it; comp can hold the fire out against the set with it.
 

@@ -1,4 +1,4 @@
-//! Shots on a render farm (issue 12): frame specs and path tokens through the CLI, per-frame
+//! Shots on a render farm: frame specs and path tokens through the CLI, per-frame
 //! isolation and its exit codes, chunks of a shot lighting the same, `--skip-existing`,
 //! `--stats`, the progress dialects, and a signal in the middle of a batch. Every case runs the
 //! real binary.
@@ -79,7 +79,7 @@ fn one_missing_frame_fails_alone_and_stats_say_so() {
     assert_eq!(ok["settings"]["spp"], 1);
     assert_eq!(ok["settings"]["resolution"], serde_json::json!([24, 16]));
     assert_eq!(ok["settings"]["method"], "lgh");
-    // The whole resolved scene too (issue 21): what the summary leaves out is there.
+    // The whole resolved scene too: what the summary leaves out is there.
     assert_eq!(ok["settings"]["bounces"], 2);
     assert_eq!(ok["settings"]["density_scale"], 4.0);
     assert_eq!(ok["scene"]["volume"]["albedo"], serde_json::json!([0.8, 0.8, 0.8]));
@@ -424,7 +424,7 @@ fn a_48_frame_batch_peaks_at_its_largest_frame() {
     assert!(batch_peak <= slack, "batch {:.1} MiB > 1.1 × {:.1} MiB + 8 MiB", mib(batch_peak), mib(largest));
 }
 
-/// Issue 24, item 1: every file a run opens is an input no output may replace — the caches of
+/// Every file a run opens is an input no output may replace — the caches of
 /// the frames it renders, the caches of the `--shot-frames` it only reads for the levels, and
 /// the camera file. Caches named `*.exr` with an offset once let frame 11's image overwrite the
 /// cache of shot frame 12, exit 0.
@@ -478,7 +478,7 @@ fn no_output_replaces_a_cache_of_the_shot_or_the_camera_file() {
     assert!(exrs(&dir).is_empty());
 }
 
-/// Issue 24, item 2: a farm task of a long shot starts at once and says what it reads. The
+/// A farm task of a long shot starts at once and says what it reads. The
 /// preflight (frame specs, the shot's levels, every output against every input) was quadratic
 /// in the frame count and silent: 600 frames took 10 s before the first frame. Here a
 /// 3000-frame shot whose caches are one small cache linked 3000 times: the plain dialect

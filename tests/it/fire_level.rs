@@ -1,5 +1,5 @@
 //! The first level that lights the medium follows the fire, not the hierarchy's top level
-//! (issue 20): `lighting.levels` counts down from the level the fire's luminance spans
+//! `lighting.levels` counts down from the level the fire's luminance spans
 //! (`LightHierarchy::fire_top_level`), so a top level raised by the scene, by a shot, or by a
 //! stray emissive voxel far from the fire leaves the fire's lighting as it was.
 
@@ -175,7 +175,7 @@ fn two_far_apart_fires_leave_the_shots_first_level_to_each_fire() {
     assert!((ratio - 1.0).abs() < 0.01, "{ratio}");
 }
 
-/// Settings with no meaning (issue 20): `lighting.l_min_ms` above the level the smoke spans
+/// Settings with no meaning: `lighting.l_min_ms` above the level the smoke spans
 /// warns and starts the passes a level below it (before, multiple scattering dropped out
 /// silently, −11.5%),
 /// a march step over a quarter of the volume warns, and a step beyond 64 voxels is refused

@@ -157,7 +157,7 @@ fn run_measured(args: &[&std::ffi::OsStr]) -> (i32, String, u64) {
     (libc::WEXITSTATUS(status), err, usage.ru_maxrss as u64 * 1024)
 }
 
-/// Corrupt lengths and counts (issue 24, item 4): every 32-bit field of the cache's header and
+/// Corrupt lengths and counts: every 32-bit field of the cache's header and
 /// metadata (its first KiB) that holds a small number — a string's length, a count — made
 /// huge (0xff in its high byte, or 0x7f in its second highest). Once such a claim drove
 /// `info` and `render` past 8 GB for 12–25 s before std::bad_alloc; the shim bounds what it

@@ -311,7 +311,7 @@ fn frame_patterns_need_frames_and_frames_are_named_as_given() {
     let o = run(&["--frames=-3", "--set", "volume.path=small.####.vdb", "-o", out.to_str().unwrap()], &scene);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("small.-003.vdb (frame -3)"), "{}", stderr(&o));
-    // Issue 24: a padding no file system can name is a scene error (exit 4, the key named) or,
+    // A padding no file system can name is a scene error (exit 4, the key named) or,
     // from -o, a usage error (exit 2) — never a panic; a width that is not digits is refused.
     let frames = ["--frames", "7", "--set", "volume.path=small.{frame:04}.vdb"];
     for (set, key) in [
@@ -502,7 +502,7 @@ fn refused_seconds(o: &Output) -> f64 {
         }
 }
 
-/// Issue 24, item 3: the path tracer's estimate follows the collisions its paths make (pilot
+/// The path tracer's estimate follows the collisions its paths make (pilot
 /// paths before the frame), so `render.time_limit` refuses a density no path gets through;
 /// once said `--force`, such a render still stops at once on a signal (its free paths
 /// advance even where σ̄ is beyond a float's precision, which once hung it).
@@ -548,7 +548,7 @@ fn the_path_tracer_estimate_follows_the_density_and_a_signal_stops_it() {
     assert!(listing(&dir.join("out")).is_empty());
 }
 
-/// Issue 24, items 8 and 9: `lights` checks its flags by the rules `render` checks the same
+/// `lights` checks its flags by the rules `render` checks the same
 /// settings by (it printed NaN and infinite tables with exit 0), `info` shows a background
 /// `render` refuses, and no stage time is negative (`-0.00 s`).
 #[test]
@@ -596,7 +596,7 @@ fn lights_refuses_what_render_refuses_and_info_shows_a_bad_background() {
     }
 }
 
-/// Settings the method ignores are said once per run, before the frames (issue 21: judged once,
+/// Settings the method ignores are said once per run, before the frames (judged once,
 /// in the scene), not once per frame of a batch.
 #[test]
 fn an_ignored_setting_is_warned_once_per_batch() {

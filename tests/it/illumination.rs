@@ -1,4 +1,4 @@
-//! The illumination stage's levers (issue 10): each against the `reference` method on a real
+//! The illumination stage's levers: each against the `reference` method on a real
 //! frame, with the error measured when the lever was chosen (headroom stated); the coarse
 //! lattices and merged dim lights bit-identical for any thread count; merged levels keep
 //! their totals.
@@ -159,7 +159,7 @@ fn merging_dim_lights_keeps_every_level_total() {
     }
 }
 
-/// The refinement near thin, optically thick sheets (`lighting.refine_depth`, issue 20) leaves
+/// The refinement near thin, optically thick sheets (`lighting.refine_depth`) leaves
 /// a frame without one bit-identical to the interpolation everywhere (the bundled frame at the
 /// dense look, densest voxel σt·h ≈ 0.17), and where one stands out (the same frame at density
 /// ×400, σt·h up to ≈ 8) it changes the image and gives the same bits on one and two threads.

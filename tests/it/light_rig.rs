@@ -1,4 +1,4 @@
-//! `pyrolight lights --usd` (issue 23): the fire as a UsdLux light rig — its power is the
+//! `pyrolight lights --usd`: the fire as a UsdLux light rig — its power is the
 //! fire's, the irradiance it casts on a plane beside the fire is the fire's own (all voxel
 //! lights, unshadowed) within a stated error at 64, 256 and 1024 lights, USD itself reads it
 //! (with `usd-core`; skipped, saying so, without it), and bad requests write nothing.

@@ -1,4 +1,4 @@
-//! Motion blur from the simulation's velocity (issue 22): blur off or zero velocity changes no
+//! Motion blur from the simulation's velocity: blur off or zero velocity changes no
 //! bit; 1 and 2 threads agree; a uniformly translating emitter — or a camera translating past a
 //! still one — blurs into the analytic streak (the static image convolved with a box of the
 //! shutter's travel: its energy kept, its horizontal variance grown by L²/12); Mantaflow's

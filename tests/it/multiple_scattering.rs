@@ -1,4 +1,4 @@
-//! Multiple scattering through the hierarchy (issue 11): no pass at albedo 0; more bounces
+//! Multiple scattering through the hierarchy: no pass at albedo 0; more bounces
 //! never darken a pixel; each bounce adds less than the one before on the dense frame; LGH
 //! with multiple scattering against the converged path tracer.
 
@@ -222,7 +222,7 @@ fn look_mean(path: &Path, density: f32, albedo: f32, o: &[&str]) -> f64 {
     mean_lum(&render_with(path, &all, 2).image.rgb())
 }
 
-/// mantaflow64 frame 12 at 32×24 across optical thickness and albedo (issue 20): density ×1,
+/// mantaflow64 frame 12 at 32×24 across optical thickness and albedo: density ×1,
 /// ×16, ×40 and ×1000, albedo 0, 0.5, 0.8 and 1, against the path tracer (256 spp, 512
 /// bounces): the defaults' mean luminance within [`bounds_for`] of it, and each pass (without
 /// the tail) adding less light to the image than the order before. Before the first level's
@@ -282,7 +282,7 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// Opaque, nearly white smoke (issue 20): mantaflow64 frame 12 at 32×24, σt·h 26 and 64 in the
+/// Opaque, nearly white smoke: mantaflow64 frame 12 at 32×24, σt·h 26 and 64 in the
 /// densest cell, albedo 0.98 and 0.99, where the path tracer converges within its 1024 bounces
 /// (512 give the same mean to 0.2% at 0.99 ×1000): the defaults' mean within 20% of it (the
 /// goal is 5%). Before the diffusion tail was kept in cells this thick at these albedos,
@@ -372,7 +372,7 @@ fn thick_near_white_smoke_is_warned() {
     assert!(!grey.contains("optically thick"), "{grey}");
 }
 
-/// Thick smoke runs its passes as their energy balance and tails were fitted (issue 20): on the
+/// Thick smoke runs its passes as their energy balance and tails were fitted: on the
 /// bundled frame at density ×64 (σt·h ≈ 1.3 across the densest voxel) `lighting.l_min_ms` 2,
 /// `lattice_ms` 0, `near_shadow_ms` and `lights_ms = "voxels"` leave the image bit-identical
 /// to the defaults' and are named in a warning (applied there, mantaflow64 frame 12 ×40 at

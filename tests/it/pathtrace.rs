@@ -1,4 +1,4 @@
-//! The path tracer (issue 11): bit-identical for any thread count; one scattering order
+//! The path tracer: bit-identical for any thread count; one scattering order
 //! converges to the `reference` method; a uniform emissive cube against an independent random
 //! walk per scattering order; albedo 0 bounces add nothing.
 

@@ -1,4 +1,4 @@
-//! Where the cache sits in the world (issue 13): voxel centres (`auto` is `cell` for Blender
+//! Where the cache sits in the world: voxel centres (`auto` is `cell` for Blender
 //! Mantaflow caches), `volume.transform`, and that lights, shadows, the march and `info`
 //! bounds follow them: a moved cache renders like the unmoved one seen by the moved camera.
 

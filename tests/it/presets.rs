@@ -1,4 +1,4 @@
-//! Host presets (issue 13): `volume.preset` gives the grid names and Kelvin mapping of the
+//! Host presets: `volume.preset` gives the grid names and Kelvin mapping of the
 //! simulation tool a cache comes from, under whatever the scene says. Synthetic caches with
 //! each tool's grid names and value ranges.
 

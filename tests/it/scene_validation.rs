@@ -50,7 +50,7 @@ fn bad_values_name_the_key_and_its_line() {
         ("[camera]\nfocal_length = 50\naperture = -36\n", "line 5: camera.aperture", "must be > 0 (mm)"),
         ("[camera]\npixel_aspect = 0\n", "line 4: camera.pixel_aspect", "must be > 0"),
         ("\n\n[render]\nspp = 0\n", "line 6: render.spp", "≥ 1"),
-        // Issue 24, item 9: the key written (not a matrix the scene does not set), and a number
+        // The key written (not a matrix the scene does not set), and a number
         // beyond a 32-bit float named as such (not "inf must be ≥ 0").
         ("[volume.transform]\nscale = 1e-30\n", "line 4: volume.transform.scale", "shrinks the volume to nothing"),
         ("[render]\nmemory_limit = 1e300\n", "line 4: render.memory_limit", "a number beyond ±3.4e38 (read as inf)"),

@@ -1,4 +1,4 @@
-//! `[[surface]]` (issue 23): a ground plane under the fire, lit by the hierarchy through the
+//! `[[surface]]`: a ground plane under the fire, lit by the hierarchy through the
 //! smoke, against its brute-force twin (`render.method = "reference"`: every voxel light with
 //! exact shadows at the surface points) on the plane's pixels; its AOVs (the shadow catcher is
 //! shadowed over unshadowed light); the march stopping at the plane; bad surfaces refused.

@@ -4,7 +4,7 @@
 //! back in: J·n = Φ/2) where the grid's blocks end. In smoke many mean free paths thick and
 //! nearly white, light passes through hundreds of orders, each losing only a few per cent to
 //! the edges and to absorption; its distribution settles into diffusion's, which a geometric
-//! series of the first orders' ratio cannot follow (issue 20). Owns the discretisation and
+//! series of the first orders' ratio cannot follow. Owns the discretisation and
 //! the solve; knows nothing of lights, shadows or cameras.
 //!
 //! Finite volumes on the voxels: between face neighbours i and j the conductance is
