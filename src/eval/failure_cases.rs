@@ -10,22 +10,14 @@
 //! `scattering` AOV (the emission is the same march in both methods). Owns no rendering code.
 //!
 //! Bounds: the stated goal where there is one (1.5× for the brightest pixel, the background
-//! exactly, and the lattices' accuracy goals, now met: the light behind the thin sheet at most
-//! 1.5× the reference's, the bright voxel and the dim far field within 5%), else the value measured
-//! at the quick sizes with ~25% headroom: those guard against regressions, they do not bless
-//! the value. Each goal is also the case's `goal`, reported beside the bound; the cases take
-//! overrides (`*_with`) so that the report and the tests can show which settings meet it.
-//! Measured at the quick sizes (`cargo test --test it failure_cases -- --nocapture`, LGH
-//! defaults): inside the fire 1.011; sheet 0.026 (0.033 before rays through the sheet, σt·h 4,
-//! stepped a mean free path thin, `render::opaque_steps`; 1.07 with `lighting.refine_depth = 0`: the
-//! refinement near thin sheets is what meets its goal; the full size 0.071 against 1.48); bright
-//! voxel 0.016 and dim far field 0.007 (0.211 and 0.160 with `lighting.top_lattice = 1`: the
-//! fire's top level lights the far field and its blend weight rises over one of its spacings,
-//! so on a lattice of that spacing the light interpolated between its corners sags);
-//! moving emitter 0.161; ℓmin 20 0.712; one voxel 2e-4; empty grids 0. The other sizes
-//! (`quick = false`) use the same bounds; measured there: the sheet 0.071, the bright voxel
-//! among 100 000 dim ones 0.044 and the dim far field of 100 000 voxels 0.032 (each goal met;
-//! the two last, 2026-12-24, about 20 CPU-minutes together).
+//! exactly, and the lattices' accuracy goals: the light behind the thin sheet at most 1.5× the
+//! reference's, the bright voxel and the dim far field within 5%), else the value measured at
+//! the quick sizes with ~25% headroom: those guard against regressions, they do not bless the
+//! value. Each goal is also the case's `goal`, reported beside the bound; the cases take
+//! overrides (`*_with`) so that the report and the tests can show which settings meet it. The
+//! other sizes (`quick = false`) use the same bounds. Values measured at both sizes
+//! (`cargo test --test it failure_cases -- --nocapture`): `benches/RESULTS.md`, "Failure
+//! cases".
 
 use std::path::{Path, PathBuf};
 

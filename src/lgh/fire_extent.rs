@@ -65,8 +65,8 @@ fn distinct_coordinates(lights: &[PointLight], axis: usize) -> Option<Vec<f32>> 
 
 /// The lights' distinct coordinates along `axis`, ascending, each with the summed weight of its
 /// lights; `None` when there are more than [`MAX_DISTINCT_COORDINATES`] (lights off a lattice).
-/// Memory follows the lattice's extent, not the lights (15 M lights: a sort of 15 M pairs and
-/// their weights, 250 MB and 1.4 s, before).
+/// Memory follows the lattice's extent, not the lights (a sum per distinct coordinate, not a
+/// sort of every light's).
 fn weighted_coordinates(
     lights: &[PointLight],
     axis: usize,

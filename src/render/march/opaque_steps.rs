@@ -6,14 +6,11 @@
 //! [`FINEST_STEP`] of `render.step`: a step grown to the pixel's footprint (`render.footprint`)
 //! grows no further, and `render.step` itself shrinks.
 //!
-//! Measured on mantaflow64 frame 12 at density ×1000 (σt·h 64 at its densest voxel), 32×24,
-//! emission only, 64 spp, mean luminance against the march at step 0.1 voxel: grown steps
-//! 0.876, step 1 0.948, step 0.25 0.996. The step is set per ray before it is marched, from
-//! the ray alone: refining a step where a sample finds the smoke opaque follows the march's
-//! jitter, and was measured 5% dark at ×40. A frame whose densest voxel is thinner than this at
-//! every step it takes builds nothing and renders bit for bit as without: the evaluation's and
-//! the benchmarks' looks (densest σt·h 0.06 on mantaflow64 at density ×1; at ×16, 1.02, its
-//! rays through the densest blocks step 0.98 voxel).
+//! The step is set per ray before it is marched, from the ray alone: refining a step where a
+//! sample finds the smoke opaque would follow the march's jitter (it rendered dark). A frame
+//! whose densest voxel is thinner than this at every step it takes builds nothing and renders
+//! bit for bit as without (the evaluation's and the benchmarks' looks). Measured:
+//! `benches/RESULTS.md`, "Opaque smoke: the camera's steps".
 //!
 //! With motion blur the bounds are spread by the advection's reach ([`OpaqueSteps::build`]),
 //! so they hold for the advected smoke the blurred samples read.

@@ -31,9 +31,8 @@ use crate::motion::Advection;
 use crate::sampling::PixelRng;
 
 /// Tentative collisions per voxel of the emission grid where it is non-zero (the floor of σ̄
-/// there): emission in smoke-free fire is sampled at least this densely. Measured on the small
-/// explosion at 32×24 (one order, 1024 spp): 4 instead of 1 lowers the emission's noise from
-/// 10.2% to 7.0% and the image's from 8.2% to 6.7% for 4× the time — 1 is cheaper per error.
+/// there): emission in smoke-free fire is sampled at least this densely. 1: more samples lower
+/// the noise less than they cost (`benches/RESULTS.md`, "Path tracer").
 pub const EMISSION_SAMPLES_PER_VOXEL: f32 = 1.0;
 
 /// Russian roulette starts before this scattering (1 = the first).

@@ -13,16 +13,14 @@
 //! limiter, λ(R) = (2 + R)/(6 + 3R + R²) with R = |∇Φ|/(σt·Φ): 1/3 (plain diffusion) where the
 //! light is many mean free paths from any edge, 1/R where it streams, so that thin and empty
 //! voxels pass light on at most as fast as it flies (|J| ≤ Φ) instead of short-circuiting
-//! the smoke to the grid's edge — plain diffusion with empty voxels floored at σt·h 0.05, 0.2
-//! or 1 gave mantaflow64 frame 12 ×40 at albedo 1 a mean of 0.75, 1.12 or 3.0 of the path
-//! tracer's; limited (from the 0.05 floor), 0.88. The limiter is found by
-//! [`LIMITER_ITERATIONS`] fixed-point steps from plain diffusion (0.853, 0.877, 0.882 after 1,
-//! 3 and 6, each step solved to 10⁻⁵). Each step is solved by conjugate gradients with Jacobi preconditioning, the
-//! three RGB channels in lockstep, warm-started from the step before (the steps that only
-//! find the limiter to a residual of 1%, the last to 10⁻⁴: on res-256 frame 16 ×40 the
-//! first four took 510 iterations; the last, run to 10⁻⁶ in 416, gave the same image as at
-//! 10⁻⁴ to 0.001%); every sum is added per fixed chunk, the chunks in order, so the result
-//! does not depend on the threads. In f32; about 5 ms an iteration on that frame (2 cores).
+//! the smoke to the grid's edge (plain diffusion over floored empty voxels gains or loses
+//! light with the floor). The limiter is found by [`LIMITER_ITERATIONS`] fixed-point steps
+//! from plain diffusion, each solved by conjugate gradients with Jacobi preconditioning, the
+//! three RGB channels in lockstep, warm-started from the step before: the steps that only find
+//! the limiter to a residual of 1%, the last to `TOLERANCE` (10⁻⁴). Every sum is added per
+//! fixed chunk, the chunks in order, so the result does not depend on the threads. In f32.
+//! Measurements (floors, limiter steps, tolerances, iteration counts and time):
+//! `benches/RESULTS.md`, "Diffusion tail".
 
 use glam::{DVec3, IVec3, Vec3};
 use rayon::prelude::*;
