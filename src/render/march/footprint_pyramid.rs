@@ -8,8 +8,7 @@
 //! image's energy). A ray whose pixel covers P voxels where it enters the volume reads level
 //! ⌊log2 P − 2 + bias⌋: the pyramid's kernel and the trilinear read span about 2^(k+1) voxels,
 //! at most half the pixel (a span of the whole pixel, ⌊log2 P − 1⌋, blurred the image beyond its
-//! pixels: res-256 frame 16 dense at 40×30, 16 spp, 3.7% → 4.5% against the converged march),
-//! so a cache finer than the image is marched with less of its voxel-scale detail aliased into
+//! pixels: measured in `docs/keys.md`, `render.footprint_filter`), so a cache finer than the image is marched with less of its voxel-scale detail aliased into
 //! noise. Filtering extinction is not filtering transmittance: where emission and smoke are
 //! correlated at the kernel's scale the image's energy shifts by a few per cent (the reason
 //! `render.footprint_filter` is off by default; README).
