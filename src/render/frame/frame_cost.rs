@@ -10,7 +10,6 @@ use glam::Vec3;
 use crate::grid::box_corners;
 use crate::lgh::{LightHierarchy, MAX_TOP_LEVEL};
 use crate::render::frame::frame_plan::{LghPlan, MethodPlan, RenderPlan};
-use crate::scene::RenderSettings;
 use crate::shadow::{ExactShadowedTwin, ShadowSettings};
 use crate::volume::{FrameGrids, GridRole};
 
@@ -100,19 +99,6 @@ pub struct Limits {
 impl Limits {
     /// No limits (`--force`).
     pub const NONE: Limits = Limits { memory_bytes: None, seconds: None };
-
-    /// The limits of `render.memory_limit` (GiB; absent: 90% of the memory available) and
-    /// `render.time_limit` (hours); 0 is no limit.
-    pub fn of(render: &RenderSettings) -> Self {
-        let gib = 1024f64.powi(3);
-        let memory_bytes = match render.memory_limit {
-            Some(l) if l > 0.0 => Some(l as f64 * gib),
-            Some(_) => None,
-            None => default_memory_limit(),
-        };
-        let seconds = (render.time_limit > 0.0).then_some(render.time_limit as f64 * 3600.0);
-        Limits { memory_bytes, seconds }
-    }
 
     /// Checks `cost` against the limits: the refusal names the estimate, its breakdown, the
     /// limit and the setting that raises it.

@@ -15,13 +15,13 @@ use crate::medium::Medium;
 use crate::motion::{Advection, MotionBlurSettings};
 use crate::render::film::camera::Camera;
 use crate::render::film::shutter_camera::ShutterCamera;
-use crate::render::frame::frame_cost::Limits;
+use crate::render::frame::frame_cost::{default_memory_limit, Limits};
 use crate::render::frame::frame_inputs::{advection, velocity_units, FrameInputs};
 use crate::render::frame::level_policy::LevelPolicy;
 use crate::render::frame::observer::Progress;
 use crate::render::lighting::light_source::SurfaceQuery;
 use crate::render::scattering::multiple_scattering::MultipleScatteringSettings;
-use crate::scene::{LightingSettings, Method, Placement, SceneFile, SecondaryLights};
+use crate::scene::{LightingSettings, Method, Placement, RenderSettings, SceneFile, SecondaryLights};
 use crate::shadow::ShadowSettings;
 use crate::surface::Surface;
 use crate::vdb::{CacheFile, VdbError};
@@ -273,7 +273,7 @@ impl<'g> RenderPlan<'g> {
             fire_grid: scene.volume.emission.kelvin.source(),
             emission_roles: scene.volume.emission.roles(),
             surfaces,
-            limits: Limits::of(&scene.render),
+            limits: limits(&scene.render),
             method,
             scatters,
             shutter_frames: scene.motion_blur.shutter,
@@ -292,6 +292,19 @@ impl<'g> RenderPlan<'g> {
     pub fn makes_image(&self) -> bool {
         self.job == Purpose::Image
     }
+}
+
+/// The limits of `render.memory_limit` (GiB; absent: 90% of the memory available) and
+/// `render.time_limit` (hours); 0 is no limit.
+fn limits(render: &RenderSettings) -> Limits {
+    let gib = 1024f64.powi(3);
+    let memory_bytes = match render.memory_limit {
+        Some(l) if l > 0.0 => Some(l as f64 * gib),
+        Some(_) => None,
+        None => default_memory_limit(),
+    };
+    let seconds = (render.time_limit > 0.0).then_some(render.time_limit as f64 * 3600.0);
+    Limits { memory_bytes, seconds }
 }
 
 /// The method's plan from the scene's `[render]` and `[lighting]` keys; `hierarchy` is the
