@@ -186,11 +186,9 @@ pub struct LightingSettings {
     /// second fire far from the first, or a `top_level` raised above it for a shot, does not
     /// move it; a shot uses its frames' largest). It follows the fire's extent, so a finer
     /// simulation of the same fire gets lights and lighting as fine as the default's and no
-    /// finer: the lighting's cost follows the fire, not the simulation's resolution. Default
-    /// 6 (the res-64 and res-128 caches keep level 0; res-256 starts at level 1). Measured on
-    /// res-256 frame 16 (dense, 320×240, 16 spp, single scattering): illumination 2.3 s and
-    /// 2.42% luminance relative RMSE of the cached fluence against the exact twin (every 216th
-    /// voxel), against 6.6 s and 2.26% from level 0 (`benches/illumination.rs`).
+    /// finer: the lighting's cost follows the fire, not the simulation's resolution. Default 6:
+    /// the shared res-64 and res-128 caches keep level 0, res-256 starts at level 1 (measured:
+    /// `benches/RESULTS.md`, "Scene keys' defaults").
     pub levels: usize,
     /// Top level ℓmax; default from the emissive extent. Fix it for a whole shot.
     pub top_level: Option<usize>,
@@ -222,9 +220,7 @@ pub struct LightingSettings {
     /// With `lattice`: a first level that `levels` raised above `l_min` is evaluated on its
     /// lattice too, instead of at every voxel (lighting at the resolution of the levels the cap
     /// keeps, density at its own); a first level the scene asks for with `l_min` stays at the
-    /// voxels. Default true. Measured on res-256 frame 16 from level 1: illumination 2.3 s and
-    /// 2.42% (see `levels`) against 33.5 s and 1.88% at every voxel (with shadow maps from
-    /// level 3).
+    /// voxels. Default true.
     pub first_on_lattice: bool,
     /// With `first_on_lattice`: a first level ℓ ≥ 2 that `levels` raised lights the medium no
     /// finer than h_ℓ, so the illumination cache and the multiple-scattering passes are
@@ -235,9 +231,8 @@ pub struct LightingSettings {
     pub coarse_cache: bool,
     /// Lights of the `merge_levels` finest levels dimmer than `merge_dim` times their level's
     /// brightest merge, per cell of the next level, into one light of their summed intensity
-    /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off): measured on res-128
-    /// frame 16 it saves under 15% of the illumination time; 0.1 keeps the frame-to-frame error
-    /// within 1.03× (`tests/it/stability.rs`), 0.2 raises it 1.2×.
+    /// (level totals unchanged; lgh.md §7). Fraction, default 0 (off): it saves little time
+    /// and raises the frame-to-frame error (`tests/it/stability.rs`).
     pub merge_dim: f32,
     /// How many of the finest levels `merge_dim` applies to. Default 2.
     pub merge_levels: usize,
@@ -258,19 +253,16 @@ pub struct LightingSettings {
     /// `lgh` with placement `cache`: passes of multiple scattering after single scattering
     /// (lgh.md §5), so N renders N + 1 scattering orders, as `render.max_bounces` — and, with
     /// `tail_ms` (default), the orders after those as a geometric tail. No pass runs when the
-    /// albedo is 0. Default 2: measured on res-128 frame 16 against the converged path tracer
-    /// (all orders; `benches/multiple_scattering.rs`), the dense look (density ×8, albedo 0.8)
-    /// goes from 62.5% (single scattering, mean −19%) to 3.0% luminance relative RMSE for 1.2×
-    /// the single-scattered frame; the default look (density ×1, albedo 0.5) from 3.4% to 2.9%.
-    /// 0 renders single scattering, what `reference` and the Cycles comparisons compute.
+    /// albedo is 0. Default 2 (the dense look's error against the path tracer falls from ~60%
+    /// to ~3% for 1.2× the single-scattered frame). 0 renders single scattering, what
+    /// `reference` and the Cycles comparisons compute.
     pub bounces: usize,
     /// First hierarchy level of the multiple-scattering passes' secondary lights (Eq. 3 blend
     /// there, r_0 replaced by r_ℓmin_ms; every level evaluated on its lattice), raised by as
     /// many levels as `levels` raises the single scattering's first level
-    /// (`LevelPolicy::first_level_ms`). Default 1 (measured in
-    /// `benches/multiple_scattering.rs`: 0 costs twice as much for no gain, 2 errs twice as
-    /// much). Thin smoke only, as `lattice_ms`. At or above the level the smoke's extent
-    /// spans, the passes start a level below it (warned).
+    /// (`LevelPolicy::first_level_ms`). Default 1 (0 costs twice as much for no gain, 2 errs
+    /// twice as much). Thin smoke only, as `lattice_ms`. At or above the level the smoke's
+    /// extent spans, the passes start a level below it (warned).
     pub l_min_ms: usize,
     /// `lighting.lattice` of the multiple-scattering passes (their light is smooth: every
     /// level, the first included, on a lattice of spacing `lattice_ms`·h_ℓ) in thin smoke;
@@ -278,22 +270,19 @@ pub struct LightingSettings {
     /// level's spacing whatever this says, with `l_min_ms`, `lights_ms` and `near_shadow_ms`
     /// at their defaults too (blended from σt·h 0.5 to 1, `thick_smoke::thin_lattice_weight`;
     /// the rules its energy balance and tails were fitted to, warned where the scene asks for
-    /// others: `frame_plan::with_fitted_passes`). Unitless, ≥ 0;
-    /// 0 = every voxel. Default 1 (measured against the converged path tracer, dense look:
-    /// res-128 2.20% → 1.68% against 2, res-256 with the passes following the fire 3.74% →
-    /// 2.30%; 4 errs 18%).
+    /// others: `frame_plan::with_fitted_passes`). Unitless, ≥ 0; 0 = every voxel. Default 1: a
+    /// level's blend weight rises over one of its spacings, which a lattice of two spacings
+    /// cannot follow.
     pub lattice_ms: f32,
-    /// `lighting.near_shadow` of the multiple-scattering passes. Default false (measured: at
-    /// `lattice_ms` 2 it errs 8% against 3% without, at 1.6× the time of a pass). Thin smoke
-    /// only, as `lattice_ms`.
+    /// `lighting.near_shadow` of the multiple-scattering passes. Default false: it errs more
+    /// than without and costs 1.6× a pass. Thin smoke only, as `lattice_ms`.
     pub near_shadow_ms: bool,
     /// After the last pass, the remaining scattering orders as a geometric series: the last
     /// pass's fluence × r/(1 − r), r the ratio of the light its fluence scatters to the light
-    /// the one before scattered (at most 0.9). Default true (measured: 2 passes with the tail
-    /// err as 8 without).
+    /// the one before scattered (at most 0.9). Default true.
     pub tail_ms: bool,
-    /// `voxels` or `vertices` (see [`SecondaryLights`]); default `vertices` (measured: 3.0%
-    /// against 3.1% at ℓmin_ms 1, the same time). Thin smoke only, as `lattice_ms`.
+    /// `voxels` or `vertices` (see [`SecondaryLights`]); default `vertices` (as accurate as
+    /// `voxels`, the same time). Thin smoke only, as `lattice_ms`.
     pub lights_ms: SecondaryLights,
     /// Each pass delivers to the smoke the light its secondary lights do not lose out of it
     /// (their power × (1 − the escape of their footprint)), where the densest cell of the
@@ -380,20 +369,17 @@ pub struct RenderSettings {
     /// alone is `lighting.scattering = false`. Default 16, at most 65536 (thick white smoke
     /// needs thousands; `validation::MAX_PATH_BOUNCES`).
     pub max_bounces: u32,
-    /// Camera ray-march step (voxels of the density grid). Default 1 (`docs/eval/march_step.md`:
-    /// about half the march time of 0.5 for +0.13 to +0.21 points of luminance error at 16 spp).
+    /// Camera ray-march step (voxels of the density grid). Default 1: about half the march time
+    /// of 0.5 for a fraction of a point of error (`docs/eval/march_step.md`).
     pub step: f32,
     /// The march step grows to this many pixel footprints (the pixel's size at the distance the
     /// ray enters the volume) where that is longer than `step` voxels: a cache finer than the
     /// image is marched at the image's resolution, not the cache's. Pixels; 0 = off. Default 1:
     /// where pixels are smaller than `step` voxels (the shared caches at 320×240 and up, any
-    /// 1080p frame of them) the march is unchanged bit for bit. res-256 f16 upsampled 4× per axis
-    /// at 320×240, 16 spp (pixels ≈ 2.7 voxels): march 5.6 s → 2.4 s at 0.16% luminance
-    /// relative RMSE against 0 (same seed); res-256 at 160×120, 16 spp, against 256 spp: 0.86%
-    /// → 0.89%; res-128 at 60×45, 4 spp: 6.39% → 6.69% (the image's own noise). The march still
-    /// reads the density and emission at the voxels, so steps of several voxels alias detail at
-    /// the voxel scale into noise (the bundled frame at 24×18, 4 spp, steps of ~4 voxels: 8.3%
-    /// against 0, the energy kept to 0.1%); `footprint_filter` reads pre-filtered fields there.
+    /// 1080p frame of them) the march is unchanged bit for bit. The march still reads the
+    /// density and emission at the voxels, so steps of several voxels alias detail at the voxel
+    /// scale into noise; `footprint_filter` reads pre-filtered fields there (measured:
+    /// `benches/RESULTS.md`, "Scene keys' defaults").
     pub footprint: f32,
     /// `lgh`: a ray whose pixel spans P ≥ 8 voxels where it enters the volume reads density,
     /// emission and cached lighting from the pyramid level ⌊log2 P − 2 + `footprint_bias`⌋

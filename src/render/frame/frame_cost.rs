@@ -24,23 +24,21 @@ const DEEP_BYTES_PER_PIXEL: f64 = 76.0;
 const DEEP_BYTES_PER_SAMPLE: f64 = 2.0 * 24.0;
 /// Bytes per level-0 light: the light (24) and the hierarchy's vertex sums while it is built.
 const BYTES_PER_LIGHT: f64 = 128.0;
-/// The same when level 0 is below the first level used and only summed (not stored): res-256
-/// frame 16 upsampled 4× per axis (15.4 M lights, first level 3) peaks 43 bytes a light above
-/// its grids.
+/// The same when level 0 is below the first level used and only summed (not stored).
 const BYTES_PER_SUMMED_LIGHT: f64 = 48.0;
 /// The same when the first level used is 2 or above, splatted directly from the lights (no
-/// level-1 sums): the same frame peaks about 26 bytes a light above its grids (the light's 24).
+/// level-1 sums).
 const BYTES_PER_SPLATTED_LIGHT: f64 = 28.0;
 /// Seconds of one thread per camera march step (trilinear look-ups, emission, cache).
 const SECONDS_PER_MARCH_STEP: f64 = 20e-9;
 /// Seconds of one thread per illumination-cache voxel at α = 2 (res-128 dense look: ~270 µs).
 const SECONDS_PER_CACHE_VOXEL: f64 = 300e-6;
 /// Seconds of one thread per tentative collision of the path tracer (a density and an
-/// emission look-up, two random numbers and a logarithm; scattering where it is real):
-/// mantaflow64 frame 12, albedo 0.8, 160×120, 4 spp, density ×10 000 measured 89 ns.
+/// emission look-up, two random numbers and a logarithm; scattering where it is real),
+/// calibrated on mantaflow64 frame 12 at density ×10 000.
 const SECONDS_PER_COLLISION: f64 = 100e-9;
-/// Seconds of one thread per camera sample of the path tracer besides its collisions (the
-/// same frame at density ×1: 2.9 µs a sample, most of them through empty space).
+/// Seconds of one thread per camera sample of the path tracer besides its collisions,
+/// calibrated on the same frame at density ×1.
 const SECONDS_PER_PATH: f64 = 3e-6;
 /// Seconds of one thread per exact shadow-march sample of the `reference` method.
 const SECONDS_PER_SHADOW_SAMPLE: f64 = 10e-9;
@@ -177,8 +175,7 @@ pub fn format_seconds(s: f64) -> String {
     }
 }
 
-/// The camera march's time with motion blur over its time without (`docs/eval/motion_blur.md`:
-/// 1.52× on mantaflow128 frame 16, dense, 320×240, 16 spp).
+/// The camera march's time with motion blur over its time without (`docs/eval/motion_blur.md`).
 const MOTION_BLUR_MARCH_FACTOR: f64 = 1.5;
 
 /// The frame's cost before anything but the grids is built. `lights` is the number of
@@ -348,10 +345,9 @@ fn lgh_cost(
             };
             cost.seconds.push(("illumination", cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads));
             if let Some(passes) = &lgh.passes {
-                // Per pass every scattering voxel is a light; measured on res-128 frame 16
-                // (l_min_ms 0, 1, 2, lattice_ms 1 with the near shadow): 1.5, 0.5, 0.15 ×
-                // the single-scattering illumination; lattice_ms 2 without the near shadow
-                // about a fifth of that, every voxel (0) about 3×.
+                // Per pass every scattering voxel is a light: the passes' time relative to the
+                // single-scattering illumination, by `l_min_ms` and `lattice_ms`
+                // (benches/RESULTS.md, "Cost model constants").
                 let lattice_ms = match (passes.thin.lattice, passes.thin.near_shadow.is_some()) {
                     (x, _) if x <= 0.0 => 3.0,
                     (x, false) if x >= 2.0 => 0.2,
