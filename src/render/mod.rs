@@ -15,11 +15,13 @@ mod film;
 mod frame;
 mod lighting;
 mod march;
+mod observer;
 mod scattering;
 
 pub use film::camera::Camera;
 pub use film::deep_pixels::{flatten, DeepPixel};
 pub use film::film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
+pub use film::film_plan::FilmPlan;
 pub use film::frame_image::{FrameImage, SurfacePlanes};
 pub use film::pixel_samples::PixelSamples;
 pub use film::shutter_camera::ShutterCamera;
@@ -31,11 +33,10 @@ pub use frame::frame_inputs::{
     advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs,
 };
 pub use frame::frame_plan::{
-    lgh_plan, FilmPlan, LghPlan, MarchPlan, MethodPlan, PassesPlan, Purpose, RenderPlan, SurfacePlan,
+    film_plan, lgh_plan, LghPlan, MarchPlan, MethodPlan, PassesPlan, Purpose, RenderPlan, SurfacePlan,
 };
 pub use frame::level_policy::LevelPolicy;
 pub use frame::lit_frame::{lattice_plan, Levels};
-pub use frame::observer::{Observer, Progress, Silent};
 pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, FrameBake, FrameRender, StageTimings};
 pub use frame::shutter_energy::ShutterEnergy;
 pub use lighting::illumination_cache::IlluminationCache;
@@ -49,5 +50,6 @@ pub use march::footprint_pyramid::{footprint_level, footprint_levels_needed, Foo
 pub use march::integrator::{Integrator, Lighting, MarchStep, RaySample};
 pub use march::many_light::ManyLight;
 pub use march::path_tracer::{PathTracer, EMISSION_SAMPLES_PER_VOXEL};
+pub use observer::{Observer, Progress, Silent};
 pub use scattering::multiple_scattering::{MultipleScattering, MultipleScatteringSettings, ScatteringPass};
 pub use scattering::thick_smoke::thick_smoke_shortfall;

@@ -59,7 +59,7 @@ fn the_reference_evaluates_only_the_voxels_the_camera_reads_and_renders_the_imag
             Vec3::from(scene.camera.position),
         );
     let image = render_image(
-        &pyrolight::render::FilmPlan::of(&scene),
+        &pyrolight::render::film_plan(&scene),
         &|r, _| integrator.trace(r.origin, r.dir, r.jitter, r.time),
         &Silent,
     );

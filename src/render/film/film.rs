@@ -11,12 +11,12 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::render::film::camera::{Camera, NDC_NEAR};
 use crate::render::film::deep_pixels::DeepPixel;
+use crate::render::film::film_plan::FilmPlan;
 use crate::render::film::frame_image::{FrameImage, SurfacePlanes};
 use crate::render::film::pixel_samples::PixelSamples;
 use crate::render::film::shutter_camera::ShutterCamera;
-use crate::render::frame::frame_plan::FilmPlan;
-use crate::render::frame::observer::Progress;
 use crate::render::march::integrator::RaySample;
+use crate::render::observer::Progress;
 use crate::sampling::PixelRng;
 
 const TILE: u32 = 16;

@@ -12,14 +12,15 @@ use crate::emission::EmissionModel;
 use crate::error::Error;
 use crate::lgh::HierarchySettings;
 use crate::medium::Medium;
-use crate::motion::{Advection, MotionBlurSettings};
+use crate::motion::Advection;
 use crate::render::film::camera::Camera;
+use crate::render::film::film_plan::FilmPlan;
 use crate::render::film::shutter_camera::ShutterCamera;
 use crate::render::frame::frame_cost::{default_memory_limit, Limits};
 use crate::render::frame::frame_inputs::{advection, velocity_units, FrameInputs};
 use crate::render::frame::level_policy::LevelPolicy;
-use crate::render::frame::observer::Progress;
 use crate::render::lighting::light_source::SurfaceQuery;
+use crate::render::observer::Progress;
 use crate::render::scattering::multiple_scattering::MultipleScatteringSettings;
 use crate::scene::{LightingSettings, Method, Placement, RenderSettings, SceneFile, SecondaryLights};
 use crate::shadow::ShadowSettings;
@@ -38,62 +39,6 @@ pub enum Purpose {
     /// shadows; the grids it reads are the emission's (and the density for shadows), so none
     /// is missing.
     Lights,
-}
-
-/// What the film makes of the camera samples.
-#[derive(Debug, Clone)]
-pub struct FilmPlan {
-    /// The frame's camera (`[camera]`; `camera.file` at the frame).
-    pub camera: Camera,
-    /// The camera over the shutter: moving with motion blur and a `camera.file`.
-    pub shutter: ShutterCamera,
-    /// The camera one frame later (`camera.file`), which motion vectors are seen by; `camera`
-    /// where the file has no such frame.
-    pub next_camera: Camera,
-    /// The shutter's times; `None` without motion blur.
-    pub blur: Option<MotionBlurSettings>,
-    /// Samples per pixel (`render.spp`).
-    pub spp: u32,
-    /// Seed of the pixels' random streams (`render.seed`).
-    pub seed: u64,
-    /// Adaptive sampling's threshold (`render.adaptive_threshold`); 0 takes every sample.
-    pub adaptive_threshold: f32,
-    /// Luminance weights of the emission's colour space (adaptive sampling, shadow catcher).
-    pub luminance: Vec3,
-    /// The EXR is half float (`output.half`): a value above 65504 is refused.
-    pub half: bool,
-    /// Write the `motion` AOV (`output.motion_vectors`).
-    pub motion_vectors: bool,
-    /// Write the surface planes: the frame has surfaces and its method renders them.
-    pub surface_planes: bool,
-    /// Most deep samples per pixel (`output.deep_samples`); 0: no deep image.
-    pub deep_samples: u32,
-    /// The cache (messages name it) and the frame the shot calls it.
-    pub file: CacheFile,
-    pub frame: Option<i64>,
-}
-
-impl FilmPlan {
-    /// The film of a scene's frame.
-    pub fn of(scene: &SceneFile) -> Self {
-        let camera = Camera::new(&scene.camera);
-        FilmPlan {
-            camera,
-            shutter: shutter_camera(scene),
-            next_camera: next_camera(scene).unwrap_or(camera),
-            blur: scene.motion_blur.blurs().then_some(scene.motion_blur),
-            spp: scene.render.spp,
-            seed: scene.render.seed,
-            adaptive_threshold: scene.render.adaptive_threshold,
-            luminance: scene.volume.emission.color_space.luminance_weights(),
-            half: scene.output.half,
-            motion_vectors: scene.output.motion_vectors,
-            surface_planes: !scene.surface.is_empty() && matches!(scene.render.method, Method::Lgh | Method::Reference),
-            deep_samples: scene.output.deep_samples,
-            file: scene.cache_file(),
-            frame: scene.frame,
-        }
-    }
 }
 
 /// The footprint pyramid's query (`render.footprint_filter`, `lgh` only).
@@ -234,7 +179,7 @@ impl<'g> RenderPlan<'g> {
         }
         let medium = inputs.medium();
         let model = inputs.emission();
-        let film = FilmPlan::of(scene);
+        let film = film_plan(scene);
         let scatters = scene.smoke_scatters() && grids.density().is_some();
         let (hierarchy, density_scale) = (inputs.hierarchy_settings(&model), medium.settings.density_scale);
         let method = match job {
@@ -291,6 +236,27 @@ impl<'g> RenderPlan<'g> {
     /// Whether the frame makes a camera image (a bake makes none).
     pub fn makes_image(&self) -> bool {
         self.job == Purpose::Image
+    }
+}
+
+/// The film of a scene's frame.
+pub fn film_plan(scene: &SceneFile) -> FilmPlan {
+    let camera = Camera::new(&scene.camera);
+    FilmPlan {
+        camera,
+        shutter: shutter_camera(scene),
+        next_camera: next_camera(scene).unwrap_or(camera),
+        blur: scene.motion_blur.blurs().then_some(scene.motion_blur),
+        spp: scene.render.spp,
+        seed: scene.render.seed,
+        adaptive_threshold: scene.render.adaptive_threshold,
+        luminance: scene.volume.emission.color_space.luminance_weights(),
+        half: scene.output.half,
+        motion_vectors: scene.output.motion_vectors,
+        surface_planes: !scene.surface.is_empty() && matches!(scene.render.method, Method::Lgh | Method::Reference),
+        deep_samples: scene.output.deep_samples,
+        file: scene.cache_file(),
+        frame: scene.frame,
     }
 }
 

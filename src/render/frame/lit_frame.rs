@@ -14,12 +14,12 @@ use crate::lights::PointLight;
 use crate::medium::Medium;
 use crate::render::frame::frame_cost::{shadow_map_bytes, FrameCost};
 use crate::render::frame::frame_plan::{LghPlan, MethodPlan, PassesPlan, RenderPlan};
-use crate::render::frame::observer::Progress;
 use crate::render::frame::pipeline::{FrameSetup, StageTimings};
 use crate::render::lighting::illumination_cache::IlluminationCache;
 use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
 use crate::render::lighting::light_source::LightSource;
 use crate::render::march::integrator::Lighting;
+use crate::render::observer::Progress;
 use crate::render::scattering::multiple_scattering::{MultipleScattering, MultipleScatteringSettings};
 use crate::render::scattering::thick_smoke::{
     coarse_first_level_in_thick_smoke, densest_cell_depth, fitted_passes_in_thick_smoke, thick_smoke_shortfall,

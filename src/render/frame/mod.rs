@@ -7,6 +7,5 @@ pub(crate) mod frame_inputs;
 pub(crate) mod frame_plan;
 pub(crate) mod level_policy;
 pub(crate) mod lit_frame;
-pub(crate) mod observer;
 pub(crate) mod pipeline;
 pub(crate) mod shutter_energy;

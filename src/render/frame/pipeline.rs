@@ -16,14 +16,14 @@ use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
 use crate::render::film::film::{check_finite, render_deep, render_image, render_image_every_sample};
+use crate::render::film::film_plan::FilmPlan;
 use crate::render::film::frame_image::FrameImage;
 use crate::render::frame::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, FrameCost, Limits,
 };
 use crate::render::frame::frame_inputs::FrameInputs;
-use crate::render::frame::frame_plan::{FilmPlan, MethodPlan, Purpose, RenderPlan};
+use crate::render::frame::frame_plan::{MethodPlan, Purpose, RenderPlan};
 use crate::render::frame::lit_frame::{light_marched, LitFrame};
-use crate::render::frame::observer::{Progress, Silent};
 use crate::render::frame::shutter_energy::ShutterEnergy;
 use crate::render::lighting::light_source::LightSource;
 use crate::render::lighting::scatter_field::ScatterField;
@@ -31,6 +31,7 @@ use crate::render::lighting::surface_lighting::SurfaceLighting;
 use crate::render::march::integrator::{Integrator, Lighting, RaySample};
 use crate::render::march::many_light::ManyLight;
 use crate::render::march::path_tracer::PathTracer;
+use crate::render::observer::{Progress, Silent};
 use crate::scene::{Method, SceneFile};
 use crate::shadow::ExactShadowedTwin;
 use crate::surface::nearest_hit;
