@@ -180,8 +180,7 @@ impl PackedFields {
 
 impl PackedLighting {
     /// F/(4π) of each packed cache at world point `x` (`None` for a cache not packed). Not
-    /// inlined: the march of a frame without a coarse cache keeps its loop as it was (inlined,
-    /// it cost the res-128 frame at 1920×1080 3% of its march).
+    /// inlined, so the march of a frame without a coarse cache keeps its loop as it was.
     #[inline(never)]
     fn sample(&self, x: Vec3) -> (Option<Vec3>, Option<Vec3>) {
         let f = self.grid.sample_index(self.grid.transform().index_from_world(x));
@@ -203,10 +202,7 @@ const T_CUTOFF: f32 = 1e-4;
 /// many voxels apart (at least every sample) and interpolated linearly between them — or half
 /// as far apart where it changes by more than [`MOTION_SPLIT_VOXELS`] over the stretch: the
 /// velocity varies little over a few voxels, and two velocity look-ups per sample were most of
-/// the blur's cost. mantaflow128 frame 16, dense, 320×240, against the displacement at every
-/// sample (128 spp, same seed): 4 voxels split at 0.1 differ by 0.36% luminance (a fixed 2
-/// voxels 0.35%, 3 voxels 0.62%, 4 voxels 0.78%), below the 16-spp image's own noise (1.23%);
-/// the frame at 16 spp costs 1.26× blur off (every sample 1.69×, a fixed 2 voxels 1.33×).
+/// the blur's cost; the error stays below a 16-spp image's own noise.
 const MOTION_STRIDE_VOXELS: f32 = 4.0;
 
 /// A stretch whose displacement changes by more than this (voxels) over a stride is split in
@@ -624,18 +620,7 @@ impl<'a> Integrator<'a> {
         mut visit: impl FnMut(&MarchStep),
     ) -> RaySample {
         let mut out = RaySample { depth: f32::INFINITY, ..Default::default() };
-        let g = self.medium.settings.g;
-        let albedo = self.medium.albedo();
-        let wo = -d;
-        let density = self.medium.density();
-        // The caches are read in their own index space where it is not the density's (a
-        // coarse cache, `lighting.coarse_cache`); `None`: the density's index point serves.
-        let own_space = |t: Option<&GridTransform>| t.filter(|t| density.map(|d| d.transform()) != Some(*t)).copied();
-        let cache_space = match self.lighting {
-            Lighting::Cache(c) => own_space(Some(c.transform())),
-            _ => None,
-        };
-        let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
+        let reading = self.ray_reading(d, level);
         let mut transmittance = 1.0f32;
         let mut k = 0.0f32;
         // Up to here the ray is in a block that is not empty: no empty run to look for.
@@ -643,29 +628,8 @@ impl<'a> Integrator<'a> {
         // With motion blur the medium is read at the advected point (`motion`'s occupancy
         // bounds where that can hold anything).
         let motion = self.motion.as_ref().filter(|_| time != 0.0);
-        let stride = motion.map_or(1.0, |_| (MOTION_STRIDE_VOXELS * self.medium.voxel_size() / dt).floor().max(1.0));
-        // The displacement at two lattice indices (ka, da) and (kb, db) (kb − ka = stride, or
-        // half of it where the displacement changes by more than `MOTION_SPLIT_VOXELS` over a
-        // stride: then `pending` holds the stretch's far end).
-        let mut anchors: Option<(f32, Vec3, f32, Vec3)> = None;
-        let mut pending: Option<(f32, Vec3)> = None;
-        let split = MOTION_SPLIT_VOXELS * self.medium.voxel_size();
-        let displacement = |m: &MarchMotion<'_>, k: f32| {
-            let x = o + d * (t0 + (k + jitter) * dt);
-            m.advection.advected(x, time) - x
-        };
-        // The stretch from (ka, da): to ka + stride, or to its middle where it bends.
-        let stretch = |m: &MarchMotion<'_>, ka: f32, da: Vec3, pending: &mut Option<(f32, Vec3)>| {
-            let (kc, dc) = (ka + stride, displacement(m, ka + stride));
-            let half = (stride * 0.5).floor();
-            if half >= 1.0 && (dc - da).length() > split {
-                *pending = Some((kc, dc));
-                (ka, da, ka + half, displacement(m, ka + half))
-            } else {
-                *pending = None;
-                (ka, da, kc, dc)
-            }
-        };
+        let lattice = RayLattice { o, d, t0, jitter, dt };
+        let mut stretches = motion.map(|m| MotionStretches::new(m, lattice, time, self.medium.voxel_size()));
         loop {
             let t = t0 + (k + jitter) * dt;
             if t >= t1 || transmittance < T_CUTOFF {
@@ -673,12 +637,7 @@ impl<'a> Integrator<'a> {
             }
             let mut x = o + d * t;
             if !(t < occupied_to) {
-                let skip = match (motion, level) {
-                    (None, None) => self.skip_run(x, d),
-                    (None, Some(lv)) => lv.skip_run(x, d),
-                    (Some(m), _) => m.occupancy.empty_run(x, d),
-                };
-                match skip {
+                match self.empty_run(x, d, motion, level) {
                     Ok(run) if run > 0.0 => {
                         // Skip to the first sample past the empty block(s).
                         k = (k + 1.0).max(((t + run - t0) / dt - jitter).ceil());
@@ -691,40 +650,12 @@ impl<'a> Integrator<'a> {
             let ks = k;
             k += 1.0;
             let seen = x;
-            if let Some(m) = motion {
-                let (mut ka, mut da, mut kb, mut db) = match (anchors, pending) {
-                    (Some(a), _) if ks >= a.0 && ks <= a.2 => a,
-                    // The second half of a split stretch.
-                    (Some((_, _, kb, db)), Some((kc, dc))) if ks <= kc => {
-                        pending = None;
-                        (kb, db, kc, dc)
-                    }
-                    // The next stretch starts where the last ended.
-                    (Some((_, _, kb, db)), None) if ks <= kb + stride => stretch(m, kb, db, &mut pending),
-                    _ => stretch(m, ks, displacement(m, ks), &mut pending),
-                };
-                // A skip may land past a split stretch's first half: its second half holds it.
-                if ks > kb {
-                    if let Some((kc, dc)) = pending.take() {
-                        (ka, da, kb, db) = (kb, db, kc, dc);
-                    }
-                }
-                anchors = Some((ka, da, kb, db));
-                x += da.lerp(db, (ks - ka) / (kb - ka));
+            if let Some(s) = &mut stretches {
+                x += s.offset(ks);
             }
-            let (sigma_t, e, scatter, multiple) = match level {
-                Some(lv) => {
-                    // The level's filtered fields: σs·Ls = albedo · scale · (ρ·Ls).
-                    let f = lv.sample(x);
-                    let scale = self.medium.settings.density_scale;
-                    (f.density * scale, f.emission, albedo * scale * f.single, albedo * scale * f.multiple)
-                }
-                None => self.sample_voxels(x, wo, g, cache_space, multiple_space),
-            };
-            // The step's transmittance, once (e^0 = 1 exactly where the step holds no density).
-            let step_t = if sigma_t == 0.0 { 1.0 } else { (-sigma_t * dt).exp() };
-            let w = if sigma_t > 1e-8 { (1.0 - step_t) / sigma_t } else { dt };
-            visit(&MarchStep {
+            let (sigma_t, e, scatter, multiple) = self.read_step(x, &reading);
+            let (step_t, w) = step_weights(sigma_t, dt);
+            let step = MarchStep {
                 x,
                 transmittance,
                 sigma_t,
@@ -732,18 +663,9 @@ impl<'a> Integrator<'a> {
                 t,
                 radiance: transmittance * w * (e + scatter + multiple),
                 transmittance_after: transmittance * step_t,
-            });
-            if let Some(v) = &self.vectors {
-                let weight = (transmittance * w * (e + scatter + multiple)).element_sum();
-                if weight > 0.0 {
-                    out.motion_weight += weight;
-                    out.motion_point += weight * seen;
-                    out.motion_velocity += weight * v.velocity(x);
-                }
-            }
-            out.emission += transmittance * w * e;
-            out.scattering += transmittance * w * scatter;
-            out.multiple += transmittance * w * multiple;
+            };
+            visit(&step);
+            self.accumulate(&mut out, &step, seen, (e, scatter, multiple));
             transmittance *= step_t;
             if transmittance < 0.5 && out.depth.is_infinite() {
                 out.depth = t;
@@ -752,5 +674,190 @@ impl<'a> Integrator<'a> {
         out.radiance = out.emission + out.scattering + out.multiple + transmittance * behind;
         out.alpha = 1.0 - transmittance;
         out
+    }
+
+    /// What every step of the ray along `d` reads with: `level` or the voxels, the phase
+    /// function's direction and g, the albedo, and the caches' own index spaces.
+    #[inline(always)]
+    fn ray_reading<'l>(&self, d: Vec3, level: Option<&'l FootprintLevel>) -> RayReading<'l> {
+        let density = self.medium.density();
+        // The caches are read in their own index space where it is not the density's (a
+        // coarse cache, `lighting.coarse_cache`); `None`: the density's index point serves.
+        let own_space = |t: Option<&GridTransform>| t.filter(|t| density.map(|d| d.transform()) != Some(*t)).copied();
+        let cache_space = match self.lighting {
+            Lighting::Cache(c) => own_space(Some(c.transform())),
+            _ => None,
+        };
+        let multiple_space = self.multiple.and_then(|m| own_space(m.transform()));
+        RayReading {
+            level,
+            wo: -d,
+            g: self.medium.settings.g,
+            albedo: self.medium.albedo(),
+            cache_space,
+            multiple_space,
+        }
+    }
+
+    /// The empty-space skip at `x` along `d`: the advected occupancy's run with motion blur,
+    /// else the footprint level's or the voxels' ([`skip_run`](Self::skip_run)).
+    #[inline(always)]
+    fn empty_run(
+        &self,
+        x: Vec3,
+        d: Vec3,
+        motion: Option<&MarchMotion<'_>>,
+        level: Option<&FootprintLevel>,
+    ) -> Result<f32, f32> {
+        match (motion, level) {
+            (None, None) => self.skip_run(x, d),
+            (None, Some(lv)) => lv.skip_run(x, d),
+            (Some(m), _) => m.occupancy.empty_run(x, d),
+        }
+    }
+
+    /// σt, ε, σs·Ls and σs·Lms at the (advected) point `x`, from the ray's footprint level or
+    /// the voxels.
+    #[inline(always)]
+    fn read_step(&self, x: Vec3, r: &RayReading<'_>) -> (f32, Vec3, Vec3, Vec3) {
+        match r.level {
+            Some(lv) => {
+                // The level's filtered fields: σs·Ls = albedo · scale · (ρ·Ls).
+                let f = lv.sample(x);
+                let scale = self.medium.settings.density_scale;
+                (f.density * scale, f.emission, r.albedo * scale * f.single, r.albedo * scale * f.multiple)
+            }
+            None => self.sample_voxels(x, r.wo, r.g, r.cache_space, r.multiple_space),
+        }
+    }
+
+    /// Adds one march step's emission, single and multiple scattering (`parts`, before the
+    /// step's transmittance and weight) to `out`, and with motion vectors its velocity at the
+    /// point read, weighted by what it adds, with `seen`, the point on the ray.
+    #[inline(always)]
+    fn accumulate(&self, out: &mut RaySample, step: &MarchStep, seen: Vec3, parts: (Vec3, Vec3, Vec3)) {
+        let (transmittance, w, x) = (step.transmittance, step.weight, step.x);
+        let (e, scatter, multiple) = parts;
+        if let Some(v) = &self.vectors {
+            let weight = (transmittance * w * (e + scatter + multiple)).element_sum();
+            if weight > 0.0 {
+                out.motion_weight += weight;
+                out.motion_point += weight * seen;
+                out.motion_velocity += weight * v.velocity(x);
+            }
+        }
+        out.emission += transmittance * w * e;
+        out.scattering += transmittance * w * scatter;
+        out.multiple += transmittance * w * multiple;
+    }
+}
+
+/// A step's transmittance e^(−σt·dt) (exactly 1 where it holds no density) and its weight
+/// w = (1 − e^(−σt·dt))/σt (dt where σt is about 0).
+#[inline(always)]
+fn step_weights(sigma_t: f32, dt: f32) -> (f32, f32) {
+    let step_t = if sigma_t == 0.0 { 1.0 } else { (-sigma_t * dt).exp() };
+    let w = if sigma_t > 1e-8 { (1.0 - step_t) / sigma_t } else { dt };
+    (step_t, w)
+}
+
+/// What every step of one ray's march reads with ([`Integrator::ray_reading`]).
+#[derive(Clone, Copy)]
+struct RayReading<'l> {
+    /// The footprint pyramid's level (`None`: the voxels).
+    level: Option<&'l FootprintLevel>,
+    /// Towards the camera, and the phase function's g.
+    wo: Vec3,
+    g: f32,
+    albedo: Vec3,
+    /// The single-scattering cache's and the passes' index spaces where they are not the
+    /// density's (a coarse cache).
+    cache_space: Option<GridTransform>,
+    multiple_space: Option<GridTransform>,
+}
+
+/// Where a ray's march samples sit: sample k at t0 + (k + jitter)·dt along `o + t·d`.
+#[derive(Clone, Copy)]
+struct RayLattice {
+    o: Vec3,
+    d: Vec3,
+    t0: f32,
+    jitter: f32,
+    dt: f32,
+}
+
+/// The motion blur's displacement along one ray at shutter time `time`: computed exactly at
+/// lattice indices a stride apart ([`MOTION_STRIDE_VOXELS`]), or half a stride where it bends
+/// by more than [`MOTION_SPLIT_VOXELS`], and interpolated linearly between them.
+struct MotionStretches<'m, 'a> {
+    motion: &'m MarchMotion<'a>,
+    lattice: RayLattice,
+    time: f32,
+    /// Lattice indices between exact displacements, and the bend (world units) that splits a
+    /// stretch.
+    stride: f32,
+    split: f32,
+    /// The displacement at two lattice indices (ka, da) and (kb, db) (kb − ka = stride, or
+    /// half of it where the displacement changes by more than `split` over a stride: then
+    /// `pending` holds the stretch's far end).
+    anchors: Option<(f32, Vec3, f32, Vec3)>,
+    pending: Option<(f32, Vec3)>,
+}
+
+impl<'m, 'a> MotionStretches<'m, 'a> {
+    /// No stretch yet, for the ray's `lattice` in a medium of `voxel` world units.
+    #[inline(always)]
+    fn new(motion: &'m MarchMotion<'a>, lattice: RayLattice, time: f32, voxel: f32) -> Self {
+        let stride = (MOTION_STRIDE_VOXELS * voxel / lattice.dt).floor().max(1.0);
+        let split = MOTION_SPLIT_VOXELS * voxel;
+        MotionStretches { motion, lattice, time, stride, split, anchors: None, pending: None }
+    }
+
+    /// The advection's exact displacement at lattice index `k`.
+    #[inline(always)]
+    fn displacement(&self, k: f32) -> Vec3 {
+        let RayLattice { o, d, t0, jitter, dt } = self.lattice;
+        let x = o + d * (t0 + (k + jitter) * dt);
+        self.motion.advection.advected(x, self.time) - x
+    }
+
+    /// The stretch from (ka, da): to ka + stride, or to its middle where it bends.
+    #[inline(always)]
+    fn stretch(&mut self, ka: f32, da: Vec3) -> (f32, Vec3, f32, Vec3) {
+        let stride = self.stride;
+        let (kc, dc) = (ka + stride, self.displacement(ka + stride));
+        let half = (stride * 0.5).floor();
+        if half >= 1.0 && (dc - da).length() > self.split {
+            self.pending = Some((kc, dc));
+            (ka, da, ka + half, self.displacement(ka + half))
+        } else {
+            self.pending = None;
+            (ka, da, kc, dc)
+        }
+    }
+
+    /// The displacement at lattice index `ks`, interpolated in the stretch that holds it
+    /// (samples come in increasing `ks`).
+    #[inline(always)]
+    fn offset(&mut self, ks: f32) -> Vec3 {
+        let (mut ka, mut da, mut kb, mut db) = match (self.anchors, self.pending) {
+            (Some(a), _) if ks >= a.0 && ks <= a.2 => a,
+            // The second half of a split stretch.
+            (Some((_, _, kb, db)), Some((kc, dc))) if ks <= kc => {
+                self.pending = None;
+                (kb, db, kc, dc)
+            }
+            // The next stretch starts where the last ended.
+            (Some((_, _, kb, db)), None) if ks <= kb + self.stride => self.stretch(kb, db),
+            _ => self.stretch(ks, self.displacement(ks)),
+        };
+        // A skip may land past a split stretch's first half: its second half holds it.
+        if ks > kb {
+            if let Some((kc, dc)) = self.pending.take() {
+                (ka, da, kb, db) = (kb, db, kc, dc);
+            }
+        }
+        self.anchors = Some((ka, da, kb, db));
+        da.lerp(db, (ks - ka) / (kb - ka))
     }
 }
