@@ -60,188 +60,39 @@ impl IlluminationCache {
         only: Option<&VoxelSet>,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Self {
-        let mut origins = Vec::new();
-        density.for_each_block(|o, _| origins.push(o));
         let t = *density.transform();
-        let channels = if anisotropic { 12 } else { 3 };
-        let masks: Vec<BlockMask> = origins
-            .par_iter()
-            .filter_map(|&o| {
-                let mut mask = needed_voxels(density, o);
-                if let Some(set) = only {
-                    for (i, m) in mask.iter_mut().enumerate() {
-                        *m = *m && set.contains(o + local_coord(i));
-                    }
-                    if !mask.iter().any(|&m| m) {
-                        return None;
-                    }
-                }
-                Some((o, mask))
-            })
-            .collect();
-
+        let masks = needed_masks(density, only);
         // Coarse lattices first: the points whose cells hold a needed voxel.
         let coarse: Vec<(&LatticeGroup, Vec<BlockMask>)> =
             plan.groups.iter().filter(|g| g.spacing > 1).map(|g| (g, lattice_points(&masks, g.spacing))).collect();
         let total = masks.len() + coarse.iter().map(|(_, b)| b.len()).sum::<usize>();
         let done = AtomicUsize::new(0);
         let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-        let h = t.voxel_size().max_element();
-        let near = plan.near_shadow.filter(|_| matches!(light, LightSource::Lgh(_)));
-        // Per group: spacing, near-shadow length in voxels (0: none), planes (per bin when
-        // the near shadow is applied).
-        let coarse_grids: Vec<(i32, usize, LatticeField, RangeInclusive<usize>)> = coarse
-            .iter()
-            .map(|(g, blocks)| {
-                let ct = t.coarsened(g.spacing as f32);
-                let near_voxels = near.map_or(0, |_| (g.spacing as usize / 2).clamp(1, NEAR_VOXELS));
-                let bins = if near_voxels > 0 { 6 } else { 1 };
-                // With the near shadow, each bin's luminance-weighted direction toward its
-                // lights follows its values (3 planes per bin).
-                let towards = if near_voxels > 0 { 3 * bins } else { 0 };
-                let first = *g.levels.start();
-                let (grids, reach) = (light.marched_grids(first), light.reach(first));
-                let evaluated: Vec<(IVec3, LatticeBlock)> = blocks
-                    .par_iter()
-                    .map(|(origin, mask)| {
-                        let bricks = bricks_around(&grids, block_world_box(&ct, *origin), reach);
-                        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins + towards];
-                        for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
-                            let x = ct.voxel_centre(*origin + local_coord(i));
-                            if near_voxels > 0 {
-                                let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h, &bricks);
-                                for (b, (f0, f1, toward)) in far.into_iter().enumerate() {
-                                    store(&mut planes[b * channels..(b + 1) * channels], i, (f0, f1));
-                                    for k in 0..3 {
-                                        planes[channels * bins + 3 * b + k][i] = toward[k];
-                                    }
-                                }
-                            } else {
-                                store(&mut planes, i, light.fluence_moments_in(x, g.levels.clone(), &bricks));
-                            }
-                        }
-                        tick();
-                        (*origin, LatticeBlock::of(&planes, mask))
-                    })
-                    .collect();
-                (g.spacing, near_voxels, LatticeField::new(evaluated, channels * bins + towards), g.levels.clone())
-            })
-            .collect();
-
-        let fine = plan.groups.iter().find(|g| g.spacing == 1).map(|g| g.levels.clone());
-        // The fine levels' marches stay within their reach of the receivers: one dense copy of
-        // the grids they read around each block serves them all.
-        let (fine_grids, fine_reach) = match &fine {
-            Some(l) => (light.marched_grids(*l.start()), light.reach(*l.start())),
-            None => (Vec::new(), f32::INFINITY),
+        let setup = CacheBuild {
+            density,
+            t,
+            h: t.voxel_size().max_element(),
+            light,
+            channels: if anisotropic { 12 } else { 3 },
+            near: plan.near_shadow.filter(|_| matches!(light, LightSource::Lgh(_))),
         };
-        // The near shadows are marched per voxel only when a coarse lattice leaves them.
-        let refine = plan.refine.filter(|_| matches!(light, LightSource::Lgh(_)));
-        // Per coarse group, the cells near thin optically thick sheets (`Refinement`).
-        let sheets = refine.map_or_else(Vec::new, |r| sheet_voxels(density, r, h));
-        let sheet_cells: Vec<FxHashMap<IVec3, f32>> =
-            coarse_grids.iter().map(|(s, _, _, _)| cells_near(&sheets, *s)).collect();
-        let near_used = near.filter(|_| coarse_grids.iter().any(|(_, n, _, _)| *n > 0));
+        let coarse_grids: Vec<CoarseLattice> =
+            coarse.iter().map(|(g, blocks)| setup.evaluate_lattice(g, blocks, &tick)).collect();
+        let pass = VoxelPass::new(&setup, plan, &coarse_grids);
         let blocks: Vec<(IVec3, Planes, usize)> = masks
             .par_iter()
             .map(|(origin, mask)| {
-                let bricks = bricks_around(&fine_grids, block_world_box(&t, *origin), fine_reach);
-                // The density the near shadows march, copied around the block.
-                let near_density = near_used
-                    .and_then(|_| {
-                        bricks_around(&[Some(density)], block_world_box(&t, *origin), NEAR_VOXELS as f32 * h).pop()
-                    })
-                    .flatten();
-                let near_sample = |p: Vec3| match &near_density {
-                    Some(b) => b.sample_index(t.index_from_world(p)),
-                    None => density.sample_world(p),
-                };
-                // Each coarse lattice around this block: the points its voxels interpolate.
-                let windows: Vec<LatticeWindow<'_>> = coarse_grids
-                    .iter()
-                    .map(|(s, _, field, _)| {
-                        let s = IVec3::splat(*s);
-                        let last = *origin + IVec3::splat(BLOCK_DIM - 1);
-                        field.window(origin.div_euclid(s), last.div_euclid(s) + IVec3::ONE)
-                    })
-                    .collect();
-                let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
-                // Every coarse group's interpolated planes at the voxel (reused per voxel).
-                let mut accs = vec![[0.0f32; MAX_LATTICE_PLANES]; coarse_grids.len()];
-                // Per coarse group, the share of the voxel's value it evaluates itself.
-                let mut betas = vec![0.0f32; coarse_grids.len()];
-                let mut n = 0;
-                for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
-                    n += 1;
-                    let ijk = *origin + local_coord(i);
-                    let x = t.voxel_centre(ijk);
-                    // The bins' directions toward their lights, summed over the groups that
-                    // leave a near shadow: each bin's last stretch is marched along it.
-                    let mut toward = [Vec3::ZERO; 6];
-                    for ((((s, near_voxels, field, _), window), acc), (beta, sheet_cells)) in
-                        coarse_grids.iter().zip(&windows).zip(accs.iter_mut()).zip(betas.iter_mut().zip(&sheet_cells))
-                    {
-                        let acc = &mut acc[..field.planes];
-                        acc.fill(0.0);
-                        window.sample(ijk.as_vec3() / *s as f32, acc);
-                        *beta = match (refine, sheet_cells.get(&ijk.div_euclid(IVec3::splat(*s)))) {
-                            (Some(r), Some(&sheet)) => r.weight(sheet, density.value(ijk) * r.sigma_t_per_density * h),
-                            _ => 0.0,
-                        };
-                        if *near_voxels > 0 {
-                            let d = &acc[6 * channels..];
-                            for (b, t) in toward.iter_mut().enumerate() {
-                                *t += Vec3::new(d[3 * b], d[3 * b + 1], d[3 * b + 2]);
-                            }
-                        }
-                    }
-                    let taus = near_used.map(|sigma_t_per_density| {
-                        near_optical_depths(near_sample, x, h, sigma_t_per_density, &toward)
-                    });
-                    if let Some(levels) = &fine {
-                        store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
-                    }
-                    for (((_, near_voxels, field, levels), acc), &beta) in
-                        coarse_grids.iter().zip(accs.iter()).zip(betas.iter())
-                    {
-                        let acc = &acc[..field.planes];
-                        // The cell's interpolation, added to the voxel's planes (`out`, the
-                        // channels' values at the voxel).
-                        let interpolated = |out: &mut dyn FnMut(usize, f32)| match (&taus, *near_voxels) {
-                            (Some(taus), n) if n > 0 => {
-                                for (b, tau) in taus.iter().enumerate() {
-                                    let tr = (-tau[n - 1]).exp();
-                                    for c in 0..channels {
-                                        out(c, tr * acc[b * channels + c]);
-                                    }
-                                }
-                            }
-                            _ => {
-                                for (c, v) in acc.iter().take(channels).enumerate() {
-                                    out(c, *v);
-                                }
-                            }
-                        };
-                        if beta == 0.0 {
-                            interpolated(&mut |c, v| planes[c][i] += v);
-                        } else {
-                            // Near a thin sheet: in part or in full the levels evaluated at the
-                            // voxel itself, each shadow marched to it.
-                            let mut v = [0.0f32; 12];
-                            if beta < 1.0 {
-                                interpolated(&mut |c, x| v[c] += x);
-                            }
-                            let at = channel_values(light.fluence_moments_in(x, levels.clone(), &[]));
-                            for (c, plane) in planes.iter_mut().enumerate() {
-                                plane[i] += (1.0 - beta) * v[c] + beta * at[c];
-                            }
-                        }
-                    }
-                }
+                let (planes, n) = pass.evaluate_block(*origin, mask);
                 tick();
                 (*origin, planes, n)
             })
             .collect();
+        Self::from_blocks(t, blocks, setup.channels, anisotropic)
+    }
+
+    /// The cache of the evaluated voxel blocks (origin, planes, voxels evaluated) of the index
+    /// space of `t`, `channels` planes each (F1's planes after F0's when `anisotropic`).
+    fn from_blocks(t: GridTransform, blocks: Vec<(IVec3, Planes, usize)>, channels: usize, anisotropic: bool) -> Self {
         let voxels = blocks.iter().map(|b| b.2).sum();
         let evaluated: Vec<(IVec3, Planes)> = blocks.into_iter().map(|(o, p, _)| (o, p)).collect();
         let mut grids = planes_to_grids(t, &evaluated, channels).into_iter();
@@ -383,9 +234,7 @@ fn bricks_around<'g>(
 
 /// Longest near-shadow stretch, in voxels: the receiver's last stretch of every coarse-lattice
 /// light's shadow is marched per voxel over half the lattice spacing (at least one voxel, at
-/// most this). Measured on res-128 frame 16 (dense, lattice 1, the voxel subsample against the
-/// exact twin): half the spacing 2.24%, the whole spacing 3.22%, twice 6.8%, a quarter 2.44%
-/// luminance relative RMSE: the six direction bins err more the longer the stretch.
+/// most this): the six direction bins err more the longer the stretch.
 const NEAR_VOXELS: usize = 8;
 
 /// Most planes a coarse lattice holds per point: F0 and F1 (12 channels) in each of the six
@@ -417,6 +266,266 @@ fn near_optical_depths(
         }
     }
     taus
+}
+
+/// The density's blocks holding a needed voxel, each with its mask of needed voxels
+/// ([`needed_voxels`], within `only` where given).
+fn needed_masks(density: &SparseGrid, only: Option<&VoxelSet>) -> Vec<BlockMask> {
+    let mut origins = Vec::new();
+    density.for_each_block(|o, _| origins.push(o));
+    origins
+        .par_iter()
+        .filter_map(|&o| {
+            let mut mask = needed_voxels(density, o);
+            if let Some(set) = only {
+                for (i, m) in mask.iter_mut().enumerate() {
+                    *m = *m && set.contains(o + local_coord(i));
+                }
+                if !mask.iter().any(|&m| m) {
+                    return None;
+                }
+            }
+            Some((o, mask))
+        })
+        .collect()
+}
+
+/// What every part of one cache build reads: the density, its index space `t` and voxel size
+/// `h` (world units), the light, the channels of a value (3: F0; 12: F0 and F1) and the near
+/// shadow's σt per unit density (`None`: no near shadow).
+struct CacheBuild<'a, 'l> {
+    density: &'a SparseGrid,
+    t: GridTransform,
+    h: f32,
+    light: &'a LightSource<'l>,
+    channels: usize,
+    near: Option<f32>,
+}
+
+/// One coarse group evaluated on its lattice: its spacing (voxels), its near-shadow length
+/// in voxels (0: none), its planes (per direction bin with the near shadow, then each bin's
+/// direction toward its lights) and its levels.
+struct CoarseLattice {
+    spacing: i32,
+    near_voxels: usize,
+    field: LatticeField,
+    levels: RangeInclusive<usize>,
+}
+
+impl CacheBuild<'_, '_> {
+    /// The levels of coarse group `g` evaluated at its lattice points `blocks`, in parallel
+    /// over blocks, `tick` called per block.
+    fn evaluate_lattice(&self, g: &LatticeGroup, blocks: &[BlockMask], tick: &(dyn Fn() + Sync)) -> CoarseLattice {
+        let (light, channels, h) = (self.light, self.channels, self.h);
+        let ct = self.t.coarsened(g.spacing as f32);
+        let near_voxels = self.near.map_or(0, |_| (g.spacing as usize / 2).clamp(1, NEAR_VOXELS));
+        let bins = if near_voxels > 0 { 6 } else { 1 };
+        // With the near shadow, each bin's luminance-weighted direction toward its
+        // lights follows its values (3 planes per bin).
+        let towards = if near_voxels > 0 { 3 * bins } else { 0 };
+        let first = *g.levels.start();
+        let (grids, reach) = (light.marched_grids(first), light.reach(first));
+        let evaluated: Vec<(IVec3, LatticeBlock)> = blocks
+            .par_iter()
+            .map(|(origin, mask)| {
+                let bricks = bricks_around(&grids, block_world_box(&ct, *origin), reach);
+                let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels * bins + towards];
+                for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+                    let x = ct.voxel_centre(*origin + local_coord(i));
+                    if near_voxels > 0 {
+                        let far = light.far_field_binned(x, g.levels.clone(), near_voxels as f32 * h, &bricks);
+                        for (b, (f0, f1, toward)) in far.into_iter().enumerate() {
+                            store(&mut planes[b * channels..(b + 1) * channels], i, (f0, f1));
+                            for k in 0..3 {
+                                planes[channels * bins + 3 * b + k][i] = toward[k];
+                            }
+                        }
+                    } else {
+                        store(&mut planes, i, light.fluence_moments_in(x, g.levels.clone(), &bricks));
+                    }
+                }
+                tick();
+                (*origin, LatticeBlock::of(&planes, mask))
+            })
+            .collect();
+        CoarseLattice {
+            spacing: g.spacing,
+            near_voxels,
+            field: LatticeField::new(evaluated, channels * bins + towards),
+            levels: g.levels.clone(),
+        }
+    }
+}
+
+/// The per-voxel pass of a cache build: the fine levels evaluated at each needed voxel, plus
+/// every coarse lattice interpolated to it (its near shadow marched, near thin sheets its
+/// levels evaluated at the voxel itself).
+struct VoxelPass<'b, 'a, 'l> {
+    setup: &'b CacheBuild<'a, 'l>,
+    coarse: &'b [CoarseLattice],
+    /// The fine levels (`None`: every level is on a coarse lattice), the grids their shadow
+    /// marches read and how far from a receiver.
+    fine: Option<RangeInclusive<usize>>,
+    fine_grids: Vec<Option<&'a SparseGrid>>,
+    fine_reach: f32,
+    refine: Option<Refinement>,
+    /// Per coarse group, the cells near thin optically thick sheets (`Refinement`).
+    sheet_cells: Vec<FxHashMap<IVec3, f32>>,
+    /// The near shadow's σt per unit density, where a coarse lattice leaves one.
+    near_used: Option<f32>,
+}
+
+impl<'b, 'a, 'l> VoxelPass<'b, 'a, 'l> {
+    /// The pass for `plan`'s fine levels and the evaluated `coarse` lattices.
+    fn new(setup: &'b CacheBuild<'a, 'l>, plan: &LatticePlan, coarse: &'b [CoarseLattice]) -> Self {
+        let light = setup.light;
+        let fine = plan.groups.iter().find(|g| g.spacing == 1).map(|g| g.levels.clone());
+        // The fine levels' marches stay within their reach of the receivers: one dense copy of
+        // the grids they read around each block serves them all.
+        let (fine_grids, fine_reach) = match &fine {
+            Some(l) => (light.marched_grids(*l.start()), light.reach(*l.start())),
+            None => (Vec::new(), f32::INFINITY),
+        };
+        // The near shadows are marched per voxel only when a coarse lattice leaves them.
+        let refine = plan.refine.filter(|_| matches!(light, LightSource::Lgh(_)));
+        let sheets = refine.map_or_else(Vec::new, |r| sheet_voxels(setup.density, r, setup.h));
+        let sheet_cells: Vec<FxHashMap<IVec3, f32>> = coarse.iter().map(|c| cells_near(&sheets, c.spacing)).collect();
+        let near_used = setup.near.filter(|_| coarse.iter().any(|c| c.near_voxels > 0));
+        VoxelPass { setup, coarse, fine, fine_grids, fine_reach, refine, sheet_cells, near_used }
+    }
+
+    /// The planes of the voxel block at `origin` (its needed voxels `mask` evaluated, the rest
+    /// 0) and how many voxels were evaluated.
+    fn evaluate_block(&self, origin: IVec3, mask: &[bool; BLOCK_VOXELS]) -> (Planes, usize) {
+        let CacheBuild { density, t, h, light, channels, .. } = *self.setup;
+        let bricks = bricks_around(&self.fine_grids, block_world_box(&t, origin), self.fine_reach);
+        // The density the near shadows march, copied around the block.
+        let near_density = self
+            .near_used
+            .and_then(|_| bricks_around(&[Some(density)], block_world_box(&t, origin), NEAR_VOXELS as f32 * h).pop())
+            .flatten();
+        let near_sample = |p: Vec3| match &near_density {
+            Some(b) => b.sample_index(t.index_from_world(p)),
+            None => density.sample_world(p),
+        };
+        // Each coarse lattice around this block: the points its voxels interpolate.
+        let windows: Vec<LatticeWindow<'_>> = self
+            .coarse
+            .iter()
+            .map(|c| {
+                let s = IVec3::splat(c.spacing);
+                let last = origin + IVec3::splat(BLOCK_DIM - 1);
+                c.field.window(origin.div_euclid(s), last.div_euclid(s) + IVec3::ONE)
+            })
+            .collect();
+        let mut planes = vec![vec![0.0f32; BLOCK_VOXELS]; channels];
+        // Every coarse group's interpolated planes at the voxel (reused per voxel).
+        let mut accs = vec![[0.0f32; MAX_LATTICE_PLANES]; self.coarse.len()];
+        // Per coarse group, the share of the voxel's value it evaluates itself.
+        let mut betas = vec![0.0f32; self.coarse.len()];
+        let mut n = 0;
+        for i in (0..BLOCK_VOXELS).filter(|&i| mask[i]) {
+            n += 1;
+            let ijk = origin + local_coord(i);
+            let x = t.voxel_centre(ijk);
+            let toward = self.sample_lattices(ijk, &windows, &mut accs, &mut betas);
+            let taus = self
+                .near_used
+                .map(|sigma_t_per_density| near_optical_depths(near_sample, x, h, sigma_t_per_density, &toward));
+            if let Some(levels) = &self.fine {
+                store(&mut planes, i, light.fluence_moments_in(x, levels.clone(), &bricks));
+            }
+            self.add_lattices(&mut planes, i, x, &accs, &betas, &taus);
+        }
+        (planes, n)
+    }
+
+    /// Interpolates every coarse lattice at voxel `ijk` into `accs` and its share evaluated at
+    /// the voxel itself (near a thin sheet) into `betas`; returns the bins' directions toward
+    /// their lights, summed over the groups that leave a near shadow: each bin's last stretch
+    /// is marched along it.
+    #[inline]
+    fn sample_lattices(
+        &self,
+        ijk: IVec3,
+        windows: &[LatticeWindow<'_>],
+        accs: &mut [[f32; MAX_LATTICE_PLANES]],
+        betas: &mut [f32],
+    ) -> [Vec3; 6] {
+        let CacheBuild { density, h, channels, .. } = *self.setup;
+        let refine = self.refine;
+        let mut toward = [Vec3::ZERO; 6];
+        for (((lattice, window), acc), (beta, sheet_cells)) in
+            self.coarse.iter().zip(windows).zip(accs.iter_mut()).zip(betas.iter_mut().zip(&self.sheet_cells))
+        {
+            let s = &lattice.spacing;
+            let acc = &mut acc[..lattice.field.planes];
+            acc.fill(0.0);
+            window.sample(ijk.as_vec3() / *s as f32, acc);
+            *beta = match (refine, sheet_cells.get(&ijk.div_euclid(IVec3::splat(*s)))) {
+                (Some(r), Some(&sheet)) => r.weight(sheet, density.value(ijk) * r.sigma_t_per_density * h),
+                _ => 0.0,
+            };
+            if lattice.near_voxels > 0 {
+                let d = &acc[6 * channels..];
+                for (b, t) in toward.iter_mut().enumerate() {
+                    *t += Vec3::new(d[3 * b], d[3 * b + 1], d[3 * b + 2]);
+                }
+            }
+        }
+        toward
+    }
+
+    /// Adds every coarse lattice's value at voxel `i` (world point `x`) to `planes`: its
+    /// interpolation `accs` (each bin through its near optical depth `taus`), or near a thin
+    /// sheet, by its share `betas`, its levels evaluated at the voxel itself.
+    #[inline]
+    fn add_lattices(
+        &self,
+        planes: &mut Planes,
+        i: usize,
+        x: Vec3,
+        accs: &[[f32; MAX_LATTICE_PLANES]],
+        betas: &[f32],
+        taus: &Option<[[f32; NEAR_VOXELS]; 6]>,
+    ) {
+        let (light, channels) = (self.setup.light, self.setup.channels);
+        for ((lattice, acc), &beta) in self.coarse.iter().zip(accs.iter()).zip(betas.iter()) {
+            let (near_voxels, levels) = (&lattice.near_voxels, &lattice.levels);
+            let acc = &acc[..lattice.field.planes];
+            // The cell's interpolation, added to the voxel's planes (`out`, the
+            // channels' values at the voxel).
+            let interpolated = |out: &mut dyn FnMut(usize, f32)| match (taus, *near_voxels) {
+                (Some(taus), n) if n > 0 => {
+                    for (b, tau) in taus.iter().enumerate() {
+                        let tr = (-tau[n - 1]).exp();
+                        for c in 0..channels {
+                            out(c, tr * acc[b * channels + c]);
+                        }
+                    }
+                }
+                _ => {
+                    for (c, v) in acc.iter().take(channels).enumerate() {
+                        out(c, *v);
+                    }
+                }
+            };
+            if beta == 0.0 {
+                interpolated(&mut |c, v| planes[c][i] += v);
+            } else {
+                // Near a thin sheet: in part or in full the levels evaluated at the
+                // voxel itself, each shadow marched to it.
+                let mut v = [0.0f32; 12];
+                if beta < 1.0 {
+                    interpolated(&mut |c, x| v[c] += x);
+                }
+                let at = channel_values(light.fluence_moments_in(x, levels.clone(), &[]));
+                for (c, plane) in planes.iter_mut().enumerate() {
+                    plane[i] += (1.0 - beta) * v[c] + beta * at[c];
+                }
+            }
+        }
+    }
 }
 
 /// The voxels of the block at `origin` whose 27-neighbourhood holds density. The occupancy of
