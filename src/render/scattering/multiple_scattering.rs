@@ -39,8 +39,8 @@
 //! density ×1…×1000 and albedo 0…1 against the path tracer).
 //!
 //! **Energy balance** (`lighting.balance_ms`, default on): in cells a mean free path thick
-//! and more, the centre-to-centre transport loses light a pass should have passed on (2–9%
-//! of each pass on mantaflow64 frame 12 ×8–×40), and the losses compound over the orders.
+//! and more, the centre-to-centre transport loses light a pass should have passed on, and the
+//! losses compound over the orders.
 //! Energy conservation says what a pass must stop in the smoke: its lights' power less what
 //! leaves the smoke, Σ 4π·I·(1 − e), e the escape of each light's footprint (the exact
 //! transmittance to the edge of the volume along 32 directions, from the 8 points that match
@@ -62,24 +62,22 @@
 //! **Tail** (`lighting.tail_ms`, default on): after the last pass, the orders left are taken
 //! as a geometric series, F_last · r/(1 − r) per voxel and RGB channel, r the ratio of the
 //! light the last pass's fluence scatters to the light the pass before scattered, capped at
-//! 0.9 and at the channel's albedo (measured on the dense frame: 2 passes + tail err as 8
-//! passes without; `benches/multiple_scattering.rs`). Without it, N passes are exactly orders
+//! 0.9 and at the channel's albedo (a few passes and the tail err as many passes without;
+//! `benches/multiple_scattering.rs`). Without it, N passes are exactly orders
 //! 2 … N + 1 and one more pass never lowers a voxel.
 //!
 //! **Diffusion tail** (`lighting.diffusion_ms`, default on): in thick, nearly white smoke
 //! each order loses only a few per cent and the ratio between orders grows for hundreds of
-//! them (mantaflow64 frame 12 ×40 at albedo 1: orders 2–9 within 1.5% of the path tracer's,
-//! then 0.84, 0.62 and 0.34 of its light over orders 10–17, 18–33 and 34–65), which the
-//! geometric series of the first orders' ratio cannot follow. There the remaining orders are
+//! them, which the geometric series of the first orders' ratio cannot follow. There the
+//! remaining orders are
 //! solved as flux-limited diffusion over the voxels (`DiffusionTail`), blended with the series
 //! by [`diffusion_weight`](crate::render::scattering::thick_smoke::diffusion_weight) (the series' ratio, the albedo, and cells not opaque).
 //!
 //! **Anisotropy** (g ≠ 0): the passes keep the fluence only: secondary lights re-emit
 //! isotropically (the direction-averaged in-scattered radiance), and the multiply-scattered
 //! light is seen as isotropic — the first moment kept for single scattering is dropped from
-//! the second order on. Measured on the dense bundled frame at 32×24 (8 passes, l_min_ms 1,
-//! against the path tracer with the same g): g = 0 3.3%, g = 0.5 4.8% luminance relative RMSE
-//! (mean +0.8%), single scattering alone at g = 0.5 3.7% against one path-traced order.
+//! the second order on (against the path tracer with the same g, the error grows a little
+//! with g; benches/RESULTS.md).
 
 use std::time::Instant;
 
@@ -94,7 +92,7 @@ use crate::render::lighting::light_source::LightSource;
 use crate::render::scattering::thick_smoke::{balance_weight, densest_cell_depth, diffusion_weight};
 use crate::grid::{local_coord, IndexPoint, SparseGrid, BLOCK_VOXELS};
 use crate::lgh::{HierarchySettings, LightHierarchy, QueryParams, MAX_TOP_LEVEL};
-use crate::lights::{scattered_lights, scattered_vertex_lights};
+use crate::lights::{scattered_lights, scattered_vertex_lights, PointLight};
 use crate::medium::Medium;
 use crate::scene::{LightingSettings, SecondaryLights};
 use crate::shadow::{FilteredDensity, ShadowSettings, ShadowedLighting};
@@ -189,22 +187,9 @@ impl MultipleScattering {
         s: &MultipleScatteringSettings,
         progress: &(dyn Fn(usize, usize, usize) + Sync),
     ) -> Self {
-        let sigma_s_per_density = medium.albedo() * medium.settings.density_scale;
-        let h = medium.voxel_size();
-        let hs = HierarchySettings {
-            origin: density.transform().voxel_centre(IVec3::ZERO),
-            luminance: s.luminance,
-            ..Default::default()
-        };
-        // The vertices' filtered density, shared by every pass.
-        let vertex_level = s.l_min_ms.min(MAX_TOP_LEVEL);
-        let filtered = (s.vertex_lights && vertex_level > 0)
-            .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
-        // The energy balance where cells are optically thick; its escapes only where it applies.
-        let tau = densest_cell_depth(density, medium.settings.density_scale);
-        let balance = if s.balance { balance_weight(tau) } else { 0.0 };
-        let light_level = if filtered.is_some() { vertex_level } else { 0 };
-        let mut escapes = (balance > 0.0).then(|| LightEscapes::new(density, medium, footprint_spread(h, light_level)));
+        let setup = PassSetup::new(density, medium, s);
+        let mut escapes = (setup.balance > 0.0)
+            .then(|| LightEscapes::new(density, medium, footprint_spread(setup.h, setup.light_level)));
         let mut passes: Vec<ScatteringPass> = Vec::with_capacity(s.bounces);
         // Each pass's cache and the factor its fluence is read with.
         let mut caches: Vec<(IlluminationCache, Vec3)> = Vec::with_capacity(s.bounces);
@@ -213,56 +198,16 @@ impl MultipleScattering {
         for bounce in 1..=s.bounces {
             let t = Instant::now();
             let (previous, scale) = caches.last().map_or((single, Vec3::ONE), |(c, k)| (c, *k));
-            let fluence = |ijk| previous.fluence(ijk) * scale;
-            let lights = match &filtered {
-                Some(fd) => scattered_vertex_lights(
-                    density,
-                    fd.level_grid(vertex_level),
-                    vertex_level as u32,
-                    sigma_s_per_density,
-                    fluence,
-                ),
-                None => scattered_lights(density, sigma_s_per_density, fluence),
-            };
+            let lights = setup.secondary_lights(|ijk| previous.fluence(ijk) * scale);
             if lights.is_empty() {
                 break;
             }
             let count = lights.len();
             // What the lights do not lose out of the smoke, before they move into the hierarchy.
             let kept = escapes.as_mut().map(|e| e.kept_power(&lights));
-            // At least the lights' own top level: a shot's fixed top level (the fire's, from
-            // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
-            // frame and the same frame alone agree. And at least the level the lights sit at: a
-            // few vertex lights (one, in smoke no wider than a cell of theirs) span fewer levels
-            // than that, and a hierarchy topped below it lit with each one's near field as a
-            // voxel's, its whole cell's light within a voxel's ball.
-            let natural = LightHierarchy::natural_top_level(&lights, h).max(light_level);
-            let hs = HierarchySettings { top_level: Some(s.top_level.map_or(natural, |t| t.max(natural))), ..hs };
-            let hierarchy = LightHierarchy::build(lights, h, &hs);
-            let top = hierarchy.top_level();
-            let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
-            let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
-            let plan =
-                LatticePlan::smooth(params.l_min..=top, h, h, LatticeFractions::uniform(s.lattice), s.near_shadow);
-            let cache = IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, &|d, n| {
-                progress(bounce, d, n)
-            });
+            let cache = setup.pass_cache(lights, &|d, n| progress(bounce, d, n));
             let scattered = density_weighted_fluence(density, &cache);
-            let factor = match kept {
-                Some(kept) => {
-                    let stopped =
-                        scattered * (medium.settings.density_scale as f64 * density.transform().voxel_volume() as f64);
-                    balance_factor(kept, stopped, balance)
-                }
-                None => Vec3::ONE,
-            };
-            // No pass stops more light than the order before scattered.
-            let bound = if s.order_bound {
-                order_bound(before, scattered * factor.as_dvec3(), medium.albedo())
-            } else {
-                Vec3::ONE
-            };
-            let factor = factor * bound;
+            let (factor, bound) = setup.pass_factor(kept, scattered, before);
             before = scattered * factor.as_dvec3();
             caches.push((cache, factor));
             passes.push(ScatteringPass { lights: count, seconds: t.elapsed().as_secs_f64(), bound });
@@ -274,13 +219,7 @@ impl MultipleScattering {
             }
             _ => Vec3::ZERO,
         };
-        // Where the geometric tail cannot follow the orders (thick, nearly white smoke), the
-        // diffusion solve takes over from it.
-        let weight = if s.diffusion { diffusion_weight(tail, tau, medium.albedo()) } else { Vec3::ZERO };
-        let diffusion = caches.last().filter(|_| weight != Vec3::ZERO).map(|(last, k)| {
-            let source = |ijk| last.fluence(ijk) * *k * sigma_s_per_density * density.value(ijk).max(0.0);
-            (DiffusionTail::solve(density, medium.settings.density_scale, medium.albedo(), &source), weight)
-        });
+        let diffusion = setup.diffusion(&caches, tail);
         MultipleScattering { fluence: sum_fluence(density, &caches, tail, diffusion.as_ref()), passes, tail }
     }
 
@@ -335,6 +274,114 @@ impl MultipleScattering {
 
 /// Largest per-pass energy ratio the tail extrapolates with (r/(1 − r) ≤ 9).
 const MAX_TAIL_RATIO: f64 = 0.9;
+
+/// What every pass of one [`MultipleScattering::build`] reads: the density and medium, the
+/// settings, σs per unit density (RGB), the voxel size `h` (world units), the hierarchy's
+/// settings, the vertices' level and filtered density (`None`: a light per voxel), the level
+/// the lights sit at, the densest cell's optical depth `tau` and the energy balance's weight.
+struct PassSetup<'a, 'm> {
+    density: &'a SparseGrid,
+    medium: &'a Medium<'m>,
+    s: &'a MultipleScatteringSettings,
+    sigma_s_per_density: Vec3,
+    h: f32,
+    hs: HierarchySettings,
+    vertex_level: usize,
+    filtered: Option<FilteredDensity<'a>>,
+    light_level: usize,
+    tau: f32,
+    balance: f32,
+}
+
+impl<'a, 'm> PassSetup<'a, 'm> {
+    /// The passes' shared setup for `s` on `density` in `medium`.
+    fn new(density: &'a SparseGrid, medium: &'a Medium<'m>, s: &'a MultipleScatteringSettings) -> Self {
+        let sigma_s_per_density = medium.albedo() * medium.settings.density_scale;
+        let h = medium.voxel_size();
+        let hs = HierarchySettings {
+            origin: density.transform().voxel_centre(IVec3::ZERO),
+            luminance: s.luminance,
+            ..Default::default()
+        };
+        // The vertices' filtered density, shared by every pass.
+        let vertex_level = s.l_min_ms.min(MAX_TOP_LEVEL);
+        let filtered = (s.vertex_lights && vertex_level > 0)
+            .then(|| FilteredDensity::build(density, vertex_level, s.shadows.filter_resolution));
+        // The energy balance where cells are optically thick; its escapes only where it applies.
+        let tau = densest_cell_depth(density, medium.settings.density_scale);
+        let balance = if s.balance { balance_weight(tau) } else { 0.0 };
+        let light_level = if filtered.is_some() { vertex_level } else { 0 };
+        PassSetup { density, medium, s, sigma_s_per_density, h, hs, vertex_level, filtered, light_level, tau, balance }
+    }
+
+    /// A pass's secondary lights, from the order before's `fluence` at each voxel: at the
+    /// vertices of the vertices' level, or one per scattering voxel.
+    fn secondary_lights(&self, fluence: impl Fn(IVec3) -> Vec3) -> Vec<PointLight> {
+        match &self.filtered {
+            Some(fd) => scattered_vertex_lights(
+                self.density,
+                fd.level_grid(self.vertex_level),
+                self.vertex_level as u32,
+                self.sigma_s_per_density,
+                fluence,
+            ),
+            None => scattered_lights(self.density, self.sigma_s_per_density, fluence),
+        }
+    }
+
+    /// A pass's cache: `lights` in their own hierarchy, shadowed, evaluated on lattices at
+    /// every voxel; `progress(done, total)` per cache block.
+    fn pass_cache(&self, lights: Vec<PointLight>, progress: &(dyn Fn(usize, usize) + Sync)) -> IlluminationCache {
+        let (density, medium, s, h) = (self.density, self.medium, self.s, self.h);
+        // At least the lights' own top level: a shot's fixed top level (the fire's, from
+        // `lighting.top_level`) must not cut the secondary lights' hierarchy short, so a shot's
+        // frame and the same frame alone agree. And at least the level the lights sit at: a
+        // few vertex lights (one, in smoke no wider than a cell of theirs) span fewer levels
+        // than that, and a hierarchy topped below it lit with each one's near field as a
+        // voxel's, its whole cell's light within a voxel's ball.
+        let natural = LightHierarchy::natural_top_level(&lights, h).max(self.light_level);
+        let hs = HierarchySettings { top_level: Some(s.top_level.map_or(natural, |t| t.max(natural))), ..self.hs };
+        let hierarchy = LightHierarchy::build(lights, h, &hs);
+        let top = hierarchy.top_level();
+        let params = QueryParams { alpha: s.alpha, l_min: s.l_min_ms.min(top) };
+        let shadowed = ShadowedLighting::build(&hierarchy, medium, params, s.shadows, &|_, _| {});
+        let plan = LatticePlan::smooth(params.l_min..=top, h, h, LatticeFractions::uniform(s.lattice), s.near_shadow);
+        IlluminationCache::build(density, &LightSource::Lgh(&shadowed), &plan, false, None, progress)
+    }
+
+    /// The factor a pass's fluence is read with (RGB) and, in it, the order bound's: the
+    /// energy balance's where the lights `kept` power (`None`: no balance), from the light it
+    /// stops (`scattered`, Σ ρ·F) against the order `before`'s.
+    fn pass_factor(&self, kept: Option<DVec3>, scattered: DVec3, before: DVec3) -> (Vec3, Vec3) {
+        let (density, medium, s) = (self.density, self.medium, self.s);
+        let factor = match kept {
+            Some(kept) => {
+                let stopped =
+                    scattered * (medium.settings.density_scale as f64 * density.transform().voxel_volume() as f64);
+                balance_factor(kept, stopped, self.balance)
+            }
+            None => Vec3::ONE,
+        };
+        // No pass stops more light than the order before scattered.
+        let bound =
+            if s.order_bound { order_bound(before, scattered * factor.as_dvec3(), medium.albedo()) } else { Vec3::ONE };
+        (factor * bound, bound)
+    }
+
+    /// The diffusion tail after the passes `caches` and its weight, where the geometric `tail`
+    /// cannot follow the orders (thick, nearly white smoke; `None`: off or not needed).
+    fn diffusion(&self, caches: &[(IlluminationCache, Vec3)], tail: Vec3) -> Option<(DiffusionTail, Vec3)> {
+        let (density, medium) = (self.density, self.medium);
+        let sigma_s_per_density = self.sigma_s_per_density;
+        // Where the geometric tail cannot follow the orders (thick, nearly white smoke), the
+        // diffusion solve takes over from it.
+        let weight = if self.s.diffusion { diffusion_weight(tail, self.tau, medium.albedo()) } else { Vec3::ZERO };
+        caches.last().filter(|_| weight != Vec3::ZERO).map(|(last, k)| {
+            let source = |ijk| last.fluence(ijk) * *k * sigma_s_per_density * density.value(ijk).max(0.0);
+            (DiffusionTail::solve(density, medium.settings.density_scale, medium.albedo(), &source), weight)
+        })
+    }
+}
 
 /// The geometric tail of the orders after the last pass, per RGB channel: with r the ratio of
 /// the light the last pass's fluence scatters to the light the one before scattered (Σ over
