@@ -32,9 +32,7 @@ impl std::error::Error for Invalid {}
 pub const MAX_BOUNCES: u32 = 1024;
 
 /// The largest `render.max_bounces`: thick white smoke passes its light on through tens of
-/// thousands of orders (mantaflow64 frame 12 at albedo 1, 32×24, 256 spp: at density ×1000,
-/// 1024 bounces hold 0.45 of the mean 65536 do, 16384 hold 0.86; at ×400 16384 and 65536 give
-/// the same image; a path's cost follows the orders it takes, not this cap).
+/// thousands of orders (a path's cost follows the orders it takes, not this cap).
 pub const MAX_PATH_BOUNCES: u32 = 65536;
 
 /// `key: why`.
@@ -141,6 +139,18 @@ impl SceneFile {
             }
         }
         validate_camera(&self.camera)?;
+        self.validate_volume()?;
+        self.validate_surfaces()?;
+        self.validate_motion_blur()?;
+        self.validate_lighting()?;
+        self.validate_shadows()?;
+        self.validate_render()?;
+        self.validate_output()
+    }
+
+    /// The `[volume]` table's checks: its transform, density scale, albedo, g, emission and
+    /// velocity.
+    fn validate_volume(&self) -> Result<(), Invalid> {
         let v = &self.volume;
         v.transform.validate().map_err(|(key, why)| invalid(&format!("volume.transform.{key}"), why))?;
         check(v.density_scale >= 0.0 && v.density_scale.is_finite(), "volume.density_scale", || {
@@ -159,6 +169,12 @@ impl SceneFile {
             "volume.velocity_outlier_threshold",
             || format!("{} must be ≥ 0 (0 = none)", shown(v.velocity_outlier_threshold)),
         )?;
+        Ok(())
+    }
+
+    /// The surfaces' keys (`lighting.surface_*`, with `output.deep_samples` among them in the
+    /// README's order) and every `[[surface]]` plane.
+    fn validate_surfaces(&self) -> Result<(), Invalid> {
         check((1..=64).contains(&self.lighting.surface_stride), "lighting.surface_stride", || {
             format!("{} must be within 1..=64 (pixels)", self.lighting.surface_stride)
         })?;
@@ -174,6 +190,11 @@ impl SceneFile {
         for (i, surface) in self.surface.iter().enumerate() {
             surface.validate().map_err(|(field, why)| invalid(&format!("surface[{i}].{field}"), why))?;
         }
+        Ok(())
+    }
+
+    /// The `[motion_blur]` table's checks: the shutter and the frame rate.
+    fn validate_motion_blur(&self) -> Result<(), Invalid> {
         let mb = &self.motion_blur;
         check(mb.shutter >= 0.0 && mb.shutter.is_finite(), "motion_blur.shutter", || {
             format!("{} must be ≥ 0 (frames the shutter is open)", shown(mb.shutter))
@@ -181,7 +202,11 @@ impl SceneFile {
         check(mb.fps > 0.0 && mb.fps.is_finite(), "motion_blur.fps", || {
             format!("{} must be > 0 (frames per second)", shown(mb.fps))
         })?;
+        Ok(())
+    }
 
+    /// The `[lighting]` table's checks, but for its shadows.
+    fn validate_lighting(&self) -> Result<(), Invalid> {
         let l = &self.lighting;
         check(l.alpha >= 1.0 && l.alpha.is_finite(), "lighting.alpha", || format!("{} must be ≥ 1", shown(l.alpha)))?;
         check((0.0..1.0).contains(&l.merge_dim), "lighting.merge_dim", || {
@@ -215,7 +240,12 @@ impl SceneFile {
             })?;
             check(l.l_min <= top, "lighting.l_min", || format!("{} is above lighting.top_level ({top})", l.l_min))?;
         }
-        let s = &l.shadows;
+        Ok(())
+    }
+
+    /// The `[lighting.shadows]` table's checks.
+    fn validate_shadows(&self) -> Result<(), Invalid> {
+        let s = &self.lighting.shadows;
         check(s.map_resolution >= 1, "lighting.shadows.map_resolution", || {
             format!("{} must be ≥ 1 (texels)", s.map_resolution)
         })?;
@@ -226,7 +256,11 @@ impl SceneFile {
         check(s.step_factor > 0.0 && s.step_factor.is_finite(), "lighting.shadows.step_factor", || {
             format!("{} must be > 0", shown(s.step_factor))
         })?;
+        Ok(())
+    }
 
+    /// The `[render]` table's checks.
+    fn validate_render(&self) -> Result<(), Invalid> {
         let r = &self.render;
         check(r.step > 0.0 && r.step.is_finite(), "render.step", || format!("{} must be > 0 (voxels)", shown(r.step)))?;
         check(r.adaptive_threshold >= 0.0 && r.adaptive_threshold.is_finite(), "render.adaptive_threshold", || {
@@ -256,7 +290,11 @@ impl SceneFile {
         check(r.time_limit >= 0.0 && r.time_limit.is_finite(), "render.time_limit", || {
             format!("{} must be ≥ 0 (hours; 0 = none)", shown(r.time_limit))
         })?;
+        Ok(())
+    }
 
+    /// The `[output]` table's checks.
+    fn validate_output(&self) -> Result<(), Invalid> {
         let o = &self.output;
         check(!o.path.is_empty(), "output.path", || "required".into())?;
         check(EXR_COMPRESSIONS.contains(&o.compression.as_str()), "output.compression", || {
