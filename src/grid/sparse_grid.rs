@@ -131,6 +131,8 @@ impl SparseGrid {
         Self::assemble(name.into(), background, transform, sources, &values, active)
     }
 
+    /// Builds the grid from its blocks (block key, where its values come from), the leaves'
+    /// values (512 per leaf) and the active voxel count.
     fn assemble(
         name: String,
         background: f32,
@@ -158,84 +160,91 @@ impl SparseGrid {
         let mut occupied_blocks: Vec<IVec3> = Vec::new();
         let mut occupied_regions: Vec<IVec3> = Vec::new();
         for (b, src) in blocks {
-            let origin = b * BLOCK_DIM;
             match src {
                 BlockSource::Leaf(n) => {
                     let v = &leaf_values[n * BLOCK_VOXELS..(n + 1) * BLOCK_VOXELS];
-                    let mut max = f32::NEG_INFINITY;
-                    let mut any = false;
-                    for (i, &x) in v.iter().enumerate() {
-                        max = max.max(x);
-                        if x != background {
-                            any = true;
-                            let c = origin + local_coord(i);
-                            grid.voxel_min = grid.voxel_min.min(c);
-                            grid.voxel_max = grid.voxel_max.max(c);
-                        }
-                    }
-                    if any {
-                        occupied_blocks.push(b);
-                    }
-                    index.set(b, grid.dense_origins.len() as u32);
-                    grid.dense_origins.push(origin);
-                    grid.dense_max.push(max);
-                    grid.values.extend_from_slice(v);
+                    grid.add_leaf(&mut index, &mut occupied_blocks, b, v);
                 }
-                BlockSource::Constant(c) => {
-                    let ci = grid.constants.len() as u32;
-                    index.set(b, CONSTANT | ci);
-                    grid.constants.push(c);
-                    grid.small_tiles.push((b, ci));
-                    if c != background {
-                        occupied_blocks.push(b);
-                        grid.voxel_min = grid.voxel_min.min(origin);
-                        grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(BLOCK_DIM - 1));
-                    }
-                }
-                BlockSource::LargeTile(edge, c) => {
-                    let ci = grid.constants.len() as u32;
-                    grid.constants.push(c);
-                    grid.large_tiles.push((origin, edge, ci));
-                    let near = if c != background { NEAR } else { 0 };
-                    let r0 = origin >> (3 + REGION_SHIFT);
-                    let n = edge / REGION_VOXELS;
-                    for x in 0..n {
-                        for y in 0..n {
-                            for z in 0..n {
-                                let r = r0 + IVec3::new(x, y, z);
-                                index.set_region(r, CONSTANT | near | ci);
-                                if near != 0 {
-                                    occupied_regions.push(r);
-                                }
-                            }
-                        }
-                    }
-                    if near != 0 {
-                        grid.voxel_min = grid.voxel_min.min(origin);
-                        grid.voxel_max = grid.voxel_max.max(origin + IVec3::splat(edge - 1));
-                    }
-                }
+                BlockSource::Constant(c) => grid.add_tile(&mut index, &mut occupied_blocks, b, c),
+                BlockSource::LargeTile(edge, c) => grid.add_large_tile(&mut index, &mut occupied_regions, b, edge, c),
             }
         }
-        // Near flags: every neighbour of an occupied block (creating the regions they fall in),
-        // and, conservatively, every block of the regions around an occupied large tile.
-        for b in occupied_blocks {
-            for n in 0..27 {
-                index.update(b + neighbour_offset(n), |e| e | NEAR);
-            }
-        }
-        for r in occupied_regions {
-            for n in 0..27 {
-                let q = r + neighbour_offset(n);
-                if index.has_region(q) {
-                    index.update_region(q, |e| e | NEAR);
-                } else {
-                    index.set_region(q, NO_BLOCK | NEAR);
-                }
-            }
-        }
+        flag_near(&mut index, occupied_blocks, occupied_regions);
         grid.index = BlockIndex::build(index, NO_BLOCK);
         grid
+    }
+
+    /// Adds the dense block `b` of values `v` (512), its voxels other than the background to
+    /// the voxel bounds, and `b` to `occupied_blocks` if it holds any.
+    fn add_leaf(&mut self, index: &mut SparseIndexBuilder, occupied_blocks: &mut Vec<IVec3>, b: IVec3, v: &[f32]) {
+        let origin = b * BLOCK_DIM;
+        let mut max = f32::NEG_INFINITY;
+        let mut any = false;
+        for (i, &x) in v.iter().enumerate() {
+            max = max.max(x);
+            if x != self.background {
+                any = true;
+                let c = origin + local_coord(i);
+                self.voxel_min = self.voxel_min.min(c);
+                self.voxel_max = self.voxel_max.max(c);
+            }
+        }
+        if any {
+            occupied_blocks.push(b);
+        }
+        index.set(b, self.dense_origins.len() as u32);
+        self.dense_origins.push(origin);
+        self.dense_max.push(max);
+        self.values.extend_from_slice(v);
+    }
+
+    /// Adds block `b` as a tile of constant value `c`, occupied (bounds, `occupied_blocks`)
+    /// unless `c` is the background.
+    fn add_tile(&mut self, index: &mut SparseIndexBuilder, occupied_blocks: &mut Vec<IVec3>, b: IVec3, c: f32) {
+        let origin = b * BLOCK_DIM;
+        let ci = self.constants.len() as u32;
+        index.set(b, CONSTANT | ci);
+        self.constants.push(c);
+        self.small_tiles.push((b, ci));
+        if c != self.background {
+            occupied_blocks.push(b);
+            self.voxel_min = self.voxel_min.min(origin);
+            self.voxel_max = self.voxel_max.max(origin + IVec3::splat(BLOCK_DIM - 1));
+        }
+    }
+
+    /// Adds a tile of `edge` voxels (whole regions) and constant value `c` at block `b`, its
+    /// regions to `occupied_regions` unless `c` is the background.
+    fn add_large_tile(
+        &mut self,
+        index: &mut SparseIndexBuilder,
+        occupied_regions: &mut Vec<IVec3>,
+        b: IVec3,
+        edge: i32,
+        c: f32,
+    ) {
+        let origin = b * BLOCK_DIM;
+        let ci = self.constants.len() as u32;
+        self.constants.push(c);
+        self.large_tiles.push((origin, edge, ci));
+        let near = if c != self.background { NEAR } else { 0 };
+        let r0 = origin >> (3 + REGION_SHIFT);
+        let n = edge / REGION_VOXELS;
+        for x in 0..n {
+            for y in 0..n {
+                for z in 0..n {
+                    let r = r0 + IVec3::new(x, y, z);
+                    index.set_region(r, CONSTANT | near | ci);
+                    if near != 0 {
+                        occupied_regions.push(r);
+                    }
+                }
+            }
+        }
+        if near != 0 {
+            self.voxel_min = self.voxel_min.min(origin);
+            self.voxel_max = self.voxel_max.max(origin + IVec3::splat(edge - 1));
+        }
     }
 
     /// True when every trilinear sample inside block `block` is the background (no block
@@ -556,6 +565,26 @@ enum BlockSource {
     Constant(f32),
     /// A tile covering whole regions: edge (voxels) and value.
     LargeTile(i32, f32),
+}
+
+/// Near flags: every neighbour of an occupied block (creating the regions they fall in),
+/// and, conservatively, every block of the regions around an occupied large tile.
+fn flag_near(index: &mut SparseIndexBuilder, occupied_blocks: Vec<IVec3>, occupied_regions: Vec<IVec3>) {
+    for b in occupied_blocks {
+        for n in 0..27 {
+            index.update(b + neighbour_offset(n), |e| e | NEAR);
+        }
+    }
+    for r in occupied_regions {
+        for n in 0..27 {
+            let q = r + neighbour_offset(n);
+            if index.has_region(q) {
+                index.update_region(q, |e| e | NEAR);
+            } else {
+                index.set_region(q, NO_BLOCK | NEAR);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
