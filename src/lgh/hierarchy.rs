@@ -295,27 +295,87 @@ fn lights_of(sums: &VertexSums, origin: Vec3, h: f32) -> Vec<PointLight> {
         .collect()
 }
 
+/// Σ of the lights' intensities per RGB channel, in f64.
+fn total_intensity(ls: &[PointLight]) -> [f64; 3] {
+    ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array()
+}
+
+/// What building each level of one [`LightHierarchy`] reads: the level-0 voxel size `h0`,
+/// the settings, the top level and the lowest level built above level 0.
+struct LevelBuild<'s> {
+    h0: f32,
+    settings: &'s HierarchySettings,
+    top: usize,
+    first_built: usize,
+}
+
+impl<'s> LevelBuild<'s> {
+    /// The build of levels 0…`top` with `settings` from lights of voxel size `h0`.
+    fn new(h0: f32, settings: &'s HierarchySettings, top: usize) -> Self {
+        // The lowest level built above level 0: level 1, or a stored-from level ≥ 2 itself (Eq. 1
+        // splats every level directly from the level-0 lights; `coarsen` refines the hat of the
+        // level below to the same sums, so only rounding tells the two apart).
+        let first_built = if settings.stored_from >= 2 { settings.stored_from.min(top) } else { 1 };
+        LevelBuild { h0, settings, top, first_built }
+    }
+
+    /// Whether `level`'s lights are kept (a query never visits a level below its first).
+    fn stored(&self, level: usize) -> bool {
+        level >= self.settings.stored_from
+    }
+
+    /// `lights` of `level` with their dim ones merged per cell of the next level, where that
+    /// level merges (`None`: it does not); the next level is still built from every light (the
+    /// unmerged lights and vertex sums).
+    fn merged(&self, level: usize, lights: &[PointLight]) -> Option<Vec<PointLight>> {
+        let (settings, h0) = (self.settings, self.h0);
+        (level < settings.merge_levels && settings.merge_dim > 0.0 && level < self.top).then(|| {
+            let cell = h0 * (1u64 << (level + 1)) as f32;
+            merge_dim_lights(lights, settings.merge_dim, settings.origin, cell, settings.luminance)
+        })
+    }
+
+    /// Level 0 of the lights `level0`, its light count and total intensity.
+    fn level_zero(&self, level0: Vec<PointLight>) -> (LightLevel, usize, [f64; 3]) {
+        if self.stored(0) {
+            let l0 = LightLevel::new(0, self.h0, self.merged(0, &level0).unwrap_or(level0));
+            let (n, total) = (l0.lights().len(), total_intensity(l0.lights()));
+            (l0, n, total)
+        } else {
+            // Counted, not kept: a query never visits a level below its first (and the lights
+            // are freed now, not when the build ends).
+            let (n, total) = (level0.len(), total_intensity(&level0));
+            drop(level0);
+            (LightLevel::new(0, self.h0, Vec::new()), n, total)
+        }
+    }
+
+    /// Level `level` (spacing `h`) of the vertex sums `sums`, its light count and total
+    /// intensity.
+    fn upper_level(&self, level: usize, h: f32, sums: &VertexSums) -> (LightLevel, usize, [f64; 3]) {
+        let lights = lights_of(sums, self.settings.origin, h);
+        if self.stored(level) {
+            let lights = self.merged(level, &lights).unwrap_or(lights);
+            let total = total_intensity(&lights);
+            let lv = LightLevel::new(level, h, lights);
+            let count = lv.lights().len();
+            (lv, count, total)
+        } else {
+            (LightLevel::new(level, h, Vec::new()), lights.len(), total_intensity(&lights))
+        }
+    }
+}
+
 impl LightHierarchy {
     /// Builds levels 0…ℓmax from the level-0 lights (voxel size `h0`).
     pub fn build(level0: Vec<PointLight>, h0: f32, settings: &HierarchySettings) -> Self {
         let top = settings.top_level.unwrap_or_else(|| Self::natural_top_level(&level0, h0));
         assert!(top <= MAX_TOP_LEVEL, "top level {top} above MAX_TOP_LEVEL (validated by the scene)");
-        let sum = |ls: &[PointLight]| ls.iter().fold(DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).to_array();
         let t0 = Instant::now();
         let mut levels = Vec::with_capacity(top + 1);
         let mut stats = Vec::with_capacity(top + 1);
-        // Dim lights of a fine level merge per cell of the next level; the next level is
-        // still built from every light (the unmerged lights and vertex sums).
-        let merged = |level: usize, lights: &[PointLight]| -> Option<Vec<PointLight>> {
-            (level < settings.merge_levels && settings.merge_dim > 0.0 && level < top).then(|| {
-                let cell = h0 * (1u64 << (level + 1)) as f32;
-                merge_dim_lights(lights, settings.merge_dim, settings.origin, cell, settings.luminance)
-            })
-        };
-        // The lowest level built above level 0: level 1, or a stored-from level ≥ 2 itself (Eq. 1
-        // splats every level directly from the level-0 lights; `coarsen` refines the hat of the
-        // level below to the same sums, so only rounding tells the two apart).
-        let first_built = if settings.stored_from >= 2 { settings.stored_from.min(top) } else { 1 };
+        let b = LevelBuild::new(h0, settings, top);
+        let first_built = b.first_built;
         // It is splatted from the level-0 lights in their given order before they move into
         // their level (which sorts them): no copy of them is made.
         let t1 = Instant::now();
@@ -323,18 +383,7 @@ impl LightHierarchy {
             splat_lights_unsorted(&level0, settings.origin, h0 * (1u64 << first_built) as f32, settings.luminance)
         });
         let mut splat_seconds = t1.elapsed().as_secs_f64();
-        let stored = |level: usize| level >= settings.stored_from;
-        let (l0, count0, total0) = if stored(0) {
-            let l0 = LightLevel::new(0, h0, merged(0, &level0).unwrap_or(level0));
-            let (n, total) = (l0.lights().len(), sum(l0.lights()));
-            (l0, n, total)
-        } else {
-            // Counted, not kept: a query never visits a level below its first (and the lights
-            // are freed now, not when the build ends).
-            let (n, total) = (level0.len(), sum(&level0));
-            drop(level0);
-            (LightLevel::new(0, h0, Vec::new()), n, total)
-        };
+        let (l0, count0, total0) = b.level_zero(level0);
         // Sorted once the level-0 lights are freed (or stored): the splat's map and its sorted
         // copy are not alive beside them (15 M lights: 370 MB).
         let t1 = Instant::now();
@@ -366,16 +415,7 @@ impl LightHierarchy {
                 continue;
             }
             sums = if level == first_built { sums1.take().expect("splatted above") } else { coarsen(&sums) };
-            let lights = lights_of(&sums, settings.origin, h);
-            let (lv, count, total) = if stored(level) {
-                let lights = merged(level, &lights).unwrap_or(lights);
-                let total = sum(&lights);
-                let lv = LightLevel::new(level, h, lights);
-                let count = lv.lights().len();
-                (lv, count, total)
-            } else {
-                (LightLevel::new(level, h, Vec::new()), lights.len(), sum(&lights))
-            };
+            let (lv, count, total) = b.upper_level(level, h, &sums);
             stats.push(LevelStats {
                 level,
                 spacing: h,
