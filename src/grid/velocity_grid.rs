@@ -85,6 +85,79 @@ fn extend_one_layer(index: &BlockIndex, keys: &[IVec3], values: &mut [[f32; 3]],
     }
 }
 
+/// The blocks a velocity grid of `components` stores, sorted: theirs, with staggered faces the
+/// blocks below each block's first face, and with extension `layers` every block beside them.
+fn velocity_blocks(components: &[SparseGrid; 3], staggered: bool, layers: u32) -> Vec<IVec3> {
+    let mut blocks: FxHashSet<IVec3> = FxHashSet::default();
+    for (axis, g) in components.iter().enumerate() {
+        g.for_each_block(|origin, _| {
+            let b = origin >> BLOCK_SHIFT;
+            blocks.insert(b);
+            if staggered {
+                // The voxels below a block's first face average it too.
+                let mut below = b;
+                below[axis] -= 1;
+                blocks.insert(below);
+            }
+        });
+    }
+    if layers > 0 {
+        // Room for the layers: every block beside one that holds data.
+        let around: Vec<IVec3> = blocks.iter().copied().collect();
+        for b in around {
+            for n in 0..27 {
+                blocks.insert(b + neighbour_offset(n));
+            }
+        }
+    }
+    let mut keys: Vec<IVec3> = blocks.into_iter().collect();
+    keys.sort_unstable_by_key(|k| (k.x, k.y, k.z));
+    keys
+}
+
+/// The velocity at voxel `ijk` of `components` (staggered: the mean of its two faces per axis)
+/// and whether the grids hold one there.
+fn voxel_vector(components: &[SparseGrid; 3], staggered: bool, ijk: IVec3) -> ([f32; 3], bool) {
+    let mut held = false;
+    let v: [f32; 3] = std::array::from_fn(|axis| {
+        let g = &components[axis];
+        let (a, bg) = (g.value(ijk), g.background());
+        if staggered {
+            let mut next = ijk;
+            next[axis] += 1;
+            let b = g.value(next);
+            held |= a != bg || b != bg;
+            // A face the grid does not hold (the smoke's edge) takes the other's.
+            match (a != bg, b != bg) {
+                (true, false) => a,
+                (false, true) => b,
+                // Halves first where the sum would overflow f32.
+                _ if (a + b).is_finite() => 0.5 * (a + b),
+                _ => 0.5 * a + 0.5 * b,
+            }
+        } else {
+            held |= a != bg;
+            a
+        }
+    });
+    (v, held)
+}
+
+/// The blocks of `keys` (their `values`, 512 a block) that hold a `known` vector, and their
+/// index: blocks the extension layers did not reach hold nothing.
+fn known_blocks(keys: &[IVec3], values: &[[f32; 3]], known: &[bool]) -> (BlockIndex, Vec<[f32; 3]>) {
+    let mut builder = SparseIndexBuilder::new(NONE);
+    let mut kept = Vec::with_capacity(values.len());
+    for (slot, &b) in keys.iter().enumerate() {
+        let range = slot * BLOCK_VOXELS..(slot + 1) * BLOCK_VOXELS;
+        if known[range.clone()].iter().any(|&k| k) {
+            builder.set(b, (kept.len() / BLOCK_VOXELS) as u32);
+            kept.extend_from_slice(&values[range]);
+        }
+    }
+    (BlockIndex::build(builder, NONE), kept)
+}
+
 impl VelocityGrid {
     /// The grid of `components` (x, y, z; same transform, background 0 outside their blocks),
     /// staggered or cell-centred.
@@ -98,31 +171,8 @@ impl VelocityGrid {
     /// into empty space and a blurred leading edge stops where the smoke is at the frame.
     pub fn extended(components: [SparseGrid; 3], staggered: bool, layers: u32) -> Self {
         let transform = *components[0].transform();
-        let mut blocks: FxHashSet<IVec3> = FxHashSet::default();
-        for (axis, g) in components.iter().enumerate() {
-            g.for_each_block(|origin, _| {
-                let b = origin >> BLOCK_SHIFT;
-                blocks.insert(b);
-                if staggered {
-                    // The voxels below a block's first face average it too.
-                    let mut below = b;
-                    below[axis] -= 1;
-                    blocks.insert(below);
-                }
-            });
-        }
         let layers = layers.min(BLOCK_DIM as u32);
-        if layers > 0 {
-            // Room for the layers: every block beside one that holds data.
-            let around: Vec<IVec3> = blocks.iter().copied().collect();
-            for b in around {
-                for n in 0..27 {
-                    blocks.insert(b + neighbour_offset(n));
-                }
-            }
-        }
-        let mut keys: Vec<IVec3> = blocks.into_iter().collect();
-        keys.sort_unstable_by_key(|k| (k.x, k.y, k.z));
+        let keys = velocity_blocks(&components, staggered, layers);
         let mut builder = SparseIndexBuilder::new(NONE);
         let mut values = Vec::with_capacity(keys.len() * BLOCK_VOXELS);
         let mut known = vec![false; keys.len() * BLOCK_VOXELS];
@@ -130,29 +180,7 @@ impl VelocityGrid {
             builder.set(b, slot as u32);
             let origin = b * BLOCK_DIM;
             for i in 0..BLOCK_VOXELS {
-                let ijk = origin + local_coord(i);
-                let mut held = false;
-                let v: [f32; 3] = std::array::from_fn(|axis| {
-                    let g = &components[axis];
-                    let (a, bg) = (g.value(ijk), g.background());
-                    if staggered {
-                        let mut next = ijk;
-                        next[axis] += 1;
-                        let b = g.value(next);
-                        held |= a != bg || b != bg;
-                        // A face the grid does not hold (the smoke's edge) takes the other's.
-                        match (a != bg, b != bg) {
-                            (true, false) => a,
-                            (false, true) => b,
-                            // Halves first where the sum would overflow f32.
-                            _ if (a + b).is_finite() => 0.5 * (a + b),
-                            _ => 0.5 * a + 0.5 * b,
-                        }
-                    } else {
-                        held |= a != bg;
-                        a
-                    }
-                });
+                let (v, held) = voxel_vector(&components, staggered, origin + local_coord(i));
                 known[slot * BLOCK_VOXELS + i] = held;
                 values.push(v);
             }
@@ -162,18 +190,7 @@ impl VelocityGrid {
             extend_one_layer(&index, &keys, &mut values, &mut known);
         }
         if layers > 0 {
-            // Blocks the layers did not reach hold nothing: keep only those that hold a vector.
-            let mut builder = SparseIndexBuilder::new(NONE);
-            let mut kept = Vec::with_capacity(values.len());
-            for (slot, &b) in keys.iter().enumerate() {
-                let range = slot * BLOCK_VOXELS..(slot + 1) * BLOCK_VOXELS;
-                if known[range.clone()].iter().any(|&k| k) {
-                    builder.set(b, (kept.len() / BLOCK_VOXELS) as u32);
-                    kept.extend_from_slice(&values[range]);
-                }
-            }
-            values = kept;
-            index = BlockIndex::build(builder, NONE);
+            (index, values) = known_blocks(&keys, &values, &known);
         }
         let mut max_abs = [0.0f32; 3];
         for v in &values {
