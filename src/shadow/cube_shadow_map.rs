@@ -2,10 +2,11 @@
 //! per face) and distance (D samples over the light's range), stored as 16-bit fractions of the
 //! map's largest depth.
 //!
-//! **Decision (measured, see `ShadowSettings::map_narrowing`)**: the filter width shrinks from
-//! h_ℓ at the light to h0 within one h_ℓ, not over the whole ray as the cone march does: a width
-//! that varies across a thin dense feature loses part of its optical depth (light leaks), while
-//! some filtering at the light stands for the spread of the light's cluster.
+//! **Decision (measured, see `ShadowSettings::map_narrowing` and `benches/RESULTS.md`)**: the
+//! filter width shrinks from h_ℓ at the light to h0 within one h_ℓ, not over the whole ray as
+//! the cone march does: a width that varies across a thin dense feature loses part of its
+//! optical depth (light leaks), while some filtering at the light stands for the spread of the
+//! light's cluster.
 
 use glam::Vec3;
 
@@ -20,6 +21,26 @@ pub struct CubeShadowMap {
     /// Optical depth per unit of the stored u16.
     scale: f32,
     data: Vec<u16>,
+}
+
+/// The light a [`CubeShadowMap`] is built for: its position, its level's spacing h_ℓ and the
+/// range the map covers (world units).
+#[derive(Debug, Clone, Copy)]
+pub struct MapLight {
+    pub origin: Vec3,
+    pub h_level: f32,
+    pub range: f32,
+}
+
+/// How a [`CubeShadowMap`] is marched (`[lighting.shadows]`): texels per face edge, optical-depth
+/// samples along each direction, the distance in h_ℓ over which the filter narrows to h0
+/// (`map_narrowing`) and the step as a fraction of the filter width.
+#[derive(Debug, Clone, Copy)]
+pub struct MapSettings {
+    pub res: usize,
+    pub depth: usize,
+    pub narrowing: f32,
+    pub step_factor: f32,
 }
 
 /// Cube face and face coordinates in [−1, 1] of a direction.
@@ -50,22 +71,14 @@ fn face_dir(face: usize, u: f32, v: f32) -> Vec3 {
 }
 
 impl CubeShadowMap {
-    /// Marches `6·res²` rays of length `range` from `origin` through ρ(x, δ) (× `density_scale`),
-    /// recording optical depth at `depth` equally spaced distances (the first at 0). The filter
-    /// width δ(t) = max(h0, h_ℓ·(1 − t/(narrowing·h_ℓ))) shrinks from h_ℓ at the light to h0 at
-    /// `narrowing`·h_ℓ (0: unfiltered all along); steps are `step_factor`·δ.
-    #[allow(clippy::too_many_arguments)]
-    pub fn build(
-        fd: &FilteredDensity,
-        density_scale: f32,
-        origin: Vec3,
-        h_level: f32,
-        narrowing: f32,
-        range: f32,
-        res: usize,
-        depth: usize,
-        step_factor: f32,
-    ) -> Self {
+    /// Marches `6·res²` rays of length `range` from the light's `origin` through ρ(x, δ)
+    /// (× `density_scale`), recording optical depth at `depth` equally spaced distances (the
+    /// first at 0). The filter width δ(t) = max(h0, h_ℓ·(1 − t/(narrowing·h_ℓ))) shrinks from
+    /// h_ℓ at the light to h0 at `narrowing`·h_ℓ (0: unfiltered all along); steps are
+    /// `step_factor`·δ.
+    pub fn build(fd: &FilteredDensity, density_scale: f32, light: MapLight, settings: MapSettings) -> Self {
+        let MapLight { origin, h_level, range } = light;
+        let MapSettings { res, depth, narrowing, step_factor } = settings;
         let h0 = fd.h0();
         let width = |t: f32| {
             if narrowing <= 0.0 {

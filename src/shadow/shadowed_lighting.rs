@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::cell_escape::self_absorption;
 use super::cone_march::cone_optical_depth;
-use super::cube_shadow_map::CubeShadowMap;
+use super::cube_shadow_map::{CubeShadowMap, MapLight, MapSettings};
 use super::filtered_density::{FilterResolution, FilteredDensity};
 use crate::grid::{DenseBrick, SparseGrid};
 use crate::lgh::{blend, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
@@ -24,24 +24,21 @@ use crate::medium::Medium;
 #[serde(default, deny_unknown_fields)]
 pub struct ShadowSettings {
     /// Levels ≥ this one use precomputed cube shadow maps; finer levels march on the fly
-    /// (default 31: none). Measured with the illumination cache's coarse lattices (lattice 1),
-    /// which query the coarse levels at few points: marching them costs 0.01 s where the maps
-    /// took 1.3 s (res-128) and 7.8 s (res-256) to precompute, at the same error (2.24% against
-    /// 2.41%), and halves the peak memory. Maps pay for placement `sample` and `lattice = 0`.
+    /// (default 31: none). The illumination cache's coarse lattices query the coarse levels at
+    /// few points, so marching them is far cheaper than precomputing maps, at the same error and
+    /// half the peak memory. Maps pay for placement `sample` and `lattice = 0`.
     pub map_from_level: usize,
     /// Texels per cube face edge (default 16).
     pub map_resolution: usize,
     /// Optical-depth samples along each map direction (default 48).
     pub depth_samples: usize,
-    /// Shadow march step as a fraction of the filter width δ (default 1: measured on the
-    /// res-128 frame, 0.25, 0.5 and 1 give the same error within 0.01%, and 1 is 1.5–2× faster
-    /// than 0.5).
+    /// Shadow march step as a fraction of the filter width δ (default 1: finer steps give the
+    /// same error, slower).
     pub step_factor: f32,
     /// Shadow maps: distance from the light, in units of h_ℓ, over which the filter width
-    /// shrinks from h_ℓ to h0 (default 1; 0 marches unfiltered density). Measured on the
-    /// thin-wall test and the res-128 frame: 0 leaks least but misses the cluster averaging
-    /// that dense smoke needs (×16 density: 12.6% mean error at α = 2); 2 leaks 3.6× through
-    /// a thin wall; 1 keeps leaks under 1.4× and ×16 errors at 4%.
+    /// shrinks from h_ℓ to h0 (default 1; 0 marches unfiltered density): 0 leaks least but
+    /// misses the cluster averaging that dense smoke needs, 2 leaks through a thin wall; 1 keeps
+    /// both small.
     pub map_narrowing: f32,
     /// Storage of the filtered densities: `reduced` (default) or `full`.
     pub filter_resolution: FilterResolution,
@@ -95,6 +92,71 @@ pub struct ShadowedLighting<'a> {
     receiver_width: f32,
 }
 
+/// Each level's shadow statistics before its maps are built: its method, the bytes and build
+/// time of its filtered density (`filtered`; none at level 0, the density itself).
+fn level_stats(top: usize, settings: &ShadowSettings, filtered: Option<&FilteredDensity<'_>>) -> Vec<ShadowLevelStats> {
+    (0..=top)
+        .map(|level| ShadowLevelStats {
+            level,
+            method: if level >= settings.map_from_level { "map" } else { "march" },
+            filtered_density_bytes: filtered.filter(|_| level > 0).map_or(0, |f| f.level_grid(level).memory_bytes()),
+            shadow_map_bytes: 0,
+            precompute_seconds: filtered.filter(|_| level > 0).map_or(0.0, |f| f.stats()[level - 1].build_seconds),
+        })
+        .collect()
+}
+
+/// The optical radius τ = σt·R of every light of level `first` (R its ball radius, σt from the
+/// density filtered to that level at the light; see `ShadowedLighting::cells`).
+fn cell_depths(hierarchy: &LightHierarchy, fd: &FilteredDensity<'_>, first: usize, density_scale: f32) -> Vec<f32> {
+    let lv = &hierarchy.levels()[first];
+    let r = ball_radius(lv.spacing());
+    let grid = fd.level_grid(first.min(fd.top_level()));
+    lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * density_scale * r).collect()
+}
+
+/// What the shadow maps of every level read: the hierarchy, the filtered density and its scale,
+/// the query, the top level, the α the maps reach as far as, the density's world bounds and
+/// how each map is marched.
+struct MapBuild<'b, 'a> {
+    hierarchy: &'b LightHierarchy,
+    fd: &'b FilteredDensity<'a>,
+    density_scale: f32,
+    params: QueryParams,
+    top: usize,
+    reach_alpha: f32,
+    bounds: (Vec3, Vec3),
+    map: MapSettings,
+}
+
+impl MapBuild<'_, '_> {
+    /// The shadow maps of `level`'s lights, in parallel, each reaching as far as the level's
+    /// blend support (at most the density's farthest corner, at least h_ℓ); `tick` per map.
+    fn level_maps(&self, level: usize, tick: &(dyn Fn() + Sync)) -> Vec<CubeShadowMap> {
+        let (params, top) = (self.params, self.top);
+        let (lo, hi) = self.bounds;
+        let lv = &self.hierarchy.levels()[level];
+        let h = lv.spacing();
+        let r = self.reach_alpha * h;
+        let (_, support_hi) = blend::support(level, params.l_min.min(top), top, r);
+        lv.lights()
+            .par_iter()
+            .map(|light| {
+                let far = farthest_corner(light.position, lo, hi);
+                let range = support_hi.min(far).max(h);
+                let m = CubeShadowMap::build(
+                    self.fd,
+                    self.density_scale,
+                    MapLight { origin: light.position, h_level: h, range },
+                    self.map,
+                );
+                tick();
+                m
+            })
+            .collect()
+    }
+}
+
 impl<'a> ShadowedLighting<'a> {
     /// Filters the density and precomputes the shadow maps (in parallel over lights;
     /// `progress(done, total)` is called as maps complete).
@@ -127,72 +189,35 @@ impl<'a> ShadowedLighting<'a> {
             .filter(|_| settings.enabled)
             .map(|d| FilteredDensity::build(d, top, settings.filter_resolution));
         let mut maps: Vec<Vec<CubeShadowMap>> = vec![Vec::new(); top + 1];
-        let mut stats: Vec<ShadowLevelStats> = (0..=top)
-            .map(|level| ShadowLevelStats {
-                level,
-                method: if level >= settings.map_from_level { "map" } else { "march" },
-                filtered_density_bytes: filtered.as_ref().map_or(0, |f| {
-                    if level == 0 {
-                        0
-                    } else {
-                        f.level_grid(level).memory_bytes()
-                    }
-                }),
-                shadow_map_bytes: 0,
-                precompute_seconds: filtered.as_ref().map_or(0.0, |f| {
-                    if level == 0 {
-                        0.0
-                    } else {
-                        f.stats()[level - 1].build_seconds
-                    }
-                }),
-            })
-            .collect();
+        let mut stats = level_stats(top, &settings, filtered.as_ref());
         if let (Some(fd), Some(density)) = (&filtered, medium.density()) {
-            let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+            let build = MapBuild {
+                hierarchy,
+                fd,
+                density_scale,
+                params,
+                top,
+                reach_alpha: params.alpha.max(map_alpha),
+                bounds: density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO)),
+                map: MapSettings {
+                    res: settings.map_resolution,
+                    depth: settings.depth_samples,
+                    narrowing: settings.map_narrowing,
+                    step_factor: settings.step_factor,
+                },
+            };
             let total: usize = (settings.map_from_level..=top).map(|l| hierarchy.levels()[l].lights().len()).sum();
             let done = AtomicUsize::new(0);
             for level in settings.map_from_level..=top {
                 let t = Instant::now();
-                let lv = &hierarchy.levels()[level];
-                let h = lv.spacing();
-                let r = params.alpha.max(map_alpha) * h;
-                let (_, support_hi) = blend::support(level, params.l_min.min(top), top, r);
-                let level_maps: Vec<CubeShadowMap> = lv
-                    .lights()
-                    .par_iter()
-                    .map(|light| {
-                        let far = farthest_corner(light.position, lo, hi);
-                        let range = support_hi.min(far).max(h);
-                        let m = CubeShadowMap::build(
-                            fd,
-                            density_scale,
-                            light.position,
-                            h,
-                            settings.map_narrowing,
-                            range,
-                            settings.map_resolution,
-                            settings.depth_samples,
-                            settings.step_factor,
-                        );
-                        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                        progress(n, total);
-                        m
-                    })
-                    .collect();
+                let level_maps = build.level_maps(level, &|| progress(done.fetch_add(1, Ordering::Relaxed) + 1, total));
                 stats[level].shadow_map_bytes = level_maps.iter().map(CubeShadowMap::memory_bytes).sum();
                 stats[level].precompute_seconds += t.elapsed().as_secs_f64();
                 maps[level] = level_maps;
             }
         }
         // The first level's lights as cells that absorb their own light (see `cells`).
-        let cells = filtered.as_ref().map(|fd| {
-            let first = params.l_min.min(top);
-            let lv = &hierarchy.levels()[first];
-            let r = ball_radius(lv.spacing());
-            let grid = fd.level_grid(first.min(fd.top_level()));
-            lv.lights().par_iter().map(|l| grid.sample_world(l.position).max(0.0) * density_scale * r).collect()
-        });
+        let cells = filtered.as_ref().map(|fd| cell_depths(hierarchy, fd, params.l_min.min(top), density_scale));
         let receiver_width = filtered.as_ref().map_or(0.0, FilteredDensity::h0);
         ShadowedLighting { hierarchy, filtered, density_scale, params, settings, maps, stats, cells, receiver_width }
     }
