@@ -129,7 +129,6 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     let img = &frame.image;
     let exr = scene.output_path();
     let png = scene.png_path();
-    let compression = output::compression_by_name(&scene.output.compression).expect("validated scene");
     let planes = ExrPlanes {
         width: img.width as usize,
         height: img.height as usize,
@@ -145,7 +144,13 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     };
     // Both files are complete before either replaces its target.
     let exr_file = AtomicFile::new(&exr)?;
-    output::write_exr(exr_file.tmp_path(), planes, scene.output.half, compression, &metadata(scene, &frame))?;
+    output::write_exr(
+        exr_file.tmp_path(),
+        planes,
+        scene.output.half,
+        scene.output.compression,
+        &metadata(scene, &frame),
+    )?;
     let png_file = match &png {
         Some(p) => {
             let f = AtomicFile::new(p)?;

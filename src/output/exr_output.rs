@@ -15,18 +15,18 @@ use exr::prelude::{
 };
 
 use crate::error::Error;
+use crate::scene::ExrCompression;
 
-/// Compression by scene-file name.
-pub fn compression_by_name(name: &str) -> Option<Compression> {
-    Some(match name {
-        "none" => Compression::Uncompressed,
-        "rle" => Compression::RLE,
-        "zips" => Compression::ZIP1,
-        "zip" => Compression::ZIP16,
-        "piz" => Compression::PIZ,
-        "pxr24" => Compression::PXR24,
-        _ => return None,
-    })
+/// The OpenEXR compression `output.compression` names.
+fn exr_compression(c: ExrCompression) -> Compression {
+    match c {
+        ExrCompression::None => Compression::Uncompressed,
+        ExrCompression::Rle => Compression::RLE,
+        ExrCompression::Zips => Compression::ZIP1,
+        ExrCompression::Zip => Compression::ZIP16,
+        ExrCompression::Piz => Compression::PIZ,
+        ExrCompression::Pxr24 => Compression::PXR24,
+    }
 }
 
 /// What goes into the header besides the pixels.
@@ -61,7 +61,7 @@ pub fn write_exr(
     path: &Path,
     planes: ExrPlanes<'_>,
     half: bool,
-    compression: Compression,
+    compression: ExrCompression,
     meta: &ExrMetadata,
 ) -> Result<(), Error> {
     let n = planes.width * planes.height;
@@ -95,7 +95,11 @@ pub fn write_exr(
             channels.push(plane(&format!("shadow_catcher.{c}"), &|i| s.shadow_catcher[i][k]));
         }
     }
-    let encoding = Encoding { compression, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let encoding = Encoding {
+        compression: exr_compression(compression),
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
     let mut layer_attributes = LayerAttributes::default();
     if let Some((to_camera, to_ndc)) = meta.camera {
         layer_attributes.world_to_camera = Some(to_camera);
@@ -123,18 +127,4 @@ pub fn write_exr(
     }
     let image = Image::new(attributes, layer);
     image.write().to_file(path).map_err(|e| Error::Output { path: path.display().to_string(), detail: e.to_string() })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every name the scene accepts is one `write_exr` can write, and nothing else is.
-    #[test]
-    fn every_scene_compression_name_has_a_compression() {
-        for name in crate::scene::EXR_COMPRESSIONS {
-            assert!(compression_by_name(name).is_some(), "{name}");
-        }
-        assert!(compression_by_name("b44").is_none());
-    }
 }

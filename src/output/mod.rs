@@ -22,7 +22,7 @@ pub use baked_vdb::{check_complete_bake, write_baked_vdb, SCATTER_GRID, SCATTER_
 pub use complete_exr::{check_complete_deep_exr, check_complete_exr};
 pub use complete_png::check_complete_png;
 pub use exr_input::RgbImage;
-pub use exr_output::{compression_by_name, write_exr, ExrMetadata, ExrPlanes};
+pub use exr_output::{write_exr, ExrMetadata, ExrPlanes};
 pub use output_paths::{check_outputs, OutputTarget};
 pub use png_preview::{srgb_encode, write_png};
 pub use usd_rig::{rig_json, usd_color_intensity, usda_text, write_light_rig, RigDescription};

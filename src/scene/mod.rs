@@ -8,6 +8,7 @@
 //! belong to `render`.
 
 mod camera_track;
+mod exr_compression;
 mod frame_pattern;
 mod host_preset;
 mod key_origin;
@@ -15,6 +16,7 @@ mod scene_file;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
+pub use exr_compression::{ExrCompression, EXR_COMPRESSIONS};
 pub use frame_pattern::{expand_frame_pattern, frame_pattern_problem, MAX_FRAME_PAD};
 pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
@@ -22,5 +24,5 @@ pub use validation::Invalid;
 
 pub use scene_file::{
     CameraSettings, LightingSettings, Method, OutputSettings, Placement, RenderSettings, SceneFile, SecondaryLights,
-    VolumeSettings, EXR_COMPRESSIONS,
+    VolumeSettings,
 };

@@ -551,8 +551,8 @@ pub struct OutputSettings {
     pub aovs: bool,
     /// Half-float colour channels (default true); false writes 32-bit float. Depth is float.
     pub half: bool,
-    /// One of [`EXR_COMPRESSIONS`]: `none`, `rle`, `zips`, `zip` (default), `piz` or `pxr24`.
-    pub compression: String,
+    /// `none`, `rle`, `zips`, `zip` (default), `piz` or `pxr24` ([`ExrCompression`](super::ExrCompression)).
+    pub compression: super::ExrCompression,
     /// PNG preview path; default the EXR's path with `.png`; "" writes none.
     pub png: Option<String>,
     /// Preview exposure in stops. Default 0.
@@ -572,7 +572,7 @@ impl Default for OutputSettings {
             path: "render.exr".into(),
             aovs: true,
             half: true,
-            compression: "zip".into(),
+            compression: super::ExrCompression::Zip,
             png: None,
             exposure: 0.0,
             motion_vectors: false,
@@ -580,9 +580,6 @@ impl Default for OutputSettings {
         }
     }
 }
-
-/// The names `output.compression` takes (OpenEXR's compressions that `output` writes).
-pub const EXR_COMPRESSIONS: [&str; 6] = ["none", "rle", "zips", "zip", "piz", "pxr24"];
 
 /// A whole scene file.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]

@@ -4,7 +4,7 @@
 
 use std::fmt;
 
-use super::{SceneFile, EXR_COMPRESSIONS};
+use super::SceneFile;
 use crate::error::{shown, shown3, zero_note};
 use crate::lgh::MAX_TOP_LEVEL;
 
@@ -259,9 +259,6 @@ impl SceneFile {
 
         let o = &self.output;
         check(!o.path.is_empty(), "output.path", || "required".into())?;
-        check(EXR_COMPRESSIONS.contains(&o.compression.as_str()), "output.compression", || {
-            format!("'{}' is not one of {}", o.compression, EXR_COMPRESSIONS.join(", "))
-        })?;
         check(o.exposure.is_finite(), "output.exposure", || format!("{} must be finite (stops)", shown(o.exposure)))?;
         Ok(())
     }
