@@ -106,28 +106,3 @@ fn manylight_converges_to_the_reference() {
     assert!(m.rel_rmse_lum < 1.3 * expected, "{m:?} against {expected} from noise");
     assert!((m.mean_lum_ratio - 1.0).abs() < 3.0 * expected / (768f64).sqrt() + 0.005, "{m:?}");
 }
-
-/// The sample ladder of the report: the bundled frame at 64×48 at 1, 4, 16, 64 spp. Its error
-/// against the reference is estimated from two seeds, RMSE(a − b)/√2 (the method is unbiased:
-/// the convergence test above finds the error against the reference 1.03× that noise);
-/// `cargo test --test many_light -- --ignored --nocapture` (not run by default).
-#[test]
-#[ignore]
-fn spp_ladder() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/example.toml");
-    for spp in [1u32, 4, 16, 64] {
-        let s = format!("render.spp={spp}");
-        let o = ["render.method=manylight", "camera.resolution=[64, 48]", &s];
-        let t = std::time::Instant::now();
-        let a = render(&load(&path, &[o[0], o[1], o[2], "render.seed=1"]), 2);
-        let secs = t.elapsed().as_secs_f64();
-        let b = render(&load(&path, &[o[0], o[1], o[2], "render.seed=2"]), 2);
-        let m = ImageMetrics::of(&a, &b);
-        eprintln!(
-            "{spp} spp: luminance relative RMSE {:.4}, RGB {:.4} (two seeds / √2); {secs:.2} s ({:.3} s per spp, 2 threads)",
-            m.rel_rmse_lum / 2f64.sqrt(),
-            m.rel_rmse_rgb / 2f64.sqrt(),
-            secs / spp as f64
-        );
-    }
-}
