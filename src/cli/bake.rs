@@ -8,10 +8,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::farm_args::{
-    plan_frames, push_run_overrides, run_inputs, run_job, set_output, thread_pool, FarmArgs, FramePlan,
-};
-use crate::batch::{BakeOptions, FrameJob};
+use super::farm_args::{push_run_overrides, run_job, set_output, thread_pool, FarmArgs};
+use crate::batch::{plan_frames, run_inputs, BakeOptions, FrameJob, FramePlan};
 use crate::error::Error;
 use crate::output::{self, OutputTarget};
 use crate::scene::SceneFile;
@@ -63,7 +61,8 @@ pub fn run(args: &BakeArgs) -> Result<(), Error> {
     let pool = thread_pool(&base)?;
     let observer = farm.dialect().observer();
     let outputs = [("-o", Some(base.output.path.clone()))];
-    let FramePlan { scenes, shot_caches } = plan_frames(farm, &mut base, &outputs, &pool, observer.as_ref())?;
+    let FramePlan { scenes, shot_caches } =
+        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
         observer.warning(&w);

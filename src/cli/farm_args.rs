@@ -1,20 +1,19 @@
 //! [`FarmArgs`]: the flags `render` and `bake` share for frame ranges on a farm (`--frames`,
-//! `--shot-frames`, `--frame-offset`, `--skip-existing`, `--stats`, `--progress`), and
-//! [`plan_frames`], which turns them and the scene into the frames of the run — with the
-//! shot's levels fixed for every chunk of it; and the run around them (`-o`, the thread pool,
-//! [`run_job`] with what it prints of each frame).
+//! `--shot-frames`, `--frame-offset`, `--skip-existing`, `--stats`, `--progress`), as the
+//! [`ShotRequest`] that [`plan_frames`](crate::batch::plan_frames) turns into the frames of the
+//! run; and the run around them (`-o`, the thread pool, [`run_job`] with what it prints of each
+//! frame).
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use crate::batch::{
-    run_frames, shot_levels, BatchObserver, BatchOptions, FrameEvent, FrameJob, FrameOutcome, FrameSpec,
-};
+pub use crate::batch::run_inputs;
+use crate::batch::{run_frames, BatchObserver, BatchOptions, FrameEvent, FrameJob, FrameOutcome, ShotRequest};
 use crate::error::Error;
 use crate::render::{format_bytes, peak_memory_bytes};
-use crate::scene::{expand_frame_pattern, SceneFile};
+use crate::scene::SceneFile;
 
 #[derive(Args, Debug)]
 pub struct FarmArgs {
@@ -45,14 +44,6 @@ pub struct FarmArgs {
     pub quiet: bool,
 }
 
-/// The frames of a run and the inputs its planning read.
-pub struct FramePlan {
-    /// One scene per frame, in order (a single frame without `--frames`).
-    pub scenes: Vec<SceneFile>,
-    /// The caches the shot's levels were read from: inputs too, though this task may run none.
-    pub shot_caches: Vec<PathBuf>,
-}
-
 impl FarmArgs {
     pub fn dialect(&self) -> ProgressDialect {
         ProgressDialect::resolve(self.progress.as_deref(), self.quiet)
@@ -62,90 +53,27 @@ impl FarmArgs {
     pub fn batch(&self) -> bool {
         self.frames.is_some()
     }
-}
 
-/// The frames `farm` asks of `base` (whose output keys, `outputs`, must carry a frame pattern
-/// in a batch and none in a single run). In a shot of more than one frame the levels are read
-/// from every cache of the shot and fixed in `base` and each frame's scene.
-pub fn plan_frames(
-    farm: &FarmArgs,
-    base: &mut SceneFile,
-    outputs: &[(&str, Option<String>)],
-    pool: &rayon::ThreadPool,
-    observer: &dyn BatchObserver,
-) -> Result<FramePlan, Error> {
-    for (flag, given) in [
-        ("--shot-frames", farm.shot_frames.is_some()),
-        ("--frame-offset", farm.frame_offset.is_some()),
-        ("--skip-existing", farm.skip_existing),
-    ] {
-        if given && farm.frames.is_none() {
-            return Err(Error::Usage(format!("{flag} needs --frames (the frames this task runs)")));
+    /// The frames these flags ask for, for [`plan_frames`](crate::batch::plan_frames).
+    pub fn shot_request(&self) -> ShotRequest<'_> {
+        ShotRequest {
+            frames: self.frames.as_deref(),
+            shot_frames: self.shot_frames.as_deref(),
+            frame_offset: self.frame_offset,
+            skip_existing: self.skip_existing,
         }
     }
-    let offset = farm.frame_offset.unwrap_or(0);
-    let chatty = farm.dialect() != ProgressDialect::None;
-    let Some(spec) = &farm.frames else {
-        if expand_frame_pattern(&base.volume.path, 0).is_some() {
-            return Err(Error::Usage(format!(
-                "volume.path '{}' has a frame pattern: say which frames to run with --frames (e.g. --frames 16 or --frames 1-48)",
-                base.volume.path
-            )));
-        }
-        // An output named with a frame pattern would be written literally, `o.{frame:04}.exr`.
-        if let Some((key, path)) = outputs
-            .iter()
-            .find_map(|(k, p)| p.as_ref().filter(|p| expand_frame_pattern(p, 0).is_some()).map(|p| (k, p)))
-        {
-            return Err(Error::Usage(format!(
-                "{key} '{path}' has a frame pattern: say which frames to run with --frames (e.g. --frames 16)"
-            )));
-        }
-        return Ok(FramePlan { scenes: vec![base.for_single_frame()?], shot_caches: Vec::new() });
-    };
-    let frames = FrameSpec::parse("--frames", spec).map_err(Error::Usage)?;
-    let shot = match &farm.shot_frames {
-        Some(s) => FrameSpec::parse("--shot-frames", s).map_err(Error::Usage)?,
-        None => frames.clone(),
-    };
-    let in_shot: rustc_hash::FxHashSet<i64> = shot.frames().iter().copied().collect();
-    if let Some(f) = frames.frames().iter().find(|f| !in_shot.contains(f)) {
-        return Err(Error::Usage(format!(
-            "--frames '{spec}': frame {f} is not in --shot-frames '{}'",
-            farm.shot_frames.as_deref().unwrap_or_default()
-        )));
-    }
-    let mut shot_caches = Vec::new();
-    if shot.frames().len() > 1 || farm.shot_frames.is_some() {
-        let mut levels = pool.install(|| shot_levels(base, shot.frames(), offset, observer))?;
-        shot_caches = std::mem::take(&mut levels.caches);
-        let (fire, unreadable) = (levels.fire, &levels.unreadable);
-        // The scene's `top_level` wins over the shot's own.
-        let top = base.lighting.top_level.unwrap_or(levels.top);
-        if chatty {
-            let left_out = if unreadable.is_empty() {
-                String::new()
-            } else {
-                format!(" (unreadable, left out: {})", join(unreadable))
-            };
-            err!(
-                "shot: {} frames, hierarchy top level {top} and fire level {fire} for all of them{left_out}",
-                shot.frames().len()
-            );
-        }
-        base.lighting.top_level = Some(top);
-        base.lighting.shot_fire_level = Some(fire);
-    }
-    let scenes = frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?;
-    Ok(FramePlan { scenes, shot_caches })
-}
 
-/// Every file a run reads, which no output may replace: each frame's scene file, camera file
-/// and cache ([`SceneFile::input_files`]), and the shot's caches read only for its levels.
-pub fn run_inputs(scenes: &[SceneFile], shot_caches: &[PathBuf]) -> Vec<PathBuf> {
-    let mut inputs: Vec<PathBuf> = scenes.iter().flat_map(SceneFile::input_files).collect();
-    inputs.extend(shot_caches.iter().cloned());
-    inputs
+    /// Where [`plan_frames`](crate::batch::plan_frames) says what it fixed for the shot: on
+    /// stderr unless progress is off.
+    pub fn shot_note(&self) -> impl FnMut(&str) {
+        let chatty = self.dialect() != ProgressDialect::None;
+        move |line| {
+            if chatty {
+                err!("{line}");
+            }
+        }
+    }
 }
 
 /// `--threads` and `--force` as scene overrides (`render.threads`; both limits lifted).
@@ -214,42 +142,4 @@ fn report_frame(frame: &str, outcome: &FrameOutcome) {
     );
     let peak = peak_memory_bytes().map(|b| format!(", peak memory {}", format_bytes(b))).unwrap_or_default();
     err!("{frame}timings: {} (total {total:.2} s){peak}", line.join(", "));
-}
-
-/// Frames as a spec (`1-3, 7`): consecutive runs as ranges, at most [`MAX_LISTED_RUNS`] of
-/// them and then how many frames are left unnamed.
-fn join(frames: &[i64]) -> String {
-    let mut runs: Vec<(i64, i64)> = Vec::new();
-    for &f in frames {
-        match runs.last_mut() {
-            Some((_, last)) if last.checked_add(1) == Some(f) => *last = f,
-            _ => runs.push((f, f)),
-        }
-    }
-    let mut parts: Vec<String> = runs
-        .iter()
-        .take(MAX_LISTED_RUNS)
-        .map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}-{b}") })
-        .collect();
-    if runs.len() > MAX_LISTED_RUNS {
-        let named: u64 = runs[..MAX_LISTED_RUNS].iter().map(|(a, b)| b.abs_diff(*a) + 1).sum();
-        parts.push(format!("and {} more frames", frames.len() as u64 - named));
-    }
-    parts.join(", ")
-}
-
-const MAX_LISTED_RUNS: usize = 12;
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn frame_lists_read_as_ranges() {
-        assert_eq!(super::join(&[1, 2, 3, 7, 9, 10]), "1-3, 7, 9-10");
-        assert_eq!(
-            super::join(&[i64::MAX - 1, i64::MAX, i64::MIN]),
-            format!("{}-{}, {}", i64::MAX - 1, i64::MAX, i64::MIN)
-        );
-        let sparse: Vec<i64> = (0..100).map(|i| i * 2).collect();
-        assert_eq!(super::join(&sparse), "0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, and 88 more frames");
-    }
 }

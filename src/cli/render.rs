@@ -9,10 +9,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use super::farm_args::{
-    plan_frames, push_run_overrides, run_inputs, run_job, set_output, thread_pool, FarmArgs, FramePlan,
-};
-use crate::batch::FrameJob;
+use super::farm_args::{push_run_overrides, run_job, set_output, thread_pool, FarmArgs};
+use crate::batch::{plan_frames, run_inputs, FrameJob, FramePlan};
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
@@ -103,7 +101,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     let pool = thread_pool(&base)?;
     let observer = farm.dialect().observer();
     let outputs = [("output.path", Some(base.output.path.clone())), ("output.png", base.output.png.clone())];
-    let FramePlan { scenes, shot_caches } = plan_frames(farm, &mut base, &outputs, &pool, observer.as_ref())?;
+    let FramePlan { scenes, shot_caches } =
+        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
         observer.warning(&w);
