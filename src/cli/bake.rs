@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::farm_args::{push_run_overrides, run_job, set_output, thread_pool, FarmArgs};
+use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
 use crate::batch::{plan_frames, run_inputs, BakeOptions, FrameJob, FramePlan};
 use crate::error::Error;
 use crate::output::{self, OutputTarget};
@@ -50,9 +50,7 @@ fn check_outputs(args: &BakeArgs, scenes: &[SceneFile], shot_caches: &[PathBuf])
 }
 
 pub fn run(args: &BakeArgs) -> Result<(), Error> {
-    let mut overrides = args.set.clone();
-    push_run_overrides(&mut overrides, args.threads, args.force);
-    let mut base = SceneFile::load(&args.scene, &overrides)?;
+    let mut base = SceneFile::load_with_flags(&args.scene, &args.set, &run_flags(args.threads, args.force))?;
     crate::render::check_bake_method(&base)?;
     set_output(&mut base, &args.output)?;
     // A bake writes no image (an empty preview path: none).

@@ -13,7 +13,7 @@ pub use crate::batch::run_inputs;
 use crate::batch::{run_frames, BatchObserver, BatchOptions, FrameEvent, FrameJob, FrameOutcome, ShotRequest};
 use crate::error::Error;
 use crate::render::{format_bytes, peak_memory_bytes};
-use crate::scene::SceneFile;
+use crate::scene::{SceneFile, SceneFlags};
 
 #[derive(Args, Debug)]
 pub struct FarmArgs {
@@ -68,7 +68,7 @@ impl FarmArgs {
     /// stderr unless progress is off.
     pub fn shot_note(&self) -> impl FnMut(&str) {
         let chatty = self.dialect() != ProgressDialect::None;
-        move |line| {
+        move |line: &str| {
             if chatty {
                 err!("{line}");
             }
@@ -76,15 +76,9 @@ impl FarmArgs {
     }
 }
 
-/// `--threads` and `--force` as scene overrides (`render.threads`; both limits lifted).
-pub fn push_run_overrides(o: &mut Vec<String>, threads: Option<usize>, force: bool) {
-    if let Some(n) = threads {
-        o.push(format!("render.threads={n}"));
-    }
-    if force {
-        o.push("render.memory_limit=0".into());
-        o.push("render.time_limit=0".into());
-    }
+/// `--threads` and `--force` as scene flags (`render.threads`; both limits lifted).
+pub fn run_flags(threads: Option<usize>, force: bool) -> SceneFlags {
+    SceneFlags { threads, lift_limits: force, ..SceneFlags::default() }
 }
 
 /// `-o PATH` as the run's output path (absolute; a frame pattern only as the syntax allows).

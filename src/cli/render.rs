@@ -9,13 +9,13 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::batch_observer::ProgressDialect;
-use super::farm_args::{push_run_overrides, run_job, set_output, thread_pool, FarmArgs};
+use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
 use crate::batch::{plan_frames, run_inputs, FrameJob, FramePlan};
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
 use crate::render::{estimate_reference_cost, FrameInputs};
-use crate::scene::{Method, SceneFile};
+use crate::scene::{Method, SceneFile, SceneFlags};
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -50,27 +50,28 @@ pub struct RenderArgs {
     pub force: bool,
 }
 
-/// The CLI flags as `--set` overrides (flags win over the file and over `--set`).
-fn overrides(args: &RenderArgs) -> Result<Vec<String>, Error> {
-    let mut o = args.set.clone();
-    if let Some(res) = &args.res {
-        let (w, h) = res
-            .split_once(['x', 'X'])
-            .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)))
-            .ok_or_else(|| Error::Usage(format!("--res: expected WIDTHxHEIGHT, got '{res}'")))?;
-        o.push(format!("camera.resolution=[{w}, {h}]"));
-    }
-    if let Some(n) = args.spp {
-        o.push(format!("render.spp={n}"));
-    }
-    if let Some(m) = &args.method {
-        o.push(format!("render.method=\"{m}\""));
-    }
-    if let Some(p) = &args.placement {
-        o.push(format!("lighting.placement=\"{p}\""));
-    }
-    push_run_overrides(&mut o, args.threads, args.force);
-    Ok(o)
+/// The flags that set scene keys (they win over the file and over `--set`).
+fn flags(args: &RenderArgs) -> Result<SceneFlags, Error> {
+    let resolution = match &args.res {
+        Some(res) => Some(
+            res.split_once(['x', 'X'])
+                .and_then(|(w, h)| Some([w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?]))
+                .ok_or_else(|| Error::Usage(format!("--res: expected WIDTHxHEIGHT, got '{res}'")))?,
+        ),
+        None => None,
+    };
+    Ok(SceneFlags {
+        resolution,
+        spp: args.spp,
+        method: args.method.as_deref().map(named),
+        placement: args.placement.as_deref().map(named),
+        ..run_flags(args.threads, args.force)
+    })
+}
+
+/// The scene enum a flag's name stands for (clap has checked it is one).
+fn named<T: serde::de::DeserializeOwned>(name: &str) -> T {
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(name)).expect("a clap value")
 }
 
 /// Every output of the run (EXR and PNG of each frame, the stats file) against every input
@@ -92,7 +93,7 @@ fn check_outputs(args: &RenderArgs, scenes: &[SceneFile], shot_caches: &[PathBuf
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
-    let mut base = SceneFile::load(&args.scene, &overrides(args)?)?;
+    let mut base = SceneFile::load_with_flags(&args.scene, &args.set, &flags(args)?)?;
     if let Some(o) = &args.output {
         set_output(&mut base, o)?;
     }

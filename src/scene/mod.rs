@@ -1,5 +1,6 @@
 //! The editable scene: the TOML scene file ([`SceneFile`]) with its defaults, validation (range
-//! errors located at their key's line, [`KeyOrigin`]) and `--set key=value` overrides, paths
+//! errors located at their key's line, [`KeyOrigin`]), `--set key=value` overrides and the
+//! command line's typed ones ([`SceneFlags`]), paths
 //! resolved against the scene file, and per-frame cameras from a camera file ([`CameraTrack`]).
 //! The settings of the render's own tables are here; components below the renderer keep theirs
 //! beside their code (`medium`, `emission`, `shadow`, `motion`, `surface`) and the scene file
@@ -13,6 +14,7 @@ mod frame_pattern;
 mod host_preset;
 mod key_origin;
 mod scene_file;
+mod scene_flags;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
@@ -20,6 +22,7 @@ pub use exr_compression::{ExrCompression, EXR_COMPRESSIONS};
 pub use frame_pattern::{expand_frame_pattern, frame_pattern_problem, MAX_FRAME_PAD};
 pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
+pub use scene_flags::SceneFlags;
 pub use validation::Invalid;
 
 pub use scene_file::{
