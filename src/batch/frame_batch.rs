@@ -162,17 +162,7 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     let deep_file = match (scene.deep_path(), deep) {
         (Some(p), Some(deep)) => {
             let f = AtomicFile::new(&p)?;
-            let m = metadata(scene, &frame);
-            let image = crate::vdb::DeepImage {
-                width: img.width,
-                height: img.height,
-                pixels: deep,
-                camera: m.camera,
-                chromaticities: Some(m.chromaticities),
-                pixel_aspect: m.pixel_aspect,
-                metadata: m.text.into_iter().map(|(k, v)| (format!("pyrolight/{k}"), v)).collect(),
-            };
-            crate::vdb::write_deep_exr(f.tmp_path(), &image)
+            output::write_deep_exr(f.tmp_path(), img.width, img.height, deep, metadata(scene, &frame))
                 .map_err(|detail| Error::Output { path: p.display().to_string(), detail })?;
             Some(f)
         }

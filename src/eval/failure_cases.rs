@@ -35,7 +35,8 @@ use super::image_metrics::{luminance, ImageMetrics};
 use crate::error::Error;
 use crate::render::{render_frame, FrameImage, Observer, Silent};
 use crate::scene::SceneFile;
-use crate::vdb::{write_fixture, CacheFile, FixtureGrid};
+use crate::vdb::fixtures::{write_fixture, FixtureGrid};
+use crate::vdb::CacheFile;
 
 /// One measured case: a row of the report and an assertion of the tests.
 #[derive(Debug, Clone, Serialize)]

@@ -1,5 +1,5 @@
 //! Writing images — and reading one back ([`RgbImage`]) — baked VDBs ([`write_baked_vdb`]) and light rigs ([`write_light_rig`]): the production EXR (half RGBA beauty,
-//! AOV channels, metadata) and the 8-bit sRGB PNG preview, and the rules every output obeys
+//! AOV channels, metadata), its deep EXR ([`write_deep_exr`]) and the 8-bit sRGB PNG preview, and the rules every output obeys
 //! ([`AtomicFile`]): written under a temporary name beside the target and renamed into place, so
 //! a failed or interrupted write never leaves a partial file; only ever a regular file; never
 //! one of the inputs ([`check_outputs`]). [`check_complete_exr`], [`check_complete_deep_exr`] and
@@ -10,6 +10,7 @@ mod atomic_file;
 mod baked_vdb;
 mod complete_exr;
 mod complete_png;
+mod deep_exr_output;
 mod exr_input;
 mod exr_output;
 mod output_paths;
@@ -21,6 +22,7 @@ pub use atomic_file::{check_output_target, remove_temporaries_on_signals, write_
 pub use baked_vdb::{check_complete_bake, write_baked_vdb, SCATTER_GRID, SCATTER_UNIT};
 pub use complete_exr::{check_complete_deep_exr, check_complete_exr};
 pub use complete_png::check_complete_png;
+pub use deep_exr_output::write_deep_exr;
 pub use exr_input::RgbImage;
 pub use exr_output::{write_exr, ExrMetadata, ExrPlanes};
 pub use output_paths::{check_outputs, OutputTarget};

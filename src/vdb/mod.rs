@@ -1,16 +1,29 @@
-//! The C++ boundary — OpenVDB, and OpenEXR's deep images ([`write_deep_exr`]): the only module
-//! that sees cxx (`bridge`). It owns turning shim
-//! results and exceptions into typed errors that name the file, frame and grid, and hands the
-//! rest of the crate plain Rust data ([`GridMeta`], [`RawFloatGrid`]; a vector grid as three). It must not build render
-//! data structures: that is `crate::grid`'s job.
+//! The C++ boundary — OpenVDB (reading caches; writing bakes, `baked`), and OpenEXR's deep
+//! images (`deep_exr`): the only module that sees cxx (`bridge`). It owns turning shim results
+//! and exceptions into typed errors that name the file, frame and grid, and hands the rest of
+//! the crate plain Rust data ([`GridMeta`], [`RawFloatGrid`]; a vector grid as three). What a
+//! bake or a deep EXR holds is `crate::output`'s; building render data structures is
+//! `crate::grid`'s. The test fixtures (`fixtures`) are public with the cargo feature `fixtures`.
 
+mod baked;
 mod bridge;
+mod deep_exr;
+// The failure cases (`crate::eval`) write their caches with it in every build.
+#[cfg_attr(not(feature = "fixtures"), allow(dead_code))]
+pub(crate) mod fixtures;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub use baked::{check_bake_input, write_baked, BakedGrid};
 use bridge::ffi;
 pub use bridge::ffi::GridMeta;
+pub use deep_exr::{read_deep_exr, write_deep_exr, DeepImage};
+#[cfg(feature = "fixtures")]
+pub use fixtures::{
+    write_fixture, write_fixture_with_vectors, write_vector_fixture, write_vector_fixtures, FixtureGrid,
+    VectorFixtureGrid,
+};
 
 /// A cache file as users see it in messages: its path and, where the name carries one
 /// (`explosion.0016.vdb`), its frame number.
@@ -263,247 +276,6 @@ fn raw_from_ffi(d: ffi::FloatGridData) -> RawFloatGrid {
         value_mean: if finite > 0 { d.value_sum / finite as f64 } else { 0.0 },
         non_finite_count: d.non_finite_count,
     }
-}
-
-/// A vec3 grid to write beside the grids of a cache ([`write_baked`]): 8³ blocks in the index
-/// space of the cache's grid `transform_of`.
-#[derive(Debug, Clone, Default)]
-pub struct BakedGrid {
-    pub name: String,
-    pub transform_of: String,
-    /// Block origins (multiples of 8) and their 512 vectors in OpenVDB's voxel order
-    /// (x*64 + y*8 + z); zero vectors are left inactive.
-    pub blocks: Vec<([i32; 3], Vec<[f32; 3]>)>,
-    /// Saved as half floats.
-    pub half: bool,
-    /// String metadata of the grid.
-    pub metadata: Vec<(String, String)>,
-}
-
-/// The grid a shim message is about: the first `'…'` after "grid ".
-fn grid_in_message(what: &str) -> Option<&str> {
-    let rest = what.split_once("grid '")?.1;
-    rest.split_once('\'').map(|(name, _)| name)
-}
-
-/// Maps a shim failure reading `input` for a bake to an error naming the input (and the grid
-/// the message names, else `fallback_grid`), or `None` when it is not about the input.
-fn bake_input_error(input: &CacheFile, fallback_grid: Option<&str>, e: &cxx::Exception) -> Option<VdbError> {
-    let what = e.what();
-    let about_input = ["corrupt: ", "grid_missing: ", "truncated: ", "bad_values: ", "missing: "];
-    if !about_input.iter().any(|p| what.starts_with(p)) {
-        return None;
-    }
-    let grid = grid_in_message(what).or(fallback_grid).unwrap_or("").to_string();
-    let detail = what.split_once(": ").map_or(what, |(_, d)| d).to_string();
-    let file = input.clone();
-    Some(match what.split_once(": ").map_or("", |(k, _)| k) {
-        "missing" => VdbError::Missing { file },
-        "truncated" => VdbError::Truncated { file, detail },
-        "bad_values" => VdbError::BadValues {
-            file,
-            grid,
-            detail: format!(
-                "{}; bake copies every grid of the cache and writes none a host cannot use: remove the grid or \
-                 repair the cache",
-                detail.split_once("': ").map_or(detail.as_str(), |(_, d)| d)
-            ),
-        },
-        "grid_missing" => VdbError::GridMissing { file, grid, available: String::new() },
-        _ => VdbError::Corrupt { file, detail },
-    })
-}
-
-/// Checks that every grid of `input` can be copied into a bake whole, as [`write_baked`]
-/// copies them: its descriptors within the file, each grid read fully with as many active
-/// voxels as its `file_voxel_count` metadata says, and no NaN or infinite value (float, double
-/// and vector grids; `pyrolight info` counts a float grid's). Errors name the file, frame and
-/// grid.
-pub fn check_bake_input(input: &CacheFile) -> Result<(), VdbError> {
-    let in_path = path_str(input)?;
-    list_grids(input)?;
-    ffi::check_bake_input(in_path)
-        .map_err(|e| bake_input_error(input, None, &e).unwrap_or_else(|| VdbError::from_shim(input, None, e)))
-}
-
-/// Writes `output`: every grid of `input` copied as the file holds it (names, types,
-/// transforms and metadata; a grid named as `grid` is replaced), each checked first as
-/// [`check_bake_input`] checks it, and `grid`, with the input's file metadata plus
-/// `file_meta`. Errors name the input (it cannot be read or copied whole) or the output.
-pub fn write_baked(
-    input: &CacheFile,
-    output: &Path,
-    grid: &BakedGrid,
-    file_meta: &[(String, String)],
-) -> Result<(), VdbError> {
-    let in_path = path_str(input)?;
-    // The grid descriptors against the file's size (a cut file), before any grid is read.
-    list_grids(input)?;
-    let out_file = CacheFile { path: output.to_path_buf(), frame: input.frame };
-    let out_path = path_str(&out_file)?;
-    if let Some((_, v)) = grid.blocks.iter().find(|(_, v)| v.len() != 512) {
-        return Err(VdbError::Write { file: out_file, detail: format!("a block of {} values, not 512", v.len()) });
-    }
-    let entries = |m: &[(String, String)]| -> Vec<ffi::MetaEntry> {
-        m.iter().map(|(k, v)| ffi::MetaEntry { key: k.clone(), value: v.clone() }).collect()
-    };
-    let baked = ffi::BakedVectorGrid {
-        name: grid.name.clone(),
-        transform_of: grid.transform_of.clone(),
-        leaf_origins: grid.blocks.iter().flat_map(|(o, _)| *o).collect(),
-        leaf_values: grid.blocks.iter().flat_map(|(_, v)| v.iter().flatten().copied()).collect(),
-        half: grid.half,
-        metadata: entries(&grid.metadata),
-    };
-    ffi::write_baked(in_path, out_path, &baked, &entries(file_meta)).map_err(|e| {
-        // The input's failures name the input; the rest are the output's.
-        bake_input_error(input, Some(&grid.transform_of), &e).unwrap_or_else(|| VdbError::from_shim(&out_file, None, e))
-    })
-}
-
-/// A deep image in Rust memory: per pixel (row-major, top row first) its samples, each
-/// `[R, G, B, A, Z, ZBack]` (colour premultiplied by alpha; Z and ZBack the sample's front and
-/// back distance from the camera).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct DeepImage {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<Vec<[f32; 6]>>,
-    /// OpenEXR's `worldToCamera` and `worldToNDC` (Imath row-vector layout), if known.
-    pub camera: Option<([f32; 16], [f32; 16])>,
-    /// (x, y) of red, green, blue and white, if known.
-    pub chromaticities: Option<[[f32; 2]; 4]>,
-    /// Width over height of a pixel (0: the default 1).
-    pub pixel_aspect: f32,
-    /// String attributes of the header.
-    pub metadata: Vec<(String, String)>,
-}
-
-/// Writes `image` as a deep scanline EXR (32-bit float R, G, B, A, Z, ZBack) with OpenEXR's
-/// C++ library. The caller stages `path` (an atomic output).
-pub fn write_deep_exr(path: &Path, image: &DeepImage) -> Result<(), String> {
-    let p = path.to_str().ok_or("path is not valid UTF-8")?;
-    let (to_camera, to_ndc) = image.camera.map_or((Vec::new(), Vec::new()), |(a, b)| (a.to_vec(), b.to_vec()));
-    let data = ffi::DeepImageData {
-        width: image.width,
-        height: image.height,
-        counts: image.pixels.iter().map(|p| p.len() as u32).collect(),
-        samples: {
-            // Sized once: the samples may be gigabytes.
-            let mut s = Vec::with_capacity(image.pixels.iter().map(|p| p.len() * 6).sum());
-            s.extend(image.pixels.iter().flatten().flatten().copied());
-            s
-        },
-        world_to_camera: to_camera,
-        world_to_ndc: to_ndc,
-        chromaticities: image.chromaticities.map_or(Vec::new(), |c| c.iter().flatten().copied().collect()),
-        pixel_aspect: image.pixel_aspect,
-        metadata: image.metadata.iter().map(|(k, v)| ffi::MetaEntry { key: k.clone(), value: v.clone() }).collect(),
-    };
-    ffi::write_deep_exr(p, &data).map_err(|e| e.what().trim_start_matches("write: ").to_string())
-}
-
-/// Reads a deep scanline EXR's samples (channels it lacks read as 0).
-pub fn read_deep_exr(path: &Path) -> Result<DeepImage, String> {
-    let p = path.to_str().ok_or("path is not valid UTF-8")?;
-    let d = ffi::read_deep_exr(p).map_err(|e| format!("{}: {}", path.display(), e.what()))?;
-    let mut pixels = Vec::with_capacity(d.counts.len());
-    let mut it = d.samples.chunks_exact(6);
-    for &n in &d.counts {
-        pixels.push((0..n).map(|_| it.next().map_or([0.0; 6], |c| std::array::from_fn(|k| c[k]))).collect());
-    }
-    Ok(DeepImage {
-        width: d.width,
-        height: d.height,
-        pixels,
-        camera: None,
-        chromaticities: None,
-        pixel_aspect: d.pixel_aspect,
-        metadata: Vec::new(),
-    })
-}
-
-/// A float grid to write as a test fixture.
-#[derive(Debug, Clone, Default)]
-pub struct FixtureGrid {
-    pub name: String,
-    pub background: f32,
-    pub voxel_size: f64,
-    /// Give the grid a frustum (non-linear) transform.
-    pub frustum: bool,
-    pub voxels: Vec<([i32; 3], f32)>,
-    /// Active tiles (origin a multiple of `tile_size`), all of edge `tile_size` (8, 128 or 4096).
-    pub tiles: Vec<([i32; 3], f32)>,
-    pub tile_size: i32,
-    /// Non-zero: write Blender Mantaflow's per-grid metadata (`file_base_resolution` = this,
-    /// `file_voxel_size`), so the file looks like a Mantaflow cache.
-    pub base_resolution: [i32; 3],
-}
-
-/// Writes float grids to a VDB file (used by tests to make their own fixtures).
-pub fn write_fixture(file: &CacheFile, grids: &[FixtureGrid]) -> Result<(), VdbError> {
-    write_fixture_with_vectors(file, grids, &[])
-}
-
-/// Writes float and vec3s grids to one VDB file (fixtures with a velocity).
-pub fn write_fixture_with_vectors(
-    file: &CacheFile,
-    grids: &[FixtureGrid],
-    vectors: &[VectorFixtureGrid],
-) -> Result<(), VdbError> {
-    let path = path_str(file)?;
-    let specs: Vec<ffi::FloatGridSpec> = grids
-        .iter()
-        .map(|g| ffi::FloatGridSpec {
-            name: g.name.clone(),
-            background: g.background,
-            voxel_size: g.voxel_size,
-            frustum: g.frustum,
-            voxel_coords: g.voxels.iter().flat_map(|(c, _)| *c).collect(),
-            voxel_values: g.voxels.iter().map(|(_, v)| *v).collect(),
-            tile_origins: g.tiles.iter().flat_map(|(c, _)| *c).collect(),
-            tile_values: g.tiles.iter().map(|(_, v)| *v).collect(),
-            tile_size: if g.tile_size == 0 { 8 } else { g.tile_size },
-            base_resolution: g.base_resolution,
-        })
-        .collect();
-    let vector_specs: Vec<ffi::VectorGridSpec> = vectors
-        .iter()
-        .map(|g| ffi::VectorGridSpec {
-            name: g.name.clone(),
-            voxel_size: g.voxel_size,
-            staggered: g.staggered,
-            voxel_coords: g.voxels.iter().flat_map(|(c, _)| *c).collect(),
-            voxel_values: g.voxels.iter().flat_map(|(_, v)| *v).collect(),
-        })
-        .collect();
-    ffi::write_grids(path, &specs, &vector_specs).map_err(|e| VdbError::from_shim(file, None, e))
-}
-
-/// A vec3s grid to write as a test fixture.
-#[derive(Debug, Clone, Default)]
-pub struct VectorFixtureGrid {
-    pub name: String,
-    pub voxel_size: f64,
-    /// OpenVDB's `staggered` class (a MAC grid).
-    pub staggered: bool,
-    pub voxels: Vec<([i32; 3], [f32; 3])>,
-}
-
-/// Writes a file holding one vec3s grid with one voxel (fixture for the wrong-type tests).
-pub fn write_vector_fixture(file: &CacheFile, name: &str) -> Result<(), VdbError> {
-    let grid = VectorFixtureGrid {
-        name: name.into(),
-        voxel_size: 1.0,
-        voxels: vec![([1, 2, 3], [1.0, 0.0, 0.0])],
-        ..Default::default()
-    };
-    write_vector_fixtures(file, &[grid])
-}
-
-/// Writes vec3s grids to a VDB file.
-pub fn write_vector_fixtures(file: &CacheFile, grids: &[VectorFixtureGrid]) -> Result<(), VdbError> {
-    write_fixture_with_vectors(file, &[], grids)
 }
 
 #[cfg(test)]
