@@ -7,7 +7,6 @@ use crate::common;
 
 use std::path::Path;
 
-use pyrolight::eval::ImageMetrics;
 use pyrolight::render::FrameImage;
 use pyrolight::scene::SceneFile;
 
