@@ -129,7 +129,6 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     let img = &frame.image;
     let exr = scene.output_path();
     let png = scene.png_path();
-    let compression = output::compression_by_name(&scene.output.compression).expect("validated scene");
     let planes = ExrPlanes {
         width: img.width as usize,
         height: img.height as usize,
@@ -145,7 +144,13 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     };
     // Both files are complete before either replaces its target.
     let exr_file = AtomicFile::new(&exr)?;
-    output::write_exr(exr_file.tmp_path(), planes, scene.output.half, compression, &metadata(scene, &frame))?;
+    output::write_exr(
+        exr_file.tmp_path(),
+        planes,
+        scene.output.half,
+        scene.output.compression,
+        &metadata(scene, &frame),
+    )?;
     let png_file = match &png {
         Some(p) => {
             let f = AtomicFile::new(p)?;
@@ -157,17 +162,7 @@ pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<Fra
     let deep_file = match (scene.deep_path(), deep) {
         (Some(p), Some(deep)) => {
             let f = AtomicFile::new(&p)?;
-            let m = metadata(scene, &frame);
-            let image = crate::vdb::DeepImage {
-                width: img.width,
-                height: img.height,
-                pixels: deep,
-                camera: m.camera,
-                chromaticities: Some(m.chromaticities),
-                pixel_aspect: m.pixel_aspect,
-                metadata: m.text.into_iter().map(|(k, v)| (format!("pyrolight/{k}"), v)).collect(),
-            };
-            crate::vdb::write_deep_exr(f.tmp_path(), &image)
+            output::write_deep_exr(f.tmp_path(), img.width, img.height, deep, metadata(scene, &frame))
                 .map_err(|detail| Error::Output { path: p.display().to_string(), detail })?;
             Some(f)
         }
