@@ -13,7 +13,7 @@ use glam::Vec3;
 use pyrolight::grid::local_coord;
 use pyrolight::lgh::{HierarchySettings, LightHierarchy, QueryParams};
 use pyrolight::lights::emissive_lights;
-use pyrolight::render::{render_frame, FrameInputs, FrameRender, LightSource, Silent};
+use pyrolight::render::{render_frame, FrameInputs, LightSource, RenderedFrame, Silent};
 use pyrolight::scene::SceneFile;
 use pyrolight::shadow::{ExactShadowedTwin, ShadowedLighting};
 use rayon::prelude::*;
@@ -29,13 +29,13 @@ fn scene(path: &std::path::Path, res: [u32; 2], extra: &[&str]) -> SceneFile {
     SceneFile::parse(&text, std::path::Path::new("bench.toml"), &o).unwrap()
 }
 
-fn run(s: &SceneFile) -> (FrameRender, f64) {
+fn run(s: &SceneFile) -> (RenderedFrame, f64) {
     let t = Instant::now();
     let f = render_frame(s, &Silent).unwrap();
     (f, t.elapsed().as_secs_f64())
 }
 
-fn precompute(f: &FrameRender) -> f64 {
+fn precompute(f: &RenderedFrame) -> f64 {
     let t = &f.timings;
     t.load + t.lights + t.hierarchy + t.filtered_density + t.shadows + t.illumination
 }

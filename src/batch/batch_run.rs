@@ -1,7 +1,7 @@
 //! [`run_frames`]: the loop of a batch — for each frame, skip it if its outputs are complete
-//! (`--skip-existing`), else render (or bake, [`FrameJob`]) and write it, isolated from the other frames' failures;
+//! (`--skip-existing`), else render (or bake, [`BatchJob`]) and write it, isolated from the other frames' failures;
 //! record each in the stats file; fold the outcomes into one exit code ([`BatchReport`]). It
-//! tells its caller what happened per frame ([`FrameEvent`]) and prints nothing: the CLI says it.
+//! tells its caller what happened per frame ([`BatchEvent`]) and prints nothing: the CLI says it.
 
 use std::path::{Path, PathBuf};
 
@@ -22,7 +22,7 @@ pub trait BatchObserver: Observer {
 
 /// What a batch makes of each frame.
 #[derive(Debug, Clone, Copy, Default)]
-pub enum FrameJob {
+pub enum BatchJob {
     /// An image: EXR and PNG preview (`render`).
     #[default]
     Render,
@@ -38,11 +38,11 @@ pub struct BatchOptions<'a> {
     pub skip_existing: bool,
     /// The `--stats` file, rewritten after every frame.
     pub stats: Option<&'a Path>,
-    pub job: FrameJob,
+    pub job: BatchJob,
 }
 
 /// One frame's end, for the caller to report.
-pub enum FrameEvent<'e> {
+pub enum BatchEvent<'e> {
     /// Not rendered: its outputs are complete (why).
     Skipped(String),
     /// `--skip-existing` found one of its outputs incomplete (why): it is rendered again.
@@ -85,7 +85,7 @@ pub fn run_frames(
     scenes: &[SceneFile],
     options: BatchOptions<'_>,
     observer: &dyn BatchObserver,
-    on_event: &mut dyn FnMut(&SceneFile, FrameEvent<'_>),
+    on_event: &mut dyn FnMut(&SceneFile, BatchEvent<'_>),
 ) -> Result<BatchReport, Error> {
     let mut stats = options.stats.map(StatsFile::new);
     let mut failures = Vec::new();
@@ -95,30 +95,30 @@ pub fn run_frames(
             match existing_outputs(scene, options.job) {
                 Existing::Complete(why) => {
                     observer.end_frame("skipped");
-                    on_event(scene, FrameEvent::Skipped(why));
+                    on_event(scene, BatchEvent::Skipped(why));
                     if let Some(s) = &mut stats {
                         s.push(&FrameStats::new(scene, "skipped"))?;
                     }
                     continue;
                 }
-                Existing::Incomplete(why) => on_event(scene, FrameEvent::Incomplete(why)),
+                Existing::Incomplete(why) => on_event(scene, BatchEvent::Incomplete(why)),
                 Existing::Absent => {}
             }
         }
         let outcome = match options.job {
-            FrameJob::Render => render_and_write(scene, observer),
-            FrameJob::Bake(bake) => bake_and_write(scene, bake, observer),
+            BatchJob::Render => render_and_write(scene, observer),
+            BatchJob::Bake(bake) => bake_and_write(scene, bake, observer),
         };
         observer.end_frame(if outcome.is_ok() { "done" } else { "failed" });
         match outcome {
             Ok(o) => {
-                on_event(scene, FrameEvent::Rendered(&o));
+                on_event(scene, BatchEvent::Rendered(&o));
                 if let Some(s) = &mut stats {
                     s.push(&FrameStats::rendered(scene, &o))?;
                 }
             }
             Err(e) => {
-                on_event(scene, FrameEvent::Failed(&e));
+                on_event(scene, BatchEvent::Failed(&e));
                 if let Some(s) = &mut stats {
                     s.push(&FrameStats::failed(scene, &e))?;
                 }
@@ -133,12 +133,12 @@ pub fn run_frames(
 /// whole (its EXR reads fully, its PNG, if one is wanted, decodes fully, its deep EXR, if one
 /// is wanted, holds every chunk; or its baked VDB reads whole). A wanted output that is absent
 /// makes the frame absent.
-fn existing_outputs(scene: &SceneFile, job: FrameJob) -> Existing {
+fn existing_outputs(scene: &SceneFile, job: BatchJob) -> Existing {
     let exr = scene.output_path();
     if !exr.exists() {
         return Existing::Absent;
     }
-    if let FrameJob::Bake(_) = job {
+    if let BatchJob::Bake(_) = job {
         return match crate::output::check_complete_bake(&exr) {
             Ok(()) => Existing::Complete(format!("{} is complete", exr.display())),
             Err(why) => Existing::Incomplete(why),

@@ -8,7 +8,7 @@ use super::frame_batch::FrameOutcome;
 use super::frame_stats::SettingsSummary;
 use crate::error::Error;
 use crate::output;
-use crate::render::{bake_frame, FrameBake, Progress};
+use crate::render::{bake_frame, BakedFrame, Progress};
 use crate::scene::SceneFile;
 
 /// What a bake writes besides the grids.
@@ -18,12 +18,12 @@ pub struct BakeOptions {
     pub half: bool,
 }
 
-fn shot_frame(scene: &SceneFile, bake: &FrameBake) -> Option<i64> {
+fn shot_frame(scene: &SceneFile, bake: &BakedFrame) -> Option<i64> {
     scene.frame.or(bake.file.frame)
 }
 
 /// The baked grid's metadata: what made it and how to read it.
-fn grid_metadata(scene: &SceneFile, bake: &FrameBake) -> Vec<(String, String)> {
+fn grid_metadata(scene: &SceneFile, bake: &BakedFrame) -> Vec<(String, String)> {
     let settings = SettingsSummary::of(scene);
     let v = &scene.volume;
     vec![

@@ -7,7 +7,7 @@ use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
 use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
-use crate::render::{render_frame, FrameInputs, FrameRender, Progress, StageTimings};
+use crate::render::{render_frame, FrameInputs, Progress, RenderedFrame, StageTimings};
 use crate::scene::SceneFile;
 
 use super::frame_stats::SettingsSummary;
@@ -87,11 +87,11 @@ pub fn shot_levels(
 }
 
 /// The shot frame a render is of: the batch's frame, else the one in the cache's name.
-fn shot_frame(scene: &SceneFile, frame: &FrameRender) -> Option<i64> {
+fn shot_frame(scene: &SceneFile, frame: &RenderedFrame) -> Option<i64> {
     scene.frame.or(frame.file.frame)
 }
 
-fn metadata(scene: &SceneFile, frame: &FrameRender) -> ExrMetadata {
+fn metadata(scene: &SceneFile, frame: &RenderedFrame) -> ExrMetadata {
     let settings = SettingsSummary::of(scene);
     let mut text = vec![
         ("version".to_string(), env!("CARGO_PKG_VERSION").to_string()),

@@ -1,5 +1,5 @@
 //! Shot planning: [`plan_frames`] turns the frames a run asks for ([`ShotRequest`]) and the
-//! scene into one scene per frame ([`FramePlan`]), with the shot's levels fixed for every chunk
+//! scene into one scene per frame ([`ShotPlan`]), with the shot's levels fixed for every chunk
 //! of it (lgh.md §2); [`run_inputs`] lists every file such a run reads.
 
 use std::path::PathBuf;
@@ -23,7 +23,7 @@ pub struct ShotRequest<'a> {
 }
 
 /// The frames of a run and the inputs its planning read.
-pub struct FramePlan {
+pub struct ShotPlan {
     /// One scene per frame, in order (a single frame without `--frames`).
     pub scenes: Vec<SceneFile>,
     /// The caches the shot's levels were read from: inputs too, though this task may run none.
@@ -41,7 +41,7 @@ pub fn plan_frames(
     pool: &rayon::ThreadPool,
     observer: &dyn BatchObserver,
     note: &mut dyn FnMut(&str),
-) -> Result<FramePlan, Error> {
+) -> Result<ShotPlan, Error> {
     for (flag, given) in [
         ("--shot-frames", request.shot_frames.is_some()),
         ("--frame-offset", request.frame_offset.is_some()),
@@ -87,12 +87,12 @@ pub fn plan_frames(
         base.lighting.shot_fire_level = Some(fire);
     }
     let scenes = frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?;
-    Ok(FramePlan { scenes, shot_caches })
+    Ok(ShotPlan { scenes, shot_caches })
 }
 
 /// A run without `--frames`: one frame, so neither the cache nor an output may have a frame
 /// pattern.
-fn single_frame(base: &SceneFile, outputs: &[(&str, Option<String>)]) -> Result<FramePlan, Error> {
+fn single_frame(base: &SceneFile, outputs: &[(&str, Option<String>)]) -> Result<ShotPlan, Error> {
     if expand_frame_pattern(&base.volume.path, 0).is_some() {
         return Err(Error::Usage(format!(
             "volume.path '{}' has a frame pattern: say which frames to run with --frames (e.g. --frames 16 or --frames 1-48)",
@@ -107,7 +107,7 @@ fn single_frame(base: &SceneFile, outputs: &[(&str, Option<String>)]) -> Result<
             "{key} '{path}' has a frame pattern: say which frames to run with --frames (e.g. --frames 16)"
         )));
     }
-    Ok(FramePlan { scenes: vec![base.for_single_frame()?], shot_caches: Vec::new() })
+    Ok(ShotPlan { scenes: vec![base.for_single_frame()?], shot_caches: Vec::new() })
 }
 
 /// Every file a run reads, which no output may replace: each frame's scene file, camera file
@@ -157,7 +157,7 @@ mod tests {
         fn end_frame(&self, _: &str) {}
     }
 
-    fn plan(request: ShotRequest<'_>, volume: &str, outputs: &[(&str, Option<String>)]) -> Result<FramePlan, Error> {
+    fn plan(request: ShotRequest<'_>, volume: &str, outputs: &[(&str, Option<String>)]) -> Result<ShotPlan, Error> {
         let mut base = SceneFile::parse(&format!("[volume]\npath = \"{volume}\"\n"), Path::new("s.toml"), &[])?;
         if request.frames.is_some() {
             base.output.path = "o.####.exr".into();

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
-use crate::batch::{plan_frames, run_inputs, BakeOptions, FrameJob, FramePlan};
+use crate::batch::{plan_frames, run_inputs, BakeOptions, BatchJob, ShotPlan};
 use crate::error::Error;
 use crate::output::{self, OutputTarget};
 use crate::scene::SceneFile;
@@ -59,11 +59,11 @@ pub fn run(args: &BakeArgs) -> Result<(), Error> {
     let pool = thread_pool(&base)?;
     let observer = farm.dialect().observer();
     let outputs = [("-o", Some(base.output.path.clone()))];
-    let FramePlan { scenes, shot_caches } =
+    let ShotPlan { scenes, shot_caches } =
         plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
         observer.warning(&w);
     }
-    run_job(farm, &scenes, FrameJob::Bake(BakeOptions { half: args.half }), &pool, observer.as_ref())
+    run_job(farm, &scenes, BatchJob::Bake(BakeOptions { half: args.half }), &pool, observer.as_ref())
 }

@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::batch_observer::ProgressDialect;
 pub use crate::batch::run_inputs;
-use crate::batch::{run_frames, BatchObserver, BatchOptions, FrameEvent, FrameJob, FrameOutcome, ShotRequest};
+use crate::batch::{run_frames, BatchEvent, BatchJob, BatchObserver, BatchOptions, FrameOutcome, ShotRequest};
 use crate::error::Error;
 use crate::render::{format_bytes, peak_memory_bytes};
 use crate::scene::{SceneFile, SceneFlags};
@@ -100,7 +100,7 @@ pub fn thread_pool(base: &SceneFile) -> Result<rayon::ThreadPool, Error> {
 pub fn run_job(
     farm: &FarmArgs,
     scenes: &[SceneFile],
-    job: FrameJob,
+    job: BatchJob,
     pool: &rayon::ThreadPool,
     observer: &dyn BatchObserver,
 ) -> Result<(), Error> {
@@ -112,15 +112,15 @@ pub fn run_job(
 }
 
 /// What a run prints of a frame's end (on stderr; stdout stays free for pipes).
-fn report_event(scene: &SceneFile, event: FrameEvent<'_>, batch: bool) {
+fn report_event(scene: &SceneFile, event: BatchEvent<'_>, batch: bool) {
     let frame = scene.frame.map(|f| format!("frame {f}: ")).unwrap_or_default();
     match event {
-        FrameEvent::Skipped(why) => err!("{frame}skipped: {why}"),
-        FrameEvent::Incomplete(why) => err!("{why}; making it again"),
+        BatchEvent::Skipped(why) => err!("{frame}skipped: {why}"),
+        BatchEvent::Incomplete(why) => err!("{why}; making it again"),
         // A single run's error is the command's own (printed once, by main).
-        FrameEvent::Failed(e) if batch => err!("pyrolight: error: {frame}{e}"),
-        FrameEvent::Failed(_) => {}
-        FrameEvent::Rendered(outcome) => report_frame(&frame, outcome),
+        BatchEvent::Failed(e) if batch => err!("pyrolight: error: {frame}{e}"),
+        BatchEvent::Failed(_) => {}
+        BatchEvent::Rendered(outcome) => report_frame(&frame, outcome),
     }
 }
 

@@ -8,7 +8,7 @@ use super::farm_args::run_inputs;
 use super::lights_args::LightsArgs;
 use crate::batch::FrameSpec;
 use crate::error::Error;
-use crate::lgh::{FrameLevels, LightRig};
+use crate::lgh::{LightRig, RigLevels};
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget, RigDescription};
 use crate::render::{FrameInputs, Purpose, RenderPlan, Silent};
@@ -125,7 +125,7 @@ fn rig_frames(
     args: &LightsArgs,
     scenes: &[SceneFile],
     roles: &[GridRole],
-) -> Result<(Vec<FrameLevels>, Option<f32>, Vec<i64>), Error> {
+) -> Result<(Vec<RigLevels>, Option<f32>, Vec<i64>), Error> {
     let directions = sphere_directions(SHADOW_DIRECTIONS);
     let mut frames = Vec::with_capacity(scenes.len());
     let mut voxel: Option<f32> = None;
@@ -145,7 +145,7 @@ fn rig_frames(
         }
         voxel = Some(h0);
         let frame = s.frame.or(inputs.file.frame).unwrap_or(0);
-        let mut levels = FrameLevels::new(frame, lights, h0, &lgh.hierarchy, args.max_lights);
+        let mut levels = RigLevels::new(frame, lights, h0, &lgh.hierarchy, args.max_lights);
         if args.shadowed {
             let medium = plan.medium;
             if inputs.grids.density().is_none() {

@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::batch_observer::ProgressDialect;
 use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
-use crate::batch::{plan_frames, run_inputs, FrameJob, FramePlan};
+use crate::batch::{plan_frames, run_inputs, BatchJob, ShotPlan};
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
@@ -102,7 +102,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
     let pool = thread_pool(&base)?;
     let observer = farm.dialect().observer();
     let outputs = [("output.path", Some(base.output.path.clone())), ("output.png", base.output.png.clone())];
-    let FramePlan { scenes, shot_caches } =
+    let ShotPlan { scenes, shot_caches } =
         plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
@@ -112,7 +112,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
     }
-    run_job(farm, &scenes, FrameJob::Render, &pool, observer.as_ref())
+    run_job(farm, &scenes, BatchJob::Render, &pool, observer.as_ref())
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {

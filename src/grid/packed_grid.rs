@@ -172,7 +172,9 @@ impl<T: Lanes> PackedGrid<T> {
         // block without a slot reads (an isolated voxel's block keeps one brick, not eight).
         let kept: Vec<bool> = values
             .par_chunks(BRICK_VOXELS)
-            .map(|brick| brick.iter().any(|v| (0..T::CHANNELS).any(|c| v.get(c).to_bits() != background.get(c).to_bits())))
+            .map(|brick| {
+                brick.iter().any(|v| (0..T::CHANNELS).any(|c| v.get(c).to_bits() != background.get(c).to_bits()))
+            })
             .collect();
         let mut index = SparseIndexBuilder::new(NO_SLOT);
         let mut slot = 0usize;

@@ -253,7 +253,13 @@ impl SparseIndexBuilder {
     pub fn region_words(&self) -> usize {
         self.regions
             .values()
-            .map(|&e| if e & LIST != 0 && e & UNIFORM == 0 { 2 * self.lists[(e & !LIST) as usize].len() } else { REGION_KEYS })
+            .map(|&e| {
+                if e & LIST != 0 && e & UNIFORM == 0 {
+                    2 * self.lists[(e & !LIST) as usize].len()
+                } else {
+                    REGION_KEYS
+                }
+            })
             .sum()
     }
 

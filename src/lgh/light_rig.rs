@@ -4,20 +4,20 @@
 //! and intensity can be interpolated between them. The level is the finest whose lights, over
 //! all the frames, number at most the rig's budget. Eq. 1's weights sum to 1, so every level
 //! holds the fire's whole intensity: the rig emits the fire's power. Knows nothing of files or
-//! of the smoke (the caller may scale each light's intensity, [`FrameLevels::scale_intensities`]).
+//! of the smoke (the caller may scale each light's intensity, [`RigLevels::scale_intensities`]).
 
 use glam::{IVec3, Vec3};
 
 use super::hierarchy::{HierarchySettings, LightHierarchy, MAX_TOP_LEVEL};
 use crate::lights::{ball_radius, PointLight};
 
-/// Levels above a frame's natural top level a rig may take ([`FrameLevels::new`]).
+/// Levels above a frame's natural top level a rig may take ([`RigLevels::new`]).
 pub const RIG_LEVELS_ABOVE_TOP: usize = 4;
 
 /// One frame's candidate rig levels: the vertex lights of every level whose light count fits
 /// the budget.
 #[derive(Debug, Clone)]
-pub struct FrameLevels {
+pub struct RigLevels {
     pub frame: i64,
     /// Level ℓ's vertex lights, or `None` where the level has more lights than the budget.
     levels: Vec<Option<Vec<(IVec3, PointLight)>>>,
@@ -25,7 +25,7 @@ pub struct FrameLevels {
     pub total_intensity: Vec3,
 }
 
-impl FrameLevels {
+impl RigLevels {
     /// The levels of `level0` (voxel size `h0`, lattices of `settings`) that fit `max_lights`,
     /// from level 0 to [`RIG_LEVELS_ABOVE_TOP`] above the frame's natural top level (where its
     /// fire spans at most two cells; a moving fire's union of vertices over the shot may still
@@ -47,7 +47,7 @@ impl FrameLevels {
         let level0 = &level0[..];
         let total_intensity = level0.iter().fold(glam::DVec3::ZERO, |s, l| s + l.intensity.as_dvec3()).as_vec3();
         if level0.is_empty() {
-            return FrameLevels { frame, levels: vec![Some(Vec::new()); MAX_TOP_LEVEL + 1], total_intensity };
+            return RigLevels { frame, levels: vec![Some(Vec::new()); MAX_TOP_LEVEL + 1], total_intensity };
         }
         let last = (LightHierarchy::natural_top_level(level0, h0) + RIG_LEVELS_ABOVE_TOP).min(MAX_TOP_LEVEL);
         let levels = (0..=last)
@@ -58,7 +58,7 @@ impl FrameLevels {
                     .filter(|l| l.len() <= max_lights)
             })
             .collect();
-        FrameLevels { frame, levels, total_intensity }
+        RigLevels { frame, levels, total_intensity }
     }
 
     /// Multiplies each candidate light's intensity by `factor(level, position)` (the smoke's
@@ -109,7 +109,7 @@ impl LightRig {
     /// The rig of the finest level at which every frame's lights fit and the union of their
     /// vertices over the frames numbers at most `max_lights`. `Err` names the smallest union
     /// found when no level fits (a fire that moves further than the budget allows).
-    pub fn assemble(frames: &[FrameLevels], h0: f32, max_lights: usize) -> Result<LightRig, String> {
+    pub fn assemble(frames: &[RigLevels], h0: f32, max_lights: usize) -> Result<LightRig, String> {
         let depth = frames.iter().map(|f| f.levels.len()).max().unwrap_or(0);
         let mut smallest = usize::MAX;
         for level in 0..depth {
@@ -181,9 +181,8 @@ mod tests {
     #[test]
     fn the_rig_keeps_the_fires_intensity_and_fits_its_budget() {
         let settings = HierarchySettings::default();
-        let frames: Vec<FrameLevels> = (0..3)
-            .map(|f| FrameLevels::new(f, fire(Vec3::new(0.05 * f as f32, 0.0, 0.0)), 0.1, &settings, 64))
-            .collect();
+        let frames: Vec<RigLevels> =
+            (0..3).map(|f| RigLevels::new(f, fire(Vec3::new(0.05 * f as f32, 0.0, 0.0)), 0.1, &settings, 64)).collect();
         let rig = LightRig::assemble(&frames, 0.1, 64).unwrap();
         assert!(rig.lights.len() <= 64 && rig.lights.len() > 8, "{} lights", rig.lights.len());
         // The finest fitting level: the one below holds more than 64 lights in some frame.
@@ -205,10 +204,8 @@ mod tests {
     fn a_shot_that_starts_before_ignition_still_finds_its_level() {
         let settings = HierarchySettings::default();
         // Eq. 1 spreads a fire over at least a cell's 8 vertices: 8 is the smallest budget.
-        let frames = [
-            FrameLevels::new(0, Vec::new(), 0.1, &settings, 8),
-            FrameLevels::new(1, fire(Vec3::ZERO), 0.1, &settings, 8),
-        ];
+        let frames =
+            [RigLevels::new(0, Vec::new(), 0.1, &settings, 8), RigLevels::new(1, fire(Vec3::ZERO), 0.1, &settings, 8)];
         let rig = LightRig::assemble(&frames, 0.1, 8).unwrap();
         assert!(rig.lights.len() <= 8 && !rig.lights.is_empty());
         assert!(rig.lights.iter().all(|l| l.samples[0].is_none() && l.samples[1].is_some()), "dark, then lit");
@@ -218,7 +215,7 @@ mod tests {
     #[test]
     fn shadowing_scales_the_candidates_and_an_impossible_budget_is_an_error() {
         let settings = HierarchySettings::default();
-        let mut frame = FrameLevels::new(0, fire(Vec3::ZERO), 0.1, &settings, 16);
+        let mut frame = RigLevels::new(0, fire(Vec3::ZERO), 0.1, &settings, 16);
         frame.scale_intensities(&|_, _| 0.5);
         let rig = LightRig::assemble(std::slice::from_ref(&frame), 0.1, 16).unwrap();
         let half = rig.intensity_in_frame(0) / frame.total_intensity;

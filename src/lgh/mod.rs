@@ -17,4 +17,4 @@ pub use brute_force::BruteForce;
 pub use dim_light_merge::merge_dim_lights;
 pub use hierarchy::{HierarchySettings, LevelStats, LightHierarchy, LightVisit, QueryParams, MAX_TOP_LEVEL};
 pub use light_level::LightLevel;
-pub use light_rig::{FrameLevels, LightRig, RigLight, RigSample};
+pub use light_rig::{LightRig, RigLevels, RigLight, RigSample};

@@ -46,7 +46,9 @@ pub fn settle_vdb_uuid(path: &Path) -> Result<(), String> {
     f.read_exact(&mut head).map_err(|e| format!("reading the header: {e}"))?;
     let uuid = &head[UUID_OFFSET as usize..];
     let looks_like_uuid =
-        uuid.iter().enumerate().all(|(i, &c)| if [8, 13, 18, 23].contains(&i) { c == b'-' } else { c.is_ascii_hexdigit() });
+        uuid.iter()
+            .enumerate()
+            .all(|(i, &c)| if [8, 13, 18, 23].contains(&i) { c == b'-' } else { c.is_ascii_hexdigit() });
     if head[..8] != MAGIC || !looks_like_uuid {
         return Err("not an OpenVDB file with a UUID in its header".into());
     }

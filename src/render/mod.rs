@@ -37,7 +37,7 @@ pub use frame::frame_plan::{
 };
 pub use frame::level_policy::LevelPolicy;
 pub use frame::lit_frame::{lattice_plan, Levels};
-pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, FrameBake, FrameRender, StageTimings};
+pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, BakedFrame, RenderedFrame, StageTimings};
 pub use frame::shutter_energy::ShutterEnergy;
 pub use lighting::illumination_cache::IlluminationCache;
 pub use lighting::lattice_plan::{

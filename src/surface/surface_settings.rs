@@ -36,7 +36,10 @@ impl SurfaceSettings {
         }
         let n = Vec3::from(self.normal);
         if !(finite(&self.normal) && n.length() > 1e-12) {
-            return Err(("normal", format!("{} must be a finite, non-zero vector{}", shown3(&self.normal), zero_note(&self.normal))));
+            return Err((
+                "normal",
+                format!("{} must be a finite, non-zero vector{}", shown3(&self.normal), zero_note(&self.normal)),
+            ));
         }
         if !self.albedo.iter().all(|a| (0.0..=1.0).contains(a)) {
             return Err(("albedo", format!("{} must be within [0, 1] per channel", shown3(&self.albedo))));

@@ -88,7 +88,11 @@ impl GridBinding {
                 if grids.iter().any(|g| g.name == name) {
                     Ok(Some(name.to_string()))
                 } else {
-                    Err(VdbError::GridMissing { file: file.clone(), grid: name.to_string(), available: grid_list(grids) })
+                    Err(VdbError::GridMissing {
+                        file: file.clone(),
+                        grid: name.to_string(),
+                        available: grid_list(grids),
+                    })
                 }
             }
             None => {

@@ -188,10 +188,7 @@ fn a_deep_image_too_large_for_memory_is_refused_before_work() {
     let dir = common::scratch("hardening_deep");
     let scene = common::small_scene(&dir, "");
     let t = std::time::Instant::now();
-    let o = run(
-        &["--res", "4096x4096", "--set", "output.deep_samples=1024", "--set", "render.memory_limit=8"],
-        &scene,
-    );
+    let o = run(&["--res", "4096x4096", "--set", "output.deep_samples=1024", "--set", "render.memory_limit=8"], &scene);
     assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
     assert!(stderr(&o).contains("deep image") && stderr(&o).contains("GiB"), "{}", stderr(&o));
     assert!(t.elapsed().as_secs_f64() < 20.0, "refused only after {:?}", t.elapsed());

@@ -30,10 +30,9 @@ fn render(scene: &Path, set: &[&str]) -> Output {
 fn setting_messages_show_what_was_written() {
     let dir = common::scratch("messages_settings");
     let scene = common::small_scene(&dir, "");
-    for (set, says) in [
-        (vec!["camera.position=[2, -1, 1e300]"], "beyond"),
-        (vec!["camera.up=[0, 0, 1e-300]"], "read as 0"),
-    ] {
+    for (set, says) in
+        [(vec!["camera.position=[2, -1, 1e300]"], "beyond"), (vec!["camera.up=[0, 0, 1e-300]"], "read as 0")]
+    {
         let o = render(&scene, &set);
         let e = common::stderr(&o);
         assert_eq!(o.status.code(), Some(4), "{set:?}: {e}");
@@ -70,8 +69,7 @@ fn grid_messages_list_and_name_what_the_file_has() {
 fn a_huge_velocity_is_reported_finite_and_info_checks_vector_grids() {
     let dir = common::scratch("messages_velocity");
     let cache = dir.join("fast.0001.vdb");
-    let voxels: Vec<([i32; 3], f32)> =
-        (0..4).flat_map(|i| (0..4).map(move |j| ([10 + i, 10 + j, 10], 0.5))).collect();
+    let voxels: Vec<([i32; 3], f32)> = (0..4).flat_map(|i| (0..4).map(move |j| ([10 + i, 10 + j, 10], 0.5))).collect();
     let flame = vec![([11, 11, 10], 0.9)];
     let grids = [
         FixtureGrid { name: "density".into(), voxel_size: 0.1, voxels, ..Default::default() },

@@ -7,10 +7,10 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use pyrolight::eval::{luminance, ImageMetrics};
-use pyrolight::render::{FrameImage, FrameRender};
+use pyrolight::render::{FrameImage, RenderedFrame};
 use pyrolight::scene::SceneFile;
 
-fn render_with(path: &Path, o: &[&str], threads: usize) -> FrameRender {
+fn render_with(path: &Path, o: &[&str], threads: usize) -> RenderedFrame {
     common::render_on(&SceneFile::load(path, &o.iter().map(|s| s.to_string()).collect::<Vec<_>>()).unwrap(), threads)
 }
 

@@ -14,7 +14,7 @@ use crate::lights::PointLight;
 use crate::medium::Medium;
 use crate::render::frame::frame_cost::{shadow_map_bytes, FrameCost};
 use crate::render::frame::frame_plan::{LghPlan, MethodPlan, PassesPlan, RenderPlan};
-use crate::render::frame::pipeline::{FrameSetup, StageTimings};
+use crate::render::frame::pipeline::{MethodSetup, StageTimings};
 use crate::render::lighting::illumination_cache::IlluminationCache;
 use crate::render::lighting::lattice_plan::{LatticeFractions, LatticePlan, Refinement};
 use crate::render::lighting::light_source::LightSource;
@@ -77,11 +77,11 @@ pub struct Levels {
 /// `for_camera`, a `reference` evaluates its cache only where the camera march reads it
 /// (`camera_reads`).
 pub fn light_marched<R>(
-    f: FrameSetup<'_>,
+    f: MethodSetup<'_>,
     camera_reads: Option<&dyn Fn(&SparseGrid) -> crate::grid::VoxelSet>,
     then: impl for<'b> FnOnce(LitFrame<'b>) -> Result<R, Error>,
 ) -> Result<R, Error> {
-    let FrameSetup { plan, grids, progress, lights, h0, cost, mut timings, .. } = f;
+    let MethodSetup { plan, grids, progress, lights, h0, cost, mut timings, .. } = f;
     let scattering = plan.scatters && !lights.is_empty();
     // The fire lights the surfaces whether or not the smoke scatters.
     let lights_surfaces = plan.surfaces.is_some() && !lights.is_empty();

@@ -72,7 +72,7 @@ impl StageTimings {
 }
 
 /// A rendered frame and what it took.
-pub struct FrameRender {
+pub struct RenderedFrame {
     pub image: FrameImage,
     pub timings: StageTimings,
     pub file: CacheFile,
@@ -104,7 +104,7 @@ fn check_and_announce(
 
 /// What every method starts from: the frame's plan and grids, its level-0 lights, the cost
 /// estimate and the stage times so far.
-pub struct FrameSetup<'a> {
+pub struct MethodSetup<'a> {
     pub plan: &'a RenderPlan<'a>,
     pub grids: &'a FrameGrids,
     pub progress: Progress<'a>,
@@ -116,7 +116,7 @@ pub struct FrameSetup<'a> {
     pub timings: StageTimings,
 }
 
-impl FrameSetup<'_> {
+impl MethodSetup<'_> {
     /// The frame's image, checked (no NaN or infinite pixel), with its stage times: the render
     /// stage is the time since `render_start`.
     fn finish(
@@ -125,16 +125,16 @@ impl FrameSetup<'_> {
         mut timings: StageTimings,
         render_start: Instant,
         (lights, cache_voxels): (usize, usize),
-    ) -> Result<FrameRender, Error> {
+    ) -> Result<RenderedFrame, Error> {
         timings.render = render_start.elapsed().as_secs_f64();
         check_finite(&plan.film, &plan.what, &image)?;
-        Ok(FrameRender { image, timings, file: plan.file.clone(), lights, cache_voxels })
+        Ok(RenderedFrame { image, timings, file: plan.file.clone(), lights, cache_voxels })
     }
 }
 
 /// Renders the frame a scene describes: loads and checks its grids, plans it, estimates its
 /// cost, and renders it by its method.
-pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRender, Error> {
+pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<RenderedFrame, Error> {
     let mut timings = StageTimings::default();
     let t = Instant::now();
     let inputs = FrameInputs::load(scene)?;
@@ -149,7 +149,7 @@ pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameRe
 }
 
 /// A frame's light baked into its medium (`pyrolight bake`): the field and what it took.
-pub struct FrameBake {
+pub struct BakedFrame {
     pub scatter: ScatterField,
     pub timings: StageTimings,
     pub file: CacheFile,
@@ -176,7 +176,7 @@ pub fn check_bake_method(scene: &SceneFile) -> Result<(), Error> {
 /// at every voxel of the density ([`ScatterField`]). A frame without density or scattering
 /// bakes an empty field. A cache with a grid the bake cannot copy whole and finite is refused
 /// before the light is computed (`crate::vdb::check_bake_input`).
-pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake, Error> {
+pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<BakedFrame, Error> {
     check_bake_method(scene)?;
     let mut timings = StageTimings::default();
     let t = Instant::now();
@@ -199,7 +199,7 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameBake
         };
         let mut timings = lit.timings;
         timings.render = t.elapsed().as_secs_f64();
-        Ok(FrameBake { scatter, timings, file: lit.plan.file.clone(), lights: lit.lights, grid })
+        Ok(BakedFrame { scatter, timings, file: lit.plan.file.clone(), lights: lit.lights, grid })
     })
 }
 
@@ -211,7 +211,7 @@ fn frame_setup<'a>(
     grids: &'a FrameGrids,
     progress: Progress<'a>,
     mut timings: StageTimings,
-) -> Result<FrameSetup<'a>, Error> {
+) -> Result<MethodSetup<'a>, Error> {
     let threads = rayon::current_num_threads();
     let cost = estimate_frame_cost(plan, grids, emissive_voxel_bound(grids, &plan.emission_roles), threads);
     if !matches!(plan.method, MethodPlan::Pathtrace { .. }) {
@@ -222,7 +222,7 @@ fn frame_setup<'a>(
     let h0 = plan.model.voxel_size().unwrap_or(plan.medium.voxel_size());
     timings.lights = t.elapsed().as_secs_f64();
     warn_shutter_energy(plan, grids, progress);
-    Ok(FrameSetup { plan, grids, progress, lights, h0, cost, threads, timings })
+    Ok(MethodSetup { plan, grids, progress, lights, h0, cost, threads, timings })
 }
 
 /// Where the blur's advection would change the smoke's mass or light by more than this at a
@@ -259,8 +259,8 @@ fn warn_shutter_energy(plan: &RenderPlan<'_>, grids: &FrameGrids, progress: Prog
 }
 
 /// `pathtrace`: pilot paths for the time estimate, then every pixel path traced.
-fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup { plan, progress, lights, cost, threads, timings, .. } = f;
+fn render_path_traced(f: MethodSetup<'_>) -> Result<RenderedFrame, Error> {
+    let MethodSetup { plan, progress, lights, cost, threads, timings, .. } = f;
     let MethodPlan::Pathtrace { orders } = plan.method else { unreachable!("a path-traced plan") };
     let mut tracer = PathTracer::new(plan.medium, &plan.model, orders, plan.march.background);
     if let Some(advection) = plan.march.motion {
@@ -276,12 +276,12 @@ fn render_path_traced(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     )?;
     let t = Instant::now();
     let image = render_image(&plan.film, &|r, rng| tracer.trace(r.origin, r.dir, r.time, rng), progress);
-    FrameSetup::finish(plan, image, timings, t, (lights.len(), 0))
+    MethodSetup::finish(plan, image, timings, t, (lights.len(), 0))
 }
 
 /// `manylight`: the march with one light sampled by power and one exact shadow ray per sample.
-fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
-    let FrameSetup { plan, progress, lights, h0, mut timings, .. } = f;
+fn render_many_light(f: MethodSetup<'_>) -> Result<RenderedFrame, Error> {
+    let MethodSetup { plan, progress, lights, h0, mut timings, .. } = f;
     // `lighting.bounces` is ignored here: `SceneFile::warnings` says so once per run.
     let scattering = plan.scatters && !lights.is_empty();
     let no_lights = [];
@@ -291,12 +291,12 @@ fn render_many_light(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
     timings.lights += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let image = render_image(&plan.film, &|r, rng| many.trace(r.origin, r.dir, r.jitter, r.time, rng), progress);
-    FrameSetup::finish(plan, image, timings, t, (lights.len(), 0))
+    MethodSetup::finish(plan, image, timings, t, (lights.len(), 0))
 }
 
 /// `lgh` and `reference`: the lit medium, then the camera march (and the surfaces behind it,
 /// lit by the same light source).
-fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
+fn render_marched(f: MethodSetup<'_>) -> Result<RenderedFrame, Error> {
     let plan = f.plan;
     let reads = |density: &SparseGrid| camera_reads(&plan.film, &march(plan, Lighting::None), density);
     light_marched(f, Some(&reads), |lit| {
@@ -331,7 +331,7 @@ fn render_marched(f: FrameSetup<'_>) -> Result<FrameRender, Error> {
             ));
         }
 
-        FrameSetup::finish(plan, image, timings, t, (lights, cache_voxels))
+        MethodSetup::finish(plan, image, timings, t, (lights, cache_voxels))
     })
 }
 

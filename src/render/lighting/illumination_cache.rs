@@ -23,12 +23,12 @@ use rayon::prelude::*;
 
 use rustc_hash::FxHashMap;
 
-use crate::render::lighting::lattice_plan::{LatticeGroup, LatticePlan, Refinement};
-use crate::render::lighting::light_source::LightSource;
 use crate::grid::{
     corner_offset, floor_ivec3, local_coord, local_index, neighbour_offset, straddled_axes, trilinear, DenseBrick,
     GridTransform, IndexPoint, SparseGrid, VoxelSet, BLOCK_DIM, BLOCK_SHIFT, BLOCK_VOXELS,
 };
+use crate::render::lighting::lattice_plan::{LatticeGroup, LatticePlan, Refinement};
+use crate::render::lighting::light_source::LightSource;
 
 pub struct IlluminationCache {
     f0: [SparseGrid; 3],

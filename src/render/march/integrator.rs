@@ -6,17 +6,17 @@
 
 use glam::{Vec2, Vec3};
 
-use crate::render::march::footprint_pyramid::{footprint_levels_needed, FootprintLevel, FootprintPyramid};
-use crate::render::lighting::illumination_cache::IlluminationCache;
-use crate::render::lighting::light_source::LightSource;
-use crate::render::scattering::multiple_scattering::MultipleScattering;
-use crate::render::march::opaque_steps::OpaqueSteps;
 use crate::emission::EmissionModel;
 use crate::grid::{
     box_corners, GridTransform, IndexPoint, Lanes, MajorantGrid, MajorantSource, Packed, PackedGrid, SparseGrid,
 };
 use crate::medium::Medium;
 use crate::motion::Advection;
+use crate::render::lighting::illumination_cache::IlluminationCache;
+use crate::render::lighting::light_source::LightSource;
+use crate::render::march::footprint_pyramid::{footprint_levels_needed, FootprintLevel, FootprintPyramid};
+use crate::render::march::opaque_steps::OpaqueSteps;
+use crate::render::scattering::multiple_scattering::MultipleScattering;
 
 /// Where in-scattered light comes from during the march.
 #[derive(Clone, Copy)]

@@ -136,7 +136,7 @@ pub fn example_view_scene(dir: &Path, cache: &Path, res: [u32; 2], density_scale
 }
 
 /// Renders `scene` on a pool of `threads` threads (the image must not depend on it).
-pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::FrameRender {
+pub fn render_on(scene: &pyrolight::scene::SceneFile, threads: usize) -> pyrolight::render::RenderedFrame {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
