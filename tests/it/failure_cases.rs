@@ -51,6 +51,7 @@ fn one_bright_voxel_and_a_dim_far_field() {
 /// them, it is the coarse lattices' interpolation (see the library's docs), not the hierarchy
 /// or its filtered shadows.
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn finer_lattices_meet_the_goals() {
     for set in [["lighting.lattice=0.5"], ["lighting.lattice=0"]] {
         for c in
@@ -64,7 +65,7 @@ fn finer_lattices_meet_the_goals() {
 }
 
 #[test]
-#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn a_moving_emitter_does_not_pop() {
     check(&moving_emitter(true).unwrap());
 }

@@ -56,6 +56,7 @@ fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
 /// The res-64 and res-128 frames keep level 0 (their hierarchies have ≤ 6 levels), so their
 /// images are the defaults' before `levels` existed.
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn capped_levels_light_a_fine_simulation_as_the_default_resolution_does() {
     use common::voxel_fluence::{cache_fluence, load, lum_rel_rmse, subsample, twin_fluence};
     let Some(data) = common::shared_data() else { return };

@@ -185,7 +185,7 @@ fn the_energy_balance_leaves_thin_smoke_bit_identical() {
 /// with `lighting.diffusion_ms` off; at albedo 1 it changes, and it is the same on one thread
 /// and two (the solve's sums are added in a fixed order).
 #[test]
-#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn the_diffusion_tail_applies_to_thick_white_smoke_only() {
     let dir = common::scratch("ms_diffusion_tail");
     let path = dense_frame(&dir);
@@ -232,7 +232,7 @@ fn look_mean(path: &Path, density: f32, albedo: f32, o: &[&str]) -> f64 {
 /// [`bounds_for`]). At ×16 and ×40, albedo 0.8, the energy balance must bring the mean nearer
 /// the path tracer's than the passes alone.
 #[test]
-#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 // `!(a < b)`: a NaN fails the check too.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
@@ -300,7 +300,7 @@ fn passes_lose_energy_and_match_the_path_tracer_at_any_thickness() {
 /// bounces still gains light there (1024, 4096, 16384 bounces: 0.37, 0.58, 0.81 of its mean
 /// at 128 spp), so it may sit a few per cent below the converged mean, and the bound is 1.15.
 #[test]
-#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn opaque_nearly_white_smoke_keeps_its_light() {
     let Some(data) = common::shared_data() else { return };
     let path = mantaflow64_frame12(&data, "ms_opaque_white", 1024);
@@ -383,7 +383,7 @@ fn thick_near_white_smoke_is_warned() {
 /// level raised by `l_min` is warned there. In thin smoke (×1) the keys still apply, without
 /// either warning.
 #[test]
-#[ignore = "benchmark-sized (minutes): bash benches/dense_smoke.sh"]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn thick_smoke_keeps_the_passes_its_rules_were_fitted_to() {
     let dir = common::scratch("ms_thick_fitted");
     let knobs = [

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The path-tracer comparisons of dense smoke and the moving emitter's popping check: the
-# integration tests too large for CI (minutes each), run here with their assertions.
-#   bash benches/dense_smoke.sh            # writes target/dense_smoke.txt
+# The integration tests too large for CI (minutes each), run here with their assertions: dense
+# smoke's multiple scattering against the path tracer, the moving emitter's popping, the
+# lattices' accuracy goals and the capped levels on a fine simulation.
+#   bash benches/slow_tests.sh            # writes target/slow_tests.txt
 # Needs ../shared/data (the tests skip without it). Exit status: the tests'.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=target/dense_smoke.txt
+out=target/slow_tests.txt
 mkdir -p target
 tests=(
   multiple_scattering::passes_lose_energy_and_match_the_path_tracer_at_any_thickness
@@ -13,6 +14,8 @@ tests=(
   multiple_scattering::thick_smoke_keeps_the_passes_its_rules_were_fitted_to
   multiple_scattering::the_diffusion_tail_applies_to_thick_white_smoke_only
   failure_cases::a_moving_emitter_does_not_pop
+  failure_cases::finer_lattices_meet_the_goals
+  illumination::capped_levels_light_a_fine_simulation_as_the_default_resolution_does
 )
 status=0
 : > "$out"
