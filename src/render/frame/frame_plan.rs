@@ -148,7 +148,8 @@ pub struct RenderPlan<'g> {
     /// "frame 16 (explosion.0016.vdb)", for messages.
     pub what: String,
     pub file: CacheFile,
-    pub job: Purpose,
+    /// What the frame is lowered for.
+    pub purpose: Purpose,
     pub film: FilmPlan,
     pub march: MarchPlan<'g>,
     pub medium: Medium<'g>,
@@ -163,17 +164,17 @@ pub struct RenderPlan<'g> {
     pub method: MethodPlan,
     /// The smoke scatters: scattering on, some albedo and the frame has density.
     pub scatters: bool,
-    /// The `[motion_blur]` table, for messages about the shutter.
+    /// `motion_blur.shutter`: how long the shutter is open, frames (for messages).
     pub shutter_frames: f32,
 }
 
 impl<'g> RenderPlan<'g> {
     /// Checks the loaded frame (missing grids, velocity, motion vectors; warned or refused)
     /// and lowers it.
-    pub fn lower(inputs: &'g FrameInputs<'_>, job: Purpose, progress: Progress<'_>) -> Result<Self, Error> {
+    pub fn lower(inputs: &'g FrameInputs<'_>, purpose: Purpose, progress: Progress<'_>) -> Result<Self, Error> {
         let scene = inputs.scene;
         let grids = &inputs.grids;
-        if job != Purpose::Lights {
+        if purpose != Purpose::Lights {
             warn_missing_grids(scene, grids, progress)?;
             warn_velocity(scene, grids, progress);
         }
@@ -182,11 +183,11 @@ impl<'g> RenderPlan<'g> {
         let film = film_plan(scene);
         let scatters = scene.smoke_scatters() && grids.density().is_some();
         let (hierarchy, density_scale) = (inputs.hierarchy_settings(&model), medium.settings.density_scale);
-        let method = match job {
+        let method = match purpose {
             Purpose::Lights => MethodPlan::Lgh(Box::new(lgh_plan(&scene.lighting, hierarchy, density_scale))),
             _ => method_plan(scene, hierarchy, density_scale, scatters),
         };
-        let image = job == Purpose::Image;
+        let image = purpose == Purpose::Image;
         let pyramid = (image && scene.render.footprint_filter && scene.render.method == Method::Lgh)
             .then(|| PyramidPlan { pixel_footprint: film.camera.pixel_footprint(), bias: scene.render.footprint_bias });
         let march = MarchPlan {
@@ -210,7 +211,7 @@ impl<'g> RenderPlan<'g> {
         Ok(RenderPlan {
             what: frame_name(&inputs.file),
             file: inputs.file.clone(),
-            job,
+            purpose,
             film,
             march,
             medium,
@@ -235,7 +236,7 @@ impl<'g> RenderPlan<'g> {
 
     /// Whether the frame makes a camera image (a bake makes none).
     pub fn makes_image(&self) -> bool {
-        self.job == Purpose::Image
+        self.purpose == Purpose::Image
     }
 }
 
