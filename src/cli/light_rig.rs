@@ -76,7 +76,7 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     if args.shadowed {
         roles.push(GridRole::Density);
     }
-    let (frames, voxel, unshadowed) = rig_frames(args, &scenes, &roles)?;
+    let RigFrames { frames, voxel, unshadowed } = rig_frames(args, &scenes, &roles)?;
     let h0 = voxel.unwrap_or(1.0);
     let rig = LightRig::assemble(&frames, h0, args.max_lights)
         .map_err(|why| Error::Usage(format!("--max-lights {}: {why}", args.max_lights)))?;
@@ -118,14 +118,18 @@ pub fn run(args: &LightsArgs, scene: &SceneFile, usd: &Path) -> Result<(), Error
     Ok(())
 }
 
+/// The frames of a rig as read: each frame's levels, the voxel size they share, and the frames
+/// without density to shadow their lights with.
+struct RigFrames {
+    frames: Vec<RigLevels>,
+    voxel: Option<f32>,
+    unshadowed: Vec<i64>,
+}
+
 /// Each frame's levels of the rig (the lights of its hierarchy, scaled by their escape through
 /// the smoke with `--shadowed`), the voxel size they share, and the frames that had no density
 /// to shadow their lights with.
-fn rig_frames(
-    args: &LightsArgs,
-    scenes: &[SceneFile],
-    roles: &[GridRole],
-) -> Result<(Vec<RigLevels>, Option<f32>, Vec<i64>), Error> {
+fn rig_frames(args: &LightsArgs, scenes: &[SceneFile], roles: &[GridRole]) -> Result<RigFrames, Error> {
     let directions = sphere_directions(SHADOW_DIRECTIONS);
     let mut frames = Vec::with_capacity(scenes.len());
     let mut voxel: Option<f32> = None;
@@ -158,5 +162,5 @@ fn rig_frames(
             err!("rig: read {}", inputs.file);
         }
     }
-    Ok((frames, voxel, unshadowed))
+    Ok(RigFrames { frames, voxel, unshadowed })
 }

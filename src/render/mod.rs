@@ -20,11 +20,11 @@ mod scattering;
 
 pub use film::camera::Camera;
 pub use film::deep_pixels::{flatten, DeepPixel};
-pub use film::film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
 pub use film::film_plan::FilmPlan;
 pub use film::frame_image::{FrameImage, SurfacePlanes};
 pub use film::pixel_samples::PixelSamples;
 pub use film::shutter_camera::ShutterCamera;
+pub use film::tiled_film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
 pub use frame::frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
     format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,

@@ -4,8 +4,8 @@
 
 pub(crate) mod camera;
 pub(crate) mod deep_pixels;
-pub(crate) mod film;
 pub(crate) mod film_plan;
 pub(crate) mod frame_image;
 pub(crate) mod pixel_samples;
 pub(crate) mod shutter_camera;
+pub(crate) mod tiled_film;

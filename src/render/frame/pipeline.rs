@@ -3,8 +3,8 @@
 //! method) → by the plan's method, one function each: `lgh` and `reference`, the lit medium
 //! (`lit_frame.rs`: hierarchy → filtered density and shadows, or the exact twin → illumination →
 //! passes) → camera march; `pathtrace`, pilot paths → path tracer; `manylight`, lights sampled
-//! by power → march. Each stage is timed. The film (tiles, overflow policy) is `film.rs`; the
-//! observer, `observer.rs`.
+//! by power → march. Each stage is timed. The film (tiles, overflow policy) is
+//! `film/tiled_film.rs`; the observer, `observer.rs`.
 
 use std::time::Instant;
 
@@ -15,9 +15,9 @@ use crate::error::Error;
 use crate::grid::{floor_ivec3, SparseGrid, VoxelSet};
 use crate::lights::{emissive_lights, PointLight};
 use crate::medium::Medium;
-use crate::render::film::film::{check_finite, render_deep, render_image, render_image_every_sample};
 use crate::render::film::film_plan::FilmPlan;
 use crate::render::film::frame_image::FrameImage;
+use crate::render::film::tiled_film::{check_finite, render_deep, render_image, render_image_every_sample};
 use crate::render::frame::frame_cost::{
     emissive_voxel_bound, estimate_frame_cost, format_seconds, path_tracer_cost, FrameCost, Limits,
 };
