@@ -355,7 +355,7 @@ fn lgh_cost(
                     (_, false) => 0.6,
                     _ => 1.0,
                 };
-                let per_pass = [1.5, 0.5, 0.15][passes.thin_l_min_ms.min(2)] * lattice_ms;
+                let per_pass = [1.5, 0.5, 0.15][passes.thin.l_min_ms.min(2)] * lattice_ms;
                 let single = cache_voxels * SECONDS_PER_CACHE_VOXEL * lattice * a * a * a / threads;
                 cost.seconds.push(("multiple scattering", single * per_pass * passes.thin.bounces as f64));
             }
@@ -422,8 +422,7 @@ pub fn estimate_reference_cost(plan: &RenderPlan<'_>, grids: &FrameGrids, lights
     let (lo, hi) = density.world_bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
     let diag = (hi - lo).length();
     let steps_per_shadow_ray = shadow_ray_samples(density);
-    let cache = matches!(plan.method, MethodPlan::Reference { cache: true }) || plan.lgh().is_some_and(|lgh| lgh.cache);
-    let points = match cache {
+    let points = match plan.caches_lighting() {
         true => density.active_voxels() as f64 * 1.5,
         false => {
             let (w, hgt) = (plan.film.camera.width, plan.film.camera.height);

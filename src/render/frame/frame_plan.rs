@@ -98,14 +98,11 @@ pub struct LatticeKeys {
 /// rules were fitted to in thick smoke (`thick_smoke::thin_lattice_weight` blends them).
 #[derive(Debug, Clone)]
 pub struct PassesPlan {
-    /// The scene's passes; `l_min_ms` and `top_level` are set per frame (`at_levels`).
+    /// The scene's passes. Their `l_min_ms` is the key (`lighting.l_min_ms`) until each frame
+    /// places them (`at_levels`), as is their `top_level`.
     pub thin: MultipleScatteringSettings,
-    /// `lighting.l_min_ms`.
-    pub thin_l_min_ms: usize,
     /// The fitted passes: the passes' keys at their defaults, on twice the lattice spacing.
     pub thick: MultipleScatteringSettings,
-    /// The defaults' `l_min_ms`.
-    pub thick_l_min_ms: usize,
     /// The scene's pass keys the fitted passes replace, as `lighting.key = value`.
     pub unfitted: Vec<String>,
 }
@@ -147,7 +144,6 @@ pub enum MethodPlan {
 pub struct RenderPlan<'g> {
     /// "frame 16 (explosion.0016.vdb)", for messages.
     pub what: String,
-    pub file: CacheFile,
     /// What the frame is lowered for.
     pub purpose: Purpose,
     pub film: FilmPlan,
@@ -210,7 +206,6 @@ impl<'g> RenderPlan<'g> {
         });
         Ok(RenderPlan {
             what: frame_name(&inputs.file),
-            file: inputs.file.clone(),
             purpose,
             film,
             march,
@@ -232,6 +227,12 @@ impl<'g> RenderPlan<'g> {
             MethodPlan::Lgh(p) => Some(p),
             _ => None,
         }
+    }
+
+    /// Whether the lighting is cached per voxel (`lighting.placement = "cache"`) rather than
+    /// evaluated at every march sample.
+    pub fn caches_lighting(&self) -> bool {
+        matches!(self.method, MethodPlan::Reference { cache: true }) || self.lgh().is_some_and(|lgh| lgh.cache)
     }
 
     /// Whether the frame makes a camera image (a bake makes none).
@@ -333,13 +334,11 @@ fn passes_plan(l: &LightingSettings, luminance: Vec3, density_scale: f32) -> Pas
     let fitted = with_fitted_passes(l);
     PassesPlan {
         thin: pass_settings(l, luminance, density_scale),
-        thin_l_min_ms: l.l_min_ms,
         thick: MultipleScatteringSettings {
             lattice: 2.0 * fitted.lattice_ms,
             order_bound: false,
             ..pass_settings(&fitted, luminance, density_scale)
         },
-        thick_l_min_ms: fitted.l_min_ms,
         unfitted: unfitted_passes(l),
     }
 }

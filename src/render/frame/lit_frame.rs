@@ -163,8 +163,7 @@ fn illumination_cache(
     camera_reads: Option<&dyn Fn(&SparseGrid) -> crate::grid::VoxelSet>,
     progress: Progress<'_>,
 ) -> Option<IlluminationCache> {
-    let cached = matches!(plan.method, MethodPlan::Reference { cache: true }) || lgh.is_some_and(|l| l.cache);
-    match (source, cached, cache_medium.density()) {
+    match (source, plan.caches_lighting(), cache_medium.density()) {
         (Some(src), true, Some(density)) => {
             let lattices = match (hierarchy, lgh) {
                 (Some(h), Some(lgh)) => lattice_plan(lgh, h, levels, cache_medium),
@@ -219,7 +218,7 @@ fn hierarchy_stage(
     };
     timings.hierarchy = t.elapsed().as_secs_f64();
     if let (Some(h), Some(lgh)) = (&hierarchy, lgh) {
-        check_levels(plan, lgh, h, levels, scattering, progress)?;
+        warn_levels(plan, lgh, h, levels, scattering, progress);
         let mut with_maps = cost.clone();
         with_maps.memory.push(("shadow maps", shadow_map_bytes(h, &lgh.shadows)));
         plan.limits.check(&plan.what, &with_maps).map_err(Error::Refused)?;
@@ -244,14 +243,14 @@ fn build_hierarchy(lgh: &LghPlan, lights: Vec<PointLight>, h0: f32, luminance: V
 
 /// Warns of an `l_min` above the hierarchy's top level, and of a first level raised above the
 /// defaults' in smoke thick enough that it darkens (`coarse_first_level_in_thick_smoke`).
-fn check_levels(
+fn warn_levels(
     plan: &RenderPlan<'_>,
     lgh: &LghPlan,
     h: &LightHierarchy,
     levels: Levels,
     scattering: bool,
     progress: Progress<'_>,
-) -> Result<(), Error> {
+) {
     let what = &plan.what;
     if lgh.levels.l_min > h.top_level() {
         progress.warning(&format!(
@@ -267,7 +266,6 @@ fn check_levels(
     {
         progress.warning(&format!("{what}: {why}"));
     }
-    Ok(())
 }
 
 /// The hierarchy's shadows from level `first` (filtered density, shadow maps), reaching as far
@@ -396,11 +394,11 @@ fn run_passes(
     // runs them with the keys its rules were fitted to.
     let tau = densest_cell_depth(density, plan.medium.settings.density_scale);
     let w = thin_lattice_weight(tau);
-    if passes.thin_l_min_ms >= smoke_level && smoke_level > 0 && w > 0.0 {
+    if passes.thin.l_min_ms >= smoke_level && smoke_level > 0 && w > 0.0 {
         progress.warning(&format!(
             "{what}: lighting.l_min_ms {} is at or above the level the smoke spans ({smoke_level}); the passes \
              start at level {coarsest_ms}",
-            passes.thin_l_min_ms
+            passes.thin.l_min_ms
         ));
     }
     if let Some(why) = thick_smoke_shortfall(tau, cache_medium.albedo().max_element()) {
@@ -408,12 +406,11 @@ fn run_passes(
     }
     // The passes follow the fire as the single scattering does: `l_min_ms` rises with the
     // levels `lighting.levels` raises the first level by, never finer than the first level.
-    let placed = |s: &MultipleScatteringSettings, l_min_ms: usize| {
-        let first_ms = lgh.levels.first_level_ms(l_min_ms, at.first, at.top).min(coarsest_ms);
+    let placed = |s: &MultipleScatteringSettings| {
+        let first_ms = lgh.levels.first_level_ms(s.l_min_ms, at.first, at.top).min(coarsest_ms);
         s.at_levels(first_ms, at.cache_shift)
     };
-    let thin = placed(&passes.thin, passes.thin_l_min_ms);
-    let thick = placed(&passes.thick, passes.thick_l_min_ms);
+    let (thin, thick) = (placed(&passes.thin), placed(&passes.thick));
     let run = |s: &MultipleScatteringSettings| {
         MultipleScattering::build(density, cache_medium, single, s, &|b, d, n| {
             progress.progress(&format!("multiple scattering {b}"), d, n)

@@ -128,7 +128,7 @@ impl MethodSetup<'_> {
     ) -> Result<RenderedFrame, Error> {
         timings.render = render_start.elapsed().as_secs_f64();
         check_finite(&plan.film, &plan.what, &image)?;
-        Ok(RenderedFrame { image, timings, file: plan.file.clone(), lights, cache_voxels })
+        Ok(RenderedFrame { image, timings, file: plan.film.file.clone(), lights, cache_voxels })
     }
 }
 
@@ -199,7 +199,7 @@ pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<BakedFram
         };
         let mut timings = lit.timings;
         timings.render = t.elapsed().as_secs_f64();
-        Ok(BakedFrame { scatter, timings, file: lit.plan.file.clone(), lights: lit.lights, grid })
+        Ok(BakedFrame { scatter, timings, file: lit.plan.film.file.clone(), lights: lit.lights, grid })
     })
 }
 
