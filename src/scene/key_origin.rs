@@ -1,5 +1,5 @@
-//! [`KeyOrigin`]: where the value of a dotted scene key (`render.spp`) came from: a `--set`
-//! override or a line of the scene file, so that range errors can point at it.
+//! [`KeyOrigin`]: where the value of a dotted scene key (`render.spp`) came from: a typed flag
+//! (`--spp`), a `--set` override or a line of the scene file, so that range errors can point at it.
 
 use std::fmt;
 
@@ -8,6 +8,8 @@ use toml::de::{DeTable, DeValue};
 /// Where a key's value was set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KeyOrigin {
+    /// A typed command-line flag (`--spp`; they win over `--set` and the file).
+    Flag(&'static str),
     /// A `--set` override (they win over the file).
     Override,
     /// This line (1-based) of the scene file.
@@ -17,18 +19,23 @@ pub enum KeyOrigin {
 }
 
 impl KeyOrigin {
-    /// Where `key` was set, given the scene text and the `--set key=value` overrides.
-    pub fn find(text: &str, overrides: &[String], key: &str) -> Self {
-        if overrides.iter().any(|o| overrides_key(o, key)) {
+    /// Where `key` was set, given the scene text, the `--set key=value` overrides and the
+    /// `(key, flag)` pairs the typed flags set.
+    pub fn find(text: &str, overrides: &[String], flags: &[(&'static str, &'static str)], key: &str) -> Self {
+        if let Some(&(_, flag)) = flags.iter().find(|(k, _)| *k == key) {
+            KeyOrigin::Flag(flag)
+        } else if overrides.iter().any(|o| overrides_key(o, key)) {
             KeyOrigin::Override
         } else {
             key_line(text, key).map_or(KeyOrigin::Unknown, KeyOrigin::Line)
         }
     }
 
-    /// `message` prefixed with the line (`line 5: …`) or followed by `(from --set)`.
+    /// `message` prefixed with the line (`line 5: …`) or followed by `(from --set)` or the flag
+    /// (`(from --spp)`).
     pub fn locate(self, message: impl fmt::Display) -> String {
         match self {
+            KeyOrigin::Flag(flag) => format!("{message} (from {flag})"),
             KeyOrigin::Override => format!("{message} (from --set)"),
             KeyOrigin::Line(n) => format!("line {n}: {message}"),
             KeyOrigin::Unknown => message.to_string(),
@@ -101,13 +108,18 @@ mod tests {
     fn overrides_win_over_the_file() {
         let text = "[render]\nspp = 0\n";
         let set = |o: &[&str]| o.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-        assert_eq!(KeyOrigin::find(text, &[], "render.spp"), KeyOrigin::Line(2));
-        assert_eq!(KeyOrigin::find(text, &set(&["render.spp=0"]), "render.spp"), KeyOrigin::Override);
-        assert_eq!(KeyOrigin::find(text, &set(&[" render . spp = 0"]), "render.spp"), KeyOrigin::Override);
-        assert_eq!(KeyOrigin::find(text, &set(&["render={spp=0}"]), "render.spp"), KeyOrigin::Override);
-        assert_eq!(KeyOrigin::find(text, &set(&["render.sppx=1"]), "render.spp"), KeyOrigin::Line(2));
-        assert_eq!(KeyOrigin::find(text, &set(&["render.seed=1"]), "render.step"), KeyOrigin::Unknown);
+        assert_eq!(KeyOrigin::find(text, &[], &[], "render.spp"), KeyOrigin::Line(2));
+        assert_eq!(KeyOrigin::find(text, &set(&["render.spp=0"]), &[], "render.spp"), KeyOrigin::Override);
+        assert_eq!(KeyOrigin::find(text, &set(&[" render . spp = 0"]), &[], "render.spp"), KeyOrigin::Override);
+        assert_eq!(KeyOrigin::find(text, &set(&["render={spp=0}"]), &[], "render.spp"), KeyOrigin::Override);
+        assert_eq!(KeyOrigin::find(text, &set(&["render.sppx=1"]), &[], "render.spp"), KeyOrigin::Line(2));
+        assert_eq!(KeyOrigin::find(text, &set(&["render.seed=1"]), &[], "render.step"), KeyOrigin::Unknown);
         assert_eq!(KeyOrigin::Line(2).locate("render.spp: 0 must be ≥ 1"), "line 2: render.spp: 0 must be ≥ 1");
         assert_eq!(KeyOrigin::Override.locate("x: bad"), "x: bad (from --set)");
+        // A typed flag wins over a `--set` of its key.
+        let flags = [("render.spp", "--spp")];
+        assert_eq!(KeyOrigin::find(text, &set(&["render.spp=0"]), &flags, "render.spp"), KeyOrigin::Flag("--spp"));
+        assert_eq!(KeyOrigin::find(text, &[], &flags, "render.seed"), KeyOrigin::Unknown);
+        assert_eq!(KeyOrigin::Flag("--spp").locate("render.spp: 0 must be ≥ 1"), "render.spp: 0 must be ≥ 1 (from --spp)");
     }
 }

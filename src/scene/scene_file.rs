@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{CameraTrack, HostPreset, KeyOrigin};
+use super::{CameraTrack, HostPreset, KeyOrigin, SceneFlags};
 use crate::emission::EmissionSettings;
 use crate::error::Error;
 use crate::medium::MediumSettings;
@@ -520,12 +520,23 @@ impl SceneFile {
     /// strings), then validates. Errors name the key, and the line for errors in the file
     /// (`(from --set)` for a value an override gave).
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        Self::load_with_flags(path, overrides, &SceneFlags::default())
+    }
+
+    /// [`SceneFile::load`] with the command line's typed `flags` (see [`Self::parse_with_flags`]).
+    pub fn load_with_flags(path: &Path, overrides: &[String], flags: &SceneFlags) -> Result<Self, Error> {
         let text = std::fs::read_to_string(path).map_err(|e| scene_error(path, format!("cannot read: {e}")))?;
-        Self::parse(&text, path, overrides)
+        Self::parse_with_flags(&text, path, overrides, flags)
     }
 
     /// Parses scene text (`path` is used for messages and relative paths).
     pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Self, Error> {
+        Self::parse_with_flags(text, path, overrides, &SceneFlags::default())
+    }
+
+    /// [`SceneFile::parse`] with the command line's typed `flags`, applied after the `--set`
+    /// overrides and validated with them (a bad value is named `(from --spp)`).
+    pub fn parse_with_flags(text: &str, path: &Path, overrides: &[String], flags: &SceneFlags) -> Result<Self, Error> {
         // Deserialize the text itself first: its errors carry line and column.
         toml::from_str::<SceneFile>(text).map_err(|e| scene_error(path, e))?;
         let mut table: toml::Table = toml::from_str(text).map_err(|e| scene_error(path, e))?;
@@ -547,12 +558,14 @@ impl SceneFile {
         }
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
-        scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &e.key).locate(e)))?;
+        flags.apply(&mut scene);
+        let flag_keys = flags.keys();
+        scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &flag_keys, &e.key).locate(e)))?;
         if let Some(file) = scene.camera.file.clone() {
             let at = |detail: String| {
                 scene_error(
                     path,
-                    KeyOrigin::find(text, overrides, "camera.file").locate(format!("camera.file {file}: {detail}")),
+                    KeyOrigin::find(text, overrides, &[], "camera.file").locate(format!("camera.file {file}: {detail}")),
                 )
             };
             let track = CameraTrack::load(&scene.resolve(&file)).map_err(at)?;

@@ -1,11 +1,8 @@
 //! [`SceneFlags`]: the command line's typed settings of scene keys (`--res`, `--spp`,
 //! `--method`, `--placement`, `--threads`, `--force`), which win over the scene file and over
-//! its `--set` overrides.
-
-use std::path::Path;
+//! its `--set` overrides. They are applied to the parsed scene as values, not as `--set` text.
 
 use super::{Method, Placement, SceneFile};
-use crate::error::Error;
 
 /// Scene keys the command line sets, each `None` (or false) when its flag is absent.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -25,39 +22,27 @@ pub struct SceneFlags {
 }
 
 impl SceneFlags {
-    /// The flags as `key=value` assignments, in the order the scene loader applies them after
-    /// the `--set`s: each value is read, validated and, when bad, named "(from --set)" as a
-    /// `--set` of the same key would be.
-    pub fn assignments(&self) -> Vec<String> {
-        let mut o = Vec::new();
-        let mut set = |key: &str, value: toml::Value| o.push(format!("{key}={value}"));
-        if let Some([w, h]) = self.resolution {
-            set(
-                "camera.resolution",
-                toml::Value::Array(vec![toml::Value::Integer(w.into()), toml::Value::Integer(h.into())]),
-            );
-        }
-        if let Some(n) = self.spp {
-            set("render.spp", toml::Value::Integer(n.into()));
-        }
-        if let Some(m) = self.method {
-            set("render.method", toml::Value::try_from(m).expect("a name"));
-        }
-        if let Some(p) = self.placement {
-            set("lighting.placement", toml::Value::try_from(p).expect("a name"));
-        }
-        if let Some(n) = self.threads {
-            set("render.threads", toml::Value::Integer(n as i64));
-        }
-        if self.lift_limits {
-            set("render.memory_limit", toml::Value::Integer(0));
-            set("render.time_limit", toml::Value::Integer(0));
-        }
-        o
+    /// The `(key, flag)` pairs of the keys these flags set, so that a bad value is named
+    /// `(from --spp)`.
+    pub fn keys(&self) -> Vec<(&'static str, &'static str)> {
+        let mut keys = Vec::new();
+        let mut set = |given: bool, key, flag| {
+            if given {
+                keys.push((key, flag));
+            }
+        };
+        set(self.resolution.is_some(), "camera.resolution", "--res");
+        set(self.spp.is_some(), "render.spp", "--spp");
+        set(self.method.is_some(), "render.method", "--method");
+        set(self.placement.is_some(), "lighting.placement", "--placement");
+        set(self.threads.is_some(), "render.threads", "--threads");
+        set(self.lift_limits, "render.memory_limit", "--force");
+        set(self.lift_limits, "render.time_limit", "--force");
+        keys
     }
 
-    /// Sets the keys the flags give in `scene` (a scene the loader has read and validated
-    /// without them; [`assignments`](Self::assignments) is what the loader applies).
+    /// Sets the keys the flags give in `scene`. The loader applies them after the `--set`
+    /// overrides and before it validates ([`SceneFile::parse_with_flags`]).
     pub fn apply(&self, scene: &mut SceneFile) {
         if let Some(r) = self.resolution {
             scene.camera.resolution = r;
@@ -81,27 +66,17 @@ impl SceneFlags {
     }
 }
 
-impl SceneFile {
-    /// [`SceneFile::load`] with the `--set` overrides `sets` and then `flags`.
-    pub fn load_with_flags(path: &Path, sets: &[String], flags: &SceneFlags) -> Result<Self, Error> {
-        SceneFile::load(path, &[sets, &flags.assignments()].concat())
-    }
-
-    /// [`SceneFile::parse`] with the `--set` overrides `sets` and then `flags`.
-    pub fn parse_with_flags(text: &str, path: &Path, sets: &[String], flags: &SceneFlags) -> Result<Self, Error> {
-        SceneFile::parse(text, path, &[sets, &flags.assignments()].concat())
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
     use super::*;
 
     const MINIMAL: &str = "[volume]\npath = \"x.vdb\"\n";
 
-    /// The assignments are the ones the command line wrote before, in the same order.
+    /// Each flag gives the scene its `--set` of the same key gives.
     #[test]
-    fn flags_are_the_assignments_they_were() {
+    fn flags_set_what_their_keys_set() {
         let all = SceneFlags {
             resolution: Some([64, 48]),
             spp: Some(16),
@@ -110,24 +85,23 @@ mod tests {
             threads: Some(2),
             lift_limits: true,
         };
-        assert_eq!(
-            all.assignments(),
-            [
-                "camera.resolution=[64, 48]",
-                "render.spp=16",
-                "render.method=\"manylight\"",
-                "lighting.placement=\"sample\"",
-                "render.threads=2",
-                "render.memory_limit=0",
-                "render.time_limit=0",
-            ]
-        );
-        assert!(SceneFlags::default().assignments().is_empty());
-        // Applied to the scene they give what the loader gives with them.
+        let sets: Vec<String> = [
+            "camera.resolution=[64, 48]",
+            "render.spp=16",
+            "render.method=\"manylight\"",
+            "lighting.placement=\"sample\"",
+            "render.threads=2",
+            "render.memory_limit=0",
+            "render.time_limit=0",
+        ]
+        .map(String::from)
+        .into();
         let path = Path::new("s.toml");
-        let mut applied = SceneFile::parse(MINIMAL, path, &[]).unwrap();
-        all.apply(&mut applied);
-        assert_eq!(applied, SceneFile::parse_with_flags(MINIMAL, path, &[], &all).unwrap());
+        let by_sets = SceneFile::parse(MINIMAL, path, &sets).unwrap();
+        assert_eq!(SceneFile::parse_with_flags(MINIMAL, path, &[], &all).unwrap(), by_sets);
+        assert_ne!(SceneFile::parse(MINIMAL, path, &[]).unwrap(), by_sets);
+        assert_eq!(all.keys().len(), sets.len());
+        assert!(SceneFlags::default().keys().is_empty());
     }
 
     /// Flags win over the file and `--set`, and a bad value is named as a `--set` one is.
@@ -142,6 +116,9 @@ mod tests {
         let zero = SceneFlags { spp: Some(0), ..Default::default() };
         let e = SceneFile::parse_with_flags(MINIMAL, Path::new("s.toml"), &[], &zero).unwrap_err();
         assert_eq!(e.exit_code(), crate::error::exit_code::SCENE);
-        assert_eq!(e.to_string(), "scene s.toml: render.spp: 0 must be ≥ 1 (from --set)");
+        assert_eq!(e.to_string(), "scene s.toml: render.spp: 0 must be ≥ 1 (from --spp)");
+        // A flag's value is validated, and named, even where the file's own value is fine.
+        let e = SceneFile::parse_with_flags(&text, Path::new("s.toml"), &[], &zero).unwrap_err().to_string();
+        assert!(e.ends_with("(from --spp)") && !e.contains("line"), "{e}");
     }
 }

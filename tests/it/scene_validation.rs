@@ -80,6 +80,10 @@ fn bad_overrides_say_from_set() {
     let (code, err) = render(&dir, "", &["--set", "volume.emission.intensity_grid=bogus"]);
     assert_eq!(code, Some(4), "{err}");
     assert!(err.contains("volume.emission.intensity_grid: 'bogus'") && err.contains("(from --set)"), "{err}");
+    // A typed flag wins over a `--set` of its key and is named as the flag.
+    let (code, err) = render(&dir, "", &["--set", "render.spp=3", "--spp", "0"]);
+    assert_eq!(code, Some(4), "{err}");
+    assert!(err.contains("render.spp: 0") && err.contains("(from --spp)") && !err.contains("--set"), "{err}");
     // A bad file value stays located at its line when the overrides set other keys.
     let (code, err) = render(&dir, "[lighting]\ntop_level = 99\n", &["--set", "lighting.alpha=3"]);
     assert_eq!(code, Some(4), "{err}");
