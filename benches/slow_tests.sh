@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The integration tests too large for CI (minutes each), run here with their assertions: dense
 # smoke's multiple scattering against the path tracer, the moving emitter's popping, the
-# lattices' accuracy goals and the capped levels on a fine simulation.
+# lattices' accuracy goals, the capped levels on a fine simulation, and three twin comparisons on
+# the real frames (every illumination lever, the shadows at 200 points, the ground's lighting),
+# each of which CI checks on a smaller case.
 #   bash benches/slow_tests.sh            # writes target/slow_tests.txt
 # Needs ../shared/data (the tests skip without it). Exit status: the tests'.
 set -euo pipefail
@@ -16,6 +18,9 @@ tests=(
   failure_cases::a_moving_emitter_does_not_pop
   failure_cases::finer_lattices_meet_the_goals
   illumination::capped_levels_light_a_fine_simulation_as_the_default_resolution_does
+  illumination::every_lever_stays_close_to_the_reference_on_a_real_frame
+  shadows::shadowed_lgh_matches_the_exact_twin_on_a_real_frame
+  surface::a_ground_under_a_real_frame_is_lit_as_its_twin_lights_it
 )
 status=0
 : > "$out"

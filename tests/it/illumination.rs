@@ -19,6 +19,7 @@ fn render(scene: &SceneFile, threads: usize) -> FrameImage {
 /// res-64 frame 12, dense look, 64×48: every lever's luminance relative RMSE (metrics.md)
 /// against the `reference` method with the same placement (the per-voxel cache).
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn every_lever_stays_close_to_the_reference_on_a_real_frame() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("levers_vs_reference");
@@ -175,6 +176,10 @@ fn the_sheet_refinement_changes_only_frames_with_sheets_and_keeps_determinism() 
         let refined = render(&load(&single), 2);
         let interpolated = render(&load(&["lighting.bounces=0", "lighting.refine_depth=0"]), 2);
         assert_eq!(bits(&refined) != bits(&interpolated), has_sheets, "density ×{density}");
-        assert_eq!(bits(&refined), bits(&render(&load(&single), 1)), "density ×{density}");
+        // Threads, where the refinement runs (elsewhere the image is the interpolation's, whose
+        // determinism `render::one_and_two_threads_give_bit_identical_pixels` checks).
+        if has_sheets {
+            assert_eq!(bits(&refined), bits(&render(&load(&single), 1)), "density ×{density}");
+        }
     }
 }

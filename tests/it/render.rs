@@ -339,18 +339,18 @@ fn the_footprint_pyramid_lowers_the_noise_of_pixels_larger_than_voxels() {
     let image = |res: [u32; 2], filter: bool, seed: u32, threads: usize| image_at(res, filter, seed, threads, 1.0);
     let bits =
         |im: &pyrolight::render::FrameImage| im.beauty.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
-    let noise = |filter: bool| {
-        let m = pyrolight::eval::ImageMetrics::of(&image([24, 18], filter, 1, 2), &image([24, 18], filter, 0, 2));
-        m.rel_rmse_lum
-    };
-    let (with, without) = (noise(true), noise(false));
-    let m = pyrolight::eval::ImageMetrics::of(&image([24, 18], true, 0, 2), &image([24, 18], false, 0, 2));
+    // Each image rendered once: (filter, seed) at 24×18 on two threads.
+    let (with_0, with_1) = (image([24, 18], true, 0, 2), image([24, 18], true, 1, 2));
+    let (without_0, without_1) = (image([24, 18], false, 0, 2), image([24, 18], false, 1, 2));
+    let with = pyrolight::eval::ImageMetrics::of(&with_1, &with_0).rel_rmse_lum;
+    let without = pyrolight::eval::ImageMetrics::of(&without_1, &without_0).rel_rmse_lum;
+    let m = pyrolight::eval::ImageMetrics::of(&with_0, &without_0);
     eprintln!("24×18 seed-to-seed: with {with:.4}, without {without:.4}; with against without {m:?}");
     assert!(with < 0.85 * without, "the pyramid did not lower the noise: {with} against {without}");
     assert!((m.mean_lum_ratio - 1.0).abs() < 0.03, "{m:?}");
-    assert_eq!(bits(&image([24, 18], true, 0, 1)), bits(&image([24, 18], true, 0, 2)), "threads");
+    assert_eq!(bits(&image([24, 18], true, 0, 1)), bits(&with_0), "threads");
     assert_eq!(bits(&image([96, 54], true, 0, 2)), bits(&image([96, 54], false, 0, 2)), "pixels under 4 voxels");
-    assert_eq!(bits(&image_at([24, 18], true, 0, 2, 0.0)), bits(&image([24, 18], false, 0, 2)), "under 8 voxels");
+    assert_eq!(bits(&image_at([24, 18], true, 0, 2, 0.0)), bits(&without_0), "under 8 voxels");
 }
 
 /// Adaptive sampling (`render.adaptive_threshold`): a threshold no pixel can miss stops every
@@ -360,7 +360,9 @@ fn the_footprint_pyramid_lowers_the_noise_of_pixels_larger_than_voxels() {
 #[test]
 fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
     let dir = common::scratch("adaptive");
-    let scene = common::example_view_scene(&dir, &common::bundled_frame(), [48, 27], 4.0, "");
+    // Single scattering: the passes light every pixel the same whatever its samples.
+    let scene =
+        common::example_view_scene(&dir, &common::bundled_frame(), [48, 27], 4.0, "[lighting]\nbounces = 0\n");
     let with = |o: &[&str], threads: usize| {
         let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
         render(&SceneFile::load(&scene, &o).unwrap(), threads)

@@ -199,6 +199,7 @@ fn rel_err(a: Vec3, b: Vec3) -> f32 {
 }
 
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn shadowed_lgh_matches_the_exact_twin_on_a_real_frame() {
     let grids = bundled();
     let model = EmissionModel::new(&EmissionSettings::default(), &grids, Vec3::ONE);

@@ -180,6 +180,7 @@ fn bundled_ground(name: &str) -> SceneFile {
 }
 
 #[test]
+#[ignore = "benchmark-sized (minutes): bash benches/slow_tests.sh"]
 fn a_ground_under_a_real_frame_is_lit_as_its_twin_lights_it() {
     let TwinComparison { pixels, fire_light, beauty, catcher, plain_catcher, ratio } =
         against_twin(bundled_ground("surface_real_twin"));
