@@ -60,12 +60,14 @@ impl<'g> DenseBrick<'g> {
 
     /// Trilinear interpolation in the grid's index space, as [`SparseGrid::sample_index`]
     /// (the grid itself answers outside the box).
-    #[inline]
+    /// Inlined into the shadow marches (the exact twin's hot loop); outside the box it calls
+    /// the grid's own sampler, kept out of line.
+    #[inline(always)]
     pub fn sample_index(&self, p: IndexPoint) -> f32 {
         let i = floor_ivec3(p.0);
         let l = i - self.origin;
         if l.min_element() < 0 || (l - self.dim + IVec3::ONE).max_element() >= 0 {
-            return self.grid.sample_index(p);
+            return self.outside(p);
         }
         let f = p.0 - i.as_vec3();
         let (d, dd) = (self.dim.z as usize, (self.dim.y * self.dim.z) as usize);
@@ -76,6 +78,13 @@ impl<'g> DenseBrick<'g> {
             *cn = self.values[base + dx * dd + dy * d + dz];
         }
         trilinear(&c, f)
+    }
+
+    /// The grid's own sample, for a point whose corners leave the box.
+    #[cold]
+    #[inline(never)]
+    fn outside(&self, p: IndexPoint) -> f32 {
+        self.grid.sample_index(p)
     }
 }
 
