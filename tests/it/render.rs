@@ -114,28 +114,36 @@ fn emission_only_cube_matches_the_closed_form() {
 }
 
 /// LGH against the reference, each with the per-voxel illumination cache, on the res-64 frame
-/// 12 (4 256 lights) at 64×48.
+/// 12 (4 256 lights): the default look at 64×48, the dense look at 64×36 (its reference shared
+/// with the stability test's, `common::dense_m64_reference`).
 #[test]
 fn lgh_matches_the_reference_on_a_real_frame() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("lgh_vs_reference");
-    let scene_text = format!(
+    let default_text = format!(
         "[camera]\nresolution = [64, 48]\n\n[volume]\npath = \"{}\"\n\n[lighting]\nbounces = 0\n\n[render]\nspp = 2\n",
         data.join("mantaflow64/explosion.0012.vdb").display()
     );
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, scene_text).unwrap();
-    // (look, overrides, max relative RMSE). Measured: default 0.04%, dense 0.24%, with
-    // scattering 7% and 28% of the image.
-    let looks: [(&str, Vec<String>, f32); 2] = [
-        ("default", vec![], 0.002),
-        ("dense", vec!["volume.density_scale=8".into(), "volume.albedo=[0.8, 0.8, 0.8]".into()], 0.01),
+    let scene = |name: &str, text: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        SceneFile::load(&path, &[]).unwrap()
+    };
+    let default = scene("default", &default_text);
+    let dense = scene("dense", &common::dense_m64_text(&data, "0012"));
+    let default_reference = {
+        let mut r = default.clone();
+        r.render.method = pyrolight::scene::Method::Reference;
+        std::sync::Arc::new(render(&r, 2))
+    };
+    // (look, scene, its reference, max relative RMSE). Measured: default 0.04%, dense 0.24% (at
+    // 64×48), with scattering 7% and 28% of the image.
+    let looks = [
+        ("default", default, default_reference, 0.002f32),
+        ("dense", dense, common::dense_m64_reference(&data, 12), 0.01),
     ];
-    for (name, o, max_rmse) in looks {
-        let lgh = render(&SceneFile::load(&path, &o).unwrap(), 2);
-        let mut ro = o.clone();
-        ro.push("render.method=reference".into());
-        let reference = render(&SceneFile::load(&path, &ro).unwrap(), 2);
+    for (name, scene, reference, max_rmse) in looks {
+        let lgh = render(&scene, 2);
         let rmse = lgh.relative_rmse(&reference);
         let scattering: f32 = reference.scattering.iter().map(|p| p[0] + p[1] + p[2]).sum();
         let total: f32 = reference.beauty.iter().map(|p| p[0] + p[1] + p[2]).sum();

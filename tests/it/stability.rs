@@ -21,36 +21,27 @@ fn lgh_changes_between_frames_as_the_reference_does() {
     let Some(data) = common::shared_data() else { return };
     let dir = common::scratch("stability");
     let path = dir.join("shot.toml");
-    std::fs::write(
-        &path,
-        format!(
-            "[camera]\nresolution = [64, 36]\n\n[volume]\npath = \"{}/mantaflow64/explosion.{{frame:04}}.vdb\"\n\
-             density_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[render]\nspp = 2\n\n[output]\npath = \"f.####.exr\"\n",
-            data.display()
-        ),
-    )
-    .unwrap();
+    let text = common::dense_m64_text(&data, "{frame:04}") + "\n[output]\npath = \"f.####.exr\"\n";
+    std::fs::write(&path, text).unwrap();
     let frames = [11i64, 12, 13];
     let mut base = SceneFile::load(&path, &[]).unwrap();
     let levels = shot_levels(&base, &frames, 0, &pyrolight::render::Silent).unwrap();
     (base.lighting.top_level, base.lighting.shot_fire_level) = (Some(levels.top), Some(levels.fire));
-    let render = |f: i64, reference: bool, merge_dim: f32| {
+    // Single scattering (the scene's `bounces = 0`), as the reference; the reference images are
+    // shared with the other tests of this look.
+    let render = |f: i64, merge_dim: f32| {
         let mut s = base.for_frame(f).unwrap();
-        if reference {
-            s.render.method = pyrolight::scene::Method::Reference;
-        }
         s.lighting.merge_dim = merge_dim;
-        s.lighting.bounces = 0; // single scattering, as the reference
         render_frame(&s, &Silent).unwrap().image
     };
-    let reference: Vec<FrameImage> = frames.iter().map(|&f| render(f, true, 0.0)).collect();
+    let reference: Vec<_> = frames.iter().map(|&f| common::dense_m64_reference(&data, f)).collect();
     // Frame-to-frame error of the defaults and with merged dim lights (lgh.md §7: merging must
     // not raise it above 1.1× the defaults'). Measured: merge_dim 0.1 raises the worst pair
     // from 1.04% to 1.07% (1.03×); 0.2 to 1.24% (1.2×, too much: merged lights jump between
     // cells as they cross the threshold).
     let mut worst = [0.0f64; 2];
     for (v, merge_dim) in [0.0, 0.1].into_iter().enumerate() {
-        let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, false, merge_dim)).collect();
+        let lgh: Vec<FrameImage> = frames.iter().map(|&f| render(f, merge_dim)).collect();
         for k in 0..frames.len() - 1 {
             let d_lgh = difference(&lgh[k + 1], &lgh[k]);
             let d_ref = difference(&reference[k + 1], &reference[k]);

@@ -2,7 +2,9 @@
 //! required under CI) and scratch directories.
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// `../shared/data` beside the checkout, or `None` (with a note) when it is absent. Under CI
 /// (`CI` set) its absence is a failure: CI must run every test.
@@ -214,4 +216,32 @@ pub fn frame_cost(inputs: &pyrolight::render::FrameInputs<'_>) -> pyrolight::ren
     use pyrolight::render::{estimate_frame_cost, Purpose, RenderPlan, Silent};
     let plan = RenderPlan::lower(inputs, Purpose::Image, &Silent).unwrap();
     estimate_frame_cost(&plan, &inputs.grids, 1000, 2)
+}
+
+/// mantaflow64 at the dense look (density ×8, albedo 0.8), single-scattered, from the default
+/// camera at 64×36 and 2 spp: the scene text of the cache frame `frame` (a number such as
+/// `0012`, or a pattern such as `{frame:04}`) in `data`.
+pub fn dense_m64_text(data: &Path, frame: &str) -> String {
+    format!(
+        "[camera]\nresolution = [64, 36]\n\n[volume]\npath = \"{}/mantaflow64/explosion.{frame}.vdb\"\n\
+         density_scale = 8.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nbounces = 0\n\n[render]\nspp = 2\n",
+        data.display()
+    )
+}
+
+/// The `reference` image of [`dense_m64_text`] at cache frame `frame`, rendered once per test
+/// process for every test that compares against it (the twin takes about 30 s a frame; the same
+/// inputs give the same bits on any number of threads,
+/// `render::one_and_two_threads_give_bit_identical_pixels`).
+pub fn dense_m64_reference(data: &Path, frame: i64) -> Arc<pyrolight::render::FrameImage> {
+    type Cell = Arc<OnceLock<Arc<pyrolight::render::FrameImage>>>;
+    static IMAGES: Mutex<BTreeMap<i64, Cell>> = Mutex::new(BTreeMap::new());
+    let cell = IMAGES.lock().unwrap().entry(frame).or_default().clone();
+    cell.get_or_init(|| {
+        let path = scratch(&format!("dense_m64_reference_{frame}")).join("scene.toml");
+        std::fs::write(&path, dense_m64_text(data, &format!("{frame:04}"))).unwrap();
+        let scene = pyrolight::scene::SceneFile::load(&path, &["render.method=reference".into()]).unwrap();
+        Arc::new(render_on(&scene, 2).image)
+    })
+    .clone()
 }
