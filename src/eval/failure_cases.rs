@@ -244,6 +244,12 @@ pub fn dim_far_field(quick: bool, bright: bool) -> Result<CaseResult, Error> {
 
 /// [`dim_far_field`] with LGH rendered with the overrides `lgh` (the reference as always).
 pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<CaseResult, Error> {
+    Ok(dim_far_field_each(quick, bright, &[lgh])?.remove(0))
+}
+
+/// [`dim_far_field_with`] for each set of overrides in `variants`, against one reference
+/// render (the reference does not depend on them).
+pub fn dim_far_field_each(quick: bool, bright: bool, variants: &[&[&str]]) -> Result<Vec<CaseResult>, Error> {
     let fx = Fixture::new(if bright { "bright" } else { "dim" })?;
     let n = if quick { [20, 20, 20] } else { [50, 50, 40] };
     let count = (n[0] * n[1] * n[2]) as f32;
@@ -260,9 +266,7 @@ pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<Cas
     let res = if quick { [24, 24] } else { [48, 48] };
     let eye = [slab_x as f32 + side as f32 * 1.1, cy as f32 + 0.1, cz as f32 + 0.2];
     let scene = fx.scene(&cache, eye, [slab_x as f32, cy as f32 + 0.1, cz as f32 + 0.2], res, &[]);
-    let lgh = render(&scene, lgh, &Silent)?;
     let reference = render(&scene, &[REFERENCE], &Silent)?;
-    let error = ImageMetrics::of_rgb(&lgh.scattering, &reference.scattering).rel_rmse_lum;
     let (name, what, bound) = if bright {
         (
             "one bright voxel among dim ones",
@@ -276,7 +280,14 @@ pub fn dim_far_field_with(quick: bool, bright: bool, lgh: &[&str]) -> Result<Cas
             0.05,
         )
     };
-    Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound).with_goal(0.05))
+    variants
+        .iter()
+        .map(|lgh| {
+            let image = render(&scene, lgh, &Silent)?;
+            let error = ImageMetrics::of_rgb(&image.scattering, &reference.scattering).rel_rmse_lum;
+            Ok(CaseResult::new(&format!("{name} ({} dim)", count as u64), what, error, bound).with_goal(0.05))
+        })
+        .collect()
 }
 
 /// Case 4: A small Gaussian emitter (σ = 1 voxel) moving 8 voxels along x over 30 frames, across

@@ -14,8 +14,8 @@ mod temporal_error;
 
 pub use equal_error::{time_to_error, EqualError};
 pub use failure_cases::{
-    camera_inside_fire, dim_far_field, dim_far_field_with, extreme_settings, failure_cases, moving_emitter, thin_sheet,
-    thin_sheet_with, CaseResult,
+    camera_inside_fire, dim_far_field, dim_far_field_each, dim_far_field_with, extreme_settings, failure_cases,
+    moving_emitter, thin_sheet, thin_sheet_with, CaseResult,
 };
 pub use image_metrics::{luminance, luminance_relative_rmse, mean_luminance_ratio, relative_rmse, ImageMetrics};
 pub use pareto_front::pareto_front;

@@ -120,6 +120,9 @@ mod tests {
         let flags = [("render.spp", "--spp")];
         assert_eq!(KeyOrigin::find(text, &set(&["render.spp=0"]), &flags, "render.spp"), KeyOrigin::Flag("--spp"));
         assert_eq!(KeyOrigin::find(text, &[], &flags, "render.seed"), KeyOrigin::Unknown);
-        assert_eq!(KeyOrigin::Flag("--spp").locate("render.spp: 0 must be ≥ 1"), "render.spp: 0 must be ≥ 1 (from --spp)");
+        assert_eq!(
+            KeyOrigin::Flag("--spp").locate("render.spp: 0 must be ≥ 1"),
+            "render.spp: 0 must be ≥ 1 (from --spp)"
+        );
     }
 }

@@ -560,12 +560,15 @@ impl SceneFile {
         scene.source = path.to_path_buf();
         flags.apply(&mut scene);
         let flag_keys = flags.keys();
-        scene.validate().map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &flag_keys, &e.key).locate(e)))?;
+        scene
+            .validate()
+            .map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &flag_keys, &e.key).locate(e)))?;
         if let Some(file) = scene.camera.file.clone() {
             let at = |detail: String| {
                 scene_error(
                     path,
-                    KeyOrigin::find(text, overrides, &[], "camera.file").locate(format!("camera.file {file}: {detail}")),
+                    KeyOrigin::find(text, overrides, &[], "camera.file")
+                        .locate(format!("camera.file {file}: {detail}")),
                 )
             };
             let track = CameraTrack::load(&scene.resolve(&file)).map_err(at)?;

@@ -3,7 +3,7 @@
 //! headroom are in the library's docs and the evaluation report).
 
 use pyrolight::eval::{
-    camera_inside_fire, dim_far_field, dim_far_field_with, extreme_settings, moving_emitter, thin_sheet,
+    camera_inside_fire, dim_far_field_each, dim_far_field_with, extreme_settings, moving_emitter, thin_sheet,
     thin_sheet_with, CaseResult,
 };
 
@@ -36,10 +36,10 @@ fn a_thin_dense_sheet_keeps_its_shadow() {
 #[test]
 fn one_bright_voxel_and_a_dim_far_field() {
     for bright in [true, false] {
-        let c = dim_far_field(true, bright).unwrap();
+        let [c, coarse]: [_; 2] =
+            dim_far_field_each(true, bright, &[&[], &["lighting.top_lattice=1"]]).unwrap().try_into().unwrap();
         check(&c);
         assert!(c.meets_goal(), "{c:?}");
-        let coarse = dim_far_field_with(true, bright, &["lighting.top_lattice=1"]).unwrap();
         eprintln!("top level on its own spacing: {:.4}", coarse.value);
         assert!(!coarse.meets_goal(), "{coarse:?}");
     }

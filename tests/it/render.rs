@@ -369,8 +369,7 @@ fn the_footprint_pyramid_lowers_the_noise_of_pixels_larger_than_voxels() {
 fn adaptive_sampling_stops_pixels_by_their_own_samples_deterministically() {
     let dir = common::scratch("adaptive");
     // Single scattering: the passes light every pixel the same whatever its samples.
-    let scene =
-        common::example_view_scene(&dir, &common::bundled_frame(), [48, 27], 4.0, "[lighting]\nbounces = 0\n");
+    let scene = common::example_view_scene(&dir, &common::bundled_frame(), [48, 27], 4.0, "[lighting]\nbounces = 0\n");
     let with = |o: &[&str], threads: usize| {
         let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
         render(&SceneFile::load(&scene, &o).unwrap(), threads)
