@@ -76,28 +76,33 @@ fn a_raised_top_level_or_a_stray_voxel_keeps_the_fires_lighting() {
     common::write_small_explosion_with(&stray, [0; 3], &[([340, 40, 30], 0.9)]);
     let base = scene_for(&dir, &plain, "");
     assert_eq!(levels(&base), (3, 3));
-    let error = |s: &SceneFile| {
+    let reference_of = |s: &SceneFile| {
         let mut r = s.clone();
         r.render.method = pyrolight::scene::Method::Reference;
-        let m = ImageMetrics::of(&render(s), &render(&r));
+        render(&r)
+    };
+    let error = |s: &SceneFile, reference: &FrameImage| {
+        let m = ImageMetrics::of(&render(s), reference);
         eprintln!(
             "{} top level {:?}: luminance relative RMSE {:.4}, mean {:.4}",
             s.volume.path, s.lighting.top_level, m.rel_rmse_lum, m.mean_lum_ratio
         );
         m
     };
-    let today = error(&base);
+    // The reference has no hierarchy: `lighting.top_level` does not change it.
+    let plain_reference = reference_of(&base);
+    let today = error(&base, &plain_reference);
     for top in [6, 10, 30] {
         let mut s = base.clone();
         s.lighting.top_level = Some(top);
-        let m = error(&s);
+        let m = error(&s, &plain_reference);
         assert!(m.rel_rmse_lum <= today.rel_rmse_lum + 0.003, "top level {top}: {m:?} against {today:?}");
         assert!((m.mean_lum_ratio - today.mean_lum_ratio).abs() < 0.003, "top level {top}: {m:?}");
     }
     let s = scene_for(&dir, &stray, "");
     let (fire, natural) = levels(&s);
     assert_eq!((fire, natural), (3, 8), "the stray voxel raises the lights' top level, not the fire's");
-    let m = error(&s);
+    let m = error(&s, &reference_of(&s));
     assert!(m.rel_rmse_lum <= today.rel_rmse_lum + 0.003, "stray voxel: {m:?} against {today:?}");
 }
 
