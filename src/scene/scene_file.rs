@@ -558,8 +558,7 @@ impl SceneFile {
         }
         scene.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         scene.source = path.to_path_buf();
-        flags.apply(&mut scene);
-        let flag_keys = flags.keys();
+        let flag_keys = flags.apply(&mut scene);
         scene
             .validate()
             .map_err(|e| scene_error(path, KeyOrigin::find(text, overrides, &flag_keys, &e.key).locate(e)))?;

@@ -22,47 +22,37 @@ pub struct SceneFlags {
 }
 
 impl SceneFlags {
-    /// The `(key, flag)` pairs of the keys these flags set, so that a bad value is named
-    /// `(from --spp)`.
-    pub fn keys(&self) -> Vec<(&'static str, &'static str)> {
-        let mut keys = Vec::new();
-        let mut set = |given: bool, key, flag| {
-            if given {
-                keys.push((key, flag));
-            }
-        };
-        set(self.resolution.is_some(), "camera.resolution", "--res");
-        set(self.spp.is_some(), "render.spp", "--spp");
-        set(self.method.is_some(), "render.method", "--method");
-        set(self.placement.is_some(), "lighting.placement", "--placement");
-        set(self.threads.is_some(), "render.threads", "--threads");
-        set(self.lift_limits, "render.memory_limit", "--force");
-        set(self.lift_limits, "render.time_limit", "--force");
-        keys
-    }
-
-    /// Sets the keys the flags give in `scene`. The loader applies them after the `--set`
-    /// overrides and before it validates ([`SceneFile::parse_with_flags`]).
-    pub fn apply(&self, scene: &mut SceneFile) {
+    /// Sets the keys the flags give in `scene` and returns them as `(key, flag)` pairs, so that
+    /// a bad value is named by its flag (`(from --spp)`). The loader applies them after the
+    /// `--set` overrides and before it validates ([`SceneFile::parse_with_flags`]).
+    pub fn apply(&self, scene: &mut SceneFile) -> Vec<(&'static str, &'static str)> {
+        let mut set = Vec::new();
         if let Some(r) = self.resolution {
             scene.camera.resolution = r;
+            set.push(("camera.resolution", "--res"));
         }
         if let Some(n) = self.spp {
             scene.render.spp = n;
+            set.push(("render.spp", "--spp"));
         }
         if let Some(m) = self.method {
             scene.render.method = m;
+            set.push(("render.method", "--method"));
         }
         if let Some(p) = self.placement {
             scene.lighting.placement = p;
+            set.push(("lighting.placement", "--placement"));
         }
         if let Some(n) = self.threads {
             scene.render.threads = n;
+            set.push(("render.threads", "--threads"));
         }
         if self.lift_limits {
             scene.render.memory_limit = Some(0.0);
             scene.render.time_limit = 0.0;
+            set.extend([("render.memory_limit", "--force"), ("render.time_limit", "--force")]);
         }
+        set
     }
 }
 
@@ -100,11 +90,12 @@ mod tests {
         let by_sets = SceneFile::parse(MINIMAL, path, &sets).unwrap();
         assert_eq!(SceneFile::parse_with_flags(MINIMAL, path, &[], &all).unwrap(), by_sets);
         assert_ne!(SceneFile::parse(MINIMAL, path, &[]).unwrap(), by_sets);
-        assert_eq!(all.keys().len(), sets.len());
-        assert!(SceneFlags::default().keys().is_empty());
+        let mut scene = SceneFile::parse(MINIMAL, path, &[]).unwrap();
+        assert_eq!(all.apply(&mut scene).len(), sets.len());
+        assert!(SceneFlags::default().apply(&mut scene).is_empty());
     }
 
-    /// Flags win over the file and `--set`, and a bad value is named as a `--set` one is.
+    /// Flags win over the file and `--set`, and a bad value is named by its flag.
     #[test]
     fn flags_win_and_are_validated_as_overrides() {
         let text = format!("{MINIMAL}[render]\nspp = 0\nthreads = 3\n");

@@ -136,8 +136,8 @@ fn lgh_matches_the_reference_on_a_real_frame() {
         r.render.method = pyrolight::scene::Method::Reference;
         std::sync::Arc::new(render(&r, 2))
     };
-    // (look, scene, its reference, max relative RMSE). Measured: default 0.04%, dense 0.24% (at
-    // 64×48), with scattering 7% and 28% of the image.
+    // (look, scene, its reference, max relative RMSE). Measured: default 0.04%, dense 0.28%, with
+    // scattering 7% and 28% of the image.
     let looks = [
         ("default", default, default_reference, 0.002f32),
         ("dense", dense, common::dense_m64_reference(&data, 12), 0.01),
