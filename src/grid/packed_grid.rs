@@ -117,6 +117,33 @@ pub struct PackedGrid<T: Lanes> {
     background: T,
 }
 
+/// Calls `f(channel, brick index, value)` for every voxel the grids store in the brick of
+/// block `b`: the block itself and the first voxels of its +x, +y and +z neighbours (the
+/// brick's eight 8³-or-smaller parts, each from one block of a grid).
+fn for_each_brick_voxel(channels: &[Option<&SparseGrid>], b: IVec3, mut f: impl FnMut(usize, usize, f32)) {
+    for (c, grid) in channels.iter().enumerate() {
+        let Some(grid) = grid else { continue };
+        for n in 0..8 {
+            let d = corner_offset(n);
+            let Some(block) = grid.block(b + d) else { continue };
+            let lo = d * BLOCK_DIM;
+            let hi = IVec3::new(
+                if d.x == 1 { BRICK_DIM } else { BLOCK_DIM },
+                if d.y == 1 { BRICK_DIM } else { BLOCK_DIM },
+                if d.z == 1 { BRICK_DIM } else { BLOCK_DIM },
+            );
+            for x in lo.x..hi.x {
+                for y in lo.y..hi.y {
+                    for z in lo.z..hi.z {
+                        let l = IVec3::new(x, y, z);
+                        f(c, brick_index(l), block.value(local_index(l - lo)));
+                    }
+                }
+            }
+        }
+    }
+}
+
 impl<T: Lanes> PackedGrid<T> {
     /// Packs `channels` (`None`: a channel of zeros), each block any of them stores holding
     /// all eight. `None` when the grids do not share one transform, or one holds a tile of
@@ -141,54 +168,25 @@ impl<T: Lanes> PackedGrid<T> {
         blocks.dedup();
         let lanes: Vec<f32> = channels.iter().map(|g| g.map_or(0.0, SparseGrid::background)).collect();
         let background = T::splat_channels(&lanes);
-        let mut values = vec![background; blocks.len() * BRICK_VOXELS];
-        values.par_chunks_mut(BRICK_VOXELS).zip(&blocks).for_each(|(brick, &b)| {
-            for (c, grid) in channels.iter().enumerate() {
-                let Some(grid) = grid else { continue };
-                // The brick's eight 8³-or-smaller parts, each from one block of the grid.
-                for n in 0..8 {
-                    let d = corner_offset(n);
-                    let Some(block) = grid.block(b + d) else { continue };
-                    let lo = d * BLOCK_DIM;
-                    let hi = IVec3::new(
-                        if d.x == 1 { BRICK_DIM } else { BLOCK_DIM },
-                        if d.y == 1 { BRICK_DIM } else { BLOCK_DIM },
-                        if d.z == 1 { BRICK_DIM } else { BLOCK_DIM },
-                    );
-                    for x in lo.x..hi.x {
-                        for y in lo.y..hi.y {
-                            for z in lo.z..hi.z {
-                                let l = IVec3::new(x, y, z);
-                                let inner = l - lo;
-                                let value = block.value(local_index(inner));
-                                brick[brick_index(l)].set(c, value);
-                            }
-                        }
-                    }
-                }
-            }
-        });
         // A brick of background alone is left out: its samples are the background, which a
-        // block without a slot reads (an isolated voxel's block keeps one brick, not eight).
-        let kept: Vec<bool> = values
-            .par_chunks(BRICK_VOXELS)
-            .map(|brick| {
-                brick.iter().any(|v| (0..T::CHANNELS).any(|c| v.get(c).to_bits() != background.get(c).to_bits()))
+        // block without a slot reads. Deciding that before allocating keeps an isolated voxel's
+        // cost to its one brick (23 KiB of eight channels), not the eight candidates around it.
+        let kept: Vec<IVec3> = blocks
+            .into_par_iter()
+            .filter(|&b| {
+                let mut differs = false;
+                for_each_brick_voxel(channels, b, |c, _, value| differs |= value.to_bits() != lanes[c].to_bits());
+                differs
             })
             .collect();
+        let mut values = vec![background; kept.len() * BRICK_VOXELS];
+        values.par_chunks_mut(BRICK_VOXELS).zip(&kept).for_each(|(brick, &b)| {
+            for_each_brick_voxel(channels, b, |c, l, value| brick[l].set(c, value));
+        });
         let mut index = SparseIndexBuilder::new(NO_SLOT);
-        let mut slot = 0usize;
-        for (i, &b) in blocks.iter().enumerate() {
-            if kept[i] {
-                if slot != i {
-                    values.copy_within(i * BRICK_VOXELS..(i + 1) * BRICK_VOXELS, slot * BRICK_VOXELS);
-                }
-                index.set(b, slot as u32);
-                slot += 1;
-            }
+        for (slot, &b) in kept.iter().enumerate() {
+            index.set(b, slot as u32);
         }
-        values.truncate(slot * BRICK_VOXELS);
-        values.shrink_to_fit();
         Some(PackedGrid { transform, index: BlockIndex::build(index, NO_SLOT), values, background })
     }
 

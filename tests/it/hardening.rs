@@ -173,7 +173,10 @@ fn stray_voxels_cost_kilobytes_each_and_the_estimate_bounds_them() {
     };
     let (alone, stray) = (peak("alone.vdb"), peak("stray.vdb"));
     let per_voxel_kib = (stray - alone).max(0.0) * 1024.0 / 100.0;
-    assert!(per_voxel_kib < 512.0, "{per_voxel_kib:.1} KiB a stray voxel ({alone:.1} → {stray:.1} MiB)");
+    // About 160 KiB: a block in each structure that holds the voxel, up to eight where its
+    // filtered spread crosses block corners; the march's eight candidate bricks allocated
+    // before the empty ones were dropped took about 300.
+    assert!(per_voxel_kib < 256.0, "{per_voxel_kib:.1} KiB a stray voxel ({alone:.1} → {stray:.1} MiB)");
     // The estimate, printed where a tiny limit refuses the frame, bounds what the stray voxels
     // took (the frame's estimate leaves out the process's own tens of MiB).
     let o = run(&["--set", "render.memory_limit=0.000001"], &scene_for(&dir, "stray.vdb", lighting));
