@@ -395,7 +395,8 @@ pub struct RenderSettings {
     /// voxels read level 1 instead of 2), positive softer (+1: from pixels of 4 voxels). Default
     /// 0, in [−8, 8].
     pub footprint_bias: f32,
-    /// Samples per pixel (jittered). Default 4. With `adaptive_threshold`, the most a pixel takes.
+    /// Samples per pixel (jittered). Default 16, where error per second bends. With
+    /// `adaptive_threshold`, the most a pixel takes.
     pub spp: u32,
     /// Adaptive sampling: a pixel stops (checked at 8, 16, 32 … samples of a progressive set)
     /// once its mean luminance over the first half of its samples differs from the mean over
@@ -423,7 +424,7 @@ impl Default for RenderSettings {
             footprint: 1.0,
             footprint_filter: false,
             footprint_bias: 0.0,
-            spp: 4,
+            spp: 16,
             adaptive_threshold: 0.0,
             seed: 0,
             background: [0.0; 3],
