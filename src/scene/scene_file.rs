@@ -180,7 +180,8 @@ pub struct LightingSettings {
     /// First hierarchy level used. Default 0; raised by `levels`.
     pub l_min: usize,
     /// At most this many levels, the fire's top level's and those below it, light the medium:
-    /// the first level used is max(`l_min`, fire top − `levels` + 1), and with
+    /// the first level used is max(`l_min`, fire top − `levels` + 1), raised only while its
+    /// cells stay optically thin where the fire is (`level_policy::thin_level`), and with
     /// `first_on_lattice` it is evaluated on its lattice. The fire's top level is the level
     /// its largest fire spans (`LightHierarchy::fire_top_level`: a stray emissive voxel, a
     /// second fire far from the first, or a `top_level` raised above it for a shot, does not

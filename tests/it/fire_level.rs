@@ -214,3 +214,34 @@ fn meaningless_settings_are_warned_or_refused() {
     assert_eq!(o.status.code(), Some(4), "{}", common::stderr(&o));
     assert!(common::stderr(&o).contains("render.step: 1000 must be ≤ 64"), "{}", common::stderr(&o));
 }
+
+/// The levels cap raises the first level only where its cells stay optically thin where the
+/// fire is (`level_policy::thin_level`). The bundled frame (res-128 frame 16; fire top level 5)
+/// with `lighting.levels = 5` would light from level 1: at density ×40 (σt·h 1.3 across the
+/// densest voxel) the fire's cells two voxels wide are thick, so it lights from level 0, the
+/// same image bit for bit as the default 6 levels, and its single scattering is within 3.5% of
+/// the path tracer's first order (0.975 at 32×24: the rest is the point light at the centre of
+/// a voxel that thick; light from level 1 was 0.95 of it); at density ×1 the cap still raises
+/// it (another image).
+#[test]
+fn the_levels_cap_keeps_the_first_level_where_the_fires_cells_are_thick() {
+    let dir = common::scratch("fire_level_thick_cells");
+    let frame = common::bundled_frame();
+    let scene = |density: f32, extra: &str| {
+        let text = format!("[lighting]\nbounces = 0\n{extra}\n[render]\nspp = 16\n\n[output]\nhalf = false\n");
+        SceneFile::load(&common::example_view_scene(&dir, &frame, [32, 24], density, &text), &[]).unwrap()
+    };
+    let (capped, default) = (render(&scene(40.0, "levels = 5")), render(&scene(40.0, "")));
+    assert!(capped.beauty == default.beauty, "×40: the capped levels light from level 0 as the defaults do");
+    let traced = {
+        let mut s = scene(40.0, "");
+        s.render.method = pyrolight::scene::Method::Pathtrace;
+        s.render.max_bounces = 0;
+        s.render.spp = 512;
+        render(&s)
+    };
+    let m = ImageMetrics::of(&default, &traced);
+    assert!((m.mean_lum_ratio - 1.0).abs() < 0.035, "×40 single scattering against the first order: {m:?}");
+    let (thin_capped, thin_default) = (render(&scene(1.0, "levels = 5")), render(&scene(1.0, "")));
+    assert!(thin_capped.beauty != thin_default.beauty, "×1: the cap still raises the first level in thin smoke");
+}

@@ -10,6 +10,7 @@ use glam::Vec3;
 use crate::grid::box_corners;
 use crate::lgh::{LightHierarchy, MAX_TOP_LEVEL};
 use crate::render::frame::frame_plan::{LghPlan, MethodPlan, RenderPlan};
+use crate::render::scattering::thick_smoke::densest_cell_depth;
 use crate::shadow::{ExactShadowedTwin, ShadowSettings};
 use crate::volume::{FrameGrids, GridRole};
 
@@ -455,7 +456,9 @@ pub fn expected_first_level(lgh: &LghPlan, plan: &RenderPlan<'_>, grids: &FrameG
     let l = &lgh.levels;
     let fire = l.shot_fire_level.unwrap_or(spanned);
     let top = l.top_level.unwrap_or(spanned).max(fire);
-    l.first_level(fire, top).saturating_sub(1).max(l.l_min.min(top))
+    // The densest voxel bounds the fire's depth from above, so the level is not expected coarser.
+    let tau = plan.medium.density().map_or(0.0, |d| densest_cell_depth(d, plan.medium.settings.density_scale));
+    l.first_level_thin(fire, top, tau).saturating_sub(1).max(l.l_min.min(top))
 }
 
 /// An upper bound of a frame's level-0 lights: the active voxels of the largest grid its

@@ -37,6 +37,15 @@ impl LevelPolicy {
         first_level(self.l_min, self.levels, fire, top)
     }
 
+    /// [`first_level`](Self::first_level) where the fire's voxels have optical depth
+    /// `tau_fire` (σt·h0 where its light is born): `levels` raises the first level
+    /// only as far as its cells stay optically thin where the fire is ([`thin_level`]).
+    pub fn first_level_thin(&self, fire: usize, top: usize, tau_fire: f32) -> usize {
+        let capped = self.first_level(fire, top);
+        let l_min = self.l_min.min(top);
+        capped.min(thin_level(tau_fire).max(l_min))
+    }
+
     /// The passes' first level, given the single scattering's `first` on a hierarchy whose top
     /// level is `top`: `l_min_ms` raised by as many levels as `levels` raised `first` above
     /// `l_min` (the passes follow the fire as the single scattering does), never below `first`.
@@ -69,6 +78,22 @@ impl LevelPolicy {
     pub fn fire_level(&self, lights: &[PointLight], h0: f32, luminance: Vec3) -> usize {
         self.shot_fire_level.unwrap_or_else(|| LightHierarchy::fire_top_level(lights, h0, luminance))
     }
+}
+
+/// A coarse light stands at the centre of a cell for light born all over it: its light leaves
+/// the cell as from the centre, where the cell's emission, spread uniformly, would leave with
+/// sinh(τ/2)/(τ/2) as much (a slab of optical depth τ along the ray), 1 + τ²/24 to second order.
+/// A cell is thin while that error stays within 1%: τ ≤ √0.24 ≈ 0.5.
+pub const THIN_CELL_DEPTH: f32 = 0.5;
+
+/// The coarsest level whose cells, 2^ℓ voxels wide, stay optically thin ([`THIN_CELL_DEPTH`])
+/// for voxels of optical depth `tau_voxel`; unbounded (`usize::MAX`) in empty space.
+pub fn thin_level(tau_voxel: f32) -> usize {
+    if !(tau_voxel > 0.0) {
+        return usize::MAX;
+    }
+    let ratio = THIN_CELL_DEPTH / tau_voxel;
+    if ratio < 1.0 { 0 } else { ratio.log2().floor().min(63.0) as usize }
 }
 
 /// `l_min` raised so that at most `levels` levels up to the fire's top `fire` light the medium,
@@ -109,6 +134,29 @@ mod tests {
         l.levels = 0;
         assert_eq!(f(&l, 3), 3, "at least the top level");
         assert_eq!(l.first_level(3, 5), 3, "at least the fire's top level");
+    }
+
+    /// A cell of optical depth τ lit from its centre errs sinh(τ/2)/(τ/2) − 1 against its
+    /// emission spread through it; within 1% to τ = 0.5 ([`THIN_CELL_DEPTH`]).
+    #[test]
+    fn a_cell_is_thin_while_the_point_in_cell_error_is_within_a_per_cent() {
+        let error = |tau: f32| (0.5 * tau).sinh() / (0.5 * tau) - 1.0;
+        assert!(error(THIN_CELL_DEPTH) <= 0.0105 && error(1.0) > 0.04, "{} {}", error(0.5), error(1.0));
+        // Level ℓ's cells are 2^ℓ voxels wide: the coarsest with 2^ℓ·τ ≤ 0.5.
+        assert_eq!([0.01, 0.1, 0.25, 0.26, 0.5, 0.51, 3.0].map(thin_level), [5, 2, 1, 0, 0, 0, 0]);
+        assert_eq!((thin_level(0.0), thin_level(f32::NAN)), (usize::MAX, usize::MAX));
+    }
+
+    #[test]
+    fn the_cap_raises_the_first_level_only_through_thin_cells() {
+        let l = policy(0, 6);
+        // res-256 (fire top 6): the cap's level 1 in thin smoke, level 0 where two voxels are thick.
+        assert_eq!((l.first_level_thin(6, 6, 0.05), l.first_level_thin(6, 6, 0.3)), (1, 0));
+        // Fire top 8 (cap: level 3): as far as the cells stay thin.
+        assert_eq!([0.01, 0.1, 0.2, 1.0].map(|t| l.first_level_thin(8, 8, t)), [3, 2, 1, 0]);
+        // An l_min the scene asks for is kept however thick the cells.
+        let asked = policy(2, 6);
+        assert_eq!((asked.first_level_thin(8, 8, 1.0), asked.first_level_thin(5, 5, 0.01)), (2, 2));
     }
 
     #[test]

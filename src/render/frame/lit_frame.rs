@@ -211,7 +211,7 @@ fn hierarchy_stage(
     let t = Instant::now();
     let (hierarchy, levels, lights) = match lgh {
         Some(lgh) => {
-            let (h, levels) = build_hierarchy(lgh, lights, h0, plan.film.luminance);
+            let (h, levels) = build_hierarchy(lgh, lights, h0, plan.film.luminance, &plan.medium);
             (Some(h), levels, Vec::new())
         }
         None => (None, Levels::default(), lights),
@@ -231,14 +231,38 @@ fn hierarchy_stage(
 /// medium. The first level is found from the lights before they move into the hierarchy (no
 /// copy of them is made: 24 bytes a light); the levels below it are never queried, so only
 /// their sums are built.
-fn build_hierarchy(lgh: &LghPlan, lights: Vec<PointLight>, h0: f32, luminance: Vec3) -> (LightHierarchy, Levels) {
+fn build_hierarchy(
+    lgh: &LghPlan,
+    lights: Vec<PointLight>,
+    h0: f32,
+    luminance: Vec3,
+    medium: &Medium<'_>,
+) -> (LightHierarchy, Levels) {
     let hs = &lgh.hierarchy;
     let top = hs.top_level.unwrap_or_else(|| LightHierarchy::natural_top_level(&lights, h0));
     let fire = lgh.levels.fire_level(&lights, h0, luminance);
-    let first = lgh.levels.first_level(fire, top);
+    let tau_fire = fire_optical_depth(&lights, medium, h0, luminance);
+    let first = lgh.levels.first_level_thin(fire, top, tau_fire);
     let h = LightHierarchy::build(lights, h0, &HierarchySettings { stored_from: first, ..*hs });
     debug_assert_eq!(h.top_level(), top);
     (h, Levels { first, fire })
+}
+
+/// The fire's optical depth per voxel: σt·h0 where its light is born, as the root mean
+/// square over the level-0 `lights` weighted by their luminance (the point-in-cell error of a
+/// coarse light grows as the square of its cell's depth, so the mean of the square).
+fn fire_optical_depth(lights: &[PointLight], medium: &Medium<'_>, h0: f32, luminance: Vec3) -> f32 {
+    if medium.density().is_none() {
+        return 0.0;
+    }
+    let (mut weighted, mut total) = (0.0f64, 0.0f64);
+    for l in lights {
+        let y = l.intensity.dot(luminance).max(0.0) as f64;
+        let tau = (medium.sigma_t(l.position) * h0) as f64;
+        weighted += y * tau * tau;
+        total += y;
+    }
+    if total > 0.0 { (weighted / total).sqrt() as f32 } else { 0.0 }
 }
 
 /// Warns of an `l_min` above the hierarchy's top level, and of a first level raised above the
