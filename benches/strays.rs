@@ -77,14 +77,7 @@ fn estimate(scene: &Path) -> f64 {
         .unwrap();
     let e = String::from_utf8_lossy(&out.stderr);
     let tail = e.split("would need about ").nth(1).unwrap_or_else(|| panic!("no estimate in: {e}"));
-    let mut parts = tail.split_whitespace();
-    let v: f64 = parts.next().unwrap().parse().unwrap();
-    match parts.next().unwrap() {
-        "KiB" => v / 1024.0,
-        "MiB" => v,
-        "GiB" => v * 1024.0,
-        u => panic!("unit {u}"),
-    }
+    pyrolight::render::parse_bytes(tail).unwrap_or_else(|| panic!("no size in: {tail}")) / (1024.0 * 1024.0)
 }
 
 fn main() {

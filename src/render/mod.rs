@@ -27,7 +27,8 @@ pub use film::shutter_camera::ShutterCamera;
 pub use film::tiled_film::{render_deep, render_image, shadow_catcher, CameraRay, CameraSample};
 pub use frame::frame_cost::{
     available_memory_bytes, default_memory_limit, emissive_voxel_bound, estimate_frame_cost, estimate_reference_cost,
-    format_bytes, format_seconds, lights_memory_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost, Limits,
+    format_bytes, format_seconds, lights_memory_bytes, parse_bytes, peak_memory_bytes, shadow_map_bytes, FrameCost,
+    Limits,
 };
 pub use frame::frame_inputs::{
     advection, frame_emission, frame_medium, hierarchy_settings, velocity_units, FrameInputs,

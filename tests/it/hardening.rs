@@ -138,14 +138,7 @@ fn voxels_far_apart_cost_memory_of_the_voxels_not_the_box() {
 fn estimated_mib(o: &Output) -> f64 {
     let e = stderr(o);
     let tail = e.split("would need about ").nth(1).unwrap_or_else(|| panic!("no estimate in: {e}"));
-    let mut parts = tail.split_whitespace();
-    let v: f64 = parts.next().unwrap().parse().unwrap();
-    match parts.next().unwrap() {
-        "KiB" => v / 1024.0,
-        "MiB" => v,
-        "GiB" => v * 1024.0,
-        u => panic!("unit {u}"),
-    }
+    pyrolight::render::parse_bytes(tail).unwrap_or_else(|| panic!("no size in: {tail}")) / (1024.0 * 1024.0)
 }
 
 #[test]

@@ -160,6 +160,16 @@ pub fn format_bytes(b: f64) -> String {
     }
 }
 
+/// The bytes a [`format_bytes`] text at the start of `text` says ("59.7 MiB …" → 62 600 397),
+/// for tools that read the messages; `None` without a number and a unit.
+pub fn parse_bytes(text: &str) -> Option<f64> {
+    const UNITS: [(&str, f64); 5] = [("B", 1.0), ("KiB", 1024.0), ("MiB", 1048576.0), ("GiB", 1073741824.0), ("TiB", 1099511627776.0)];
+    let mut parts = text.split_whitespace();
+    let value: f64 = parts.next()?.parse().ok()?;
+    let unit = parts.next()?.trim_end_matches(|c: char| !c.is_ascii_alphabetic());
+    UNITS.iter().find(|(u, _)| *u == unit).map(|(_, scale)| value * scale)
+}
+
 pub fn format_seconds(s: f64) -> String {
     if !s.is_finite() {
         "forever".into()
@@ -490,6 +500,17 @@ pub fn shadow_map_bytes(hierarchy: &LightHierarchy, s: &ShadowSettings) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn parsed_bytes_are_what_was_formatted() {
+        for b in [0.0, 900.0, 5000.0, 62.6e6, 3.3e9, 2.0e13] {
+            let text = format!("{} of memory", format_bytes(b));
+            let back = parse_bytes(&text).unwrap();
+            assert!((back - b).abs() <= 0.05 * b.max(1.0), "{b} -> {text} -> {back}");
+        }
+        assert_eq!(parse_bytes("1.5 GiB,"), Some(1.5 * 1073741824.0));
+        assert_eq!((parse_bytes("about"), parse_bytes("3 apples")), (None, None));
+    }
 
     #[test]
     fn refusals_carry_the_numbers() {
