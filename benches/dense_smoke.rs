@@ -11,7 +11,9 @@
 //! the densest voxel's σt·h, one line per albedo, one panel per frame). Run:
 //! `cargo bench --bench dense_smoke` (the whole suite: hours on 2 cores);
 //! `DENSE_SMOKE=quick` for mantaflow64 frame 12 and mantaflow256 frame 16 at ×1, ×40 and ×200,
-//! albedo 0.8 and 0.95 (minutes); `DENSE_SMOKE_FRAMES=m128` keeps the frames whose name contains it.
+//! albedo 0.8 and 0.95 (minutes); `DENSE_SMOKE_FRAMES=m128` keeps the frames whose name contains
+//! it; `DENSE_SMOKE_REPORT=NAME` writes `docs/eval/NAME.*` instead. The path tracer's images are
+//! kept in `target/bench-dense-smoke/path-traced/` and reused: a rerun renders only pyrolight's.
 
 #[path = "support/mod.rs"]
 mod support;
@@ -91,16 +93,25 @@ fn mean_lum(rgb: &[[f32; 3]]) -> f64 {
 
 /// The path tracer's average over [`PT_SEEDS`] seeds with `extra` settings: the image, its
 /// mean luminance, the mean's relative standard error and the pixels' relative RMSE noise.
-fn path_traced(scene: &Path, dir: &Path, extra: &[&str]) -> (Vec<[f32; 3]>, f64, f64, f64) {
+/// Each seed's image is kept in `refs` under `key` and reused by later runs (delete the folder
+/// after a change to the path tracer).
+fn path_traced(scene: &Path, refs: &Path, key: &str, extra: &[&str]) -> (Vec<[f32; 3]>, f64, f64, f64) {
     let spp = PT_SPP.to_string();
     let images: Vec<Vec<[f32; 3]>> = (0..PT_SEEDS)
         .map(|s| {
+            let exr = refs.join(format!("{key}.seed{s}.exr"));
+            if exr.is_file() {
+                return read_exr_rgb(&exr).2;
+            }
             let seed = format!("render.seed={}", 101 + s);
             let mut args = vec!["--method", "pathtrace", "--spp", &spp, "--set", &seed];
             for e in extra {
                 args.extend(["--set", e]);
             }
-            render(scene, &dir.join(format!("pt{s}.exr")), &args).0
+            let partial = refs.join(format!("{key}.seed{s}.partial.exr"));
+            let image = render(scene, &partial, &args).0;
+            std::fs::rename(&partial, &exr).unwrap();
+            image
         })
         .collect();
     let n = images.len() as f32;
@@ -148,7 +159,9 @@ fn main() {
     let keep = std::env::var("DENSE_SMOKE_FRAMES").ok();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = root.join("target/bench-dense-smoke");
-    std::fs::create_dir_all(&dir).unwrap();
+    let refs = dir.join("path-traced");
+    std::fs::create_dir_all(&refs).unwrap();
+    let stem = std::env::var("DENSE_SMOKE_REPORT").unwrap_or_else(|_| "dense_smoke".into());
     let frames: Vec<Frame> =
         frames(&data, quick).into_iter().filter(|f| keep.as_ref().is_none_or(|k| f.name.contains(k.as_str()))).collect();
     let (densities, albedos): (&[f32], &[f32]) =
@@ -160,8 +173,11 @@ fn main() {
             for &albedo in albedos {
                 let scene = dir.join("scene.toml");
                 std::fs::write(&scene, scene_text(&frame.cache, density, albedo)).unwrap();
-                let (pt, pt_mean, pt_mean_noise, pt_rmse_noise) = path_traced(&scene, &dir, &["render.max_bounces=1024"]);
-                let (pt1, _, ss_noise, _) = path_traced(&scene, &dir, &["render.max_bounces=0"]);
+                let key = format!("{}_x{density}_a{albedo}", frame.cache.file_stem().unwrap().to_string_lossy());
+                let key = format!("{}_{key}", frame.cache.parent().unwrap().file_name().unwrap().to_string_lossy());
+                let (pt, pt_mean, pt_mean_noise, pt_rmse_noise) =
+                    path_traced(&scene, &refs, &format!("{key}_all"), &["render.max_bounces=1024"]);
+                let (pt1, _, ss_noise, _) = path_traced(&scene, &refs, &format!("{key}_first"), &["render.max_bounces=0"]);
                 let (lgh, lgh_seconds, warned) = render(&scene, &dir.join("lgh.exr"), &[]);
                 let (ss, _, _) = render(&scene, &dir.join("ss.exr"), &["--set", "lighting.bounces=0"]);
                 let cell = Cell {
@@ -193,8 +209,8 @@ fn main() {
     }
     let out = root.join("docs/eval");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("dense_smoke.md"), report(&frames, &cells, quick)).unwrap();
-    chart(&out.join("dense_smoke"), &frames, &cells, albedos);
+    std::fs::write(out.join(format!("{stem}.md")), report(&frames, &cells, quick)).unwrap();
+    chart(&out.join(&stem), &frames, &cells, albedos);
 }
 
 /// The table, a row per cell, and how the cells fare against the targets.

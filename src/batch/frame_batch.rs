@@ -7,7 +7,7 @@ use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
 use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
-use crate::render::{render_frame, FrameInputs, Progress, RenderedFrame, StageTimings};
+use crate::render::{fire_optical_depth, render_frame, FrameInputs, Progress, RenderedFrame, StageTimings};
 use crate::scene::SceneFile;
 
 use super::frame_stats::SettingsSummary;
@@ -25,7 +25,7 @@ pub struct FrameOutcome {
 }
 
 /// The levels of a whole shot (lgh.md §2: fixed for the shot).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ShotLevels {
     /// The hierarchy's top level: the largest natural top level of the frames (the first
     /// level whose grid spans at most two cells over each frame's emissive extent).
@@ -33,6 +33,9 @@ pub struct ShotLevels {
     /// The fire's top level: the largest of the frames' `LightHierarchy::fire_top_level`,
     /// where `lighting.levels` counts down from (a stray voxel raises `top`, not this).
     pub fire: usize,
+    /// The fire's optical depth per voxel: the largest of the frames' `fire_optical_depth`, so
+    /// that the levels cap stops at the same level in every frame of the shot.
+    pub fire_depth: f32,
     /// Frames whose cache could not be read, left out of both.
     pub unreadable: Vec<i64>,
     /// The cache of every shot frame, in frame order: inputs of the run, which no output
@@ -40,8 +43,7 @@ pub struct ShotLevels {
     pub caches: Vec<PathBuf>,
 }
 
-/// The levels of a whole shot ([`ShotLevels`]). Only the emission grids are read (not
-/// density). A frame whose cache cannot be read is left out (it fails on its own when
+/// The levels of a whole shot ([`ShotLevels`]). The emission grids and the density are read. A frame whose cache cannot be read is left out (it fails on its own when
 /// rendered) and returned, so that every chunk of a shot with the same unreadable frames
 /// agrees. A scene error (no frame pattern) fails the whole shot. The caches are read on the
 /// caller's threads, each once, and `progress` hears of each ("reading the shot's caches"):
@@ -61,29 +63,35 @@ pub fn shot_levels(
     let done = AtomicUsize::new(0);
     const STAGE: &str = "reading the shot's caches";
     progress.progress(STAGE, 0, shot.len());
-    // (natural top, fire top) per frame, None if unreadable; in frame order whatever the threads.
-    let levels: Vec<Option<(usize, usize)>> = shot
+    // (natural top, fire top, fire depth) per frame, None if unreadable; in frame order whatever
+    // the threads.
+    let levels: Vec<Option<(usize, usize, f32)>> = shot
         .par_iter()
         .map(|s| {
-            let levels = FrameInputs::load_roles(s, &s.volume.emission.roles()).ok().map(|inputs| {
+            let levels = FrameInputs::load_roles(s, &s.volume.roles()).ok().map(|inputs| {
                 let model = inputs.emission();
-                let h0 = model.voxel_size().unwrap_or(1.0);
+                let medium = inputs.medium();
+                let h0 = model.voxel_size().unwrap_or(medium.voxel_size());
                 let lights = emissive_lights(&model);
-                (LightHierarchy::natural_top_level(&lights, h0), LightHierarchy::fire_top_level(&lights, h0, luminance))
+                (
+                    LightHierarchy::natural_top_level(&lights, h0),
+                    LightHierarchy::fire_top_level(&lights, h0, luminance),
+                    fire_optical_depth(&lights, &medium, h0, luminance),
+                )
             });
             progress.progress(STAGE, done.fetch_add(1, Ordering::Relaxed) + 1, shot.len());
             levels
         })
         .collect();
-    let (mut top, mut fire) = (0, 0);
+    let (mut top, mut fire, mut fire_depth) = (0, 0, 0.0f32);
     let mut unreadable = Vec::new();
     for (&f, l) in frames.iter().zip(&levels) {
         match l {
-            Some((t, fi)) => (top, fire) = (top.max(*t), fire.max(*fi)),
+            Some((t, fi, d)) => (top, fire, fire_depth) = (top.max(*t), fire.max(*fi), fire_depth.max(*d)),
             None => unreadable.push(f),
         }
     }
-    Ok(ShotLevels { top, fire, unreadable, caches: shot.iter().map(SceneFile::volume_path).collect() })
+    Ok(ShotLevels { top, fire, fire_depth, unreadable, caches: shot.iter().map(SceneFile::volume_path).collect() })
 }
 
 /// The shot frame a render is of: the batch's frame, else the one in the cache's name.

@@ -85,6 +85,7 @@ pub fn plan_frames(
         ));
         base.lighting.top_level = Some(top);
         base.lighting.shot_fire_level = Some(fire);
+        base.lighting.shot_fire_depth = Some(levels.fire_depth);
     }
     let scenes = frames.frames().iter().map(|&f| base.for_shot_frame(f, offset)).collect::<Result<_, _>>()?;
     Ok(ShotPlan { scenes, shot_caches })

@@ -36,7 +36,7 @@ pub use frame::frame_inputs::{
 pub use frame::frame_plan::{
     film_plan, lgh_plan, LghPlan, MarchPlan, MethodPlan, PassesPlan, Purpose, RenderPlan, SurfacePlan,
 };
-pub use frame::level_policy::LevelPolicy;
+pub use frame::level_policy::{fire_optical_depth, LevelPolicy};
 pub use frame::lit_frame::{lattice_plan, Levels};
 pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, BakedFrame, RenderedFrame, StageTimings};
 pub use frame::shutter_energy::ShutterEnergy;

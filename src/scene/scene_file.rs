@@ -306,6 +306,12 @@ pub struct LightingSettings {
     /// level; `None` takes each frame's own.
     #[serde(skip)]
     pub shot_fire_level: Option<usize>,
+    /// Not a key: the fire's optical depth per voxel over a whole shot (the largest of its
+    /// frames'), set by a `--frames` batch so that the levels cap stops at the same level in
+    /// every frame (no popping where a frame's smoke crosses the thin-cell depth); `None` takes
+    /// each frame's own.
+    #[serde(skip)]
+    pub shot_fire_depth: Option<f32>,
 }
 
 impl Default for LightingSettings {
@@ -338,6 +344,7 @@ impl Default for LightingSettings {
             diffusion_ms: true,
             shadows: ShadowSettings::default(),
             shot_fire_level: None,
+            shot_fire_depth: None,
         }
     }
 }

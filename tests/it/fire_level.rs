@@ -245,3 +245,43 @@ fn the_levels_cap_keeps_the_first_level_where_the_fires_cells_are_thick() {
     let (thin_capped, thin_default) = (render(&scene(1.0, "levels = 5")), render(&scene(1.0, "")));
     assert!(thin_capped.beauty != thin_default.beauty, "×1: the cap still raises the first level in thin smoke");
 }
+
+/// A shot lights every frame from the same first level: the levels cap stops where the shot's
+/// thickest frame needs it (`ShotLevels::fire_depth`), or a frame whose smoke crosses the
+/// thin-cell depth would pop to another level. The small explosion (fire top level 3, `levels`
+/// 2: the cap's level 2) in its own smoke lights from level 1 alone; beside a frame of the same
+/// fire in smoke twenty times as dense, the shot lights it from level 0, bit for bit as the
+/// frame alone with the cap lifted (`levels` 4).
+#[test]
+fn a_shot_stops_the_levels_cap_where_its_thickest_frame_needs() {
+    let dir = common::scratch("fire_level_shot_depth");
+    common::write_small_explosion(&dir.join("e.0001.vdb"));
+    common::write_small_explosion_scaled(&dir.join("e.0002.vdb"), 20.0);
+    let scene = dir.join("shot.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
+         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nlevels = 2\n\n\
+         [render]\nspp = 1\n\n[output]\npath = \"OUT/e.####.exr\"\npng = \"\"\nhalf = false\n",
+    )
+    .unwrap();
+    let run = |out: &str, frames: &str, extra: &[&str]| {
+        std::fs::create_dir_all(dir.join(out)).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+            .arg("render")
+            .arg(&scene)
+            .args(["--frames", frames, "-q"])
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join(out).join("e.####.exr"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        pyrolight::output::RgbImage::read_exr(&dir.join(out).join("e.0001.exr")).unwrap().pixels
+    };
+    let shot = run("shot", "1-2", &[]);
+    let alone = run("alone", "1", &[]);
+    let lifted = run("lifted", "1", &["--set", "lighting.levels=4"]);
+    assert!(shot == lifted, "in the shot, frame 1 lights from level 0 as with the cap lifted");
+    assert!(alone != shot, "alone, frame 1's thin smoke lets the cap raise its first level");
+}

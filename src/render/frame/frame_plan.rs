@@ -320,6 +320,7 @@ pub fn level_policy(l: &LightingSettings) -> LevelPolicy {
         levels: l.levels,
         top_level: l.top_level,
         shot_fire_level: l.shot_fire_level,
+        shot_fire_depth: l.shot_fire_depth,
         first_on_lattice: l.first_on_lattice,
         coarse_cache: l.coarse_cache && l.lattice > 0.0,
         defaults: (d.l_min, d.levels),

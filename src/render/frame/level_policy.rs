@@ -1,12 +1,14 @@
 //! [`LevelPolicy`]: which hierarchy levels light the medium — the first level the single
-//! scattering uses, the passes' first level, whether the first level sits on its lattice and
-//! whether the cache moves to the density filtered to it (lgh.md §9). Lowered from the
-//! `[lighting]` keys by the planner; the pipeline and the cost estimate ask it, never the keys.
+//! scattering uses (the levels cap raises it only through cells optically thin where the fire
+//! is), the passes' first level, whether the first level sits on its lattice and whether the
+//! cache moves to the density filtered to it (lgh.md §9). Lowered from the `[lighting]` keys
+//! by the planner; the pipeline and the cost estimate ask it, never the keys.
 
 use glam::Vec3;
 
 use crate::lgh::LightHierarchy;
 use crate::lights::PointLight;
+use crate::medium::Medium;
 
 /// The level keys of `[lighting]` a frame's lighting follows.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +21,8 @@ pub struct LevelPolicy {
     pub top_level: Option<usize>,
     /// The shot's fire level (a `--frames` batch); `None` takes the frame's own.
     pub shot_fire_level: Option<usize>,
+    /// The shot's fire optical depth per voxel (a `--frames` batch); `None` takes the frame's own.
+    pub shot_fire_depth: Option<f32>,
     /// `lighting.first_on_lattice`.
     pub first_on_lattice: bool,
     /// `lighting.coarse_cache` with `lighting.lattice` > 0 (the cache's coarse grid needs lattices).
@@ -73,6 +77,12 @@ impl LevelPolicy {
         self.coarse_cache && first >= 2 && self.first_on_its_lattice(first, top)
     }
 
+    /// The fire's optical depth per voxel: the shot's when a batch fixed it, else that of the
+    /// level-0 `lights` in `medium` ([`fire_optical_depth`]).
+    pub fn fire_depth(&self, lights: &[PointLight], medium: &Medium<'_>, h0: f32, luminance: Vec3) -> f32 {
+        self.shot_fire_depth.unwrap_or_else(|| fire_optical_depth(lights, medium, h0, luminance))
+    }
+
     /// The fire's top level: the shot's when a batch fixed it, else that of the level-0
     /// `lights` (voxel size `h0`; [`LightHierarchy::fire_top_level`]).
     pub fn fire_level(&self, lights: &[PointLight], h0: f32, luminance: Vec3) -> usize {
@@ -85,6 +95,24 @@ impl LevelPolicy {
 /// sinh(τ/2)/(τ/2) as much (a slab of optical depth τ along the ray), 1 + τ²/24 to second order.
 /// A cell is thin while that error stays within 1%: τ ≤ √0.24 ≈ 0.5.
 pub const THIN_CELL_DEPTH: f32 = 0.5;
+
+/// The fire's optical depth per voxel: σt·h0 where its light is born, as the root mean
+/// square over the level-0 `lights` weighted by their luminance (the point-in-cell error of a
+/// coarse light grows as the square of its cell's depth, so the mean of the square). 0 without
+/// a density. Summed in the lights' order: the same on any number of threads.
+pub fn fire_optical_depth(lights: &[PointLight], medium: &Medium<'_>, h0: f32, luminance: Vec3) -> f32 {
+    if medium.density().is_none() {
+        return 0.0;
+    }
+    let (mut weighted, mut total) = (0.0f64, 0.0f64);
+    for l in lights {
+        let y = l.intensity.dot(luminance).max(0.0) as f64;
+        let tau = (medium.sigma_t(l.position) * h0) as f64;
+        weighted += y * tau * tau;
+        total += y;
+    }
+    if total > 0.0 { (weighted / total).sqrt() as f32 } else { 0.0 }
+}
 
 /// The coarsest level whose cells, 2^ℓ voxels wide, stay optically thin ([`THIN_CELL_DEPTH`])
 /// for voxels of optical depth `tau_voxel`; unbounded (`usize::MAX`) in empty space.
@@ -112,6 +140,7 @@ mod tests {
             levels,
             top_level: None,
             shot_fire_level: None,
+            shot_fire_depth: None,
             first_on_lattice: true,
             coarse_cache: true,
             defaults: (0, 6),

@@ -241,28 +241,11 @@ fn build_hierarchy(
     let hs = &lgh.hierarchy;
     let top = hs.top_level.unwrap_or_else(|| LightHierarchy::natural_top_level(&lights, h0));
     let fire = lgh.levels.fire_level(&lights, h0, luminance);
-    let tau_fire = fire_optical_depth(&lights, medium, h0, luminance);
+    let tau_fire = lgh.levels.fire_depth(&lights, medium, h0, luminance);
     let first = lgh.levels.first_level_thin(fire, top, tau_fire);
     let h = LightHierarchy::build(lights, h0, &HierarchySettings { stored_from: first, ..*hs });
     debug_assert_eq!(h.top_level(), top);
     (h, Levels { first, fire })
-}
-
-/// The fire's optical depth per voxel: σt·h0 where its light is born, as the root mean
-/// square over the level-0 `lights` weighted by their luminance (the point-in-cell error of a
-/// coarse light grows as the square of its cell's depth, so the mean of the square).
-fn fire_optical_depth(lights: &[PointLight], medium: &Medium<'_>, h0: f32, luminance: Vec3) -> f32 {
-    if medium.density().is_none() {
-        return 0.0;
-    }
-    let (mut weighted, mut total) = (0.0f64, 0.0f64);
-    for l in lights {
-        let y = l.intensity.dot(luminance).max(0.0) as f64;
-        let tau = (medium.sigma_t(l.position) * h0) as f64;
-        weighted += y * tau * tau;
-        total += y;
-    }
-    if total > 0.0 { (weighted / total).sqrt() as f32 } else { 0.0 }
 }
 
 /// Warns of an `l_min` above the hierarchy's top level, and of a first level raised above the

@@ -53,6 +53,14 @@ pub fn write_small_explosion_with(path: &Path, base_resolution: [i32; 3], extra_
     write_smoke_and_flame(path, base_resolution, density, flame);
 }
 
+/// [`write_small_explosion`] with its density × `density_factor` in the file (a frame of the
+/// same fire in thicker smoke).
+pub fn write_small_explosion_scaled(path: &Path, density_factor: f32) {
+    let (density, flame) = small_explosion_voxels();
+    let density = density.into_iter().map(|(c, v)| (c, v * density_factor)).collect();
+    write_smoke_and_flame(path, [0; 3], density, flame);
+}
+
 /// The small explosion's smoke lit by `flame` alone (index, flame value): its fire replaced
 /// by these voxels.
 pub fn write_small_smoke_with_flame(path: &Path, flame: &[([i32; 3], f32)]) {
