@@ -162,10 +162,15 @@ fn main() {
     let refs = dir.join("path-traced");
     std::fs::create_dir_all(&refs).unwrap();
     let stem = std::env::var("DENSE_SMOKE_REPORT").unwrap_or_else(|_| "dense_smoke".into());
-    let frames: Vec<Frame> =
-        frames(&data, quick).into_iter().filter(|f| keep.as_ref().is_none_or(|k| f.name.contains(k.as_str()))).collect();
-    let (densities, albedos): (&[f32], &[f32]) =
-        if quick { (&[1.0, 40.0, 200.0], &[0.8, 0.95]) } else { (&[1.0, 4.0, 16.0, 40.0, 200.0], &[0.5, 0.8, 0.95, 1.0]) };
+    let frames: Vec<Frame> = frames(&data, quick)
+        .into_iter()
+        .filter(|f| keep.as_ref().is_none_or(|k| f.name.contains(k.as_str())))
+        .collect();
+    let (densities, albedos): (&[f32], &[f32]) = if quick {
+        (&[1.0, 40.0, 200.0], &[0.8, 0.95])
+    } else {
+        (&[1.0, 4.0, 16.0, 40.0, 200.0], &[0.5, 0.8, 0.95, 1.0])
+    };
     let mut cells: Vec<Cell> = Vec::new();
     for (fi, frame) in frames.iter().enumerate() {
         let tau1 = tau_per_scale(&frame.cache);
@@ -177,7 +182,8 @@ fn main() {
                 let key = format!("{}_{key}", frame.cache.parent().unwrap().file_name().unwrap().to_string_lossy());
                 let (pt, pt_mean, pt_mean_noise, pt_rmse_noise) =
                     path_traced(&scene, &refs, &format!("{key}_all"), &["render.max_bounces=1024"]);
-                let (pt1, _, ss_noise, _) = path_traced(&scene, &refs, &format!("{key}_first"), &["render.max_bounces=0"]);
+                let (pt1, _, ss_noise, _) =
+                    path_traced(&scene, &refs, &format!("{key}_first"), &["render.max_bounces=0"]);
                 let (lgh, lgh_seconds, warned) = render(&scene, &dir.join("lgh.exr"), &[]);
                 let (ss, _, _) = render(&scene, &dir.join("ss.exr"), &["--set", "lighting.bounces=0"]);
                 let cell = Cell {
@@ -259,7 +265,11 @@ fn report(frames: &[Frame], cells: &[Cell], quick: bool) -> String {
         cells.iter().filter(inside).count(),
         off.count(),
     );
-    s += &format!("\nThe path tracer's mean luminance per cell ranges {:.3e} … {:.3e}.\n", min_mean(cells), max_mean(cells));
+    s += &format!(
+        "\nThe path tracer's mean luminance per cell ranges {:.3e} … {:.3e}.\n",
+        min_mean(cells),
+        max_mean(cells)
+    );
     s
 }
 
@@ -292,7 +302,8 @@ fn chart(stem: &Path, frames: &[Frame], cells: &[Cell], albedos: &[f32]) {
     draw(BitMapBackend::new(&stem.with_extension("png"), size).into_drawing_area(), frames, cells, albedos, rows, cols);
 }
 
-const COLOURS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(255, 127, 14), RGBColor(214, 39, 40)];
+const COLOURS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(255, 127, 14), RGBColor(214, 39, 40)];
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
@@ -327,8 +338,11 @@ fn draw<DB: DrawingBackend>(
             chart.draw_series(LineSeries::new([(x0, band), (x1, band)], RGBColor(200, 200, 200))).unwrap();
         }
         for (ai, &albedo) in albedos.iter().enumerate() {
-            let mut pts: Vec<(f64, f64)> =
-                cells.iter().filter(|c| c.frame == fi && c.albedo == albedo).map(|c| (c.tau, c.lgh.mean_lum_ratio)).collect();
+            let mut pts: Vec<(f64, f64)> = cells
+                .iter()
+                .filter(|c| c.frame == fi && c.albedo == albedo)
+                .map(|c| (c.tau, c.lgh.mean_lum_ratio))
+                .collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let colour = COLOURS[ai % COLOURS.len()];
             chart

@@ -119,7 +119,13 @@ fn main() {
         let (b_peak, _, b_s) = measure(bake, &stats);
         let est = estimate(&scene);
         let (r0, b0) = *alone.get_or_insert((r_peak, b_peak));
-        let per = |peak: f64, base: f64| if n == 0 { "—".to_string() } else { format!("{:.0}", (peak - base) * 1024.0 / n as f64) };
+        let per = |peak: f64, base: f64| {
+            if n == 0 {
+                "—".to_string()
+            } else {
+                format!("{:.0}", (peak - base) * 1024.0 / n as f64)
+            }
+        };
         report.push_str(&format!(
             "| {n} | {r_peak:.0} | {r_rss:.0} | {est:.0} | {} | {r_s:.1} | {b_peak:.0} | {} | {b_s:.1} |\n",
             per(r_peak, r0),

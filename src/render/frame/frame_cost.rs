@@ -163,7 +163,8 @@ pub fn format_bytes(b: f64) -> String {
 /// The bytes a [`format_bytes`] text at the start of `text` says ("59.7 MiB …" → 62 600 397),
 /// for tools that read the messages; `None` without a number and a unit.
 pub fn parse_bytes(text: &str) -> Option<f64> {
-    const UNITS: [(&str, f64); 5] = [("B", 1.0), ("KiB", 1024.0), ("MiB", 1048576.0), ("GiB", 1073741824.0), ("TiB", 1099511627776.0)];
+    const UNITS: [(&str, f64); 5] =
+        [("B", 1.0), ("KiB", 1024.0), ("MiB", 1048576.0), ("GiB", 1073741824.0), ("TiB", 1099511627776.0)];
     let mut parts = text.split_whitespace();
     let value: f64 = parts.next()?.parse().ok()?;
     let unit = parts.next()?.trim_end_matches(|c: char| !c.is_ascii_alphabetic());

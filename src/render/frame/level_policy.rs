@@ -111,7 +111,11 @@ pub fn fire_optical_depth(lights: &[PointLight], medium: &Medium<'_>, h0: f32, l
         weighted += y * tau * tau;
         total += y;
     }
-    if total > 0.0 { (weighted / total).sqrt() as f32 } else { 0.0 }
+    if total > 0.0 {
+        (weighted / total).sqrt() as f32
+    } else {
+        0.0
+    }
 }
 
 /// The coarsest level whose cells, 2^ℓ voxels wide, stay optically thin ([`THIN_CELL_DEPTH`])
@@ -121,7 +125,11 @@ pub fn thin_level(tau_voxel: f32) -> usize {
         return usize::MAX;
     }
     let ratio = THIN_CELL_DEPTH / tau_voxel;
-    if ratio < 1.0 { 0 } else { ratio.log2().floor().min(63.0) as usize }
+    if ratio < 1.0 {
+        0
+    } else {
+        ratio.log2().floor().min(63.0) as usize
+    }
 }
 
 /// `l_min` raised so that at most `levels` levels up to the fire's top `fire` light the medium,
