@@ -106,6 +106,34 @@ fn a_raised_top_level_or_a_stray_voxel_keeps_the_fires_lighting() {
     assert!(m.rel_rmse_lum <= today.rel_rmse_lum + 0.003, "stray voxel: {m:?} against {today:?}");
 }
 
+/// The shot scene of the small explosion's frames `e.####.vdb` in `dir` (24×16, `levels` 2).
+fn shot_scene(dir: &Path) -> std::path::PathBuf {
+    let scene = dir.join("shot.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
+         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nlevels = 2\n\n\
+         [render]\nspp = 1\n\n[output]\npath = \"OUT/e.####.exr\"\npng = \"\"\nhalf = false\n",
+    )
+    .unwrap();
+    scene
+}
+
+/// `pyrolight render SCENE ARGS -o DIR/OUT/e.####.exr`, asserted to succeed; its stderr.
+fn run_shot(dir: &Path, scene: &Path, out: &str, args: &[&str]) -> String {
+    std::fs::create_dir_all(dir.join(out)).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
+        .arg("render")
+        .arg(scene)
+        .args(args)
+        .arg("-o")
+        .arg(dir.join(out).join("e.####.exr"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    common::stderr(&o)
+}
+
 /// A shot whose middle frame holds the stray voxel: every chunk (with `--shot-frames`) renders
 /// the frames bit for bit as the whole batch does, and the `shot:` line names the fire level
 /// (the plain frames' 3) beside the raised top level.
@@ -115,26 +143,8 @@ fn a_shot_with_a_stray_voxel_renders_the_same_in_every_chunk() {
     common::write_small_explosion(&dir.join("e.0001.vdb"));
     common::write_small_explosion_with(&dir.join("e.0002.vdb"), [0; 3], &[([340, 40, 30], 0.9)]);
     common::write_small_explosion(&dir.join("e.0003.vdb"));
-    let scene = dir.join("shot.toml");
-    std::fs::write(
-        &scene,
-        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
-         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nlevels = 2\n\n\
-         [render]\nspp = 1\n\n[output]\npath = \"OUT/e.####.exr\"\npng = \"\"\nhalf = false\n",
-    )
-    .unwrap();
-    let run = |out: &str, frames: &str| {
-        std::fs::create_dir_all(dir.join(out)).unwrap();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
-            .arg("render")
-            .arg(&scene)
-            .args(["--frames", frames, "--shot-frames", "1-3", "-o"])
-            .arg(dir.join(out).join("e.####.exr"))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", common::stderr(&o));
-        common::stderr(&o)
-    };
+    let scene = shot_scene(&dir);
+    let run = |out: &str, frames: &str| run_shot(&dir, &scene, out, &["--frames", frames, "--shot-frames", "1-3"]);
     let whole = run("whole", "1-3");
     assert!(whole.contains("hierarchy top level 8 and fire level 3"), "{whole}");
     run("chunks", "1");
@@ -257,26 +267,9 @@ fn a_shot_stops_the_levels_cap_where_its_thickest_frame_needs() {
     let dir = common::scratch("fire_level_shot_depth");
     common::write_small_explosion(&dir.join("e.0001.vdb"));
     common::write_small_explosion_scaled(&dir.join("e.0002.vdb"), 20.0);
-    let scene = dir.join("shot.toml");
-    std::fs::write(
-        &scene,
-        "[camera]\nposition = [2.0, -1.0, 1.5]\nlook_at = [2.0, 2.0, 1.5]\nfov = 30.0\nresolution = [24, 16]\n\n\
-         [volume]\npath = \"e.####.vdb\"\ndensity_scale = 4.0\nalbedo = [0.8, 0.8, 0.8]\n\n[lighting]\nlevels = 2\n\n\
-         [render]\nspp = 1\n\n[output]\npath = \"OUT/e.####.exr\"\npng = \"\"\nhalf = false\n",
-    )
-    .unwrap();
+    let scene = shot_scene(&dir);
     let run = |out: &str, frames: &str, extra: &[&str]| {
-        std::fs::create_dir_all(dir.join(out)).unwrap();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pyrolight"))
-            .arg("render")
-            .arg(&scene)
-            .args(["--frames", frames, "-q"])
-            .args(extra)
-            .arg("-o")
-            .arg(dir.join(out).join("e.####.exr"))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", common::stderr(&o));
+        run_shot(&dir, &scene, out, &[&["--frames", frames, "-q"], extra].concat());
         pyrolight::output::RgbImage::read_exr(&dir.join(out).join("e.0001.exr")).unwrap().pixels
     };
     let shot = run("shot", "1-2", &[]);
