@@ -295,7 +295,7 @@ fn chart(stem: &Path, frames: &[Frame], cells: &[Cell], albedos: &[f32]) {
         eprintln!("no font for the chart; the table is written");
         return;
     }
-    let cols = frames.len().min(4).max(1);
+    let cols = frames.len().clamp(1, 4);
     let rows = frames.len().div_ceil(cols);
     let size = (320 * cols as u32, 260 * rows as u32);
     draw(SVGBackend::new(&stem.with_extension("svg"), size).into_drawing_area(), frames, cells, albedos, rows, cols);
