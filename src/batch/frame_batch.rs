@@ -43,11 +43,12 @@ pub struct ShotLevels {
     pub caches: Vec<PathBuf>,
 }
 
-/// The levels of a whole shot ([`ShotLevels`]). The emission grids and the density are read. A frame whose cache cannot be read is left out (it fails on its own when
-/// rendered) and returned, so that every chunk of a shot with the same unreadable frames
-/// agrees. A scene error (no frame pattern) fails the whole shot. The caches are read on the
-/// caller's threads, each once, and `progress` hears of each ("reading the shot's caches"):
-/// a long shot's preflight says what it is doing.
+/// The levels of a whole shot ([`ShotLevels`]). The emission grids and the density are read
+/// (the fire's optical depth needs both). A frame whose cache cannot be read is left out (it
+/// fails on its own when rendered) and returned, so that every chunk of a shot with the same
+/// unreadable frames agrees. A scene error (no frame pattern) fails the whole shot. The caches
+/// are read on the caller's threads, each once, and `progress` hears of each ("reading the
+/// shot's caches"): a long shot's preflight says what it is doing.
 pub fn shot_levels(
     scene: &SceneFile,
     frames: &[i64],

@@ -467,8 +467,10 @@ pub fn expected_first_level(lgh: &LghPlan, plan: &RenderPlan<'_>, grids: &FrameG
     let l = &lgh.levels;
     let fire = l.shot_fire_level.unwrap_or(spanned);
     let top = l.top_level.unwrap_or(spanned).max(fire);
-    // The densest voxel bounds the fire's depth from above, so the level is not expected coarser.
-    let tau = plan.medium.density().map_or(0.0, |d| densest_cell_depth(d, plan.medium.settings.density_scale));
+    // The densest voxel bounds the frame's fire depth from above (a shot's may be larger), so
+    // the level is not expected coarser than it is.
+    let densest = plan.medium.density().map_or(0.0, |d| densest_cell_depth(d, plan.medium.settings.density_scale));
+    let tau = densest.max(l.shot_fire_depth.unwrap_or(0.0));
     l.first_level_thin(fire, top, tau).saturating_sub(1).max(l.l_min.min(top))
 }
 

@@ -96,21 +96,31 @@ impl LevelPolicy {
 /// A cell is thin while that error stays within 1%: τ ≤ √0.24 ≈ 0.5.
 pub const THIN_CELL_DEPTH: f32 = 0.5;
 
+/// Lights per run of [`fire_optical_depth`]'s sum (fixed, so the sum does not depend on the
+/// threads).
+const DEPTH_RUN: usize = 1 << 16;
+
 /// The fire's optical depth per voxel: σt·h0 where its light is born, as the root mean
 /// square over the level-0 `lights` weighted by their luminance (the point-in-cell error of a
 /// coarse light grows as the square of its cell's depth, so the mean of the square). 0 without
-/// a density. Summed in the lights' order: the same on any number of threads.
+/// a density. Summed per fixed run of lights, then the runs in order: the same on any number
+/// of threads.
 pub fn fire_optical_depth(lights: &[PointLight], medium: &Medium<'_>, h0: f32, luminance: Vec3) -> f32 {
+    use rayon::prelude::*;
     if medium.density().is_none() {
         return 0.0;
     }
-    let (mut weighted, mut total) = (0.0f64, 0.0f64);
-    for l in lights {
-        let y = l.intensity.dot(luminance).max(0.0) as f64;
-        let tau = (medium.sigma_t(l.position) * h0) as f64;
-        weighted += y * tau * tau;
-        total += y;
-    }
+    let runs: Vec<(f64, f64)> = lights
+        .par_chunks(DEPTH_RUN)
+        .map(|run| {
+            run.iter().fold((0.0f64, 0.0f64), |(weighted, total), l| {
+                let y = l.intensity.dot(luminance).max(0.0) as f64;
+                let tau = (medium.sigma_t(l.position) * h0) as f64;
+                (weighted + y * tau * tau, total + y)
+            })
+        })
+        .collect();
+    let (weighted, total) = runs.iter().fold((0.0, 0.0), |(w, t), r| (w + r.0, t + r.1));
     if total > 0.0 {
         (weighted / total).sqrt() as f32
     } else {
