@@ -15,6 +15,9 @@
 //! it; `DENSE_SMOKE_REPORT=NAME` writes `docs/eval/NAME.*` instead. The path tracer's images are
 //! kept in `target/bench-dense-smoke/path-traced/` and reused: a rerun renders only pyrolight's.
 
+#[path = "eval/chart.rs"]
+#[allow(dead_code)]
+mod chart_style;
 #[path = "support/mod.rs"]
 mod support;
 
@@ -22,6 +25,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+use chart_style::COLOURS;
 use plotters::prelude::*;
 use pyrolight::eval::{luminance, ImageMetrics};
 use pyrolight::vdb::{read_float_grids, CacheFile};
@@ -282,16 +286,7 @@ fn max_mean(cells: &[Cell]) -> f64 {
 
 /// Mean ratio against σt·h (log axis), one line per albedo, one panel per frame.
 fn chart(stem: &Path, frames: &[Frame], cells: &[Cell], albedos: &[f32]) {
-    let register = || {
-        for p in ["/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"] {
-            if let Ok(bytes) = std::fs::read(p) {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                return plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok();
-            }
-        }
-        false
-    };
-    if !register() {
+    if !chart_style::register_font() {
         eprintln!("no font for the chart; the table is written");
         return;
     }
@@ -301,9 +296,6 @@ fn chart(stem: &Path, frames: &[Frame], cells: &[Cell], albedos: &[f32]) {
     draw(SVGBackend::new(&stem.with_extension("svg"), size).into_drawing_area(), frames, cells, albedos, rows, cols);
     draw(BitMapBackend::new(&stem.with_extension("png"), size).into_drawing_area(), frames, cells, albedos, rows, cols);
 }
-
-const COLOURS: [RGBColor; 4] =
-    [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(255, 127, 14), RGBColor(214, 39, 40)];
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
