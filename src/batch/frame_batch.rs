@@ -131,7 +131,12 @@ fn metadata(scene: &SceneFile, frame: &RenderedFrame) -> ExrMetadata {
 
 /// Renders the frame `scene` describes and writes its EXR, PNG and deep EXR (each atomically).
 pub fn render_and_write(scene: &SceneFile, progress: Progress<'_>) -> Result<FrameOutcome, Error> {
-    let mut frame = render_frame(scene, progress)?;
+    write_rendered(scene, render_frame(scene, progress)?)
+}
+
+/// Writes a rendered frame's EXR, PNG and deep EXR where `scene` names them (each atomically;
+/// all complete before any replaces its target): what `pyrolight render` writes of it.
+pub fn write_rendered(scene: &SceneFile, mut frame: RenderedFrame) -> Result<FrameOutcome, Error> {
     let t = Instant::now();
     // The deep samples move into the writer's image (no copy of what may be gigabytes).
     let deep = frame.image.deep.take();

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
-use crate::batch::{plan_frames, run_inputs, BakeOptions, BatchJob, ShotPlan};
+use crate::batch::{plan_frames, run_inputs, BakeOptions, BatchJob, BatchObserver, ShotPlan};
 use crate::error::Error;
 use crate::output::{self, OutputTarget};
 use crate::scene::SceneFile;
@@ -50,20 +50,25 @@ fn check_outputs(args: &BakeArgs, scenes: &[SceneFile], shot_caches: &[PathBuf])
 }
 
 pub fn run(args: &BakeArgs) -> Result<(), Error> {
-    let mut base = SceneFile::load_with_flags(&args.scene, &args.set, &run_flags(args.threads, args.force))?;
+    let base = SceneFile::load_with_flags(&args.scene, &args.set, &run_flags(args.threads, args.force))?;
+    bake_scene(args, base, args.farm.dialect().observer().as_ref())
+}
+
+/// [`run`] on a scene already read (`args.scene`, `set`, `threads` and `force` are not read
+/// again), telling `observer` of the frames' progress and warnings: the Python module's entry.
+pub fn bake_scene(args: &BakeArgs, mut base: SceneFile, observer: &dyn BatchObserver) -> Result<(), Error> {
     crate::render::check_bake_method(&base)?;
     set_output(&mut base, &args.output)?;
     // A bake writes no image (an empty preview path: none).
     base.output.png = Some(String::new());
     let farm = &args.farm;
     let pool = thread_pool(&base)?;
-    let observer = farm.dialect().observer();
     let outputs = [("-o", Some(base.output.path.clone()))];
     let ShotPlan { scenes, shot_caches } =
-        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
+        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer, &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
         observer.warning(&w);
     }
-    run_job(farm, &scenes, BatchJob::Bake(BakeOptions { half: args.half }), &pool, observer.as_ref())
+    run_job(farm, &scenes, BatchJob::Bake(BakeOptions { half: args.half }), &pool, observer)
 }

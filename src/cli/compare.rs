@@ -26,13 +26,29 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
+/// One image measured against the reference.
 #[derive(Serialize, Debug)]
-struct CompareRow {
-    image: String,
+pub struct CompareRow {
+    pub image: String,
     /// The size compared at (after box averaging).
-    size: [usize; 2],
+    pub size: [usize; 2],
     #[serde(flatten)]
-    metrics: ImageMetrics,
+    pub metrics: ImageMetrics,
+}
+
+/// Each of `images` measured against `reference` (the rows `--json` prints).
+pub fn compare_files(reference: &Path, images: &[PathBuf]) -> Result<Vec<CompareRow>, Error> {
+    let r = read_reference(reference)?;
+    let mut rows = Vec::new();
+    for path in images {
+        let (r, t) = at_common_size(r.clone(), read(path)?, path)?;
+        rows.push(CompareRow {
+            image: path.display().to_string(),
+            size: [t.width, t.height],
+            metrics: ImageMetrics::of_rgb(&t.pixels, &r.pixels),
+        });
+    }
+    Ok(rows)
 }
 
 /// An EXR whose pixels are all finite (a NaN or infinite pixel makes every metric meaningless:
@@ -86,16 +102,7 @@ fn at_common_size(a: RgbImage, b: RgbImage, what: &Path) -> Result<(RgbImage, Rg
 }
 
 pub fn run(args: &CompareArgs) -> Result<(), Error> {
-    let reference = read_reference(&args.reference)?;
-    let mut rows = Vec::new();
-    for path in &args.images {
-        let (r, t) = at_common_size(reference.clone(), read(path)?, path)?;
-        rows.push(CompareRow {
-            image: path.display().to_string(),
-            size: [t.width, t.height],
-            metrics: ImageMetrics::of_rgb(&t.pixels, &r.pixels),
-        });
-    }
+    let rows = compare_files(&args.reference, &args.images)?;
     if args.json {
         out!("{}", serde_json::to_string_pretty(&rows).map_err(|e| Error::Internal(e.to_string()))?);
         return Ok(());

@@ -23,17 +23,20 @@ macro_rules! err {
     }};
 }
 
-mod bake;
+pub mod bake;
 mod batch_observer;
-mod compare;
+pub mod compare;
 mod farm_args;
-mod info;
+pub mod info;
 mod light_rig;
 mod lights;
 mod lights_args;
 mod render;
 
 use clap::{Parser, Subcommand};
+
+pub use batch_observer::ProgressDialect;
+pub use farm_args::{run_flags, thread_pool, FarmArgs};
 
 use crate::error::{exit_code, Error};
 

@@ -72,6 +72,7 @@ impl StageTimings {
 }
 
 /// A rendered frame and what it took.
+#[derive(Debug, Clone)]
 pub struct RenderedFrame {
     pub image: FrameImage,
     pub timings: StageTimings,

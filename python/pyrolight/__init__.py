@@ -1,0 +1,278 @@
+"""pyrolight from Python: render, bake, inspect and compare explosion caches.
+
+The same operations as the command line, with the same scene file schema and the same rules:
+an image from ``render`` is the CLI's image bit for bit, and an error is an exception whose class
+(and ``code``) is the CLI's exit code. Rendering releases the GIL; Ctrl-C
+(``KeyboardInterrupt``) stops a render or a bake within a unit of work and leaves no partial
+file.
+
+A *scene* is a path to a scene file (``str`` or ``os.PathLike``; relative paths in it resolve
+against its folder), TOML text (a ``str`` with a newline), or a ``dict`` of the scene file's
+tables (relative paths resolve against the current directory).
+
+*overrides* are scene keys set over the scene, as ``--set`` sets them: a dict
+``{"volume.density_scale": 8}`` or a list of ``"key=value"`` strings (TOML values).
+
+*progress* is called as ``progress(fraction, stage)`` (fraction of the stage, 0–1) from the
+render's worker threads; an exception it raises stops the work and is raised by the call.
+"""
+
+import json
+import math
+import os
+import warnings as _warnings
+
+import numpy as np
+
+from . import _native
+
+__version__ = _native.__version__
+
+__all__ = [
+    "render",
+    "bake",
+    "info",
+    "compare",
+    "read_exr",
+    "Image",
+    "PyrolightError",
+    "InternalError",
+    "UsageError",
+    "InputError",
+    "SceneError",
+    "OutputError",
+    "RefusedError",
+    "RenderOverflowError",
+    "FramesFailedError",
+]
+
+
+class PyrolightError(Exception):
+    """A pyrolight failure; ``code`` is the CLI's exit code for it (README, "Exit codes")."""
+
+    code = 1
+
+
+class InternalError(PyrolightError):
+    """An internal error (a bug): please report it. Exit code 1."""
+
+    code = 1
+
+
+class UsageError(PyrolightError):
+    """A bad argument (a frame spec, a method name). Exit code 2."""
+
+    code = 2
+
+
+class InputError(PyrolightError):
+    """An input cache or image could not be used: missing, corrupt, a grid missing or of the
+    wrong type, NaN or negative values. Exit code 3."""
+
+    code = 3
+
+
+class SceneError(PyrolightError):
+    """The scene (or an override) is invalid. Exit code 4."""
+
+    code = 4
+
+
+class OutputError(PyrolightError):
+    """An output could not be written, or would have replaced an input. Exit code 5."""
+
+    code = 5
+
+
+class RefusedError(PyrolightError):
+    """Refused before any work: the estimated memory or time exceeds the limits (``force=True``
+    lifts them). Exit code 6."""
+
+    code = 6
+
+
+class RenderOverflowError(PyrolightError):
+    """The render overflowed 32-bit floats (a non-finite pixel); nothing was written. Exit
+    code 7."""
+
+    code = 7
+
+
+class FramesFailedError(PyrolightError):
+    """Some frames of a batch failed (each named in the message); the others were written.
+    Exit code 8 (or the code of the failure every frame shared)."""
+
+    code = 8
+
+
+def _scene_arg(scene):
+    """The scene as (kind, text) for the native module."""
+    if isinstance(scene, dict):
+        return "json", json.dumps(scene)
+    if isinstance(scene, os.PathLike):
+        return "path", os.fspath(scene)
+    if isinstance(scene, str):
+        return ("toml", scene) if "\n" in scene else ("path", scene)
+    raise TypeError(f"scene: expected a path, TOML text or a dict, got {type(scene).__name__}")
+
+
+def _toml_value(value):
+    """A Python value as a TOML literal (what ``--set key=value`` takes)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, (int, float, str)):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, os.PathLike):
+        return json.dumps(os.fspath(value))
+    raise TypeError(f"override value {value!r}: expected a number, bool, string or list")
+
+
+def _overrides_arg(overrides):
+    if overrides is None:
+        return []
+    if isinstance(overrides, dict):
+        return [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        return [overrides]
+    return [str(o) for o in overrides]
+
+
+def _warn(messages):
+    for m in messages:
+        _warnings.warn(m, RuntimeWarning, stacklevel=3)
+
+
+class Image:
+    """A rendered frame: every AOV as a float32 array (height × width × channels, top row
+    first), the frame's stats, and ``write``.
+
+    Planes: ``beauty`` (RGBA: linear RGB over the background, alpha = 1 − transmittance),
+    ``emission``, ``scattering`` (single), ``multiple_scattering`` (RGB), ``depth`` (1 channel:
+    the camera distance where the transmittance falls below ½, +inf where it never does), and
+    where the scene asks for them ``motion`` (2: pixels per frame, x right, y up) and the
+    surfaces' ``surface``, ``fire_light``, ``shadow_catcher``.
+    """
+
+    def __init__(self, native):
+        self._native = native
+        self.width = native.width
+        self.height = native.height
+        self.aovs = {
+            name: np.frombuffer(data, dtype=np.float32).reshape(self.height, self.width, channels)
+            for name, channels, data in native.planes()
+        }
+        for a in self.aovs.values():
+            a.flags.writeable = False
+        self.stats = json.loads(native.stats_json())
+        self.warnings = list(native.warnings)
+
+    def __getattr__(self, name):
+        aovs = self.__dict__.get("aovs", {})
+        if name in aovs:
+            return aovs[name]
+        raise AttributeError(f"Image has no attribute or AOV '{name}' (AOVs: {', '.join(aovs)})")
+
+    @property
+    def rgb(self):
+        """The beauty's RGB (height × width × 3)."""
+        return self.aovs["beauty"][:, :, :3]
+
+    def write(self, path, png=None):
+        """Writes the EXR at ``path`` (half or float as ``output.half`` says, every AOV, the
+        metadata) and the PNG preview — beside it by default, at ``png`` if given, none if
+        ``png`` is ``False`` — and the deep EXR where the scene asks for one, as ``pyrolight
+        render -o path`` writes them: each complete before any replaces its target."""
+        if png is False:
+            png = ""
+        elif png is not None:
+            png = os.fspath(png)
+        self._native.write(os.fspath(path), png)
+
+    def __repr__(self):
+        return f"<pyrolight.Image {self.width}×{self.height} {', '.join(self.aovs)}>"
+
+
+def render(scene, *, frame=None, overrides=None, method=None, threads=None, progress=None, force=False):
+    """Renders one frame of ``scene`` and returns it as an :class:`Image` (nothing is written).
+
+    ``frame``: the frame of a sequence (``volume.path`` with a frame pattern, and the camera
+    file's camera of that frame), as ``--frames N``; ``None`` for a cache without a pattern.
+    ``method``: ``lgh`` (default), ``reference``, ``pathtrace`` or ``manylight``. ``threads``:
+    worker threads (0 or ``None``: the scene's ``render.threads``, by default every core).
+    ``force``: lift the memory and time limits. Warnings are issued as ``RuntimeWarning``.
+    """
+    kind, text = _scene_arg(scene)
+    native = _native.render(
+        kind,
+        text,
+        frame=frame,
+        overrides=_overrides_arg(overrides),
+        method=method,
+        threads=threads,
+        force=force,
+        progress=progress,
+    )
+    image = Image(native)
+    _warn(image.warnings)
+    return image
+
+
+def bake(
+    scene,
+    output,
+    *,
+    frames=None,
+    shot_frames=None,
+    frame_offset=None,
+    skip_existing=False,
+    stats=None,
+    overrides=None,
+    half=False,
+    threads=None,
+    progress=None,
+    force=False,
+):
+    """Bakes the light the smoke scatters into a VDB at ``output`` beside the cache's grids
+    (grid ``scatter``), as ``pyrolight bake`` does; ``frames`` (a spec, ``"1-48"``, or a
+    number) bakes a sequence (``output`` then needs a frame pattern). Each frame's lines are
+    printed on stderr as the CLI prints them. Raises :class:`FramesFailedError` where some frames
+    failed (the others are written)."""
+    kind, text = _scene_arg(scene)
+    messages = _native.bake(
+        kind,
+        text,
+        os.fspath(output),
+        frames=None if frames is None else str(frames),
+        shot_frames=None if shot_frames is None else str(shot_frames),
+        frame_offset=frame_offset,
+        skip_existing=skip_existing,
+        stats=None if stats is None else os.fspath(stats),
+        overrides=_overrides_arg(overrides),
+        half=half,
+        threads=threads,
+        force=force,
+        progress=progress,
+    )
+    _warn(messages)
+
+
+def info(*paths, voxel_centers="auto"):
+    """The grids of VDB files, one dict per grid (what ``pyrolight info --json`` prints)."""
+    return json.loads(_native.info([os.fspath(p) for p in paths], voxel_centers))
+
+
+def compare(reference, image):
+    """The error of the EXR ``image`` against the EXR ``reference`` (``pyrolight compare``;
+    ../shared/design/metrics.md): a dict with ``rel_rmse_lum``, ``rel_rmse_rgb``,
+    ``mean_lum_ratio`` and the bright-pixel errors."""
+    return json.loads(_native.compare(os.fspath(reference), [os.fspath(image)]))[0]
+
+
+def read_exr(path):
+    """The RGB of an EXR's first RGBA layer as a float32 array (height × width × 3)."""
+    width, height, data = _native.read_exr(os.fspath(path))
+    return np.frombuffer(data, dtype=np.float32).reshape(height, width, 3)
