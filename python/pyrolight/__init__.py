@@ -31,6 +31,7 @@ __version__ = _native.__version__
 __all__ = [
     "render",
     "bake",
+    "light_rig",
     "info",
     "compare",
     "read_exr",
@@ -258,6 +259,29 @@ def bake(
         progress=progress,
     )
     _warn(messages)
+
+
+def light_rig(scene, usd, *, frames=None, max_lights=256, shadowed=False, overrides=None, threads=None):
+    """Writes the fire as a UsdLux light rig at ``usd`` (``.usda``: one SphereLight per light of
+    one hierarchy level, time-sampled per frame) and the same data as JSON beside it, as
+    ``pyrolight lights --usd`` does; ``frames`` (a spec) for a sequence, ``max_lights`` the
+    budget, ``shadowed`` folds the smoke's shadowing into each light. Returns the paths
+    ``(usd, json)``; the CLI's summary lines are printed."""
+    kind, text = _scene_arg(scene)
+    usd = os.fspath(usd)
+    _warn(
+        _native.light_rig(
+            kind,
+            text,
+            usd,
+            frames=None if frames is None else str(frames),
+            max_lights=max_lights,
+            shadowed=shadowed,
+            overrides=_overrides_arg(overrides),
+            threads=threads,
+        )
+    )
+    return usd, os.path.splitext(usd)[0] + ".json"
 
 
 def info(*paths, voxel_centers="auto"):

@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use pyrolight::batch::{plan_frames, ShotPlan, ShotRequest};
 use pyrolight::cli::bake::{bake_scene, BakeArgs};
+use pyrolight::cli::lights_args::LightsArgs;
 use pyrolight::cli::{run_flags, thread_pool, FarmArgs};
 use pyrolight::output::RgbImage;
 use pyrolight::render::{render_frame, RenderedFrame};
@@ -126,6 +127,48 @@ fn bake(
     Ok(observer.take_warnings())
 }
 
+/// Writes the fire as a UsdLux light rig and its JSON (see the package's `light_rig`).
+#[pyfunction]
+#[pyo3(signature = (kind, scene, usd, *, frames=None, max_lights=256, shadowed=false, overrides=Vec::new(), threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn light_rig(
+    py: Python<'_>,
+    kind: &str,
+    scene: String,
+    usd: String,
+    frames: Option<String>,
+    max_lights: usize,
+    shadowed: bool,
+    overrides: Vec<String>,
+    threads: Option<usize>,
+) -> PyResult<Vec<String>> {
+    let source = SceneSource::new(kind, scene).map_err(to_py)?;
+    let usd = PathBuf::from(usd);
+    let args = LightsArgs {
+        file: source.path(),
+        alpha: None,
+        top_level: None,
+        grids: Vec::new(),
+        blackbody: None,
+        intensity: None,
+        shadows: false,
+        density_scale: None,
+        map_from_level: None,
+        json: true,
+        usd: Some(usd.clone()),
+        frames,
+        max_lights,
+        shadowed,
+    };
+    let observer = PyObserver::new(None);
+    run_detached(py, &observer, || {
+        let scene = source.load(&overrides, &run_flags(threads, false))?;
+        thread_pool(&scene)?.install(|| pyrolight::cli::light_rig::run(&args, &scene, &usd))
+    })
+    .map_err(stopped_to_py)?;
+    Ok(observer.take_warnings())
+}
+
 /// `pyrolight info --json` of `paths`: the grid rows as JSON.
 #[pyfunction]
 #[pyo3(signature = (paths, voxel_centers="auto"))]
@@ -169,6 +212,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RenderedImage>()?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(bake, m)?)?;
+    m.add_function(wrap_pyfunction!(light_rig, m)?)?;
     m.add_function(wrap_pyfunction!(info, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(read_exr, m)?)?;

@@ -32,6 +32,15 @@ impl SceneSource {
         }
     }
 
+    /// The path messages and input checks name the scene by: the file, or a placeholder.
+    pub fn path(&self) -> PathBuf {
+        match self {
+            SceneSource::Path(p) => p.clone(),
+            SceneSource::Toml(_) => PathBuf::from(TEXT_NAME),
+            SceneSource::Json(_) => PathBuf::from(TABLE_NAME),
+        }
+    }
+
     /// The scene with `overrides` (`key=value`, as `--set` takes them) and `flags` applied, then
     /// validated.
     pub fn load(&self, overrides: &[String], flags: &SceneFlags) -> Result<SceneFile, Error> {

@@ -209,3 +209,13 @@ def test_the_extension_exports_only_its_initialiser_and_the_bridge_glue():
     assert "PyInit__native" in names
     strays = [n for n in names if n != "PyInit__native" and not n.startswith("cxxbridge1$")]
     assert strays == [], strays[:10]
+
+
+def test_light_rig_writes_the_usd_layer_and_its_json(tmp_path):
+    usd, js = pyrolight.light_rig(EXAMPLE, tmp_path / "rig.usda", max_lights=16)
+    text = pathlib.Path(usd).read_text()
+    assert text.startswith("#usda 1.0") and "SphereLight" in text
+    rig = __import__("json").loads(pathlib.Path(js).read_text())
+    assert 0 < len(rig["lights"]) <= 16, len(rig["lights"])
+    with pytest.raises(pyrolight.UsageError):
+        pyrolight.light_rig(EXAMPLE, tmp_path / "none.usda", max_lights=0)

@@ -28,9 +28,9 @@ mod batch_observer;
 pub mod compare;
 mod farm_args;
 pub mod info;
-mod light_rig;
+pub mod light_rig;
 mod lights;
-mod lights_args;
+pub mod lights_args;
 mod render;
 
 use clap::{Parser, Subcommand};
