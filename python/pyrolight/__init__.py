@@ -35,6 +35,7 @@ __all__ = [
     "info",
     "compare",
     "read_exr",
+    "Frame",
     "Image",
     "PyrolightError",
     "InternalError",
@@ -220,6 +221,53 @@ def render(scene, *, frame=None, overrides=None, method=None, threads=None, prog
     image = Image(native)
     _warn(image.warnings)
     return image
+
+
+class Frame:
+    """A frame lit once: ``Frame(scene, frame=16)`` loads and lights the frame (the hierarchy,
+    shadows, illumination cache and passes; ``render.method = "lgh"``), then ``render`` renders
+    it from any camera in march time — look development and turntables. A view's image is the
+    one :func:`render` makes of the same scene with the same view keys, bit for bit.
+
+    The lighting lives on a worker thread of its own until the ``Frame`` is dropped; renders of
+    one ``Frame`` run one at a time. ``lighting_stats`` holds the lighting's stage seconds.
+    """
+
+    def __init__(self, scene, *, frame=None, overrides=None, threads=None, progress=None, force=False):
+        kind, text = _scene_arg(scene)
+        self._native = _native.light_frame(
+            kind,
+            text,
+            frame=frame,
+            overrides=_overrides_arg(overrides),
+            threads=threads,
+            force=force,
+            progress=progress,
+        )
+        self.lighting_stats = json.loads(self._native.timings_json())
+        _warn(self._native.warnings)
+
+    def render(self, *, camera=None, resolution=None, spp=None, exposure=None, overrides=None, progress=None):
+        """The frame seen by ``camera`` (a dict of ``[camera]`` keys: ``position``,
+        ``look_at``, ``up``, ``fov``, …) at ``resolution`` (``[width, height]``) with ``spp``
+        samples and the PNG ``exposure``; ``overrides`` may set other view keys (``camera.*``,
+        ``render.spp``, ``render.seed``, ``render.adaptive_threshold``, ``render.background``,
+        ``output.*`` but motion vectors). A key that changes the light is a
+        :class:`UsageError`: light a new ``Frame`` for it."""
+        keys = dict(overrides) if isinstance(overrides, dict) else {}
+        extra = [] if isinstance(overrides, dict) else _overrides_arg(overrides)
+        for k, v in (camera or {}).items():
+            keys[f"camera.{k}"] = v
+        if resolution is not None:
+            keys["camera.resolution"] = list(resolution)
+        if spp is not None:
+            keys["render.spp"] = spp
+        if exposure is not None:
+            keys["output.exposure"] = exposure
+        native = self._native.render(_overrides_arg(keys) + extra, progress=progress)
+        image = Image(native)
+        _warn(image.warnings)
+        return image
 
 
 def bake(

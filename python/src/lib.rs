@@ -6,6 +6,7 @@
 //! Long work runs with the GIL released ([`py_observer::run_detached`]).
 
 mod error_map;
+mod lit_frame_handle;
 mod py_observer;
 mod rendered_image;
 mod scene_source;
@@ -35,13 +36,13 @@ fn method_named(name: &str) -> Result<Method, Error> {
         .map_err(|_| Error::Usage(format!("method '{name}': expected lgh, reference, pathtrace or manylight")))
 }
 
-/// Plans and renders one frame of `base` as `pyrolight render [--frames N]` does: the frame's
-/// scene (cache and camera of frame `frame`) and the rendered frame.
-fn render_one(
+/// Plans one frame of `base` as `pyrolight render [--frames N]` does: the frame's scene (cache
+/// and camera of frame `frame`) and the thread pool its work runs on.
+pub(crate) fn plan_one(
     base: &mut SceneFile,
     frame: Option<i64>,
     observer: &PyObserver,
-) -> Result<(SceneFile, RenderedFrame), Error> {
+) -> Result<(SceneFile, rayon::ThreadPool), Error> {
     if frame.is_some() {
         // The outputs are named at `write`; a pattern here lets the frame's paths expand.
         base.output.path = "pyrolight.{frame:04}.exr".into();
@@ -55,6 +56,16 @@ fn render_one(
         pyrolight::render::Observer::warning(observer, &w);
     }
     let scene = scenes.into_iter().next().ok_or_else(|| Error::Internal("no frame was planned".into()))?;
+    Ok((scene, pool))
+}
+
+/// Plans and renders one frame of `base`: the frame's scene and the rendered frame.
+fn render_one(
+    base: &mut SceneFile,
+    frame: Option<i64>,
+    observer: &PyObserver,
+) -> Result<(SceneFile, RenderedFrame), Error> {
+    let (scene, pool) = plan_one(base, frame, observer)?;
     let rendered = pool.install(|| render_frame(&scene, observer))?;
     Ok((scene, rendered))
 }
@@ -210,6 +221,8 @@ fn read_exr<'py>(py: Python<'py>, path: String) -> PyResult<(usize, usize, Bound
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<RenderedImage>()?;
+    m.add_class::<lit_frame_handle::LitFrameHandle>()?;
+    m.add_function(wrap_pyfunction!(lit_frame_handle::light_frame, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(bake, m)?)?;
     m.add_function(wrap_pyfunction!(light_rig, m)?)?;

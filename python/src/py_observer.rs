@@ -106,26 +106,38 @@ pub enum Stopped {
     Python(PyErr),
 }
 
-/// Runs `job` on a thread of its own with the GIL released; the calling thread wakes every
-/// [`INTERRUPT_POLL`] to let Python handle signals, and on an exception (Ctrl-C's
-/// `KeyboardInterrupt`) tells `observer` to cancel, waits for the job to stop (the render's
-/// stages check between units of work) and returns the exception. A panic in the job (a bug)
-/// is an internal error.
+/// A job's outcome as its thread ends it: its result, or the panic it unwound with.
+pub type Outcome<T> = std::thread::Result<Result<T, Error>>;
+
+/// Runs `job` on a thread of its own with the GIL released while the calling thread waits
+/// ([`wait_for`]). A panic in the job (a bug) is an internal error.
 pub fn run_detached<T: Send>(
     py: Python<'_>,
     observer: &PyObserver,
     job: impl FnOnce() -> Result<T, Error> + Send,
 ) -> Result<T, Stopped> {
-    let (interrupt, result) = py.detach(|| {
-        let (done_tx, done_rx) = mpsc::channel::<()>();
-        let mut interrupt: Option<PyErr> = None;
-        let result = std::thread::scope(|s| {
-            let worker = s.spawn(move || {
-                let r = std::panic::catch_unwind(AssertUnwindSafe(job));
-                let _ = done_tx.send(());
-                r
+    let (interrupt, outcome) = py.detach(|| {
+        std::thread::scope(|s| {
+            let (done_tx, done_rx) = mpsc::channel::<Outcome<T>>();
+            s.spawn(move || {
+                let _ = done_tx.send(std::panic::catch_unwind(AssertUnwindSafe(job)));
             });
-            while let Err(mpsc::RecvTimeoutError::Timeout) = done_rx.recv_timeout(INTERRUPT_POLL) {
+            wait_for(observer, &done_rx)
+        })
+    });
+    settle(observer, interrupt, outcome)
+}
+
+/// Waits (the GIL released) for the outcome a job sends on `done`, waking every
+/// [`INTERRUPT_POLL`] to let Python handle signals; on an exception (Ctrl-C's
+/// `KeyboardInterrupt`) tells `observer` to cancel and goes on waiting for the job to stop (the
+/// render's stages report between units of work). Returns the exception and the outcome.
+pub fn wait_for<T>(observer: &PyObserver, done: &mpsc::Receiver<Outcome<T>>) -> (Option<PyErr>, Outcome<T>) {
+    let mut interrupt: Option<PyErr> = None;
+    loop {
+        match done.recv_timeout(INTERRUPT_POLL) {
+            Ok(outcome) => return (interrupt, outcome),
+            Err(mpsc::RecvTimeoutError::Timeout) => {
                 if interrupt.is_none() {
                     if let Err(e) = Python::attach(|py| py.check_signals()) {
                         interrupt = Some(e);
@@ -133,17 +145,24 @@ pub fn run_detached<T: Send>(
                     }
                 }
             }
-            worker.join().unwrap_or_else(|p| Err(p))
-        });
-        (interrupt, result)
-    });
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                let lost = Error::Internal("the job's thread ended without an outcome".into());
+                return (interrupt, Ok(Err(lost)));
+            }
+        }
+    }
+}
+
+/// What the caller gets of a job that [`wait_for`] saw end: the interrupt, else the progress
+/// callback's exception, else the job's own result (a panic an internal error).
+pub fn settle<T>(observer: &PyObserver, interrupt: Option<PyErr>, outcome: Outcome<T>) -> Result<T, Stopped> {
     if let Some(e) = interrupt {
         return Err(Stopped::Python(e));
     }
     if let Some(e) = observer.callback_error.lock().unwrap_or_else(|e| e.into_inner()).take() {
         return Err(Stopped::Python(e));
     }
-    match result {
+    match outcome {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(Stopped::Failed(e)),
         Err(panic) if panic.is::<Cancelled>() => {

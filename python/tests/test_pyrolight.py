@@ -219,3 +219,31 @@ def test_light_rig_writes_the_usd_layer_and_its_json(tmp_path):
     assert 0 < len(rig["lights"]) <= 16, len(rig["lights"])
     with pytest.raises(pyrolight.UsageError):
         pyrolight.light_rig(EXAMPLE, tmp_path / "none.usda", max_lights=0)
+
+
+def test_a_lit_frame_renders_any_view_as_render_does():
+    lit = pyrolight.Frame(EXAMPLE, overrides=SMALL)
+    assert lit.lighting_stats["illumination"] > 0
+    views = [
+        {},
+        {"camera.position": [5.5, -1.0, 2.0], "camera.fov": 30.0},
+        {"camera.resolution": [32, 24], "render.spp": 2, "camera.look_at": [2.0, 2.5, 1.2]},
+    ]
+    for view in views:
+        seen = lit.render(overrides=view)
+        fresh = pyrolight.render(EXAMPLE, overrides={**SMALL, **view})
+        for name in fresh.aovs:
+            assert np.array_equal(seen.aovs[name], fresh.aovs[name]), (view, name)
+    turned = lit.render(camera={"position": [2.0, 5.5, 1.5]}, resolution=[40, 30], spp=1)
+    assert turned.beauty.shape == (30, 40, 4)
+    with pytest.raises(pyrolight.UsageError, match="light"):
+        lit.render(overrides={"volume.density_scale": 8})
+    with pytest.raises(pyrolight.SceneError):
+        lit.render(camera={"fov": -3})
+    # After a refused view the frame still renders.
+    assert np.array_equal(lit.render().beauty, lit.render().beauty)
+
+
+def test_a_lit_frame_needs_the_hierarchy():
+    with pytest.raises(pyrolight.UsageError, match="lgh"):
+        pyrolight.Frame(EXAMPLE, overrides={**SMALL, "render.method": "pathtrace"})

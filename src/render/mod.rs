@@ -38,7 +38,9 @@ pub use frame::frame_plan::{
 };
 pub use frame::level_policy::{fire_optical_depth, LevelPolicy};
 pub use frame::lit_frame::{lattice_plan, Levels};
-pub use frame::pipeline::{bake_frame, check_bake_method, render_frame, BakedFrame, RenderedFrame, StageTimings};
+pub use frame::pipeline::{
+    bake_frame, check_bake_method, render_frame, render_views, BakedFrame, RenderedFrame, StageTimings, ViewRenderer,
+};
 pub use frame::shutter_energy::ShutterEnergy;
 pub use lighting::illumination_cache::IlluminationCache;
 pub use lighting::lattice_plan::{

@@ -15,6 +15,7 @@ mod host_preset;
 mod key_origin;
 mod scene_file;
 mod scene_flags;
+mod scene_view;
 mod validation;
 
 pub use camera_track::{CameraKey, CameraTrack};
@@ -23,6 +24,7 @@ pub use frame_pattern::{expand_frame_pattern, frame_pattern_problem, MAX_FRAME_P
 pub use host_preset::HostPreset;
 pub use key_origin::KeyOrigin;
 pub use scene_flags::SceneFlags;
+pub use scene_view::is_view_key;
 pub use validation::Invalid;
 
 pub use scene_file::{

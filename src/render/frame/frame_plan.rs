@@ -168,7 +168,20 @@ impl<'g> RenderPlan<'g> {
     /// Checks the loaded frame (missing grids, velocity, motion vectors; warned or refused)
     /// and lowers it.
     pub fn lower(inputs: &'g FrameInputs<'_>, purpose: Purpose, progress: Progress<'_>) -> Result<Self, Error> {
-        let scene = inputs.scene;
+        Self::lower_view(inputs, inputs.scene, purpose, progress)
+    }
+
+    /// [`lower`](Self::lower) with the settings of `view`, a scene that differs from the
+    /// frame's only in what the camera sees (`[camera]`, `render.spp`, the film's keys): the plan
+    /// of another view of the same grids, whose march reads a lighting built once
+    /// (`render_views`).
+    pub fn lower_view(
+        inputs: &'g FrameInputs<'_>,
+        view: &SceneFile,
+        purpose: Purpose,
+        progress: Progress<'_>,
+    ) -> Result<Self, Error> {
+        let scene = view;
         let grids = &inputs.grids;
         if purpose != Purpose::Lights {
             warn_missing_grids(scene, grids, progress)?;

@@ -300,39 +300,78 @@ fn render_many_light(f: MethodSetup<'_>) -> Result<RenderedFrame, Error> {
 fn render_marched(f: MethodSetup<'_>) -> Result<RenderedFrame, Error> {
     let plan = f.plan;
     let reads = |density: &SparseGrid| camera_reads(&plan.film, &march(plan, Lighting::None), density);
-    light_marched(f, Some(&reads), |lit| {
-        let LitFrame { plan, progress, lighting, multiple, source, timings, lights, cache_voxels, .. } = lit;
-        let t = Instant::now();
-        let mut integrator = march(plan, lighting);
-        integrator.multiple = multiple;
-        let mut integrator = integrator.with_packed_fields();
-        if let Some(pyramid) = plan.march.pyramid {
-            integrator = integrator.with_footprint_pyramid(plan.march.eye, pyramid.pixel_footprint, pyramid.bias);
-        }
-        let surfaces = surface_lighting(plan, source, plan.medium, progress);
-        let image = marched_image(plan, &integrator, surfaces.as_ref(), progress);
-        let mut image = image;
-        if plan.film.deep_samples > 0 {
-            // A second pass over the same camera rays: the volume in front of the surfaces (which
-            // are not deep themselves).
-            image.deep = Some(render_deep(
-                &plan.film,
-                &|o, d| integrator.clip(o, d),
-                &|r, pixel| {
-                    let end = surfaces
-                        .as_ref()
-                        .and_then(|sl| nearest_hit(sl.surfaces(), r.origin, r.dir))
-                        .map_or(f32::INFINITY, |h| h.t);
-                    integrator.trace_visiting_to(r.origin, r.dir, r.jitter, r.time, end, |s| {
-                        pixel.add(s.t, s.radiance, s.transmittance_after)
-                    });
-                },
-                plan.film.deep_samples as usize,
-                progress,
-            ));
-        }
+    light_marched(f, Some(&reads), |lit| marched_frame(lit.plan, &lit, lit.progress))
+}
 
-        MethodSetup::finish(plan, image, timings, t, (lights, cache_voxels))
+/// The camera march of `plan` (the lit frame's own plan, or another view's: `render_views`)
+/// through the lit frame, with the surfaces behind it lit by the same light source, and the
+/// deep image where the plan asks for one.
+fn marched_frame(plan: &RenderPlan<'_>, lit: &LitFrame<'_>, progress: Progress<'_>) -> Result<RenderedFrame, Error> {
+    let t = Instant::now();
+    let mut integrator = march(plan, lit.lighting);
+    integrator.multiple = lit.multiple;
+    let mut integrator = integrator.with_packed_fields();
+    if let Some(pyramid) = plan.march.pyramid {
+        integrator = integrator.with_footprint_pyramid(plan.march.eye, pyramid.pixel_footprint, pyramid.bias);
+    }
+    let surfaces = surface_lighting(plan, lit.source, plan.medium, progress);
+    let mut image = marched_image(plan, &integrator, surfaces.as_ref(), progress);
+    if plan.film.deep_samples > 0 {
+        // A second pass over the same camera rays: the volume in front of the surfaces (which
+        // are not deep themselves).
+        image.deep = Some(render_deep(
+            &plan.film,
+            &|o, d| integrator.clip(o, d),
+            &|r, pixel| {
+                let end = surfaces
+                    .as_ref()
+                    .and_then(|sl| nearest_hit(sl.surfaces(), r.origin, r.dir))
+                    .map_or(f32::INFINITY, |h| h.t);
+                integrator.trace_visiting_to(r.origin, r.dir, r.jitter, r.time, end, |s| {
+                    pixel.add(s.t, s.radiance, s.transmittance_after)
+                });
+            },
+            plan.film.deep_samples as usize,
+            progress,
+        ));
+    }
+    MethodSetup::finish(plan, image, lit.timings.clone(), t, (lit.lights, lit.cache_voxels))
+}
+
+/// Renders one view of a lit frame: the scene of the view (the frame's scene with another
+/// camera, resolution, samples or film keys) and the observer of its march.
+pub type ViewRenderer<'r> = dyn Fn(&SceneFile, Progress<'_>) -> Result<RenderedFrame, Error> + Sync + 'r;
+
+/// Lights the frame `scene` describes once (`render.method = "lgh"`: the hierarchy, shadows,
+/// illumination cache and passes, none of which depends on the camera) and hands `views` a
+/// [`ViewRenderer`] that renders it seen as any scene that differs from `scene` only in what
+/// the camera sees, in march time — each view's image is the one `render_frame` makes of that
+/// scene, bit for bit, with the stage times of the one lighting — and those stage times. Look
+/// development and turntables (the Python module's `Frame`).
+pub fn render_views<R>(
+    scene: &SceneFile,
+    progress: Progress<'_>,
+    views: impl FnOnce(&ViewRenderer<'_>, &StageTimings) -> R,
+) -> Result<R, Error> {
+    if scene.render.method != Method::Lgh {
+        return Err(Error::Usage(format!(
+            "a frame lit once for many views needs render.method = \"lgh\" (the other methods light per camera), not \"{}\"",
+            format!("{:?}", scene.render.method).to_lowercase()
+        )));
+    }
+    let mut timings = StageTimings::default();
+    let t = Instant::now();
+    let inputs = FrameInputs::load(scene)?;
+    timings.load = t.elapsed().as_secs_f64();
+    let plan = RenderPlan::lower(&inputs, Purpose::Image, progress)?;
+    let setup = frame_setup(&plan, &inputs.grids, progress, timings)?;
+    light_marched(setup, None, |lit| {
+        let view = |view: &SceneFile, progress: Progress<'_>| -> Result<RenderedFrame, Error> {
+            // Its warnings are the frame's, given when it was lit.
+            let view_plan = RenderPlan::lower_view(&inputs, view, Purpose::Image, &Silent)?;
+            marched_frame(&view_plan, &lit, progress)
+        };
+        Ok(views(&view, &lit.timings))
     })
 }
 
