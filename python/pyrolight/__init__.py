@@ -35,6 +35,7 @@ __all__ = [
     "info",
     "compare",
     "read_exr",
+    "read_grids",
     "Frame",
     "Image",
     "PyrolightError",
@@ -143,6 +144,33 @@ def _overrides_arg(overrides):
     return [str(o) for o in overrides]
 
 
+def _grids_arg(grids):
+    """``grids=`` for the native module: (name, dims, index origin, float32 bytes, mask bytes or
+    None, column-major index → world matrix) per grid."""
+    out = []
+    for name, g in (grids or {}).items():
+        if isinstance(g, dict):
+            values, matrix = g["values"], g["world_from_index"]
+            mask, origin = g.get("mask"), g.get("index_origin", (0, 0, 0))
+        else:
+            values, matrix, mask = (list(g) + [None])[:3]
+            origin = (0, 0, 0)
+        values = np.ascontiguousarray(values, dtype=np.float32)
+        if values.ndim != 3:
+            raise ValueError(f"grids['{name}']: expected a 3-D array, got shape {values.shape}")
+        matrix = np.asarray(matrix, dtype=np.float64)
+        if matrix.shape != (4, 4):
+            raise ValueError(f"grids['{name}']: world_from_index must be 4×4, got {matrix.shape}")
+        if mask is not None:
+            mask = np.ascontiguousarray(mask, dtype=np.bool_)
+            if mask.shape != values.shape:
+                raise ValueError(f"grids['{name}']: the mask's shape {mask.shape} is not the values' {values.shape}")
+            mask = mask.tobytes()
+        cols = tuple(float(x) for x in matrix.T.ravel())
+        out.append((str(name), tuple(values.shape), tuple(int(o) for o in origin), values.tobytes(), mask, cols))
+    return out
+
+
 def _warn(messages):
     for m in messages:
         _warnings.warn(m, RuntimeWarning, stacklevel=3)
@@ -198,7 +226,7 @@ class Image:
         return f"<pyrolight.Image {self.width}×{self.height} {', '.join(self.aovs)}>"
 
 
-def render(scene, *, frame=None, overrides=None, method=None, threads=None, progress=None, force=False):
+def render(scene, *, frame=None, overrides=None, method=None, threads=None, progress=None, force=False, grids=None):
     """Renders one frame of ``scene`` and returns it as an :class:`Image` (nothing is written).
 
     ``frame``: the frame of a sequence (``volume.path`` with a frame pattern, and the camera
@@ -206,7 +234,20 @@ def render(scene, *, frame=None, overrides=None, method=None, threads=None, prog
     ``method``: ``lgh`` (default), ``reference``, ``pathtrace`` or ``manylight``. ``threads``:
     worker threads (0 or ``None``: the scene's ``render.threads``, by default every core).
     ``force``: lift the memory and time limits. Warnings are issued as ``RuntimeWarning``.
+
+    ``grids``: the frame's float grids from memory instead of ``volume.path``'s file (which then
+    only names them), a dict ``{name: (values, world_from_index)}`` or ``{name: (values,
+    world_from_index, mask)}`` — ``values`` a 3-D float array indexed ``[i, j, k]`` from index
+    (0, 0, 0), ``world_from_index`` the 4×4 matrix taking ``(i, j, k, 1)`` to world, ``mask`` the
+    active voxels (default: every voxel that is not 0) — or ``{name: {"values", "world_from_index",
+    "mask", "index_origin"}}`` as :func:`read_grids` returns them. The names are bound as a file's
+    (``density``, ``flame``, ``temperature``, the presets' aliases); a grid from memory carries no
+    creator metadata, so ``volume.voxel_centers = "auto"`` places it at the index (set ``"cell"``
+    for a Blender domain's arrays). The voxels are checked as a file's (NaN, negative density).
     """
+    if grids and isinstance(scene, dict) and "path" not in scene.get("volume", {}):
+        # volume.path only names grids from memory in messages.
+        scene = {**scene, "volume": {**scene.get("volume", {}), "path": "memory.vdb"}}
     kind, text = _scene_arg(scene)
     native = _native.render(
         kind,
@@ -217,10 +258,26 @@ def render(scene, *, frame=None, overrides=None, method=None, threads=None, prog
         threads=threads,
         force=force,
         progress=progress,
+        grids=_grids_arg(grids),
     )
     image = Image(native)
     _warn(image.warnings)
     return image
+
+
+def read_grids(path):
+    """A VDB file's float grids as dense arrays: ``{name: {"values": float32 array indexed [i, j,
+    k] from "index_origin", "mask": the active voxels, "index_origin": (i, j, k),
+    "world_from_index": 4×4}}`` over each grid's bounds — what ``render(grids=…)`` takes."""
+    out = {}
+    for name, dims, origin, values, mask, cols in _native.read_grids(os.fspath(path)):
+        out[name] = {
+            "values": np.frombuffer(values, dtype=np.float32).reshape(dims),
+            "mask": np.frombuffer(mask, dtype=np.bool_).reshape(dims),
+            "index_origin": tuple(origin),
+            "world_from_index": np.array(cols, dtype=np.float64).reshape(4, 4).T,
+        }
+    return out
 
 
 class Frame:
@@ -233,7 +290,7 @@ class Frame:
     one ``Frame`` run one at a time. ``lighting_stats`` holds the lighting's stage seconds.
     """
 
-    def __init__(self, scene, *, frame=None, overrides=None, threads=None, progress=None, force=False):
+    def __init__(self, scene, *, frame=None, overrides=None, threads=None, progress=None, force=False, grids=None):
         kind, text = _scene_arg(scene)
         self._native = _native.light_frame(
             kind,
@@ -243,6 +300,7 @@ class Frame:
             threads=threads,
             force=force,
             progress=progress,
+            grids=_grids_arg(grids),
         )
         self.lighting_stats = json.loads(self._native.timings_json())
         _warn(self._native.warnings)

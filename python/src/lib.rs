@@ -6,6 +6,7 @@
 //! Long work runs with the GIL released ([`py_observer::run_detached`]).
 
 mod error_map;
+mod grid_arrays;
 mod lit_frame_handle;
 mod py_observer;
 mod rendered_image;
@@ -72,7 +73,7 @@ fn render_one(
 
 /// Renders one frame (see the package's `render`).
 #[pyfunction]
-#[pyo3(signature = (kind, scene, *, frame=None, overrides=Vec::new(), method=None, threads=None, force=false, progress=None))]
+#[pyo3(signature = (kind, scene, *, frame=None, overrides=Vec::new(), method=None, threads=None, force=false, progress=None, grids=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn render(
     py: Python<'_>,
@@ -84,13 +85,16 @@ fn render(
     threads: Option<usize>,
     force: bool,
     progress: Option<Py<PyAny>>,
+    grids: Vec<grid_arrays::GridArray<'_>>,
 ) -> PyResult<RenderedImage> {
     let source = SceneSource::new(kind, scene).map_err(to_py)?;
+    let memory = grid_arrays::memory_source(&grids, "<grids>").map_err(to_py)?;
     let method = method.as_deref().map(method_named).transpose().map_err(to_py)?;
     let flags = SceneFlags { method, ..run_flags(threads, force) };
     let observer = PyObserver::new(progress);
     let (scene, rendered) = run_detached(py, &observer, || {
         let mut base = source.load(&overrides, &flags)?;
+        base.memory_grids = memory;
         render_one(&mut base, frame, &observer)
     })
     .map_err(stopped_to_py)?;
@@ -229,5 +233,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(info, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(read_exr, m)?)?;
+    m.add_function(wrap_pyfunction!(grid_arrays::read_grids, m)?)?;
     Ok(())
 }

@@ -46,7 +46,7 @@ fn serve(view: &ViewRenderer<'_>, requests: mpsc::Receiver<ViewRequest>) {
 
 /// Lights a frame on a new worker thread (see the package's `Frame`).
 #[pyfunction]
-#[pyo3(signature = (kind, scene, *, frame=None, overrides=Vec::new(), threads=None, force=false, progress=None))]
+#[pyo3(signature = (kind, scene, *, frame=None, overrides=Vec::new(), threads=None, force=false, progress=None, grids=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub fn light_frame(
     py: Python<'_>,
@@ -57,8 +57,10 @@ pub fn light_frame(
     threads: Option<usize>,
     force: bool,
     progress: Option<Py<PyAny>>,
+    grids: Vec<crate::grid_arrays::GridArray<'_>>,
 ) -> PyResult<LitFrameHandle> {
     let source = SceneSource::new(kind, scene).map_err(to_py)?;
+    let memory = crate::grid_arrays::memory_source(&grids, "<grids>").map_err(to_py)?;
     let flags = run_flags(threads, force);
     let observer = Arc::new(PyObserver::new(progress));
     let (ready_tx, ready_rx) = mpsc::channel::<Outcome<(SceneFile, StageTimings)>>();
@@ -69,6 +71,7 @@ pub fn light_frame(
         let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| -> Result<(), Error> {
             let observer = &*worker_observer;
             let mut base = source.load(&overrides, &flags)?;
+            base.memory_grids = memory;
             let (scene, pool) = crate::plan_one(&mut base, frame, observer)?;
             pool.install(|| {
                 render_views(&scene, observer, |view, timings| {

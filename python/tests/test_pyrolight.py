@@ -247,3 +247,55 @@ def test_a_lit_frame_renders_any_view_as_render_does():
 def test_a_lit_frame_needs_the_hierarchy():
     with pytest.raises(pyrolight.UsageError, match="lgh"):
         pyrolight.Frame(EXAMPLE, overrides={**SMALL, "render.method": "pathtrace"})
+
+
+def test_grids_from_memory_render_as_the_file_they_came_from():
+    grids = pyrolight.read_grids(CACHE)
+    assert {"density", "flame"} <= set(grids)
+    d = grids["density"]
+    assert d["values"].dtype == np.float32 and d["mask"].shape == d["values"].shape
+    # The file's Mantaflow metadata places it by cell centres; arrays carry no such metadata.
+    image = pyrolight.render(EXAMPLE, grids=grids, overrides={**SMALL, "volume.voxel_centers": "cell"})
+    from_file = pyrolight.render(EXAMPLE, overrides=SMALL)
+    for name in from_file.aovs:
+        assert np.array_equal(image.aovs[name], from_file.aovs[name]), name
+    lit = pyrolight.Frame(EXAMPLE, grids=grids, overrides={**SMALL, "volume.voxel_centers": "cell"})
+    assert np.array_equal(lit.render().beauty, from_file.beauty)
+
+
+def ball(n=24):
+    x = (np.indices((n, n, n)).astype(np.float32) - (n - 1) / 2) / (n / 2)
+    r = np.sqrt((x**2).sum(axis=0))
+    return np.clip(1.0 - r, 0.0, None).astype(np.float32)
+
+
+def test_dense_arrays_render_with_their_matrix_and_are_checked_as_a_file():
+    density = ball()
+    m = np.diag([0.1, 0.1, 0.1, 1.0])
+    m[:3, 3] = [-1.2, -1.2, -1.2]
+    scene = {
+        "camera": {"position": [0.0, -5.0, 0.0], "look_at": [0.0, 0.0, 0.0], "up": [0, 0, 1], "resolution": [32, 24]},
+        "volume": {"density_scale": 4.0},
+        "render": {"spp": 2},
+    }
+    grids = {"density": (density, m), "flame": (density * 2.0, m)}
+    image = pyrolight.render(scene, grids=grids)
+    assert image.emission.max() > 0 and image.beauty[..., 3].max() > 0.5
+    # Moved by its matrix, the smoke leaves the view.
+    moved = m.copy()
+    moved[:3, 3] += [10.0, 0.0, 0.0]
+    away = pyrolight.render(scene, grids={"density": (density, moved), "flame": (density * 2.0, moved)})
+    assert away.beauty.max() == 0.0
+    # A mask keeps only the voxels it marks: half the ball.
+    mask = np.zeros(density.shape, dtype=bool)
+    mask[:12] = True
+    half = pyrolight.render(scene, grids={"density": (density, m, mask), "flame": (density * 2.0, m, mask)})
+    assert 0 < half.emission.sum() < image.emission.sum()
+    bad = density.copy()
+    bad[3, 3, 3] = np.nan
+    with pytest.raises(pyrolight.InputError, match="density"):
+        pyrolight.render(scene, grids={"density": (bad, m), "flame": (density, m)})
+    with pytest.raises(pyrolight.InputError, match="density"):
+        pyrolight.render(scene, grids={"density": (-density, m), "flame": (density, m)})
+    with pytest.raises(ValueError):
+        pyrolight.render(scene, grids={"density": (density[0], m)})

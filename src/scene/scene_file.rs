@@ -512,6 +512,10 @@ pub struct SceneFile {
     /// The camera file's frames (`camera.file`), read and checked with the scene.
     #[serde(skip)]
     pub camera_track: Option<std::sync::Arc<CameraTrack>>,
+    /// Grids held in memory that the frame reads instead of `volume.path`'s file (the Python
+    /// module's `grids=`; the path then names them in messages).
+    #[serde(skip)]
+    pub memory_grids: Option<crate::vdb::MemorySource>,
 }
 
 fn scene_error(path: &Path, detail: impl std::fmt::Display) -> Error {
@@ -694,10 +698,11 @@ impl SceneFile {
     }
     /// The cache as messages name it: its path and the frame (of the sequence, else from its name).
     pub fn cache_file(&self) -> CacheFile {
-        match self.cache_frame.or(self.frame) {
+        let file = match self.cache_frame.or(self.frame) {
             Some(f) => CacheFile::with_frame(self.volume_path(), f),
             None => CacheFile::new(self.volume_path()),
-        }
+        };
+        file.in_memory(self.memory_grids.clone())
     }
     pub fn output_path(&self) -> PathBuf {
         self.resolve(&self.output.path)

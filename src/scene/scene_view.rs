@@ -49,6 +49,7 @@ impl SceneFile {
         view.base_dir = self.base_dir.clone();
         view.frame = self.frame;
         view.cache_frame = self.cache_frame;
+        view.memory_grids = self.memory_grids.clone();
         view.lighting.shot_fire_level = self.lighting.shot_fire_level;
         view.lighting.shot_fire_depth = self.lighting.shot_fire_depth;
         if self.camera_track.is_some() {

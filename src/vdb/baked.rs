@@ -81,7 +81,7 @@ pub fn write_baked(
     let in_path = path_str(input)?;
     // The grid descriptors against the file's size (a cut file), before any grid is read.
     list_grids(input)?;
-    let out_file = CacheFile { path: output.to_path_buf(), frame: input.frame };
+    let out_file = CacheFile { path: output.to_path_buf(), frame: input.frame, memory: None };
     let out_path = path_str(&out_file)?;
     if let Some((_, v)) = grid.blocks.iter().find(|(_, v)| v.len() != 512) {
         return Err(VdbError::Write { file: out_file, detail: format!("a block of {} values, not 512", v.len()) });

@@ -8,6 +8,7 @@
 mod baked;
 mod bridge;
 mod deep_exr;
+mod memory_grids;
 // The failure cases (`crate::eval`) write their caches with it in every build.
 #[cfg_attr(not(feature = "fixtures"), allow(dead_code))]
 pub(crate) mod fixtures;
@@ -24,6 +25,7 @@ pub use fixtures::{
     write_fixture, write_fixture_with_vectors, write_vector_fixture, write_vector_fixtures, FixtureGrid,
     VectorFixtureGrid,
 };
+pub use memory_grids::{DenseCopy, DenseGrid, MemoryGrids, MemorySource};
 
 /// A cache file as users see it in messages: its path and, where the name carries one
 /// (`explosion.0016.vdb`), its frame number.
@@ -31,18 +33,25 @@ pub use fixtures::{
 pub struct CacheFile {
     pub path: PathBuf,
     pub frame: Option<i64>,
+    /// Grids held in memory that stand for the file (`path` then only names them).
+    pub memory: Option<MemorySource>,
 }
 
 impl CacheFile {
     pub fn new(path: impl Into<PathBuf>) -> Self {
         let path = path.into();
         let frame = frame_number_of(&path);
-        CacheFile { path, frame }
+        CacheFile { path, frame, memory: None }
     }
 
     /// A cache of a known frame (a frame range names its frames; no guess from the name).
     pub fn with_frame(path: impl Into<PathBuf>, frame: i64) -> Self {
-        CacheFile { path: path.into(), frame: Some(frame) }
+        CacheFile { path: path.into(), frame: Some(frame), memory: None }
+    }
+
+    /// This cache read from `memory` instead of its file.
+    pub fn in_memory(self, memory: Option<MemorySource>) -> Self {
+        CacheFile { memory, ..self }
     }
 }
 
@@ -150,6 +159,9 @@ fn path_str(file: &CacheFile) -> Result<&str, VdbError> {
 /// Lists the grids of a file from metadata only (no voxels are read). The file's grid
 /// descriptors are checked against its size first, so a truncated file is an error.
 pub fn list_grids(file: &CacheFile) -> Result<Vec<GridMeta>, VdbError> {
+    if let Some(m) = &file.memory {
+        return Ok(m.0.metas());
+    }
     let path = path_str(file)?;
     if !file.path.exists() {
         return Err(VdbError::Missing { file: file.clone() });
@@ -183,6 +195,9 @@ pub struct RawFloatGrid {
 /// transform, or an active voxel count that disagrees with the file's metadata (truncation).
 pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
     let path = listed_path(file, names)?;
+    if let Some(m) = &file.memory {
+        return Ok(m.0.read(names));
+    }
     read_listed(file, path, names)
 }
 
@@ -193,6 +208,9 @@ pub fn read_float_grids(file: &CacheFile, names: &[String]) -> Result<Vec<RawFlo
 pub fn read_float_grids_side_by_side(file: &CacheFile, names: &[String]) -> Result<Vec<RawFloatGrid>, VdbError> {
     use rayon::prelude::*;
     let path = listed_path(file, names)?;
+    if let Some(m) = &file.memory {
+        return Ok(m.0.read(names));
+    }
     names
         .par_iter()
         .map(|name| {
@@ -218,7 +236,7 @@ pub fn grid_list(metas: &[GridMeta]) -> String {
 /// before any voxel is read, so that a missing grid lists what exists).
 fn listed_path<'f>(file: &'f CacheFile, names: &[String]) -> Result<&'f str, VdbError> {
     let path = path_str(file)?;
-    if !file.path.exists() {
+    if file.memory.is_none() && !file.path.exists() {
         return Err(VdbError::Missing { file: file.clone() });
     }
     let metas = list_grids(file)?;
@@ -246,6 +264,10 @@ fn read_listed(file: &CacheFile, path: &str, names: &[String]) -> Result<Vec<Raw
 /// grid that is not a 3-vector.
 pub fn read_vector_grid(file: &CacheFile, name: &str) -> Result<[RawFloatGrid; 3], VdbError> {
     let path = listed_path(file, &[name.to_string()])?;
+    if file.memory.is_some() {
+        let detail = "grids from memory are float grids; a vector grid (a velocity) must come from a file".into();
+        return Err(VdbError::NotVector { file: file.clone(), grid: name.to_string(), detail });
+    }
     let data = ffi::read_vector_grid(path, name).map_err(|e| VdbError::from_shim(file, Some(name), e))?;
     let mut it = data.into_iter().map(raw_from_ffi);
     match (it.next(), it.next(), it.next()) {
