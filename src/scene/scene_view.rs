@@ -67,7 +67,7 @@ mod tests {
     fn a_view_sets_camera_and_film_keys_and_refuses_the_light() {
         let scene = SceneFile::parse("[volume]\npath = \"x.vdb\"\n", std::path::Path::new("s.toml"), &[]).unwrap();
         let view = scene.view(&["camera.fov=20".into(), "render.spp=3".into()]).unwrap();
-        assert_eq!((view.camera.fov, view.render.spp), (20.0, 3));
+        assert_eq!((view.camera.fov, view.render.spp), (Some(20.0), 3));
         assert_eq!(view.volume, scene.volume);
         assert_eq!(scene.view(&[]).unwrap(), scene);
         for key in ["volume.density_scale=2", "lighting.bounces=0", "render.method=\"reference\"", "render.step=2"] {
