@@ -1,0 +1,109 @@
+"""The Blender add-on in Blender 3.4: `blender -b --factory-startup --python-exit-code 1 --python
+blender_addon.py -- PYTHON_DIR` (python/run-tests runs it). It builds the bundled example as an
+artist would — a Volume object loading the cache, a Principled Volume (density 4, colour 0.8,
+blackbody 1), a camera where the example's is — then checks the scene the add-on reads from it
+and runs its four operators: Render Frame against the CLI's render of scenes/example.toml,
+Render Animation, Bake (a new Volume object with the baked material), Light Rig (keyed lights)."""
+
+import math
+import os
+import pathlib
+import sys
+import tempfile
+
+python_dir = pathlib.Path(sys.argv[sys.argv.index("--") + 1])
+sys.path.insert(0, str(python_dir / "blender"))
+sys.path.insert(0, str(python_dir))
+
+import bpy  # noqa: E402
+
+import pyrolight  # noqa: E402
+import pyrolight_addon  # noqa: E402
+
+repo = python_dir.parent
+cache = repo / "scenes" / "explosion.0016.vdb"
+
+
+def check(condition, what):
+    if not condition:
+        raise SystemExit(f"blender add-on: {what}")
+
+
+pyrolight_addon.register()
+scene = bpy.context.scene
+for o in list(bpy.data.objects):
+    bpy.data.objects.remove(o, do_unlink=True)
+
+volume = bpy.data.volumes.new("cache")
+volume.filepath = str(cache)
+fire = bpy.data.objects.new("fire", volume)
+scene.collection.objects.link(fire)
+mat = bpy.data.materials.new("fire")
+mat.use_nodes = True
+nodes = mat.node_tree.nodes
+nodes.clear()
+out = nodes.new("ShaderNodeOutputMaterial")
+vol = nodes.new("ShaderNodeVolumePrincipled")
+vol.inputs["Density"].default_value = 4.0
+vol.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+vol.inputs["Blackbody Intensity"].default_value = 1.0
+mat.node_tree.links.new(vol.outputs["Volume"], out.inputs["Volume"])
+volume.materials.append(mat)
+
+cam_data = bpy.data.cameras.new("cam")
+cam_data.sensor_fit = "HORIZONTAL"
+cam_data.angle = math.radians(40.0)
+cam = bpy.data.objects.new("cam", cam_data)
+scene.collection.objects.link(cam)
+cam.location = (2.0, -3.5, 1.5)
+cam.rotation_euler = (math.pi / 2.0, 0.0, 0.0)  # looks along +Y, up +Z
+scene.camera = cam
+scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 48, 100
+scene.frame_start, scene.frame_end, scene.frame_current = 1, 2, 1
+
+tmp = tempfile.mkdtemp()
+settings = scene.pyrolight
+settings.output_dir, settings.spp, settings.max_lights = tmp + "/", 4, 16
+bpy.context.view_layer.objects.active = fire
+
+# The scene the add-on reads.
+s, cache_frame = pyrolight_addon.scene_of(bpy.context, fire, 1)
+check(cache_frame is None and s["volume"]["path"] == str(cache), f"cache {s['volume']['path']}")
+check(s["volume"]["density_scale"] == 4.0 and abs(s["volume"]["albedo"][0] - 0.8) < 1e-6, f"volume {s['volume']}")
+c = s["camera"]
+check(abs(c["fov"] - 40.0) < 1e-4 and c["resolution"] == [64, 48], f"camera {c}")
+check(max(abs(a - b) for a, b in zip(c["look_at"], (2.0, -2.5, 1.5))) < 1e-5, f"look_at {c['look_at']}")
+check(max(abs(a - b) for a, b in zip(c["up"], (0.0, 0.0, 1.0))) < 1e-5, f"up {c['up']}")
+
+# Render Frame: the example's image (the same camera up to float rounding of the matrix).
+check(bpy.ops.pyrolight.render_frame() == {"FINISHED"}, "Render Frame failed")
+exr = os.path.join(tmp, "fire.0001.exr")
+check(os.path.exists(exr) and settings.last_image in bpy.data.images, "no image loaded")
+reference = os.path.join(tmp, "example.exr")
+pyrolight.render(repo / "scenes" / "example.toml", overrides={"camera.resolution": [64, 48], "render.spp": 4}).write(
+    reference
+)
+m = pyrolight.compare(reference, exr)
+check(m["rel_rmse_lum"] < 1e-3 and abs(m["mean_lum_ratio"] - 1.0) < 1e-3, f"against the example: {m}")
+
+check(bpy.ops.pyrolight.render_animation() == {"FINISHED"}, "Render Animation failed")
+check(all(os.path.exists(os.path.join(tmp, f"fire.{f:04d}.exr")) for f in (1, 2)), "animation frames missing")
+
+scene.frame_end = 1
+check(bpy.ops.pyrolight.bake() == {"FINISHED"}, "Bake failed")
+baked = bpy.data.objects.get("fire baked")
+check(baked is not None and baked.type == "VOLUME", "no baked Volume object")
+grids = {g["name"] for g in pyrolight.info(bpy.path.abspath(baked.data.filepath))}
+check({"scatter", "density", "flame"} <= grids, f"baked grids {grids}")
+baked_mat = baked.data.materials[0]
+attrs = {n.attribute_name for n in baked_mat.node_tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+check({"scatter", "flame"} <= attrs, f"baked material attributes {attrs}")
+
+check(bpy.ops.pyrolight.light_rig() == {"FINISHED"}, "Light Rig failed")
+rig = bpy.data.collections.get("fire rig")
+check(rig is not None and 0 < len(rig.objects) <= 16, "no rig lights")
+lamp = rig.objects[0]
+check(lamp.type == "LIGHT" and lamp.data.energy > 0 and lamp.animation_data is not None, "rig lights not keyed")
+
+print(f"blender add-on: scene, Render Frame (lum rel RMSE {m['rel_rmse_lum']:.2e} against the example), "
+      f"Render Animation, Bake, Light Rig ({len(rig.objects)} lights) in Blender {bpy.app.version_string}")
