@@ -280,8 +280,31 @@ class PYROLIGHT_OT_render_frame(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def write_camera_file(context, obj, frames):
+    """The scene camera at each of `frames` as a pyrolight camera file (README, "A moving
+    camera"), beside the renders; its path."""
+    entries = []
+    for f in frames:
+        c = camera_of(context.scene, f)
+        entries.append({"frame": f, "position": c["position"], "look_at": c["look_at"], "up": c["up"], "fov": c["fov"]})
+    path = output_path(context, obj, "_camera.json")
+    with open(path, "w") as out:
+        json.dump({"frames": entries}, out, indent=1)
+    return path
+
+
+def cache_offset(obj, frames):
+    """Cache frame − scene frame where it is the same over `frames` (a fluid domain, a Volume
+    sequence played straight), else None (a single file, or a repeating or ping-pong sequence)."""
+    if fluid_domain(obj) is not None:
+        return 0
+    offsets = {cache_of(obj, f)[1] - f for f in frames} if obj.data.is_sequence else {None}
+    return offsets.pop() if len(offsets) == 1 and None not in offsets else None
+
+
 class PYROLIGHT_OT_render_animation(bpy.types.Operator):
-    """Render the scene's frame range with pyrolight, one EXR per frame"""
+    """Render the scene's frame range with pyrolight, one EXR per frame: a cache sequence as one
+    frame batch (the hierarchy's levels fixed for the shot, the camera per frame)"""
 
     bl_idname = "pyrolight.render_animation"
     bl_label = "Render Animation"
@@ -292,18 +315,40 @@ class PYROLIGHT_OT_render_animation(bpy.types.Operator):
         wm = context.window_manager
         wm.progress_begin(0, len(frames))
         current = scene.frame_current
+        offset = cache_offset(obj, frames)
+        pl = module()
         try:
-            for i, frame in enumerate(frames):
-                render_frame(context, obj, frame, output_path(context, obj, f".{frame:04d}.exr"))
-                wm.progress_update(i + 1)
+            if offset is not None:
+                self.batch(context, obj, frames, offset, pl, wm)
+            else:
+                for i, frame in enumerate(frames):
+                    render_frame(context, obj, frame, output_path(context, obj, f".{frame:04d}.exr"))
+                    wm.progress_update(i + 1)
         except Exception as e:
-            self.report({"ERROR"}, f"frame {frame}: {e}")
+            self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
         finally:
             wm.progress_end()
             scene.frame_set(current)
         self.report({"INFO"}, f"pyrolight: rendered {len(frames)} frames")
         return {"FINISHED"}
+
+    @staticmethod
+    def batch(context, obj, frames, offset, pl, wm):
+        s, _ = scene_of(context, obj, frames[0])
+        s["camera"]["file"] = write_camera_file(context, obj, frames)
+        spec = f"{frames[0]}-{frames[-1]}x{frames.step}"
+        output = output_path(context, obj, ".{frame:04}.exr")
+
+        def progress(fraction, stage):
+            m = re.match(r"frame -?\d+ \((\d+)/\d+\)", stage)
+            if m:
+                wm.progress_update(int(m.group(1)) - 1 + fraction)
+
+        if pl is not None:
+            pl.render_frames(s, output, frames=spec, frame_offset=offset, progress=progress)
+        else:
+            run_cli(["render", "-q", "-o", output, "--frames", spec, "--frame-offset", str(offset)], s)
 
 
 def baked_material(scene_dict):

@@ -13,8 +13,10 @@ tables (relative paths resolve against the current directory).
 *overrides* are scene keys set over the scene, as ``--set`` sets them: a dict
 ``{"volume.density_scale": 8}`` or a list of ``"key=value"`` strings (TOML values).
 
-*progress* is called as ``progress(fraction, stage)`` (fraction of the stage, 0–1) from the
-render's worker threads; an exception it raises stops the work and is raised by the call.
+*progress* is called as ``progress(fraction, stage)`` (fraction of the stage, 0–1) on the
+calling thread while it waits, at most every 50 ms, with the latest progress (so a GUI host may
+update its own progress bar from it); an exception it raises stops the work and is raised by
+the call.
 """
 
 import json
@@ -30,6 +32,7 @@ __version__ = _native.__version__
 
 __all__ = [
     "render",
+    "render_frames",
     "bake",
     "light_rig",
     "info",
@@ -326,6 +329,47 @@ class Frame:
         image = Image(native)
         _warn(image.warnings)
         return image
+
+
+def render_frames(
+    scene,
+    output,
+    *,
+    frames,
+    shot_frames=None,
+    frame_offset=None,
+    skip_existing=False,
+    stats=None,
+    overrides=None,
+    method=None,
+    threads=None,
+    progress=None,
+    force=False,
+):
+    """Renders the frames ``frames`` (a spec: ``"1-48"``, ``"1-48x2"``, ``"1,5,10-20"``) of
+    ``scene`` as ``pyrolight render --frames`` does — the hierarchy's levels fixed for the shot
+    (``shot_frames``, default the frames themselves), each frame's failure its own — writing
+    ``output`` (a frame pattern: ``out.{frame:04}.exr``) and the PNG beside each. ``frame_offset``:
+    cache frame = shot frame + N. The stage ``progress`` hears is prefixed with the frame
+    (``"frame 16 (2/10): illumination"``). Raises :class:`FramesFailedError` where some frames
+    failed (the others are written)."""
+    kind, text = _scene_arg(scene)
+    messages = _native.render_frames(
+        kind,
+        text,
+        os.fspath(output),
+        frames=str(frames),
+        shot_frames=None if shot_frames is None else str(shot_frames),
+        frame_offset=frame_offset,
+        skip_existing=skip_existing,
+        stats=None if stats is None else os.fspath(stats),
+        overrides=_overrides_arg(overrides),
+        method=method,
+        threads=threads,
+        force=force,
+        progress=progress,
+    )
+    _warn(messages)
 
 
 def bake(

@@ -19,6 +19,7 @@ use pyo3::types::PyBytes;
 use pyrolight::batch::{plan_frames, ShotPlan, ShotRequest};
 use pyrolight::cli::bake::{bake_scene, BakeArgs};
 use pyrolight::cli::lights_args::LightsArgs;
+use pyrolight::cli::render::{render_scene, RenderArgs};
 use pyrolight::cli::{run_flags, thread_pool, FarmArgs};
 use pyrolight::output::RgbImage;
 use pyrolight::render::{render_frame, RenderedFrame};
@@ -101,6 +102,71 @@ fn render(
     Ok(RenderedImage::new(scene, rendered, observer.take_warnings()))
 }
 
+/// Renders frames to EXR and PNG as a batch (see the package's `render_frames`); returns the
+/// warnings.
+#[pyfunction]
+#[pyo3(signature = (kind, scene, output, *, frames=None, shot_frames=None, frame_offset=None, skip_existing=false, stats=None, overrides=Vec::new(), method=None, threads=None, force=false, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn render_frames(
+    py: Python<'_>,
+    kind: &str,
+    scene: String,
+    output: String,
+    frames: Option<String>,
+    shot_frames: Option<String>,
+    frame_offset: Option<i64>,
+    skip_existing: bool,
+    stats: Option<String>,
+    overrides: Vec<String>,
+    method: Option<String>,
+    threads: Option<usize>,
+    force: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Vec<String>> {
+    let source = SceneSource::new(kind, scene).map_err(to_py)?;
+    let method = method.as_deref().map(method_named).transpose().map_err(to_py)?;
+    let flags = SceneFlags { method, ..run_flags(threads, force) };
+    let farm = farm_args(frames, shot_frames, frame_offset, skip_existing, stats);
+    let args = RenderArgs {
+        scene: PathBuf::new(),
+        set: Vec::new(),
+        output: Some(PathBuf::from(output)),
+        res: None,
+        spp: None,
+        threads,
+        method: None,
+        placement: None,
+        farm,
+        force,
+    };
+    let observer = PyObserver::new(progress);
+    run_detached(py, &observer, || {
+        let base = source.load(&overrides, &flags)?;
+        render_scene(&args, base, &observer)
+    })
+    .map_err(stopped_to_py)?;
+    Ok(observer.take_warnings())
+}
+
+/// The farm flags of a Python batch (progress and the per-frame lines are the caller's).
+fn farm_args(
+    frames: Option<String>,
+    shot_frames: Option<String>,
+    frame_offset: Option<i64>,
+    skip_existing: bool,
+    stats: Option<String>,
+) -> FarmArgs {
+    FarmArgs {
+        frames,
+        shot_frames,
+        frame_offset,
+        skip_existing,
+        stats: stats.map(PathBuf::from),
+        progress: Some("none".into()),
+        quiet: true,
+    }
+}
+
 /// Bakes frames to VDB (see the package's `bake`); returns the warnings.
 #[pyfunction]
 #[pyo3(signature = (kind, scene, output, *, frames=None, shot_frames=None, frame_offset=None, skip_existing=false, stats=None, overrides=Vec::new(), half=false, threads=None, force=false, progress=None))]
@@ -122,15 +188,7 @@ fn bake(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<String>> {
     let source = SceneSource::new(kind, scene).map_err(to_py)?;
-    let farm = FarmArgs {
-        frames,
-        shot_frames,
-        frame_offset,
-        skip_existing,
-        stats: stats.map(PathBuf::from),
-        progress: Some("none".into()),
-        quiet: true,
-    };
+    let farm = farm_args(frames, shot_frames, frame_offset, skip_existing, stats);
     let args =
         BakeArgs { scene: PathBuf::new(), output: PathBuf::from(output), set: overrides, half, threads, force, farm };
     let observer = PyObserver::new(progress);
@@ -228,6 +286,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<lit_frame_handle::LitFrameHandle>()?;
     m.add_function(wrap_pyfunction!(lit_frame_handle::light_frame, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(render_frames, m)?)?;
     m.add_function(wrap_pyfunction!(bake, m)?)?;
     m.add_function(wrap_pyfunction!(light_rig, m)?)?;
     m.add_function(wrap_pyfunction!(info, m)?)?;

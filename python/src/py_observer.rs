@@ -1,5 +1,7 @@
 //! [`PyObserver`]: the renderer's observer for a Python call — progress to the caller's
-//! callback (`progress(fraction, stage)`), warnings kept for the caller, cancellation when the
+//! callback (`progress(fraction, stage)`, called on the calling thread while it waits, at most
+//! every [`INTERRUPT_POLL`], with the latest progress the workers recorded), warnings kept for
+//! the caller, cancellation when the
 //! Python thread is interrupted (Ctrl-C, `KeyboardInterrupt`) — and [`run_detached`], which runs
 //! a job off the GIL on its own thread while the calling thread watches for the interrupt.
 //!
@@ -31,11 +33,13 @@ pub struct PyObserver {
     cancel: AtomicBool,
     /// The callback's exception, raised once the job has stopped.
     callback_error: Mutex<Option<PyErr>>,
-    /// The last reported stage fraction in thousandths (u32::MAX: none yet), so that the
-    /// callback hears each stage's progress in steps of 0.1% at most and workers do not queue
-    /// on the GIL for every tile.
-    last: AtomicU32,
-    last_stage: Mutex<String>,
+    /// The latest progress the workers reported and the callback has not heard: the stage's
+    /// fraction in millionths and its label (the stage, after the batch's frame).
+    pending_fraction: AtomicU32,
+    pending_stage: Mutex<String>,
+    heard: AtomicBool,
+    /// "frame 16 (2/10)" while a batch runs a frame.
+    frame: Mutex<String>,
     warnings: Mutex<Vec<String>>,
 }
 
@@ -45,8 +49,10 @@ impl PyObserver {
             callback,
             cancel: AtomicBool::new(false),
             callback_error: Mutex::new(None),
-            last: AtomicU32::new(u32::MAX),
-            last_stage: Mutex::new(String::new()),
+            pending_fraction: AtomicU32::new(0),
+            pending_stage: Mutex::new(String::new()),
+            heard: AtomicBool::new(true),
+            frame: Mutex::new(String::new()),
             warnings: Mutex::new(Vec::new()),
         }
     }
@@ -55,37 +61,46 @@ impl PyObserver {
     pub fn take_warnings(&self) -> Vec<String> {
         std::mem::take(&mut *self.warnings.lock().unwrap_or_else(|e| e.into_inner()))
     }
+
+    /// Hands the callback the latest progress, if it has not heard it: on the calling thread
+    /// (GUI hosts allow their calls there only), by [`wait_for`]. An exception it raises
+    /// cancels the job.
+    fn deliver(&self, py: Python<'_>) {
+        let Some(callback) = &self.callback else { return };
+        if self.heard.swap(true, Ordering::Relaxed) {
+            return;
+        }
+        let fraction = self.pending_fraction.load(Ordering::Relaxed) as f64 / 1e6;
+        let stage = self.pending_stage.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        if let Err(e) = callback.call1(py, (fraction, stage)) {
+            *self.callback_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+            self.cancel.store(true, Ordering::Relaxed);
+        }
+    }
 }
 
 /// The unwind payload of a cancelled job.
 struct Cancelled;
 
 impl Observer for PyObserver {
+    /// Records the progress for [`PyObserver::deliver`] (no GIL, no allocation but when the
+    /// stage changes); unwinds once the job is cancelled.
     fn progress(&self, stage: &str, done: usize, total: usize) {
         if self.cancel.load(Ordering::Relaxed) {
             std::panic::resume_unwind(Box::new(Cancelled));
         }
-        let Some(callback) = &self.callback else { return };
-        let fraction = if total == 0 { 1.0 } else { done as f64 / total as f64 };
-        let milli = (fraction * 1000.0) as u32;
-        {
-            // Another worker reporting now: this step is dropped (the next one reports).
-            let Ok(mut last_stage) = self.last_stage.try_lock() else { return };
-            let same_stage = *last_stage == stage;
-            if same_stage && self.last.load(Ordering::Relaxed) == milli {
-                return;
-            }
-            if !same_stage {
-                *last_stage = stage.to_string();
-            }
-            self.last.store(milli, Ordering::Relaxed);
+        if self.callback.is_none() {
+            return;
         }
-        Python::attach(|py| {
-            if let Err(e) = callback.call1(py, (fraction, stage)) {
-                *self.callback_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
-                self.cancel.store(true, Ordering::Relaxed);
-            }
-        });
+        let fraction = if total == 0 { 1.0 } else { done as f64 / total as f64 };
+        // Another worker recording now: this step is dropped (the next one records).
+        let Ok(mut pending) = self.pending_stage.try_lock() else { return };
+        if !pending.ends_with(stage) {
+            let frame = self.frame.lock().unwrap_or_else(|e| e.into_inner());
+            *pending = if frame.is_empty() { stage.to_string() } else { format!("{frame}: {stage}") };
+        }
+        self.pending_fraction.store((fraction.clamp(0.0, 1.0) * 1e6) as u32, Ordering::Relaxed);
+        self.heard.store(false, Ordering::Relaxed);
     }
 
     fn warning(&self, message: &str) {
@@ -94,7 +109,12 @@ impl Observer for PyObserver {
 }
 
 impl BatchObserver for PyObserver {
-    fn begin_frame(&self, _index: usize, _count: usize, _frame: Option<i64>) {}
+    fn begin_frame(&self, index: usize, count: usize, frame: Option<i64>) {
+        let name = frame.map_or_else(String::new, |f| format!("frame {f} "));
+        *self.frame.lock().unwrap_or_else(|e| e.into_inner()) = format!("{name}({}/{count})", index + 1);
+        // The next stage is labelled with this frame.
+        self.pending_stage.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    }
     fn end_frame(&self, _outcome: &str) {}
 }
 
@@ -136,10 +156,19 @@ pub fn wait_for<T>(observer: &PyObserver, done: &mpsc::Receiver<Outcome<T>>) -> 
     let mut interrupt: Option<PyErr> = None;
     loop {
         match done.recv_timeout(INTERRUPT_POLL) {
-            Ok(outcome) => return (interrupt, outcome),
+            Ok(outcome) => {
+                if interrupt.is_none() && matches!(outcome, Ok(Ok(_))) {
+                    // The last progress (the end of the last stage).
+                    Python::attach(|py| observer.deliver(py));
+                }
+                return (interrupt, outcome);
+            }
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if interrupt.is_none() {
-                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    if let Err(e) = Python::attach(|py| {
+                        observer.deliver(py);
+                        py.check_signals()
+                    }) {
                         interrupt = Some(e);
                         observer.cancel.store(true, Ordering::Relaxed);
                     }

@@ -89,6 +89,27 @@ check(m["rel_rmse_lum"] < 1e-3 and abs(m["mean_lum_ratio"] - 1.0) < 1e-3, f"agai
 check(bpy.ops.pyrolight.render_animation() == {"FINISHED"}, "Render Animation failed")
 check(all(os.path.exists(os.path.join(tmp, f"fire.{f:04d}.exr")) for f in (1, 2)), "animation frames missing")
 
+# A cache sequence renders as one frame batch, the camera per frame from a camera file.
+seq_dir = pathlib.Path(tmp) / "seq"
+seq_dir.mkdir()
+for f in (7, 8):
+    (seq_dir / f"explosion.{f:04d}.vdb").write_bytes(cache.read_bytes())
+seq = bpy.data.volumes.new("seq")
+seq.filepath = str(seq_dir / "explosion.0007.vdb")
+seq.is_sequence, seq.frame_start, seq.frame_duration, seq.frame_offset = True, 1, 2, 6
+seq.materials.append(mat)
+seq_obj = bpy.data.objects.new("seq", seq)
+scene.collection.objects.link(seq_obj)
+check(pyrolight_addon.cache_of(seq_obj, 2)[1] == 8 and pyrolight_addon.cache_offset(seq_obj, range(1, 3)) == 6,
+      "sequence frames")
+bpy.context.view_layer.objects.active = seq_obj
+check(bpy.ops.pyrolight.render_animation() == {"FINISHED"}, "Render Animation of a sequence failed")
+for f in (1, 2):
+    m = pyrolight.compare(reference, os.path.join(tmp, f"seq.{f:04d}.exr"))
+    check(m["rel_rmse_lum"] < 1e-3, f"sequence frame {f}: {m}")
+check(os.path.exists(os.path.join(tmp, "seq_camera.json")), "no camera file")
+bpy.context.view_layer.objects.active = fire
+
 scene.frame_end = 1
 check(bpy.ops.pyrolight.bake() == {"FINISHED"}, "Bake failed")
 baked = bpy.data.objects.get("fire baked")
@@ -105,5 +126,14 @@ check(rig is not None and 0 < len(rig.objects) <= 16, "no rig lights")
 lamp = rig.objects[0]
 check(lamp.type == "LIGHT" and lamp.data.energy > 0 and lamp.animation_data is not None, "rig lights not keyed")
 
+# Where the module does not import, the add-on runs the CLI (the repository's release build).
+pyrolight_addon.module = lambda: None
+scene.frame_current = 1
+os.remove(exr)
+check(bpy.ops.pyrolight.render_frame() == {"FINISHED"}, "Render Frame through the CLI failed")
+m_cli = pyrolight.compare(reference, exr)
+check(m_cli["rel_rmse_lum"] < 1e-3, f"through the CLI: {m_cli}")
+
 print(f"blender add-on: scene, Render Frame (lum rel RMSE {m['rel_rmse_lum']:.2e} against the example), "
-      f"Render Animation, Bake, Light Rig ({len(rig.objects)} lights) in Blender {bpy.app.version_string}")
+      f"Render Animation (a file, a sequence), Bake, Light Rig ({len(rig.objects)} lights), the CLI's Render Frame "
+      f"in Blender {bpy.app.version_string}")

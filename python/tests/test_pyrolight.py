@@ -299,3 +299,24 @@ def test_dense_arrays_render_with_their_matrix_and_are_checked_as_a_file():
         pyrolight.render(scene, grids={"density": (-density, m), "flame": (density, m)})
     with pytest.raises(ValueError):
         pyrolight.render(scene, grids={"density": (density[0], m)})
+
+
+def test_render_frames_is_the_cli_batch(tmp_path):
+    for f in (16, 17):
+        shutil.copy(CACHE, tmp_path / f"explosion.{f:04d}.vdb")
+    scene = tomllib.loads(EXAMPLE.read_text())
+    scene["volume"]["path"] = str(tmp_path / "explosion.{frame:04}.vdb")
+    seen = []
+    pyrolight.render_frames(
+        scene, tmp_path / "o.{frame:04}.exr", frames="16-17", overrides={**SMALL, "output.half": False},
+        progress=lambda f, stage: seen.append(stage),
+    )
+    single = pyrolight.render(EXAMPLE, overrides=SMALL)
+    for f in (16, 17):
+        assert np.array_equal(pyrolight.read_exr(tmp_path / f"o.{f:04d}.exr"), single.rgb)
+        assert (tmp_path / f"o.{f:04d}.png").exists()
+    assert any(s.startswith("frame 17 (2/2): ") for s in seen), seen[-3:]
+    (tmp_path / "explosion.0017.vdb").write_bytes(b"not a vdb")
+    with pytest.raises(pyrolight.FramesFailedError) as e:
+        pyrolight.render_frames(scene, tmp_path / "p.{frame:04}.exr", frames="16-18", overrides=SMALL)
+    assert "17" in str(e.value) and (tmp_path / "p.0016.exr").exists()

@@ -31,7 +31,7 @@ pub mod info;
 pub mod light_rig;
 mod lights;
 pub mod lights_args;
-mod render;
+pub mod render;
 
 use clap::{Parser, Subcommand};
 

@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::batch_observer::ProgressDialect;
 use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
-use crate::batch::{plan_frames, run_inputs, BatchJob, ShotPlan};
+use crate::batch::{plan_frames, run_inputs, BatchJob, BatchObserver, ShotPlan};
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
@@ -93,17 +93,23 @@ fn check_outputs(args: &RenderArgs, scenes: &[SceneFile], shot_caches: &[PathBuf
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), Error> {
-    let mut base = SceneFile::load_with_flags(&args.scene, &args.set, &flags(args)?)?;
+    let base = SceneFile::load_with_flags(&args.scene, &args.set, &flags(args)?)?;
+    render_scene(args, base, args.farm.dialect().observer().as_ref())
+}
+
+/// [`run`] on a scene already read (`args.scene`, `set` and the flags that set scene keys are
+/// not read again), telling `observer` of the frames' progress and warnings: the Python
+/// module's entry for a frame batch.
+pub fn render_scene(args: &RenderArgs, mut base: SceneFile, observer: &dyn BatchObserver) -> Result<(), Error> {
     if let Some(o) = &args.output {
         set_output(&mut base, o)?;
     }
     let farm = &args.farm;
     let chatty = farm.dialect() != ProgressDialect::None;
     let pool = thread_pool(&base)?;
-    let observer = farm.dialect().observer();
     let outputs = [("output.path", Some(base.output.path.clone())), ("output.png", base.output.png.clone())];
     let ShotPlan { scenes, shot_caches } =
-        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer.as_ref(), &mut farm.shot_note())?;
+        plan_frames(farm.shot_request(), &mut base, &outputs, &pool, observer, &mut farm.shot_note())?;
     check_outputs(args, &scenes, &shot_caches)?;
     for w in base.warnings() {
         observer.warning(&w);
@@ -112,7 +118,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Error> {
         // A cache that cannot be read fails its frame below.
         let _ = print_reference_estimate(&scenes[0], pool.current_num_threads());
     }
-    run_job(farm, &scenes, BatchJob::Render, &pool, observer.as_ref())
+    run_job(farm, &scenes, BatchJob::Render, &pool, observer)
 }
 
 fn print_reference_estimate(scene: &SceneFile, threads: usize) -> Result<(), Error> {
