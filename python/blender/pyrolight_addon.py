@@ -62,11 +62,17 @@ def module():
 
 
 def cli_path():
+    """The CLI: the preferences' path, else `$PYROLIGHT_CLI`, else this repository's release
+    build, else `pyrolight` on the PATH."""
     p = prefs()
-    path = bpy.path.abspath(p.cli_path) if p and p.cli_path else ""
-    if not path:
-        path = os.path.join(HERE, "..", "..", "target", "release", "pyrolight")
-    return path if os.path.exists(path) else "pyrolight"
+    for path in (
+        bpy.path.abspath(p.cli_path) if p and p.cli_path else "",
+        os.environ.get("PYROLIGHT_CLI", ""),
+        os.path.join(HERE, "..", "..", "target", "release", "pyrolight"),
+    ):
+        if path and os.path.exists(path):
+            return path
+    return "pyrolight"
 
 
 # --- The scene Blender describes ----------------------------------------------------------------

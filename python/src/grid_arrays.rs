@@ -43,12 +43,12 @@ pub fn memory_source(arrays: &[GridArray<'_>], cache: &str) -> Result<Option<Mem
     Ok(Some(MemorySource(Arc::new(MemoryGrids::new(grids)))))
 }
 
+/// One grid as `read_grids` hands it back: as a [`GridArray`], with its mask.
+pub type DenseArray<'py> = (String, [usize; 3], [i32; 3], Bound<'py, PyBytes>, Bound<'py, PyBytes>, [f64; 16]);
+
 /// A file's float grids as dense arrays: `(name, dims, index origin, values, mask, matrix)`.
 #[pyfunction]
-pub fn read_grids<'py>(
-    py: Python<'py>,
-    path: String,
-) -> PyResult<Vec<(String, [usize; 3], [i32; 3], Bound<'py, PyBytes>, Bound<'py, PyBytes>, [f64; 16])>> {
+pub fn read_grids<'py>(py: Python<'py>, path: String) -> PyResult<Vec<DenseArray<'py>>> {
     let file = CacheFile::new(&path);
     let grids = py
         .detach(|| {

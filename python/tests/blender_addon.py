@@ -1,4 +1,5 @@
-"""The Blender add-on in Blender 3.4: `blender -b --factory-startup --python-exit-code 1 --python
+"""The Blender add-on, and through it the module, in Blender 3.4 (the package imported beside
+Blender's own OpenVDB, TBB and OpenEXR): `blender -b --factory-startup --python-exit-code 1 --python
 blender_addon.py -- PYTHON_DIR` (python/run-tests runs it). It builds the bundled example as an
 artist would — a Volume object loading the cache, a Principled Volume (density 4, colour 0.8,
 blackbody 1), a camera where the example's is — then checks the scene the add-on reads from it
@@ -126,7 +127,7 @@ check(rig is not None and 0 < len(rig.objects) <= 16, "no rig lights")
 lamp = rig.objects[0]
 check(lamp.type == "LIGHT" and lamp.data.energy > 0 and lamp.animation_data is not None, "rig lights not keyed")
 
-# Where the module does not import, the add-on runs the CLI (the repository's release build).
+# Where the module does not import, the add-on runs the CLI ($PYROLIGHT_CLI here).
 pyrolight_addon.module = lambda: None
 scene.frame_current = 1
 os.remove(exr)

@@ -1,8 +1,9 @@
 """The Python module against the CLI: images bit for bit, AOV shapes and dtypes, exceptions by
 exit code, scenes from text and dicts, threads, progress and cancellation.
 
-The CLI is ``$PYROLIGHT_CLI`` (``python/run-tests`` sets it to the release build the module was
-built beside); every test renders the bundled example at 64×48 (about a second each)."""
+The CLI is ``$PYROLIGHT_CLI`` (``python/run-tests`` sets it to the build ``cargo test`` made);
+the tests render the bundled example at 64×48, single-scattered but where they say (a second or
+two each: the lighting does not shrink with the image)."""
 
 import _thread
 import os
@@ -21,7 +22,9 @@ import pyrolight
 REPO = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "scenes" / "example.toml"
 CACHE = REPO / "scenes" / "explosion.0016.vdb"
-SMALL = {"camera.resolution": [64, 48], "render.spp": 4}
+# Single scattering keeps each render to a second or two; the bit-for-bit test renders the
+# default multiple scattering too.
+SMALL = {"camera.resolution": [64, 48], "render.spp": 4, "lighting.bounces": 0}
 CLI = os.environ.get("PYROLIGHT_CLI", str(REPO / "target" / "release" / "pyrolight"))
 
 
@@ -39,7 +42,7 @@ def set_args(overrides):
 
 
 def test_render_equals_the_cli_bit_for_bit(tmp_path):
-    over = {**SMALL, "output.half": False}
+    over = {**SMALL, "lighting.bounces": 2, "output.half": False}
     image = pyrolight.render(EXAMPLE, overrides=over)
     exr = tmp_path / "cli.exr"
     r = cli("render", EXAMPLE, "-q", "-o", exr, *set_args(over))
