@@ -80,6 +80,14 @@ check(max(abs(a - b) for a, b in zip(c["up"], (0.0, 0.0, 1.0))) < 1e-5, f"up {c[
 check(bpy.ops.pyrolight.render_frame() == {"FINISHED"}, "Render Frame failed")
 exr = os.path.join(tmp, "fire.0001.exr")
 check(os.path.exists(exr) and settings.last_image in bpy.data.images, "no image loaded")
+# Blender reads the EXR as a multilayer image: the AOVs are its passes (the compositor's Image
+# node shows them).
+scene.use_nodes = True
+image_node = scene.node_tree.nodes.new("CompositorNodeImage")
+image_node.image = bpy.data.images[settings.last_image]
+passes = {o.name for o in image_node.outputs}
+check(image_node.image.type == "MULTILAYER" and {"emission", "scattering", "multiple_scattering", "Depth"} <= passes,
+      f"the image's passes: {image_node.image.type} {passes}")
 reference = os.path.join(tmp, "example.exr")
 pyrolight.render(repo / "scenes" / "example.toml", overrides={"camera.resolution": [64, 48], "render.spp": 4}).write(
     reference
