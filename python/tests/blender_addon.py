@@ -135,6 +135,33 @@ check(rig is not None and 0 < len(rig.objects) <= 16, "no rig lights")
 lamp = rig.objects[0]
 check(lamp.type == "LIGHT" and lamp.data.energy > 0 and lamp.animation_data is not None, "rig lights not keyed")
 
+# A fluid domain: its cache folder's data/fluid_data_####.vdb at the scene frame, its flame
+# mapping (Blender's defaults, the preset's: the same image).
+bpy.ops.mesh.primitive_cube_add(location=(0.0, 0.0, 0.0))
+domain_obj = bpy.context.active_object
+domain_obj.name = "domain"
+bpy.ops.object.modifier_add(type="FLUID")
+fluid = domain_obj.modifiers[-1]
+fluid.fluid_type = "DOMAIN"
+# A baked cache ("All"): Blender reads it, where a Replay cache would simulate into the folder
+# on every frame change.
+fluid.domain_settings.cache_type = "ALL"
+cache_dir = pathlib.Path(tmp) / "fluid"
+fluid.domain_settings.cache_directory = str(cache_dir)
+(cache_dir / "data").mkdir(parents=True, exist_ok=True)
+(cache_dir / "data" / "fluid_data_0001.vdb").write_bytes(cache.read_bytes())
+domain_obj.data.materials.append(mat)
+s_domain, domain_frame = pyrolight_addon.scene_of(bpy.context, domain_obj, 1)
+check(s_domain["volume"]["path"].endswith("data/fluid_data_{frame:04}.vdb") and domain_frame == 1,
+      f"fluid domain cache {s_domain['volume']['path']} {domain_frame}")
+check(s_domain["volume"]["emission"]["kelvin"] == {"mode": "blender_flame", "ignition": 1.5, "max": 3.0},
+      f"fluid domain kelvin {s_domain['volume']['emission']}")
+scene.frame_current = 1
+check(bpy.ops.pyrolight.render_frame() == {"FINISHED"}, "Render Frame of a fluid domain failed")
+m_domain = pyrolight.compare(reference, os.path.join(tmp, "domain.0001.exr"))
+check(m_domain["rel_rmse_lum"] < 1e-3, f"fluid domain: {m_domain}")
+bpy.context.view_layer.objects.active = fire
+
 # Where the module does not import, the add-on runs the CLI ($PYROLIGHT_CLI here).
 pyrolight_addon.module = lambda: None
 scene.frame_current = 1
@@ -144,5 +171,5 @@ m_cli = pyrolight.compare(reference, exr)
 check(m_cli["rel_rmse_lum"] < 1e-3, f"through the CLI: {m_cli}")
 
 print(f"blender add-on: scene, Render Frame (lum rel RMSE {m['rel_rmse_lum']:.2e} against the example), "
-      f"Render Animation (a file, a sequence), Bake, Light Rig ({len(rig.objects)} lights), the CLI's Render Frame "
+      f"Render Animation (a file, a sequence), a fluid domain, Bake, Light Rig ({len(rig.objects)} lights), the CLI's Render Frame "
       f"in Blender {bpy.app.version_string}")
