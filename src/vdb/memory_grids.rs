@@ -15,6 +15,30 @@ pub struct MemoryGrids {
     grids: Vec<RawFloatGrid>,
 }
 
+/// World bounds of the voxels ijk in [lo, hi] (inclusive; each voxel covers ±½ around its
+/// value's point) under the column-major index → world matrix; `None` when lo > hi.
+pub fn index_box_world_bounds(
+    world_from_index: &[f64; 16],
+    lo: [i32; 3],
+    hi: [i32; 3],
+) -> Option<([f64; 3], [f64; 3])> {
+    if (0..3).any(|a| lo[a] > hi[a]) {
+        return None;
+    }
+    let m = glam::DMat4::from_cols_array(world_from_index);
+    let (mut wmin, mut wmax) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
+    for c in 0..8 {
+        let corner = glam::DVec3::new(
+            if c & 1 != 0 { hi[0] as f64 + 0.5 } else { lo[0] as f64 - 0.5 },
+            if c & 2 != 0 { hi[1] as f64 + 0.5 } else { lo[1] as f64 - 0.5 },
+            if c & 4 != 0 { hi[2] as f64 + 0.5 } else { lo[2] as f64 - 0.5 },
+        );
+        let w = m.transform_point3(corner);
+        (wmin, wmax) = (wmin.min(w), wmax.max(w));
+    }
+    Some((wmin.to_array(), wmax.to_array()))
+}
+
 /// Memory grids shared by the cache file of a frame (compared by identity).
 #[derive(Debug, Clone)]
 pub struct MemorySource(pub Arc<MemoryGrids>);
@@ -205,20 +229,7 @@ fn meta_of(g: &RawFloatGrid) -> GridMeta {
     }
     let m = glam::DMat4::from_cols_array(&g.world_from_index);
     let voxel_size = [m.x_axis.truncate().length(), m.y_axis.truncate().length(), m.z_axis.truncate().length()];
-    let (mut world_min, mut world_max) = ([0.0; 3], [0.0; 3]);
-    if lo[0] <= hi[0] {
-        let (mut wmin, mut wmax) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
-        for c in 0..8 {
-            let corner = glam::DVec3::new(
-                if c & 1 != 0 { hi[0] as f64 + 0.5 } else { lo[0] as f64 - 0.5 },
-                if c & 2 != 0 { hi[1] as f64 + 0.5 } else { lo[1] as f64 - 0.5 },
-                if c & 4 != 0 { hi[2] as f64 + 0.5 } else { lo[2] as f64 - 0.5 },
-            );
-            let w = m.transform_point3(corner);
-            (wmin, wmax) = (wmin.min(w), wmax.max(w));
-        }
-        (world_min, world_max) = (wmin.to_array(), wmax.to_array());
-    }
+    let (world_min, world_max) = index_box_world_bounds(&g.world_from_index, lo, hi).unwrap_or(([0.0; 3], [0.0; 3]));
     GridMeta {
         name: g.name.clone(),
         value_type: "float".into(),

@@ -25,7 +25,7 @@ pub use fixtures::{
     write_fixture, write_fixture_with_vectors, write_vector_fixture, write_vector_fixtures, FixtureGrid,
     VectorFixtureGrid,
 };
-pub use memory_grids::{DenseCopy, DenseGrid, MemoryGrids, MemorySource};
+pub use memory_grids::{index_box_world_bounds, DenseCopy, DenseGrid, MemoryGrids, MemorySource};
 
 /// A cache file as users see it in messages: its path and, where the name carries one
 /// (`explosion.0016.vdb`), its frame number.

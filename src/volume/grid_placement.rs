@@ -7,7 +7,7 @@ use glam::DAffine3;
 
 use super::volume_transform::placed_world_from_index;
 use super::{VolumeTransform, VoxelCenters};
-use crate::vdb::GridMeta;
+use crate::vdb::{index_box_world_bounds, GridMeta};
 
 /// How a frame's grids are placed in the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,22 +40,6 @@ impl GridPlacement {
     /// World bounds of the voxels ijk in [min, max] (inclusive; each voxel covers ±½ around its
     /// value's point), after this placement; `None` when min > max.
     pub fn world_bounds(&self, meta: &GridMeta) -> Option<([f64; 3], [f64; 3])> {
-        let (lo, hi) = (meta.index_min, meta.index_max);
-        if (0..3).any(|a| lo[a] > hi[a]) {
-            return None;
-        }
-        let m = glam::DMat4::from_cols_array(&self.world_from_index(&meta.world_from_index));
-        let (mut wmin, mut wmax) = (glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY);
-        for c in 0..8 {
-            let corner = glam::DVec3::new(
-                if c & 1 != 0 { hi[0] as f64 + 0.5 } else { lo[0] as f64 - 0.5 },
-                if c & 2 != 0 { hi[1] as f64 + 0.5 } else { lo[1] as f64 - 0.5 },
-                if c & 4 != 0 { hi[2] as f64 + 0.5 } else { lo[2] as f64 - 0.5 },
-            );
-            let w = m.transform_point3(corner);
-            wmin = wmin.min(w);
-            wmax = wmax.max(w);
-        }
-        Some((wmin.to_array(), wmax.to_array()))
+        index_box_world_bounds(&self.world_from_index(&meta.world_from_index), meta.index_min, meta.index_max)
     }
 }
