@@ -1,15 +1,16 @@
-//! [`PyObserver`]: the renderer's observer for a Python call — progress to the caller's
+//! [`PyObserver`]: the renderer's observer for a Python call — progress for the caller's
 //! callback (`progress(fraction, stage)`, called on the calling thread while it waits, at most
 //! every [`INTERRUPT_POLL`], with the latest progress the workers recorded), warnings kept for
-//! the caller, cancellation when the
-//! Python thread is interrupted (Ctrl-C, `KeyboardInterrupt`) — and [`run_detached`], which runs
-//! a job off the GIL on its own thread while the calling thread watches for the interrupt.
+//! the caller, and cancellation when the Python thread is interrupted (Ctrl-C,
+//! `KeyboardInterrupt`) or the callback raises — and [`run_detached`] / [`wait_for`] /
+//! [`settle`], which run a job off the GIL on a thread of its own while the calling thread
+//! waits, hands the callback its progress and watches for the interrupt.
 //!
 //! **Cancellation unwinds from the observer.** The renderer reports progress after each unit of
 //! work (a tile, a block of voxels, a light batch); once cancelled, the next report on every
 //! worker unwinds ([`std::panic::resume_unwind`], which prints nothing) with the [`Cancelled`]
 //! payload, so each worker stops after the unit it is in, rayon carries the unwind to the job's
-//! thread, and [`run_detached`] turns it into the interrupt. Every output is staged through
+//! thread, and [`settle`] turns it into the interrupt. Every output is staged through
 //! `AtomicFile`, whose drop removes the temporary: a cancelled job leaves no file. The stages
 //! without progress (loading, the hierarchy) run to their end first (a fraction of a second on
 //! the example).
