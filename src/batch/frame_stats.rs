@@ -38,7 +38,7 @@ pub struct SettingsSummary {
 impl SettingsSummary {
     pub fn of(scene: &SceneFile) -> Self {
         SettingsSummary {
-            method: format!("{:?}", scene.render.method).to_lowercase(),
+            method: scene.render.method.name().to_string(),
             placement: format!("{:?}", scene.lighting.placement).to_lowercase(),
             alpha: scene.lighting.alpha,
             l_min: scene.lighting.l_min,

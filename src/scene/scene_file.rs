@@ -365,6 +365,18 @@ pub enum Method {
     Manylight,
 }
 
+impl Method {
+    /// The name the scene file spells it with (`render.method`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lgh => "lgh",
+            Method::Reference => "reference",
+            Method::Pathtrace => "pathtrace",
+            Method::Manylight => "manylight",
+        }
+    }
+}
+
 /// `[render]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -133,20 +133,49 @@ impl MethodSetup<'_> {
     }
 }
 
-/// Renders the frame a scene describes: loads and checks its grids, plans it, estimates its
-/// cost, and renders it by its method.
-pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<RenderedFrame, Error> {
+/// Loads the frame `scene` describes (`check` on its inputs counted in the load's time), lowers
+/// it for `purpose`, prices and sets up its method, and hands `then` the inputs and the setup:
+/// what every job on a frame (`render_frame`, `bake_frame`, `render_views`) starts with.
+fn with_frame_setup<R>(
+    scene: &SceneFile,
+    purpose: Purpose,
+    progress: Progress<'_>,
+    check: impl FnOnce(&FrameInputs<'_>) -> Result<(), Error>,
+    then: impl for<'a> FnOnce(&'a FrameInputs<'a>, MethodSetup<'a>) -> Result<R, Error>,
+) -> Result<R, Error> {
     let mut timings = StageTimings::default();
     let t = Instant::now();
     let inputs = FrameInputs::load(scene)?;
+    check(&inputs)?;
     timings.load = t.elapsed().as_secs_f64();
-    let plan = RenderPlan::lower(&inputs, Purpose::Image, progress)?;
+    let plan = RenderPlan::lower(&inputs, purpose, progress)?;
     let setup = frame_setup(&plan, &inputs.grids, progress, timings)?;
-    match plan.method {
-        MethodPlan::Pathtrace { .. } => render_path_traced(setup),
-        MethodPlan::Manylight => render_many_light(setup),
-        MethodPlan::Lgh(_) | MethodPlan::Reference { .. } => render_marched(setup),
+    then(&inputs, setup)
+}
+
+/// Renders the frame a scene describes: loads and checks its grids, plans it, estimates its
+/// cost, and renders it by its method.
+pub fn render_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<RenderedFrame, Error> {
+    with_frame_setup(
+        scene,
+        Purpose::Image,
+        progress,
+        |_| Ok(()),
+        |_, setup| match setup.plan.method {
+            MethodPlan::Pathtrace { .. } => render_path_traced(setup),
+            MethodPlan::Manylight => render_many_light(setup),
+            MethodPlan::Lgh(_) | MethodPlan::Reference { .. } => render_marched(setup),
+        },
+    )
+}
+
+/// `render.method` must be `lgh` for a job that lights the medium with the hierarchy alone
+/// (`why` says which): a usage error otherwise, before any frame is read.
+fn require_lgh(scene: &SceneFile, why: &str) -> Result<(), Error> {
+    if scene.render.method == Method::Lgh {
+        return Ok(());
     }
+    Err(Error::Usage(format!("{why}: render.method must be \"lgh\", not \"{}\"", scene.render.method.name())))
 }
 
 /// A frame's light baked into its medium (`pyrolight bake`): the field and what it took.
@@ -163,13 +192,7 @@ pub struct BakedFrame {
 /// A bake lights the medium with the hierarchy: `render.method` must be `lgh` (a usage error
 /// otherwise, before any frame is read).
 pub fn check_bake_method(scene: &SceneFile) -> Result<(), Error> {
-    if scene.render.method == Method::Lgh {
-        return Ok(());
-    }
-    Err(Error::Usage(format!(
-        "bake lights the medium with the hierarchy: render.method must be \"lgh\", not \"{}\"",
-        format!("{:?}", scene.render.method).to_lowercase()
-    )))
+    require_lgh(scene, "bake lights the medium with the hierarchy")
 }
 
 /// Lights the frame a scene describes as `render` does with `render.method = "lgh"` (the
@@ -179,28 +202,25 @@ pub fn check_bake_method(scene: &SceneFile) -> Result<(), Error> {
 /// before the light is computed (`crate::vdb::check_bake_input`).
 pub fn bake_frame(scene: &SceneFile, progress: Progress<'_>) -> Result<BakedFrame, Error> {
     check_bake_method(scene)?;
-    let mut timings = StageTimings::default();
-    let t = Instant::now();
-    let inputs = FrameInputs::load(scene)?;
     // The bake copies every grid of the file: each must read whole and finite before any
     // light is computed.
-    crate::vdb::check_bake_input(&inputs.file)?;
-    timings.load = t.elapsed().as_secs_f64();
-    let plan = RenderPlan::lower(&inputs, Purpose::Bake, progress)?;
-    let setup = frame_setup(&plan, &inputs.grids, progress, timings)?;
-    let sigma_s_per_density = plan.medium.settings.density_scale * plan.medium.albedo();
-    let grid = inputs.grids.density().or(plan.model.source()).map(|g| g.name().to_string());
-    light_marched(setup, None, |lit| {
-        let t = Instant::now();
-        let scatter = match lit.plan.medium.density() {
-            Some(density) if lit.scatters() => {
-                ScatterField::evaluate(density, sigma_s_per_density, &|x| lit.in_scattered_isotropic(x))
-            }
-            _ => ScatterField::default(),
-        };
-        let mut timings = lit.timings;
-        timings.render = t.elapsed().as_secs_f64();
-        Ok(BakedFrame { scatter, timings, file: lit.plan.film.file.clone(), lights: lit.lights, grid })
+    let check = |inputs: &FrameInputs<'_>| Ok(crate::vdb::check_bake_input(&inputs.file)?);
+    with_frame_setup(scene, Purpose::Bake, progress, check, |inputs, setup| {
+        let plan = setup.plan;
+        let sigma_s_per_density = plan.medium.settings.density_scale * plan.medium.albedo();
+        let grid = inputs.grids.density().or(plan.model.source()).map(|g| g.name().to_string());
+        light_marched(setup, None, |lit| {
+            let t = Instant::now();
+            let scatter = match lit.plan.medium.density() {
+                Some(density) if lit.scatters() => {
+                    ScatterField::evaluate(density, sigma_s_per_density, &|x| lit.in_scattered_isotropic(x))
+                }
+                _ => ScatterField::default(),
+            };
+            let mut timings = lit.timings;
+            timings.render = t.elapsed().as_secs_f64();
+            Ok(BakedFrame { scatter, timings, file: lit.plan.film.file.clone(), lights: lit.lights, grid })
+        })
     })
 }
 
@@ -353,26 +373,23 @@ pub fn render_views<R>(
     progress: Progress<'_>,
     views: impl FnOnce(&ViewRenderer<'_>, &StageTimings) -> R,
 ) -> Result<R, Error> {
-    if scene.render.method != Method::Lgh {
-        return Err(Error::Usage(format!(
-            "a frame lit once for many views needs render.method = \"lgh\" (the other methods light per camera), not \"{}\"",
-            format!("{:?}", scene.render.method).to_lowercase()
-        )));
-    }
-    let mut timings = StageTimings::default();
-    let t = Instant::now();
-    let inputs = FrameInputs::load(scene)?;
-    timings.load = t.elapsed().as_secs_f64();
-    let plan = RenderPlan::lower(&inputs, Purpose::Image, progress)?;
-    let setup = frame_setup(&plan, &inputs.grids, progress, timings)?;
-    light_marched(setup, None, |lit| {
-        let view = |view: &SceneFile, progress: Progress<'_>| -> Result<RenderedFrame, Error> {
-            // Its warnings are the frame's, given when it was lit.
-            let view_plan = RenderPlan::lower_view(&inputs, view, Purpose::Image, &Silent)?;
-            marched_frame(&view_plan, &lit, progress)
-        };
-        Ok(views(&view, &lit.timings))
-    })
+    require_lgh(scene, "a frame lit once for many views is lit by the hierarchy (the other methods light per camera)")?;
+    with_frame_setup(
+        scene,
+        Purpose::Image,
+        progress,
+        |_| Ok(()),
+        |inputs, setup| {
+            light_marched(setup, None, |lit| {
+                let view = |view: &SceneFile, progress: Progress<'_>| -> Result<RenderedFrame, Error> {
+                    // Its warnings are the frame's, given when it was lit.
+                    let view_plan = RenderPlan::lower_view(inputs, view, Purpose::Image, &Silent)?;
+                    marched_frame(&view_plan, &lit, progress)
+                };
+                Ok(views(&view, &lit.timings))
+            })
+        },
+    )
 }
 
 /// The camera image of the march `integrator`, with the surfaces (lit by `surfaces`) where a
