@@ -6,8 +6,8 @@ use std::path::Path;
 
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use pyrolight::batch::write_rendered;
-use pyrolight::output::{check_outputs, OutputTarget};
+use pyrolight::batch::{rendered_outputs, write_rendered};
+use pyrolight::output::check_outputs;
 use pyrolight::render::RenderedFrame;
 use pyrolight::scene::SceneFile;
 use pyrolight::Error;
@@ -99,9 +99,7 @@ impl RenderedImage {
         let absolute = |p: &str| std::path::absolute(p).unwrap_or_else(|_| Path::new(p).to_path_buf());
         scene.output.path = absolute(&path).display().to_string();
         scene.output.png = png.map(|p| if p.is_empty() { p } else { absolute(&p).display().to_string() });
-        let mut outputs = vec![OutputTarget { key: "output.path", path: scene.output_path() }];
-        outputs.extend(scene.png_path().map(|p| OutputTarget { key: "output.png", path: p }));
-        outputs.extend(scene.deep_path().map(|p| OutputTarget { key: "output.deep_samples", path: p }));
+        let outputs = rendered_outputs(&scene);
         let frame = self.frame.clone();
         py.detach(|| {
             check_outputs(&outputs, &scene.input_files())?;

@@ -6,7 +6,7 @@ use std::time::Instant;
 use crate::error::Error;
 use crate::lgh::LightHierarchy;
 use crate::lights::emissive_lights;
-use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes};
+use crate::output::{self, AtomicFile, ExrMetadata, ExrPlanes, OutputTarget};
 use crate::render::{fire_optical_depth, render_frame, FrameInputs, Progress, RenderedFrame, StageTimings};
 use crate::scene::SceneFile;
 
@@ -127,6 +127,15 @@ fn metadata(scene: &SceneFile, frame: &RenderedFrame) -> ExrMetadata {
         text,
         camera: Some((camera.world_to_camera().to_cols_array(), camera.world_to_ndc().to_cols_array())),
     }
+}
+
+/// The files [`write_rendered`] writes for `scene` — the EXR, the PNG preview and the deep EXR
+/// where the scene asks for them — named by their keys, for `output::check_outputs`.
+pub fn rendered_outputs(scene: &SceneFile) -> Vec<OutputTarget> {
+    let mut outputs = vec![OutputTarget { key: "output.path", path: scene.output_path() }];
+    outputs.extend(scene.png_path().map(|path| OutputTarget { key: "output.png", path }));
+    outputs.extend(scene.deep_path().map(|path| OutputTarget { key: "output.deep_samples", path }));
+    outputs
 }
 
 /// Renders the frame `scene` describes and writes its EXR, PNG and deep EXR (each atomically).

@@ -14,7 +14,7 @@ mod shot_plan;
 
 pub use batch_run::{run_frames, BatchEvent, BatchJob, BatchObserver, BatchOptions, BatchReport};
 pub use frame_bake::{bake_and_write, BakeOptions};
-pub use frame_batch::{render_and_write, shot_levels, write_rendered, FrameOutcome, ShotLevels};
+pub use frame_batch::{render_and_write, rendered_outputs, shot_levels, write_rendered, FrameOutcome, ShotLevels};
 pub use frame_spec::FrameSpec;
 pub use frame_stats::{FrameStats, StatsFile};
 pub use shot_plan::{plan_frames, run_inputs, ShotPlan, ShotRequest};

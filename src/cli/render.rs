@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::batch_observer::ProgressDialect;
 use super::farm_args::{run_flags, run_job, set_output, thread_pool, FarmArgs};
-use crate::batch::{plan_frames, run_inputs, BatchJob, BatchObserver, ShotPlan};
+use crate::batch::{plan_frames, rendered_outputs, run_inputs, BatchJob, BatchObserver, ShotPlan};
 use crate::error::Error;
 use crate::lights::emissive_lights;
 use crate::output::{self, OutputTarget};
@@ -80,15 +80,7 @@ fn check_outputs(args: &RenderArgs, scenes: &[SceneFile], shot_caches: &[PathBuf
     let inputs = run_inputs(scenes, shot_caches);
     let mut outputs: Vec<OutputTarget> =
         args.farm.stats.iter().map(|p| OutputTarget { key: "--stats", path: p.clone() }).collect();
-    for s in scenes {
-        outputs.push(OutputTarget { key: "output.path", path: s.output_path() });
-        if let Some(p) = s.png_path() {
-            outputs.push(OutputTarget { key: "output.png", path: p });
-        }
-        if let Some(p) = s.deep_path() {
-            outputs.push(OutputTarget { key: "output.deep_samples", path: p });
-        }
-    }
+    outputs.extend(scenes.iter().flat_map(rendered_outputs));
     output::check_outputs(&outputs, &inputs)
 }
 
