@@ -111,8 +111,11 @@ class FramesFailedError(PyrolightError):
     code = 8
 
 
-def _scene_arg(scene):
-    """The scene as (kind, text) for the native module."""
+def _scene_arg(scene, grids=None):
+    """The scene as (kind, text) for the native module; with ``grids``, a dict scene without
+    ``volume.path`` gets one that names the grids from memory in messages."""
+    if grids and isinstance(scene, dict) and "path" not in scene.get("volume", {}):
+        scene = {**scene, "volume": {**scene.get("volume", {}), "path": "memory.vdb"}}
     if isinstance(scene, dict):
         return "json", json.dumps(scene)
     if isinstance(scene, os.PathLike):
@@ -248,10 +251,7 @@ def render(scene, *, frame=None, overrides=None, method=None, threads=None, prog
     creator metadata, so ``volume.voxel_centers = "auto"`` places it at the index (set ``"cell"``
     for a Blender domain's arrays). The voxels are checked as a file's (NaN, negative density).
     """
-    if grids and isinstance(scene, dict) and "path" not in scene.get("volume", {}):
-        # volume.path only names grids from memory in messages.
-        scene = {**scene, "volume": {**scene.get("volume", {}), "path": "memory.vdb"}}
-    kind, text = _scene_arg(scene)
+    kind, text = _scene_arg(scene, grids)
     native = _native.render(
         kind,
         text,
@@ -294,7 +294,7 @@ class Frame:
     """
 
     def __init__(self, scene, *, frame=None, overrides=None, threads=None, progress=None, force=False, grids=None):
-        kind, text = _scene_arg(scene)
+        kind, text = _scene_arg(scene, grids)
         self._native = _native.light_frame(
             kind,
             text,

@@ -283,6 +283,8 @@ def test_dense_arrays_render_with_their_matrix_and_are_checked_as_a_file():
     }
     grids = {"density": (density, m), "flame": (density * 2.0, m)}
     image = pyrolight.render(scene, grids=grids)
+    # A frame lit once takes them as render does (the dict scene names no volume.path).
+    assert np.array_equal(pyrolight.Frame(scene, grids=grids).render().beauty, image.beauty)
     assert image.emission.max() > 0 and image.beauty[..., 3].max() > 0.5
     # Moved by its matrix, the smoke leaves the view.
     moved = m.copy()
