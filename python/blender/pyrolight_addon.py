@@ -26,6 +26,7 @@ bl_info = {
     "category": "Render",
 }
 
+import contextlib
 import json
 import math
 import os
@@ -257,6 +258,20 @@ def render_frame(context, obj, frame, exr):
         run_cli(["render", "-q", "-o", exr, *extra], scene)
 
 
+@contextlib.contextmanager
+def frame_range_job(context, steps):
+    """Blender's progress over `steps` around a job over the frame range, and the scene's
+    current frame put back after it (`camera_of` sets each frame it reads)."""
+    scene, wm = context.scene, context.window_manager
+    current = scene.frame_current
+    wm.progress_begin(0, steps)
+    try:
+        yield wm
+    finally:
+        wm.progress_end()
+        scene.frame_set(current)
+
+
 def load_image(path):
     name = os.path.basename(path)
     image = bpy.data.images.get(name)
@@ -318,24 +333,19 @@ class PYROLIGHT_OT_render_animation(bpy.types.Operator):
     def execute(self, context):
         scene, obj = context.scene, context.object
         frames = range(scene.frame_start, scene.frame_end + 1, scene.frame_step)
-        wm = context.window_manager
-        wm.progress_begin(0, len(frames))
-        current = scene.frame_current
         offset = cache_offset(obj, frames)
         pl = module()
         try:
-            if offset is not None:
-                self.batch(context, obj, frames, offset, pl, wm)
-            else:
-                for i, frame in enumerate(frames):
-                    render_frame(context, obj, frame, output_path(context, obj, f".{frame:04d}.exr"))
-                    wm.progress_update(i + 1)
+            with frame_range_job(context, len(frames)) as wm:
+                if offset is not None:
+                    self.batch(context, obj, frames, offset, pl, wm)
+                else:
+                    for i, frame in enumerate(frames):
+                        render_frame(context, obj, frame, output_path(context, obj, f".{frame:04d}.exr"))
+                        wm.progress_update(i + 1)
         except Exception as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        finally:
-            wm.progress_end()
-            scene.frame_set(current)
         self.report({"INFO"}, f"pyrolight: rendered {len(frames)} frames")
         return {"FINISHED"}
 
@@ -422,29 +432,24 @@ class PYROLIGHT_OT_bake(bpy.types.Operator):
     def execute(self, context):
         scene, obj = context.scene, context.object
         frames = list(range(scene.frame_start, scene.frame_end + 1))
-        wm = context.window_manager
-        wm.progress_begin(0, len(frames))
         pl = module()
-        current = scene.frame_current
         try:
-            for i, frame in enumerate(frames):
-                s, cache_frame = scene_of(context, obj, frame)
-                target = output_path(context, obj, f"_baked.{frame:04d}.vdb")
-                if cache_frame is None:
-                    bake_one(pl, s, target, None)
-                else:
-                    # A sequence's frame is baked under the cache's number, then named after the
-                    # scene frame (the baked sequence starts where the scene's range does).
-                    pattern = output_path(context, obj, "_baked.{frame:04}.vdb")
-                    bake_one(pl, s, pattern, cache_frame)
-                    os.replace(pattern.format(frame=cache_frame), target)
-                wm.progress_update(i + 1)
+            with frame_range_job(context, len(frames)) as wm:
+                for i, frame in enumerate(frames):
+                    s, cache_frame = scene_of(context, obj, frame)
+                    target = output_path(context, obj, f"_baked.{frame:04d}.vdb")
+                    if cache_frame is None:
+                        bake_one(pl, s, target, None)
+                    else:
+                        # A sequence's frame is baked under the cache's number, then named after
+                        # the scene frame (the baked sequence starts where the scene's range does).
+                        pattern = output_path(context, obj, "_baked.{frame:04}.vdb")
+                        bake_one(pl, s, pattern, cache_frame)
+                        os.replace(pattern.format(frame=cache_frame), target)
+                    wm.progress_update(i + 1)
         except Exception as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        finally:
-            wm.progress_end()
-            scene.frame_set(current)
         first = output_path(context, obj, f"_baked.{frames[0]:04d}.vdb")
         volume = bpy.data.volumes.new(f"{obj.name} baked")
         volume.filepath = first

@@ -1,12 +1,12 @@
 """The Blender add-on, and through it the module, in Blender 3.4 (the package imported beside
 Blender's own OpenVDB, TBB and OpenEXR): `blender -b --factory-startup --python-exit-code 1 --python
 blender_addon.py -- PYTHON_DIR` (python/run-tests runs it). It builds the bundled example as an
-artist would — a Volume object loading the cache, a Principled Volume (density 4, colour 0.8,
-blackbody 1), a camera where the example's is — then checks the scene the add-on reads from it
+artist would for Cycles (tests/data/cycles/cycles_setup.py: a Volume object loading the cache, a
+Principled Volume of density 4 and colour 0.8 with the flame -> kelvin nodes, the camera where
+the example's is), then checks the scene the add-on reads from it
 and runs its four operators: Render Frame against the CLI's render of scenes/example.toml,
 Render Animation, Bake (a new Volume object with the baked material), Light Rig (keyed lights)."""
 
-import math
 import os
 import pathlib
 import sys
@@ -15,8 +15,10 @@ import tempfile
 python_dir = pathlib.Path(sys.argv[sys.argv.index("--") + 1])
 sys.path.insert(0, str(python_dir / "blender"))
 sys.path.insert(0, str(python_dir))
+sys.path.insert(0, str(python_dir.parent / "tests" / "data" / "cycles"))
 
 import bpy  # noqa: E402
+import cycles_setup  # noqa: E402
 
 import pyrolight  # noqa: E402
 import pyrolight_addon  # noqa: E402
@@ -31,34 +33,9 @@ def check(condition, what):
 
 
 pyrolight_addon.register()
-scene = bpy.context.scene
-for o in list(bpy.data.objects):
-    bpy.data.objects.remove(o, do_unlink=True)
-
-volume = bpy.data.volumes.new("cache")
-volume.filepath = str(cache)
-fire = bpy.data.objects.new("fire", volume)
-scene.collection.objects.link(fire)
-mat = bpy.data.materials.new("fire")
-mat.use_nodes = True
-nodes = mat.node_tree.nodes
-nodes.clear()
-out = nodes.new("ShaderNodeOutputMaterial")
-vol = nodes.new("ShaderNodeVolumePrincipled")
-vol.inputs["Density"].default_value = 4.0
-vol.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1.0)
-vol.inputs["Blackbody Intensity"].default_value = 1.0
-mat.node_tree.links.new(vol.outputs["Volume"], out.inputs["Volume"])
-volume.materials.append(mat)
-
-cam_data = bpy.data.cameras.new("cam")
-cam_data.sensor_fit = "HORIZONTAL"
-cam_data.angle = math.radians(40.0)
-cam = bpy.data.objects.new("cam", cam_data)
-scene.collection.objects.link(cam)
-cam.location = (2.0, -3.5, 1.5)
-cam.rotation_euler = (math.pi / 2.0, 0.0, 0.0)  # looks along +Y, up +Z
-scene.camera = cam
+# The example as an artist sets it up for Cycles (the scene Cycles is compared in).
+scene = cycles_setup.explosion_scene(str(cache), density=4.0, albedo=0.8)
+fire, mat = bpy.data.objects["fire"], bpy.data.materials["fire"]
 scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 48, 100
 scene.frame_start, scene.frame_end, scene.frame_current = 1, 2, 1
 
